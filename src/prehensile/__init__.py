@@ -1,0 +1,41 @@
+"""prehensile: exact closure analysis of robotic grasps (Bicchi, IJRR 1995) on URDF hands."""
+
+from .contact import CONTACT_MODELS, Contact, ContactModel
+from .errors import (
+    ConfigurationError,
+    ContactError,
+    HandNotFoundError,
+    InvalidInputError,
+    NameNotFoundError,
+    PrehensileError,
+    SolverError,
+    SpecError,
+    URDFError,
+)
+from .grasp import Grasp
+from .grasp_matrix import constraint_matrix, grasp_matrix
+from .internal_forces import InternalForces, Stiffness, controllable_internal_forces
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "CONTACT_MODELS",
+    "ConfigurationError",
+    "Contact",
+    "ContactError",
+    "ContactModel",
+    "Grasp",
+    "HandNotFoundError",
+    "InternalForces",
+    "InvalidInputError",
+    "NameNotFoundError",
+    "PrehensileError",
+    "SolverError",
+    "SpecError",
+    "Stiffness",
+    "URDFError",
+    "__version__",
+    "constraint_matrix",
+    "controllable_internal_forces",
+    "grasp_matrix",
+]

@@ -1,0 +1,222 @@
+"""Contacts between a hand and the grasped object.
+
+A contact is a world-frame point, a unit normal pointing INTO the object (the paper's Eq. 1),
+a Coulomb friction coefficient μ and a contact model. The model fixes how many force
+components the contact transmits and the friction constraint that bounds them:
+
+=====================  =========  =================================================
+model                  components friction constraint, Eq. (14) form
+=====================  =========  =================================================
+``frictionless``       1          λ > 0 (the normal force pushes)
+``point_with_friction`` 3 (2 in    α‖p‖ − pᵀn < 0 with α = 1/√(1+μ²)   (Eq. 11)
+                       the plane)
+``soft_finger``        4          α‖D p‖ − pᵀn̄ < 0, D = diag(1, 1, 1, μ/μ_t):
+                                  ‖f_t‖²/μ² + m_n²/μ_t² < f_n² (elliptic)
+=====================  =========  =================================================
+
+For a soft finger, the fourth component is the torsional moment m_n about the normal
+(N·m) and ``torsional_friction`` μ_t is a length (m): |m_n| ≤ μ_t f_n without tangential load.
+
+A contact with a 2-D ``position`` and ``normal`` is planar (d = 3); the paper's Examples 2–4
+and Fig. 1 are planar grasps.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Literal, cast, get_args
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from .errors import ContactError
+
+ContactModel = Literal["frictionless", "point_with_friction", "soft_finger"]
+CONTACT_MODELS: tuple[str, ...] = get_args(ContactModel)
+
+#: Normals shorter than this are refused rather than normalised.
+MIN_NORMAL_NORM = 1e-9
+
+
+@dataclass(frozen=True, eq=False)
+class Contact:
+    """One contact between a hand link and the object.
+
+    Attributes:
+        position: Contact point in the world frame (m), shape (3,) or (2,) for a planar grasp.
+        normal: Unit normal pointing INTO the object, same shape as ``position``. A non-unit
+            normal is normalised; a zero or non-finite one is refused.
+        friction: Coulomb coefficient μ ≥ 0 (not the paper's α = 1/√(1+μ²), see ``alpha``).
+        model: ``"frictionless"``, ``"point_with_friction"`` or ``"soft_finger"``.
+        link: Name of the hand link that touches the object (``None`` for a hand-less grasp).
+        torsional_friction: μ_t (m) of a soft finger, |m_n| ≤ μ_t f_n; must be > 0 for
+            ``soft_finger`` and is ignored by the other models.
+        name: Optional label used in messages and reports (defaults to the link name).
+    """
+
+    position: NDArray[np.float64]
+    normal: NDArray[np.float64]
+    friction: float = 0.5
+    model: ContactModel = "point_with_friction"
+    link: str | None = None
+    torsional_friction: float = 0.0
+    name: str | None = field(default=None)
+
+    def __init__(
+        self,
+        position: ArrayLike,
+        normal: ArrayLike,
+        friction: float = 0.5,
+        model: str = "point_with_friction",
+        link: str | None = None,
+        torsional_friction: float = 0.0,
+        name: str | None = None,
+    ) -> None:
+        label = name or link or "contact"
+        pos = _vector(position, f"{label}: position")
+        nrm = _vector(normal, f"{label}: normal")
+        if pos.shape != nrm.shape:
+            raise ContactError(
+                f"{label}: position has {pos.size} coordinates but normal has {nrm.size}"
+            )
+        norm = float(np.linalg.norm(nrm))
+        if norm < MIN_NORMAL_NORM:
+            raise ContactError(f"{label}: normal {nrm.tolist()} is zero; give a unit vector")
+        if model not in CONTACT_MODELS:
+            raise ContactError(
+                f'{label}: unknown contact model "{model}"; expected one of {list(CONTACT_MODELS)}'
+            )
+        mu = _scalar(friction, f"{label}: friction")
+        if mu < 0:
+            raise ContactError(f"{label}: friction coefficient μ = {mu} is negative")
+        mu_t = _scalar(torsional_friction, f"{label}: torsional_friction")
+        if mu_t < 0:
+            raise ContactError(f"{label}: torsional_friction μ_t = {mu_t} is negative")
+        if model == "soft_finger":
+            if pos.size != 3:
+                raise ContactError(f"{label}: a soft finger contact needs 3-D position and normal")
+            if mu <= 0 or mu_t <= 0:
+                raise ContactError(
+                    f"{label}: a soft finger needs friction > 0 and torsional_friction > 0 "
+                    f"(got μ = {mu}, μ_t = {mu_t}); use point_with_friction otherwise"
+                )
+        pos.setflags(write=False)
+        nrm = nrm / norm
+        nrm.setflags(write=False)
+        object.__setattr__(self, "position", pos)
+        object.__setattr__(self, "normal", nrm)
+        object.__setattr__(self, "friction", mu)
+        object.__setattr__(self, "model", cast(ContactModel, model))
+        object.__setattr__(self, "link", link)
+        object.__setattr__(self, "torsional_friction", mu_t)
+        object.__setattr__(self, "name", name)
+
+    @property
+    def label(self) -> str:
+        """Name used in messages: ``name``, else ``link``, else ``"contact"``."""
+        return self.name or self.link or "contact"
+
+    @property
+    def dim(self) -> int:
+        """Dimension of the contact point: 3, or 2 for a planar grasp."""
+        return int(self.position.size)
+
+    @property
+    def n_components(self) -> int:
+        """Number of force components the contact transmits (its columns in G)."""
+        if self.model == "frictionless":
+            return 1
+        if self.model == "soft_finger":
+            return 4
+        return self.dim
+
+    @property
+    def alpha(self) -> float:
+        """The paper's α_i of Eq. (11): cosine of the friction cone half-angle, 1/√(1+μ²)."""
+        return 0.0 if self.model == "frictionless" else 1.0 / float(np.hypot(1.0, self.friction))
+
+    @property
+    def cone_axis(self) -> NDArray[np.float64]:
+        """The normal in the contact's force-component space (n, or (n, 0), or [1])."""
+        if self.model == "frictionless":
+            return np.ones(1)
+        if self.model == "soft_finger":
+            return np.append(self.normal, 0.0)
+        return np.array(self.normal)
+
+    @property
+    def norm_weights(self) -> NDArray[np.float64]:
+        """Diagonal of D in the friction constraint α‖D p‖ − pᵀn̄ (ones but for soft fingers)."""
+        w = np.ones(self.n_components)
+        if self.model == "soft_finger":
+            w[3] = self.friction / self.torsional_friction
+        return w
+
+    def wrench_basis(self, origin: ArrayLike | None = None) -> NDArray[np.float64]:
+        """This contact's block of the grasp matrix G (Eq. 7), wrenches about ``origin``.
+
+        Returns:
+            d x k matrix mapping the k force components to the wrench (force; moment) on the
+            object, d = 6 (3-D) or 3 (planar: fx, fy, mz).
+        """
+        o = np.zeros(self.dim) if origin is None else np.asarray(origin, dtype=float)
+        r = self.position - o
+        if self.dim == 2:
+            forces = np.eye(2) if self.model != "frictionless" else self.normal[:, None]
+            moment = r[0] * forces[1] - r[1] * forces[0]
+            return np.vstack([forces, moment[None, :]])
+        if self.model == "frictionless":
+            return np.concatenate([self.normal, np.cross(r, self.normal)])[:, None]
+        block = np.zeros((6, self.n_components))
+        block[:3, :3] = np.eye(3)
+        block[3:, :3] = skew(r)
+        if self.model == "soft_finger":
+            block[3:, 3] = self.normal
+        return block
+
+    def tangent_basis(self) -> NDArray[np.float64]:
+        """An orthonormal frame (columns t1, t2, n) with n the normal (3-D contacts only)."""
+        return normal_frame(self.normal)
+
+    def __repr__(self) -> str:
+        link = f"link={self.link!r}, " if self.link else ""
+        return (
+            f"Contact({link}position={self.position.tolist()}, normal={self.normal.tolist()}, "
+            f"friction={self.friction}, model={self.model!r})"
+        )
+
+
+def skew(v: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Cross-product matrix S(v), S(v) x = v × x."""
+    return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
+
+
+def normal_frame(n: NDArray[np.float64]) -> NDArray[np.float64]:
+    """A right-handed orthonormal frame whose third column is the unit vector ``n``."""
+    helper = np.array([1.0, 0.0, 0.0]) if abs(n[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+    t1 = np.cross(helper, n)
+    t1 /= np.linalg.norm(t1)
+    t2 = np.cross(n, t1)
+    return np.column_stack([t1, t2, n])
+
+
+def _vector(value: ArrayLike, what: str) -> NDArray[np.float64]:
+    try:
+        arr = np.array(value, dtype=float).reshape(-1)
+    except (TypeError, ValueError) as exc:
+        raise ContactError(f"{what} is not a vector of numbers: {value!r}") from exc
+    if arr.size not in (2, 3):
+        raise ContactError(f"{what} has {arr.size} coordinates; expected 3 (or 2 for planar)")
+    if not np.all(np.isfinite(arr)):
+        raise ContactError(f"{what} {arr.tolist()} is not finite")
+    return arr
+
+
+def _scalar(value: object, what: str) -> float:
+    try:
+        x = float(value)  # type: ignore[arg-type]
+    except (TypeError, ValueError) as exc:
+        raise ContactError(f"{what} is not a number: {value!r}") from exc
+    if not np.isfinite(x):
+        raise ContactError(f"{what} = {x} is not finite")
+    return x

@@ -1,0 +1,65 @@
+"""Exceptions raised by prehensile.
+
+Every error the library raises on bad input subclasses :class:`PrehensileError`, so a caller
+can catch one type. Each message names the culprit (the contact, the joint, the file and the
+element) and, where it can, says how to fix it.
+"""
+
+from __future__ import annotations
+
+
+class PrehensileError(Exception):
+    """Base class of every exception raised by prehensile."""
+
+
+class InvalidInputError(PrehensileError, ValueError):
+    """An argument has the wrong shape, a non-finite value or an impossible value."""
+
+
+class ContactError(InvalidInputError):
+    """A contact is malformed: zero or non-finite normal, negative friction, unknown model."""
+
+
+class ConfigurationError(InvalidInputError):
+    """A joint configuration ``q`` has the wrong length, a NaN, or leaves the joint limits."""
+
+
+class HandNotFoundError(PrehensileError, LookupError):
+    """A hand name is neither bundled, nor in example-robot-data, nor an existing URDF path."""
+
+    def __init__(self, name: str, known: list[str]) -> None:
+        self.name = name
+        self.known = known
+        super().__init__(
+            f'"{name}" is not a bundled hand, an example-robot-data hand or a URDF file; '
+            f"known hands: {', '.join(known)}"
+        )
+
+
+class URDFError(PrehensileError):
+    """A URDF file is missing, malformed, or refers to something that does not exist."""
+
+    def __init__(self, path: object, problem: str) -> None:
+        self.path = str(path)
+        self.problem = problem
+        super().__init__(f"{self.path}: {problem}")
+
+
+class NameNotFoundError(InvalidInputError, LookupError):
+    """A link, frame or joint name is not part of the hand."""
+
+    def __init__(self, kind: str, name: str, known: list[str], where: str = "") -> None:
+        self.kind = kind
+        self.name = name
+        self.known = known
+        place = f" of {where}" if where else ""
+        shown = ", ".join(known[:40]) + (", ..." if len(known) > 40 else "")
+        super().__init__(f'"{name}" is not a {kind} name{place}; known {kind}s: {shown}')
+
+
+class SolverError(PrehensileError, RuntimeError):
+    """A numerical solver failed in a way that leaves the answer undecided."""
+
+
+class SpecError(InvalidInputError):
+    """A grasp file (YAML or JSON) is malformed; the message names the file and field path."""

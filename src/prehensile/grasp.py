@@ -1,0 +1,229 @@
+"""The linear model of a grasp: G, J, K and the controllable internal forces E (Eqs. 7–10)."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from functools import cached_property
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from .contact import Contact
+from .errors import InvalidInputError
+from .grasp_matrix import as_origin, contact_dimension, grasp_matrix
+from .internal_forces import (
+    RANK_RTOL,
+    InternalForces,
+    Stiffness,
+    _canonical_signs,
+    _nullspace,
+    _range,
+    controllable_internal_forces,
+    passive_internal_forces,
+)
+
+
+@dataclass(frozen=True, eq=False)
+class Grasp:
+    """A grasp: contacts on an object and, optionally, the hand that applies them.
+
+    Build one with :meth:`prehensile.Hand.grasp` (kinematics from the URDF) or
+    :meth:`Grasp.from_matrices` (your own G, J or E). All matrices are in the world frame,
+    wrenches about ``object_origin``; force components are ordered contact by contact, each
+    contact's components as :class:`~prehensile.Contact` describes (world-frame force, then a
+    soft finger's torsional moment).
+
+    Attributes:
+        contacts: The contacts, in the order of G's column blocks.
+        G: d x m grasp matrix (Eq. 7), d = 6 (or 3 for a planar grasp).
+        J: m x q contact Jacobian w.r.t. the hand's actuated DoF, or None (no hand model).
+        K: m x m grasp stiffness, or None when E was given directly.
+        internal: The internal-force subspaces of Eq. (10).
+        object_origin: The point wrenches are taken about (world frame).
+        hand: The hand that made this grasp, if any (used by snapshots and reports).
+        q: The hand's actuated configuration, if any.
+        obj: The grasped object's geometry, if known.
+    """
+
+    contacts: tuple[Contact, ...]
+    G: NDArray[np.float64]
+    J: NDArray[np.float64] | None
+    K: NDArray[np.float64] | None
+    internal: InternalForces
+    object_origin: NDArray[np.float64]
+    hand: Any = field(default=None, repr=False)
+    q: NDArray[np.float64] | None = None
+    obj: Any = field(default=None, repr=False)
+
+    # ----------------------------------------------------------------- construction
+    @classmethod
+    def from_matrices(
+        cls,
+        contacts: Sequence[Contact],
+        G: ArrayLike | None = None,
+        J: ArrayLike | None = None,
+        E: ArrayLike | None = None,
+        K: ArrayLike | Stiffness | None = None,
+        object_origin: ArrayLike | None = None,
+        rank_rtol: float = RANK_RTOL,
+    ) -> Grasp:
+        """A grasp from plain matrices, with no hand model.
+
+        Args:
+            contacts: The contacts (their models fix G's column blocks).
+            G: d x m grasp matrix; computed from the contacts if None.
+            J: m x q hand Jacobian. Give J (E follows from Eq. 10), or E, or neither
+                (then every internal force is taken as controllable: a non-defective hand).
+            E: m x h basis of the controllable internal forces, used as given after
+                orthonormalisation; it must lie in N(G).
+            K: m x m stiffness matrix or a :class:`Stiffness`; isotropic if None.
+            object_origin: Reference point of the wrenches; the world origin if None.
+            rank_rtol: Relative singular-value threshold for ranks and bases.
+
+        Raises:
+            InvalidInputError: on shapes that do not match, non-finite entries, both J and E,
+                or an E that is not in N(G).
+        """
+        contacts = tuple(contacts)
+        d = contact_dimension(contacts)
+        origin = as_origin(object_origin, 3 if d == 6 else 2)
+        m = sum(c.n_components for c in contacts)
+        G_arr = grasp_matrix(contacts, origin) if G is None else _matrix(G, "G", (d, m))
+        if J is not None and E is not None:
+            raise InvalidInputError("give J (E then follows from Eq. 10) or E, not both")
+        J_arr = None if J is None else _matrix(J, "J", (m, None))
+        if E is not None:
+            return cls._with_E(contacts, G_arr, _matrix(E, "E", (m, None)), origin, rank_rtol)
+        K_arr = _stiffness(K, contacts, J_arr, m)
+        internal = controllable_internal_forces(G_arr, J_arr, K_arr, rank_rtol)
+        return cls(contacts, G_arr, J_arr, K_arr, internal, origin)
+
+    @classmethod
+    def _with_E(
+        cls,
+        contacts: tuple[Contact, ...],
+        G: NDArray[np.float64],
+        E: NDArray[np.float64],
+        origin: NDArray[np.float64],
+        rank_rtol: float,
+    ) -> Grasp:
+        nullspace, rank_G = _nullspace(G, rank_rtol)
+        scale = max(float(np.linalg.norm(G, 2)), 1.0) * max(float(np.linalg.norm(E, 2)), 1.0)
+        residual = float(np.linalg.norm(G @ E, 2)) if E.size else 0.0
+        if residual > 1e-7 * scale:
+            raise InvalidInputError(
+                f"E is not a set of internal forces: ‖G E‖ = {residual:.3g} (it must be 0)"
+            )
+        E_orth = _canonical_signs(_range(E, rank_rtol))
+        internal = InternalForces(
+            E_orth, passive_internal_forces(nullspace, E_orth, rank_rtol), nullspace, rank_G, None
+        )
+        return cls(contacts, G, None, None, internal, origin)
+
+    # ----------------------------------------------------------------- views
+    @property
+    def E(self) -> NDArray[np.float64]:
+        """m x h orthonormal basis of the controllable internal forces F_hc (Eq. 10)."""
+        return self.internal.E
+
+    @property
+    def passive(self) -> NDArray[np.float64]:
+        """m x (h0 - h) orthonormal basis of the passive (non-controllable) internal forces."""
+        return self.internal.passive
+
+    @property
+    def h0(self) -> int:
+        """dim N(G): all internal forces."""
+        return self.internal.h0
+
+    @property
+    def h(self) -> int:
+        """dim F_hc: the internal forces the hand can control."""
+        return self.internal.h
+
+    @property
+    def is_defective(self) -> bool:
+        """True when the hand cannot control every internal force (h < h0)."""
+        return self.h < self.h0
+
+    @property
+    def rank_G(self) -> int:
+        """Rank of G; d when every wrench can be resisted by some contact forces."""
+        return self.internal.rank_G
+
+    @property
+    def rank_J(self) -> int | None:
+        """Rank of J, or None when the grasp has no Jacobian."""
+        return self.internal.rank_J
+
+    @property
+    def d(self) -> int:
+        """Dimension of the object's configuration space: 6, or 3 for a planar grasp."""
+        return int(self.G.shape[0])
+
+    @property
+    def m(self) -> int:
+        """Number of contact force components."""
+        return int(self.G.shape[1])
+
+    @property
+    def is_planar(self) -> bool:
+        """True for a planar grasp (d = 3)."""
+        return self.d == 3
+
+    @cached_property
+    def slices(self) -> tuple[slice, ...]:
+        """The slice of force components belonging to each contact."""
+        out, start = [], 0
+        for c in self.contacts:
+            out.append(slice(start, start + c.n_components))
+            start += c.n_components
+        return tuple(out)
+
+    def contact_forces(self, p: ArrayLike) -> list[NDArray[np.float64]]:
+        """Split a stacked force vector p (m,) into one array per contact."""
+        p = np.asarray(p, dtype=float)
+        return [p[s] for s in self.slices]
+
+    def __repr__(self) -> str:
+        hand = f"hand={getattr(self.hand, 'name', None)!r}, " if self.hand is not None else ""
+        return (
+            f"Grasp({hand}contacts={len(self.contacts)}, d={self.d}, m={self.m}, "
+            f"rank_G={self.rank_G}, h0={self.h0}, h={self.h}, defective={self.is_defective})"
+        )
+
+
+def _stiffness(
+    K: ArrayLike | Stiffness | None,
+    contacts: Sequence[Contact],
+    J: NDArray[np.float64] | None,
+    m: int,
+) -> NDArray[np.float64]:
+    if K is None:
+        K = Stiffness()
+    if isinstance(K, Stiffness):
+        return K.matrix(contacts, J)
+    K_arr = _matrix(K, "K", (m, m))
+    if not np.allclose(K_arr, K_arr.T, rtol=1e-9, atol=1e-12):
+        raise InvalidInputError("K must be symmetric")
+    if np.linalg.eigvalsh(K_arr).min() <= 0:
+        raise InvalidInputError("K must be positive definite")
+    return K_arr
+
+
+def _matrix(value: ArrayLike, name: str, shape: tuple[int, int | None]) -> NDArray[np.float64]:
+    try:
+        arr = np.array(value, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise InvalidInputError(f"{name} is not a matrix of numbers") from exc
+    if arr.ndim == 1 and shape[1] is None:
+        arr = arr[:, None]
+    rows, cols = shape
+    if arr.ndim != 2 or arr.shape[0] != rows or (cols is not None and arr.shape[1] != cols):
+        want = f"{rows} x {cols if cols is not None else 'any'}"
+        raise InvalidInputError(f"{name} must be {want} for these contacts, got shape {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise InvalidInputError(f"{name} has non-finite entries")
+    return arr

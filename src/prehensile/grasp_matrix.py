@@ -1,0 +1,117 @@
+"""The grasp matrix G (Eq. 7) and the form-closure constraint matrix GN (Section 2)."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from .contact import Contact
+from .errors import ContactError, InvalidInputError
+
+
+def contact_dimension(contacts: Sequence[Contact]) -> int:
+    """Wrench-space dimension d of a contact set: 6 for 3-D contacts, 3 for planar ones.
+
+    Raises:
+        ContactError: if the set mixes planar and 3-D contacts, or is empty.
+    """
+    if len(contacts) == 0:
+        raise ContactError("a grasp needs at least one contact; got none")
+    dims = {c.dim for c in contacts}
+    if len(dims) > 1:
+        raise ContactError("contacts mix planar (2-D) and 3-D positions; use one kind")
+    return 6 if dims.pop() == 3 else 3
+
+
+def grasp_matrix(
+    contacts: Sequence[Contact], origin: ArrayLike | None = None
+) -> NDArray[np.float64]:
+    """Grasp matrix G of Eq. (7): w = G p, wrenches (force; moment) about ``origin``.
+
+    Args:
+        contacts: The contacts, in the order of the columns of G.
+        origin: Point about which moments are taken (world frame); the world origin if None.
+
+    Returns:
+        d x m matrix, d = 6 (or 3 for planar contacts), m = Σ contact force components.
+    """
+    d = contact_dimension(contacts)
+    o = as_origin(origin, 3 if d == 6 else 2)
+    return np.hstack([c.wrench_basis(o) for c in contacts])
+
+
+def constraint_matrix(
+    points: ArrayLike | Any,
+    normals: ArrayLike | None = None,
+    origin: ArrayLike | None = None,
+) -> NDArray[np.float64]:
+    """The paper's constraint matrix GN of Section 2 (columns (n_i; c_i × n_i)).
+
+    Form closure treats every contact as frictionless: column i is the wrench of a unit
+    normal force at c_i. ``constraint_matrix(grasp)`` takes the points and normals of a
+    :class:`~prehensile.Grasp` and its object origin.
+
+    Args:
+        points: n x 3 (or n x 2 for planar) contact points, or a ``Grasp``.
+        normals: n x 3 (n x 2) normals pointing into the object; normalised here, zero or
+            non-finite normals are refused.
+        origin: Reference point for moments; the world origin if None.
+
+    Returns:
+        d x n matrix, d = 6 (3-D) or 3 (planar).
+    """
+    if normals is None and hasattr(points, "contacts"):
+        grasp = points
+        pts = np.array([c.position for c in grasp.contacts])
+        nrm = np.array([c.normal for c in grasp.contacts])
+        origin = grasp.object_origin if origin is None else origin
+    else:
+        if normals is None:
+            raise InvalidInputError("constraint_matrix needs normals (or a Grasp)")
+        pts = _points(points, "points")
+        nrm = _points(normals, "normals")
+    if pts.shape != nrm.shape:
+        raise InvalidInputError(
+            f"constraint_matrix: points have shape {pts.shape} but normals {nrm.shape}"
+        )
+    n, k = pts.shape
+    if n == 0:
+        return np.zeros((6 if k == 3 else 3, 0))
+    lengths = np.linalg.norm(nrm, axis=1)
+    bad = np.flatnonzero(~(lengths > 1e-9))
+    if bad.size:
+        raise ContactError(f"normals[{int(bad[0])}] = {nrm[bad[0]].tolist()} is zero")
+    nrm = nrm / lengths[:, None]
+    r = pts - as_origin(origin, k)
+    if k == 2:
+        moment = r[:, 0] * nrm[:, 1] - r[:, 1] * nrm[:, 0]
+        return np.vstack([nrm.T, moment[None, :]])
+    return np.vstack([nrm.T, np.cross(r, nrm).T])
+
+
+def _points(value: ArrayLike, what: str) -> NDArray[np.float64]:
+    try:
+        arr = np.array(value, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise InvalidInputError(f"{what} is not an array of numbers") from exc
+    if arr.ndim == 1 and arr.size == 0:
+        arr = arr.reshape(0, 3)
+    if arr.ndim != 2 or arr.shape[1] not in (2, 3):
+        raise InvalidInputError(f"{what} must be n x 3 (or n x 2 for planar), got {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        row = int(np.flatnonzero(~np.all(np.isfinite(arr), axis=1))[0])
+        raise InvalidInputError(f"{what}[{row}] = {arr[row].tolist()} is not finite")
+    return arr
+
+
+def as_origin(origin: ArrayLike | None, k: int) -> NDArray[np.float64]:
+    """Check and return a k-vector reference point (zeros when None)."""
+    if origin is None:
+        return np.zeros(k)
+    o = np.array(origin, dtype=float).reshape(-1)
+    if o.size != k or not np.all(np.isfinite(o)):
+        raise InvalidInputError(f"object_origin must be {k} finite numbers, got {o.tolist()}")
+    return o

@@ -1,0 +1,228 @@
+"""Grasp stiffness K and the controllable internal forces of Eq. (10).
+
+Internal forces are contact forces in N(G): they squeeze the object without moving it. Of
+those, only the ones in F_hc = N(G) ∩ (R(KJ) + R(KGᵀ)) (Eq. 10) can be commanded through the
+joints; the rest of N(G) is passive (preload or wedging only). A hand is *kinematically
+defective* when h = dim F_hc < h0 = dim N(G).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from .contact import Contact
+from .errors import InvalidInputError
+
+#: Singular values below ``RANK_RTOL`` times the largest one count as zero.
+RANK_RTOL = 1e-9
+
+
+@dataclass(frozen=True)
+class Stiffness:
+    """Isotropic-per-contact virtual-spring model, composed as Cutkosky and Kao do.
+
+    K = (Ks⁻¹ + J Kq⁻¹ Jᵀ)⁻¹ with Ks block-diagonal per contact (``normal`` along n,
+    ``tangential`` across it, ``torsional`` for a soft finger's moment) and Kq = ``joint`` I
+    (a scalar, or one value per actuated DoF). ``joint=inf`` means rigid joints (K = Ks).
+    Only ratios matter for E; the default is isotropic, which gives E = J in Example 6.
+
+    Attributes:
+        normal: Contact stiffness along the normal (N/m).
+        tangential: Contact stiffness across the normal (N/m).
+        torsional: Soft-finger torsional stiffness (N·m/rad).
+        joint: Joint stiffness, scalar or per actuated DoF (N·m/rad or N/m).
+    """
+
+    normal: float = 1.0
+    tangential: float = 1.0
+    torsional: float = 1.0
+    joint: float | tuple[float, ...] = 1.0
+
+    def __post_init__(self) -> None:
+        for name in ("normal", "tangential", "torsional"):
+            value = getattr(self, name)
+            if not (np.isfinite(value) and value > 0):
+                raise InvalidInputError(f"Stiffness.{name} = {value} must be finite and > 0")
+        joint = np.atleast_1d(np.asarray(self.joint, dtype=float))
+        if not np.all(joint > 0) or np.any(np.isnan(joint)):
+            raise InvalidInputError(f"Stiffness.joint = {self.joint} must be > 0 (inf: rigid)")
+
+    def contact_compliance(self, contacts: Sequence[Contact]) -> NDArray[np.float64]:
+        """Ks⁻¹, the m x m block-diagonal contact compliance."""
+        blocks = []
+        for c in contacts:
+            if c.model == "frictionless":
+                blocks.append(np.array([[1.0 / self.normal]]))
+                continue
+            n = c.normal
+            nn = np.outer(n, n)
+            block = nn / self.normal + (np.eye(c.dim) - nn) / self.tangential
+            if c.model == "soft_finger":
+                block = np.block(
+                    [[block, np.zeros((3, 1))], [np.zeros((1, 3)), np.eye(1) / self.torsional]]
+                )
+            blocks.append(block)
+        return _block_diag(blocks)
+
+    def matrix(
+        self, contacts: Sequence[Contact], J: NDArray[np.float64] | None
+    ) -> NDArray[np.float64]:
+        """The grasp stiffness K = (Ks⁻¹ + J Kq⁻¹ Jᵀ)⁻¹ (m x m, symmetric positive definite)."""
+        C = self.contact_compliance(contacts)
+        if J is not None and J.shape[1] > 0:
+            kq = np.broadcast_to(np.asarray(self.joint, dtype=float), (J.shape[1],))
+            C = C + (J / kq) @ J.T
+        return np.linalg.inv(C)
+
+
+@dataclass(frozen=True)
+class InternalForces:
+    """Subspaces of the internal forces N(G) (Eq. 10).
+
+    Attributes:
+        E: m x h orthonormal basis of the controllable internal forces F_hc.
+        passive: m x (h0 - h) orthonormal basis of the rest of N(G) (not controllable).
+        nullspace: m x h0 orthonormal basis of N(G).
+        rank_G: Rank of G.
+        rank_J: Rank of J (None when no J was given).
+    """
+
+    E: NDArray[np.float64]
+    passive: NDArray[np.float64]
+    nullspace: NDArray[np.float64]
+    rank_G: int
+    rank_J: int | None
+
+    @property
+    def h0(self) -> int:
+        """Dimension of N(G), all internal forces."""
+        return int(self.nullspace.shape[1])
+
+    @property
+    def h(self) -> int:
+        """Dimension of F_hc, the controllable internal forces."""
+        return int(self.E.shape[1])
+
+
+def controllable_internal_forces(
+    G: ArrayLike,
+    J: ArrayLike | None = None,
+    K: ArrayLike | None = None,
+    rank_rtol: float = RANK_RTOL,
+) -> InternalForces:
+    """Basis E of F_hc = N(G) ∩ (R(KJ) + R(KGᵀ)) (Eq. 10) and of the passive rest of N(G).
+
+    When G has full row rank, F_hc = R((I − G_K^R G) K J) with the K-weighted right inverse
+    G_K^R = K Gᵀ (G K Gᵀ)⁻¹: any x = KJa + KGᵀb with Gx = 0 has b = −(GKGᵀ)⁻¹GKJa. When G
+    is rank-deficient, the two subspaces are intersected directly: x = R c with G R c = 0,
+    R a basis of R(KJ) + R(KGᵀ).
+
+    Args:
+        G: d x m grasp matrix.
+        J: m x q hand Jacobian; None means a non-defective hand (F_hc = N(G)).
+        K: m x m symmetric positive-definite grasp stiffness; identity if None.
+        rank_rtol: Relative singular-value threshold for ranks and bases.
+
+    Returns:
+        The bases, ranks and dimensions, with E's columns signed so that their largest
+        entry is positive (a reproducible choice).
+    """
+    G = np.asarray(G, dtype=float)
+    m = G.shape[1]
+    nullspace, rank_G = _nullspace(G, rank_rtol)
+    if J is None:
+        return InternalForces(nullspace, np.zeros((m, 0)), nullspace, rank_G, None)
+    J = np.asarray(J, dtype=float)
+    if J.ndim != 2 or J.shape[0] != m:
+        raise InvalidInputError(f"J must have {m} rows (the columns of G), got shape {J.shape}")
+    K = np.eye(m) if K is None else np.asarray(K, dtype=float)
+    if K.shape != (m, m):
+        raise InvalidInputError(f"K must be {m} x {m}, got {K.shape}")
+    rank_J = _rank(J, rank_rtol)
+    KJ = K @ J
+    if rank_G == G.shape[0]:
+        KGt = K @ G.T
+        right_inverse = KGt @ np.linalg.solve(G @ KGt, np.eye(G.shape[0]))
+        M = KJ - right_inverse @ (G @ KJ)
+        E = _range(M, rank_rtol, scale=_norm2(KJ))
+    else:
+        R = _range(np.hstack([KJ, K @ G.T]), rank_rtol)
+        if R.shape[1] == 0:
+            E = np.zeros((m, 0))
+        else:
+            c, _ = _nullspace(G @ R, rank_rtol, scale=_norm2(G))
+            E = _range(R @ c, rank_rtol) if c.shape[1] else np.zeros((m, 0))
+    E = _canonical_signs(E)
+    passive = passive_internal_forces(nullspace, E, rank_rtol)
+    return InternalForces(E, passive, nullspace, rank_G, rank_J)
+
+
+def passive_internal_forces(
+    nullspace: NDArray[np.float64], E: NDArray[np.float64], rank_rtol: float = RANK_RTOL
+) -> NDArray[np.float64]:
+    """Orthonormal basis of the part of N(G) orthogonal to the controllable forces E."""
+    m = nullspace.shape[0]
+    if nullspace.shape[1] == 0:
+        return np.zeros((m, 0))
+    rest = nullspace - E @ (E.T @ nullspace)
+    return _range(rest, rank_rtol, scale=1.0)
+
+
+def _norm2(M: NDArray[np.float64]) -> float:
+    return float(np.linalg.norm(M, 2)) if M.size else 0.0
+
+
+def _rank(M: NDArray[np.float64], rtol: float) -> int:
+    if M.size == 0:
+        return 0
+    s = np.linalg.svd(M, compute_uv=False)
+    return int(np.sum(s > rtol * max(s[0], np.finfo(float).tiny)))
+
+
+def _range(
+    M: NDArray[np.float64], rtol: float, scale: float | None = None
+) -> NDArray[np.float64]:
+    """Orthonormal basis of R(M); singular values below rtol·scale (default σ_max) drop."""
+    if M.size == 0:
+        return np.zeros((M.shape[0], 0))
+    U, s, _ = np.linalg.svd(M, full_matrices=False)
+    ref = s[0] if scale is None else max(scale, s[0] if s.size else 0.0)
+    keep = s > rtol * max(ref, np.finfo(float).tiny)
+    return U[:, keep]
+
+
+def _nullspace(
+    M: NDArray[np.float64], rtol: float, scale: float | None = None
+) -> tuple[NDArray[np.float64], int]:
+    """Orthonormal basis of N(M) and the rank of M."""
+    n = M.shape[1]
+    if M.size == 0:
+        return np.eye(n), 0
+    _, s, Vt = np.linalg.svd(M)
+    ref = s[0] if scale is None else max(scale, s[0])
+    rank = int(np.sum(s > rtol * max(ref, np.finfo(float).tiny)))
+    return Vt[rank:].T.copy(), rank
+
+
+def _canonical_signs(E: NDArray[np.float64]) -> NDArray[np.float64]:
+    if E.shape[1] == 0:
+        return E
+    idx = np.argmax(np.abs(E), axis=0)
+    signs = np.sign(E[idx, np.arange(E.shape[1])])
+    signs[signs == 0] = 1.0
+    return E * signs
+
+
+def _block_diag(blocks: list[NDArray[np.float64]]) -> NDArray[np.float64]:
+    size = sum(b.shape[0] for b in blocks)
+    out = np.zeros((size, size))
+    i = 0
+    for b in blocks:
+        k = b.shape[0]
+        out[i : i + k, i : i + k] = b
+        i += k
+    return out
