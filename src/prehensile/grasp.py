@@ -125,22 +125,22 @@ class Grasp:
     # ----------------------------------------------------------------- views
     @property
     def E(self) -> NDArray[np.float64]:
-        """m x h orthonormal basis of the controllable internal forces F_hc (Eq. 10)."""
+        """Orthonormal basis (m x h) of the controllable internal forces F_hc (Eq. 10)."""
         return self.internal.E
 
     @property
     def passive(self) -> NDArray[np.float64]:
-        """m x (h0 - h) orthonormal basis of the passive (non-controllable) internal forces."""
+        """Orthonormal basis (m x (h0 - h)) of the passive, non-controllable internal forces."""
         return self.internal.passive
 
     @property
     def h0(self) -> int:
-        """dim N(G): all internal forces."""
+        """Dimension of N(G): all internal forces."""
         return self.internal.h0
 
     @property
     def h(self) -> int:
-        """dim F_hc: the internal forces the hand can control."""
+        """Dimension of F_hc: the internal forces the hand can control."""
         return self.internal.h
 
     @property
