@@ -183,9 +183,7 @@ def _rank(M: NDArray[np.float64], rtol: float) -> int:
     return int(np.sum(s > rtol * max(s[0], np.finfo(float).tiny)))
 
 
-def _range(
-    M: NDArray[np.float64], rtol: float, scale: float | None = None
-) -> NDArray[np.float64]:
+def _range(M: NDArray[np.float64], rtol: float, scale: float | None = None) -> NDArray[np.float64]:
     """Orthonormal basis of R(M); singular values below rtol·scale (default σ_max) drop."""
     if M.size == 0:
         return np.zeros((M.shape[0], 0))
