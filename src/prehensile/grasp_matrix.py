@@ -64,7 +64,7 @@ def constraint_matrix(
         d x n matrix, d = 6 (3-D) or 3 (planar).
     """
     if normals is None and hasattr(points, "contacts"):
-        grasp = points
+        grasp: Any = points
         pts = np.array([c.position for c in grasp.contacts])
         nrm = np.array([c.normal for c in grasp.contacts])
         origin = grasp.object_origin if origin is None else origin

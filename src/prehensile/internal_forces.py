@@ -76,7 +76,7 @@ class Stiffness:
         if J is not None and J.shape[1] > 0:
             kq = np.broadcast_to(np.asarray(self.joint, dtype=float), (J.shape[1],))
             C = C + (J / kq) @ J.T
-        return np.linalg.inv(C)
+        return np.asarray(np.linalg.inv(C), dtype=np.float64)
 
 
 @dataclass(frozen=True)
