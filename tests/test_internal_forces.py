@@ -1,0 +1,180 @@
+"""Stiffness and the controllable internal forces of Eq. (10), against direct subspace algebra."""
+
+import numpy as np
+import pytest
+import scipy.linalg as sla
+
+import prehensile as ph
+
+
+def subspace_intersection(U: np.ndarray, V: np.ndarray) -> np.ndarray:
+    """Oracle: orthonormal basis of R(U) ∩ R(V) from N([U, -V]) (scipy, no prehensile code)."""
+    U, V = sla.orth(U), sla.orth(V)
+    if U.shape[1] == 0 or V.shape[1] == 0:
+        return np.zeros((U.shape[0], 0))
+    null = sla.null_space(np.hstack([U, -V]), rcond=1e-9)
+    if null.shape[1] == 0:
+        return np.zeros((U.shape[0], 0))
+    return sla.orth(U @ null[: U.shape[1]])
+
+
+def projector(B: np.ndarray) -> np.ndarray:
+    return B @ B.T
+
+
+def random_contacts(rng, n, planar=False):
+    k = 2 if planar else 3
+    return [ph.Contact(rng.normal(size=k), rng.normal(size=k), friction=0.5) for _ in range(n)]
+
+
+def example6(theta_deg: float):
+    """Example 6 of the paper: contacts, normals and J(θ) exactly as printed."""
+    th = np.radians(theta_deg)
+    d30 = np.radians(30)
+    a = 1 / (2 * np.sqrt(3) * np.sin(d30 + th))
+    c = [
+        [-a * np.sin(th), a * np.cos(th), 0],
+        [-a * np.cos(d30 + th), -a * np.sin(d30 + th), 0],
+        [a * np.cos(d30 - th), -a * np.sin(d30 - th), 0],
+    ]
+    n = [[np.sqrt(3) / 2, -0.5, 0], [0, 1, 0], [-np.sqrt(3) / 2, -0.5, 0]]
+    J = np.array(
+        [
+            np.sin(th),
+            -np.cos(th),
+            0,
+            np.cos(d30 + th),
+            np.sin(d30 + th),
+            0,
+            -np.cos(d30 - th),
+            np.sin(d30 - th),
+            0,
+        ]
+    )[:, None]
+    return [ph.Contact(ci, ni, friction=1.0) for ci, ni in zip(c, n)], J
+
+
+@pytest.mark.parametrize("theta", [10.0, 40.0, 60.0, 100.0])
+def test_example_6_has_one_controllable_internal_force_along_J(theta):
+    contacts, J = example6(theta)
+    g = ph.Grasp.from_matrices(contacts, J=J)
+    # Paper: "the nullspace of the grasp matrix is three-dimensional, the controllable
+    # internal force subspace is only one-dimensional ... E(θ) = J(θ)".
+    assert (g.h0, g.h, g.is_defective) == (3, 1, True)
+    cosine = abs(float(g.E[:, 0] @ J[:, 0])) / np.linalg.norm(J)
+    assert cosine == pytest.approx(1.0, abs=1e-12)
+
+
+@pytest.mark.parametrize("n_dof", [1, 2, 3, 5, 9])
+@pytest.mark.parametrize("planar", [False, True])
+def test_E_matches_direct_intersection(rng, n_dof, planar):
+    for _ in range(5):
+        contacts = random_contacts(rng, 3, planar)
+        G = ph.grasp_matrix(contacts)
+        m = G.shape[1]
+        J = rng.normal(size=(m, n_dof))
+        K = ph.Stiffness(normal=2.0, tangential=0.5, joint=3.0).matrix(contacts, J)
+        g = ph.Grasp.from_matrices(contacts, J=J, K=K)
+        oracle = subspace_intersection(sla.null_space(G), np.hstack([K @ J, K @ G.T]))
+        assert g.h == oracle.shape[1]
+        np.testing.assert_allclose(projector(g.E), projector(oracle), atol=1e-9)
+        np.testing.assert_allclose(G @ g.E, 0, atol=1e-12)
+        np.testing.assert_allclose(g.E.T @ g.E, np.eye(g.h), atol=1e-12)
+        # passive ⊕ E = N(G), orthogonally
+        np.testing.assert_allclose(g.E.T @ g.passive, 0, atol=1e-12)
+        np.testing.assert_allclose(
+            projector(g.E) + projector(g.passive), projector(sla.null_space(G)), atol=1e-9
+        )
+
+
+def test_rank_deficient_G_uses_the_intersection(rng):
+    # Two point contacts: G is 6 x 6 of rank 5 (rotation about the line through them is free).
+    contacts = random_contacts(rng, 2)
+    G = ph.grasp_matrix(contacts)
+    assert np.linalg.matrix_rank(G) == 5
+    J = rng.normal(size=(6, 1))
+    g = ph.Grasp.from_matrices(contacts, J=J)
+    assert g.rank_G == 5
+    oracle = subspace_intersection(sla.null_space(G), np.hstack([g.K @ J, g.K @ G.T]))
+    assert g.h == oracle.shape[1]
+    np.testing.assert_allclose(projector(g.E), projector(oracle), atol=1e-9)
+
+
+def test_full_row_rank_J_controls_every_internal_force(rng):
+    contacts = random_contacts(rng, 4)
+    J = rng.normal(size=(12, 16))
+    g = ph.Grasp.from_matrices(contacts, J=J)
+    assert g.h == g.h0 == 6 and not g.is_defective
+
+
+def test_no_J_means_non_defective(rng):
+    g = ph.Grasp.from_matrices(random_contacts(rng, 3))
+    assert g.h == g.h0 == 3 and g.J is None
+
+
+def test_isotropic_rigid_stiffness_is_a_scaled_identity(rng):
+    contacts = random_contacts(rng, 2)
+    K = ph.Stiffness(normal=4.0, tangential=4.0, joint=np.inf).matrix(
+        contacts, rng.normal(size=(6, 2))
+    )
+    np.testing.assert_allclose(K, 4.0 * np.eye(6), atol=1e-12)
+
+
+def test_contact_stiffness_is_anisotropic_along_the_normal(rng):
+    c = ph.Contact([0, 0, 0], [0.0, 0.6, 0.8])
+    K = ph.Stiffness(normal=10.0, tangential=1.0, joint=np.inf).matrix([c], None)
+    t = np.array([1.0, 0, 0])
+    assert c.normal @ K @ c.normal == pytest.approx(10.0)
+    assert t @ K @ t == pytest.approx(1.0)
+
+
+def test_series_composition_with_joints(rng):
+    # Cutkosky–Kao: compliances add, K = (Ks⁻¹ + J Kq⁻¹ Jᵀ)⁻¹; check K⁻¹ directly.
+    contacts = random_contacts(rng, 2)
+    J = rng.normal(size=(6, 3))
+    K = ph.Stiffness(normal=2.0, tangential=2.0, joint=(1.0, 2.0, 4.0)).matrix(contacts, J)
+    expected_compliance = np.eye(6) / 2.0 + J @ np.diag([1.0, 0.5, 0.25]) @ J.T
+    np.testing.assert_allclose(np.linalg.inv(K), expected_compliance, atol=1e-10)
+
+
+def test_E_given_directly_is_orthonormalised(rng):
+    contacts = random_contacts(rng, 3)
+    G = ph.grasp_matrix(contacts)
+    N = sla.null_space(G)
+    E_raw = N[:, :2] @ np.array([[2.0, 1.0], [0.0, 3.0]])
+    g = ph.Grasp.from_matrices(contacts, E=E_raw)
+    assert g.h == 2 and g.h0 == 3 and g.is_defective
+    np.testing.assert_allclose(projector(g.E), projector(sla.orth(E_raw)), atol=1e-12)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"E": "ones"}, "E is not a set of internal forces"),
+        ({"J": np.ones((5, 2))}, "J must be 9 x any"),
+        ({"J": np.ones((9, 1)), "E": np.ones((9, 1))}, "not both"),
+        ({"K": np.ones((9, 9))}, "positive definite"),
+        ({"K": np.triu(np.ones((9, 9)))}, "symmetric"),
+        ({"G": np.ones((6, 8))}, "G must be 6 x 9"),
+        ({"J": np.full((9, 1), np.nan)}, "non-finite"),
+        ({"object_origin": [0, 0]}, "object_origin"),
+    ],
+)
+def test_from_matrices_bad_input(rng, kwargs, message):
+    contacts = random_contacts(rng, 3)
+    if isinstance(kwargs.get("E"), str):
+        kwargs["E"] = np.ones((9, 1))
+    with pytest.raises(ph.InvalidInputError, match=message):
+        ph.Grasp.from_matrices(contacts, **kwargs)
+
+
+def test_stiffness_rejects_nonpositive_values():
+    with pytest.raises(ph.InvalidInputError, match="normal"):
+        ph.Stiffness(normal=0.0)
+    with pytest.raises(ph.InvalidInputError, match="joint"):
+        ph.Stiffness(joint=-1.0)
+
+
+def test_no_contacts_is_refused():
+    with pytest.raises(ph.ContactError, match="at least one contact"):
+        ph.Grasp.from_matrices([])
