@@ -1,0 +1,199 @@
+"""Classic grasp-quality metrics, as GraspIt! and Dex-Net users know them.
+
+None of these look at the hand: they assume every contact force inside the friction cone can
+be applied, i.e. a non-defective hand. A kinematically defective hand (``grasp.is_defective``)
+may score well here and still be unable to squeeze the object; the exact answer is
+:func:`prehensile.force_closure` and the index of Section 4 is :func:`prehensile.quality_index`.
+
+Sources:
+
+- σ_min(G) and the isotropy index σ_min/σ_max of G: Li and Sastry, "Task-oriented optimal
+  grasping by multifingered robot hands", IEEE J. Robotics and Automation, 1988; Kim, Shim and
+  Park, 2001 (grasp isotropy).
+- ε (largest origin-centred ball in the grasp wrench space) and the wrench-space volume:
+  Ferrari and Canny, "Planning optimal grasps", ICRA 1992; Miller and Allen, "GraspIt!", 2004.
+  The L1 space is the hull of all contact wrenches (total normal force ≤ 1), the L∞ space the
+  Minkowski sum of the per-contact hulls (each normal force ≤ 1). Friction cones are cut into
+  k-edge pyramids with unit normal force, as GraspIt! does.
+"""
+
+from __future__ import annotations
+
+import itertools
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.spatial import ConvexHull, QhullError
+
+from .contact import normal_frame
+from .errors import InvalidInputError
+from .grasp import Grasp
+
+#: Default number of pyramid edges per friction cone.
+DEFAULT_EDGES = 8
+#: The L∞ space has k^n candidate points; above this many, it is refused rather than slow.
+MAX_LINF_POINTS = 200_000
+
+
+@dataclass(frozen=True)
+class WrenchSpace:
+    """A grasp wrench space (GWS) built from friction pyramids.
+
+    Attributes:
+        epsilon: Ferrari–Canny ε: distance from the origin to the nearest facet of the hull
+            (0 when the origin is not strictly inside: the pyramid grasp is not force closure).
+        volume: d-dimensional volume of the hull (0 when it is flat).
+        norm: ``"L1"`` or ``"Linf"``.
+        edges: Pyramid edges per contact.
+        torque_scale: Length the moments were divided by before measuring.
+        points: The wrenches whose hull is the GWS (N x d).
+    """
+
+    epsilon: float
+    volume: float
+    norm: str
+    edges: int
+    torque_scale: float
+    points: NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class ClassicMetrics:
+    """The kinematics-blind metrics of one grasp (see the module docstring for sources)."""
+
+    min_singular_value: float
+    isotropy: float
+    epsilon_l1: float
+    volume_l1: float
+    epsilon_linf: float | None
+    volume_linf: float | None
+
+    def to_dict(self) -> dict[str, float | None]:
+        """JSON-safe dictionary."""
+        return dict(self.__dict__)
+
+
+def min_singular_value(grasp: Grasp) -> float:
+    """σ_min(G): the smallest wrench gain over unit contact forces (0 if G is rank-deficient)."""
+    s = np.linalg.svd(grasp.G, compute_uv=False)
+    return float(s[-1]) if s.size == grasp.d else 0.0
+
+
+def isotropy_index(grasp: Grasp) -> float:
+    """σ_min(G)/σ_max(G) in [0, 1]; 1 when every wrench direction is equally easy."""
+    s = np.linalg.svd(grasp.G, compute_uv=False)
+    if s.size < grasp.d or s[0] == 0:
+        return 0.0
+    return float(s[-1] / s[0])
+
+
+def pyramid_wrenches(
+    grasp: Grasp, edges: int = DEFAULT_EDGES, torque_scale: float = 1.0
+) -> list[NDArray[np.float64]]:
+    """Per contact, the wrenches of the friction-pyramid edges with unit normal force.
+
+    Frictionless contacts give one wrench (the normal); a soft finger's torsional friction is
+    ignored, as in GraspIt!. Moments are divided by ``torque_scale`` (m).
+
+    Returns:
+        One (k_i x d) array per contact.
+    """
+    if edges < 3 and not grasp.is_planar:
+        raise InvalidInputError(f"a 3-D friction pyramid needs at least 3 edges, got {edges}")
+    if torque_scale <= 0 or not np.isfinite(torque_scale):
+        raise InvalidInputError(f"torque_scale must be a positive length, got {torque_scale}")
+    out = []
+    origin = grasp.object_origin
+    for c in grasp.contacts:
+        if c.model == "frictionless" or c.friction == 0:
+            forces = c.normal[None, :]
+        elif grasp.is_planar:
+            t = np.array([-c.normal[1], c.normal[0]])
+            forces = np.array([c.normal + c.friction * t, c.normal - c.friction * t])
+        else:
+            frame = normal_frame(c.normal)
+            phi = 2 * np.pi * np.arange(edges) / edges
+            forces = (
+                c.normal[None, :]
+                + c.friction * np.cos(phi)[:, None] * frame[:, 0]
+                + c.friction * np.sin(phi)[:, None] * frame[:, 1]
+            )
+        r = c.position - origin
+        if grasp.is_planar:
+            moments = (r[0] * forces[:, 1] - r[1] * forces[:, 0])[:, None]
+        else:
+            moments = np.cross(r, forces)
+        w = np.hstack([forces, moments / torque_scale])
+        out.append(w)
+    return out
+
+
+def wrench_space(
+    grasp: Grasp,
+    norm: Literal["L1", "Linf"] = "L1",
+    edges: int = DEFAULT_EDGES,
+    torque_scale: float = 1.0,
+) -> WrenchSpace:
+    """The Ferrari–Canny grasp wrench space, its ε and its volume (via qhull, through scipy).
+
+    Args:
+        grasp: The grasp (its hand is ignored, see the module docstring).
+        norm: ``"L1"`` (hull of all edge wrenches) or ``"Linf"`` (Minkowski sum of the
+            per-contact hulls conv({0} ∪ edges); (k+1)^n points, refused above
+            ``MAX_LINF_POINTS``).
+        edges: Pyramid edges per contact.
+        torque_scale: Moments are divided by this length so forces and moments compare.
+    """
+    per_contact = pyramid_wrenches(grasp, edges, torque_scale)
+    if norm == "L1":
+        points = np.vstack(per_contact)
+    elif norm == "Linf":
+        # each contact force may be anything from zero to a pyramid edge: add the origin
+        per_contact = [np.vstack([np.zeros((1, w.shape[1])), w]) for w in per_contact]
+        count = int(np.prod([len(w) for w in per_contact]))
+        if count > MAX_LINF_POINTS:
+            raise InvalidInputError(
+                f"the L∞ wrench space has {count} candidate points (> {MAX_LINF_POINTS}); "
+                "use fewer edges or the L1 space"
+            )
+        points = np.array([np.sum(combo, axis=0) for combo in itertools.product(*per_contact)])
+    else:
+        raise InvalidInputError(f'norm must be "L1" or "Linf", got "{norm}"')
+    epsilon, volume = _hull_epsilon(points)
+    return WrenchSpace(epsilon, volume, norm, edges, torque_scale, points)
+
+
+def classic_metrics(
+    grasp: Grasp, edges: int = DEFAULT_EDGES, torque_scale: float = 1.0
+) -> ClassicMetrics:
+    """All the classic metrics of a grasp; the L∞ ones are None when too costly."""
+    l1 = wrench_space(grasp, "L1", edges, torque_scale)
+    try:
+        linf: WrenchSpace | None = wrench_space(grasp, "Linf", edges, torque_scale)
+    except InvalidInputError:
+        linf = None
+    return ClassicMetrics(
+        min_singular_value=min_singular_value(grasp),
+        isotropy=isotropy_index(grasp),
+        epsilon_l1=l1.epsilon,
+        volume_l1=l1.volume,
+        epsilon_linf=None if linf is None else linf.epsilon,
+        volume_linf=None if linf is None else linf.volume,
+    )
+
+
+def _hull_epsilon(points: NDArray[np.float64]) -> tuple[float, float]:
+    """ε and volume of conv(points); (0, 0) for a flat hull."""
+    d = points.shape[1]
+    if points.shape[0] <= d or np.linalg.matrix_rank(points - points.mean(axis=0)) < d:
+        return 0.0, 0.0
+    try:
+        hull = ConvexHull(points)
+    except QhullError:
+        return 0.0, 0.0
+    # Facet equations are [normal, offset] with normalᵀx + offset ≤ 0 inside: the distance
+    # from the origin to facet j is −offset_j, negative when the origin is outside.
+    distance = float(np.min(-hull.equations[:, -1]))
+    return max(distance, 0.0), float(hull.volume)
