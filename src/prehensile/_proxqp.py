@@ -1,0 +1,554 @@
+"""The one door to ProxSuite: small dense LPs and QPs solved with ProxQP, results checked.
+
+Every linear or quadratic program in prehensile goes through this module; nothing else
+imports ``proxsuite``. The problem form is ProxQP's own::
+
+    minimise    ½ xᵀ H x + gᵀ x
+    subject to  A_eq x = b_eq,   l ≤ C x ≤ u,   lb ≤ x ≤ ub
+
+(an LP when H is None). Infinite bounds (``±inf``) are allowed in ``l, u, lb, ub``.
+
+ProxQP's own verdicts are not taken on trust:
+
+* its status is mapped explicitly to :class:`LPStatus` (``PROXQP_SOLVED`` → ``SOLVED``, ...);
+* on an infeasible problem ProxQP returns the *closest* feasible point or runs to
+  ``max_iter`` (its primal-infeasibility detection is unreliable on the closure LPs), so
+  callers should pose problems that are feasible and bounded by construction and decide
+  from the optimum;
+* ProxQP stops on primal and dual residuals; on LPs that can leave complementarity unmet (a
+  feasible, stationary, non-optimal point), so the duality-gap check is on by default;
+* the primal residual, dual residual and duality gap are recomputed here, in numpy, from
+  the returned ``x, y, z``; a ``SOLVED`` reported by ProxQP whose recomputed residuals exceed
+  the tolerance becomes ``INACCURATE``.
+
+Multiplier signs follow ProxQP: H x + g + A_eqᵀ y + Cᵀ z + z_bounds = 0, with z_i > 0 where
+the upper bound u_i is active and z_i < 0 where the lower bound l_i is.
+
+Performance notes (measured on the form-closure LPs, 2–21 variables): the dense backend
+with the primal-dual LDLᵀ factorisation, no initial guess (``NO_INITIAL_GUESS``) and no
+Ruiz preconditioning is the fastest setting that converges on all of them; the automatic
+backend choice (primal LDLᵀ) takes about twice as many iterations, and ProxQP's box-constraint
+mode is slower than box rows in C. Creating and initialising a ProxQP object costs a few µs
+only, so :func:`solve_qp` builds a fresh one per call; :class:`DenseSolver` keeps one
+and warm-starts it from the previous solution for sweeps over similar problems.
+"""
+
+from __future__ import annotations
+
+import enum
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from proxsuite import proxqp
+
+from .errors import InvalidInputError
+
+#: ProxQP's absolute stopping tolerance (primal, dual and duality-gap residuals).
+DEFAULT_EPS = 1e-9
+#: ProxQP's outer-iteration cap.
+DEFAULT_MAX_ITER = 10_000
+#: A solution is accepted when every recomputed residual is below
+#: ``RESIDUAL_FACTOR * eps * (1 + data scale)``; the slack covers ProxQP measuring its
+#: residuals on its own (scaled) iterate.
+RESIDUAL_FACTOR = 100.0
+#: Magnitude ProxQP treats as an infinite bound.
+PROXQP_INFINITY = 1e20
+
+
+class LPStatus(enum.Enum):
+    """Outcome of a solve, ProxQP's status mapped one to one, plus ``INACCURATE``."""
+
+    SOLVED = "solved"
+    """Converged, and the recomputed residuals and duality gap are within tolerance."""
+    MAX_ITER_REACHED = "max_iter_reached"
+    """ProxQP ran out of iterations (also what happens on many infeasible problems)."""
+    PRIMAL_INFEASIBLE = "primal_infeasible"
+    """ProxQP's infeasibility certificate fired (unreliable: pose feasible problems)."""
+    DUAL_INFEASIBLE = "dual_infeasible"
+    """The problem looks unbounded."""
+    SOLVED_CLOSEST_PRIMAL_FEASIBLE = "solved_closest_primal_feasible"
+    """Only with ``primal_infeasibility_solving``: x is the closest feasible point, not a
+    solution."""
+    NOT_RUN = "not_run"
+    """The solver was not run."""
+    INACCURATE = "inaccurate"
+    """ProxQP reported success but the residuals recomputed here exceed the tolerance."""
+
+
+_STATUS: dict[object, LPStatus] = {
+    proxqp.PROXQP_SOLVED: LPStatus.SOLVED,
+    proxqp.PROXQP_MAX_ITER_REACHED: LPStatus.MAX_ITER_REACHED,
+    proxqp.PROXQP_PRIMAL_INFEASIBLE: LPStatus.PRIMAL_INFEASIBLE,
+    proxqp.PROXQP_DUAL_INFEASIBLE: LPStatus.DUAL_INFEASIBLE,
+    proxqp.PROXQP_SOLVED_CLOSEST_PRIMAL_FEASIBLE: LPStatus.SOLVED_CLOSEST_PRIMAL_FEASIBLE,
+    proxqp.PROXQP_NOT_RUN: LPStatus.NOT_RUN,
+}
+
+
+@dataclass(frozen=True)
+class SolverSettings:
+    """ProxQP settings used by :func:`solve_qp` and :class:`DenseSolver`.
+
+    Attributes:
+        eps: Absolute tolerance handed to ProxQP (``eps_abs`` and the duality-gap
+            tolerance); ``eps_rel`` is 0.
+        max_iter: Outer-iteration cap.
+        check_duality_gap: Let ProxQP stop only once the duality gap is small too. Needed
+            on LPs (see the module docstring); turn off only for strictly convex QPs.
+        residual_factor: Acceptance slack of the residual recheck, see
+            :data:`RESIDUAL_FACTOR`.
+        preconditioner: Run ProxQP's Ruiz equilibration (slower on small, well-scaled
+            problems; worth it on badly scaled ones).
+        primal_dual_backend: Use the primal-dual LDLᵀ dense backend (fast on LPs with many
+            inequalities); False lets ProxQP choose.
+        regularization: ρ_H ≥ 0 added to H's diagonal (turns an LP into a strictly convex QP
+            whose solution is the least-norm optimum when ρ_H → 0; 0 keeps the LP exact).
+    """
+
+    eps: float = DEFAULT_EPS
+    max_iter: int = DEFAULT_MAX_ITER
+    check_duality_gap: bool = True
+    residual_factor: float = RESIDUAL_FACTOR
+    preconditioner: bool = False
+    primal_dual_backend: bool = True
+    regularization: float = 0.0
+
+    def __post_init__(self) -> None:
+        if not (np.isfinite(self.eps) and self.eps > 0):
+            raise InvalidInputError(f"SolverSettings.eps = {self.eps} must be finite and > 0")
+        if self.max_iter < 1:
+            raise InvalidInputError(f"SolverSettings.max_iter = {self.max_iter} must be >= 1")
+        if not (np.isfinite(self.regularization) and self.regularization >= 0):
+            raise InvalidInputError(
+                f"SolverSettings.regularization = {self.regularization} must be finite, >= 0"
+            )
+
+
+@dataclass(frozen=True)
+class LPResult:
+    """Solution of an LP or QP with residuals recomputed independently of ProxQP.
+
+    Attributes:
+        x: Primal solution (length n). Meaningful only when ``success``.
+        status: :class:`LPStatus`; only ``SOLVED`` means x can be used.
+        objective: ½ xᵀHx + gᵀx at x.
+        primal_residual: Largest violation of A_eq x = b_eq, l ≤ Cx ≤ u, lb ≤ x ≤ ub.
+        dual_residual: ‖Hx + g + A_eqᵀy + Cᵀz + z_bounds‖∞, plus any multiplier of the
+            wrong sign (on an infinite bound).
+        duality_gap: Σ |z_i| × (slack of the bound z_i acts on), the complementarity gap.
+        iterations: ProxQP's outer iterations.
+        y: Equality multipliers (length of b_eq).
+        z: Multipliers of the rows of C (ProxQP signs: > 0 upper active, < 0 lower active).
+        z_bounds: Multipliers of the variable bounds lb ≤ x ≤ ub (0 where unbounded).
+        solver_status: ProxQP's own status name, for messages.
+    """
+
+    x: NDArray[np.float64]
+    status: LPStatus
+    objective: float
+    primal_residual: float
+    dual_residual: float
+    duality_gap: float
+    iterations: int
+    y: NDArray[np.float64] = field(repr=False)
+    z: NDArray[np.float64] = field(repr=False)
+    z_bounds: NDArray[np.float64] = field(repr=False)
+    solver_status: str = ""
+
+    @property
+    def success(self) -> bool:
+        """True when the status is ``SOLVED`` (converged and rechecked)."""
+        return self.status is LPStatus.SOLVED
+
+
+@dataclass(frozen=True)
+class _Problem:
+    """A validated problem in ProxQP's form, bounds folded into C."""
+
+    n: int
+    H: NDArray[np.float64] | None
+    g: NDArray[np.float64]
+    A: NDArray[np.float64] | None
+    b: NDArray[np.float64] | None
+    C: NDArray[np.float64] | None
+    lo: NDArray[np.float64] | None
+    up: NDArray[np.float64] | None
+    n_user_in: int
+    bounded: NDArray[np.intp]
+    scale: float
+
+    @property
+    def n_eq(self) -> int:
+        return 0 if self.A is None else int(self.A.shape[0])
+
+    @property
+    def n_in(self) -> int:
+        return 0 if self.C is None else int(self.C.shape[0])
+
+
+def solve_lp(
+    c: ArrayLike,
+    A_eq: ArrayLike | None = None,
+    b_eq: ArrayLike | None = None,
+    C: ArrayLike | None = None,
+    l: ArrayLike | None = None,  # noqa: E741 - ProxQP's name
+    u: ArrayLike | None = None,
+    lb: ArrayLike | None = None,
+    ub: ArrayLike | None = None,
+    *,
+    settings: SolverSettings | None = None,
+    x0: ArrayLike | None = None,
+    z0: ArrayLike | None = None,
+) -> LPResult:
+    """Minimise cᵀx subject to A_eq x = b_eq, l ≤ C x ≤ u, lb ≤ x ≤ ub, with ProxQP.
+
+    Pose feasible, bounded problems (see the module docstring); the result's ``status``
+    says whether x can be used.
+
+    Args:
+        c: Cost vector (length n).
+        A_eq: Equality matrix (k x n), or None.
+        b_eq: Right-hand side (length k), or None.
+        C: Inequality matrix (p x n), or None.
+        l: Lower bounds of C x (length p; ``-inf`` allowed; default ``-inf``).
+        u: Upper bounds of C x (length p; ``inf`` allowed; default ``inf``).
+        lb: Lower bounds of x (length n; ``-inf`` allowed), or None.
+        ub: Upper bounds of x (length n; ``inf`` allowed), or None.
+        settings: Solver settings; :class:`SolverSettings` defaults if None.
+        x0: Optional primal warm start (length n).
+        z0: Optional warm start of the C-row multipliers (length p).
+
+    Returns:
+        The :class:`LPResult`.
+
+    Raises:
+        InvalidInputError: on inconsistent shapes, non-finite data or crossed bounds.
+    """
+    return solve_qp(None, c, A_eq, b_eq, C, l, u, lb, ub, settings=settings, x0=x0, z0=z0)
+
+
+def solve_qp(
+    H: ArrayLike | None,
+    g: ArrayLike,
+    A_eq: ArrayLike | None = None,
+    b_eq: ArrayLike | None = None,
+    C: ArrayLike | None = None,
+    l: ArrayLike | None = None,  # noqa: E741 - ProxQP's name
+    u: ArrayLike | None = None,
+    lb: ArrayLike | None = None,
+    ub: ArrayLike | None = None,
+    *,
+    settings: SolverSettings | None = None,
+    x0: ArrayLike | None = None,
+    z0: ArrayLike | None = None,
+) -> LPResult:
+    """Minimise ½xᵀHx + gᵀx under the constraints of :func:`solve_lp` (H symmetric PSD).
+
+    Args:
+        H: n x n symmetric positive semi-definite matrix, or None for an LP.
+        g: Linear cost (length n).
+        A_eq: See :func:`solve_lp`.
+        b_eq: See :func:`solve_lp`.
+        C: See :func:`solve_lp`.
+        l: See :func:`solve_lp`.
+        u: See :func:`solve_lp`.
+        lb: See :func:`solve_lp`.
+        ub: See :func:`solve_lp`.
+        settings: Solver settings; :class:`SolverSettings` defaults if None.
+        x0: Optional primal warm start (length n).
+        z0: Optional warm start of the C-row multipliers (length p).
+
+    Returns:
+        The :class:`LPResult`.
+
+    Raises:
+        InvalidInputError: on inconsistent shapes, non-finite data or crossed bounds.
+    """
+    s = settings or SolverSettings()
+    problem = _problem(H, g, A_eq, b_eq, C, l, u, lb, ub, s.regularization)
+    qp = _new_qp(problem, s)
+    _init(qp, problem, s)
+    return _solve(qp, problem, s, x0, z0)
+
+
+class DenseSolver:
+    """A reusable ProxQP object for a sequence of problems of one shape.
+
+    Each :meth:`solve` re-initialises the data of the kept ProxQP object and, when
+    ``warm_start`` is set, starts from the previous solution: a sweep over slowly changing
+    problems then converges in one or two iterations instead of ten or twenty.
+
+    Args:
+        settings: Solver settings; :class:`SolverSettings` defaults if None.
+        warm_start: Start each solve from the previous solution of the same shape.
+    """
+
+    def __init__(self, settings: SolverSettings | None = None, warm_start: bool = True) -> None:
+        self.settings = settings or SolverSettings()
+        self.warm_start = warm_start
+        self._qp: object | None = None
+        self._shape: tuple[int, int, int, bool] | None = None
+        self._last: LPResult | None = None
+
+    def solve(
+        self,
+        H: ArrayLike | None,
+        g: ArrayLike,
+        A_eq: ArrayLike | None = None,
+        b_eq: ArrayLike | None = None,
+        C: ArrayLike | None = None,
+        l: ArrayLike | None = None,  # noqa: E741 - ProxQP's name
+        u: ArrayLike | None = None,
+        lb: ArrayLike | None = None,
+        ub: ArrayLike | None = None,
+    ) -> LPResult:
+        """Solve one problem (arguments as :func:`solve_qp`), reusing the ProxQP object."""
+        s = self.settings
+        problem = _problem(H, g, A_eq, b_eq, C, l, u, lb, ub, s.regularization)
+        shape = (problem.n, problem.n_eq, problem.n_in, problem.H is None)
+        if self._qp is None or shape != self._shape:
+            self._qp = _new_qp(problem, s)
+            self._shape = shape
+            self._last = None
+        _init(self._qp, problem, s)
+        last = self._last if self.warm_start else None
+        x0 = None if last is None or not last.success else last.x
+        z0 = None
+        if x0 is not None and last is not None:
+            z0 = np.concatenate([last.z, last.z_bounds[problem.bounded]])
+        result = _solve(self._qp, problem, s, x0, z0, z_full=True)
+        self._last = result
+        return result
+
+
+# ------------------------------------------------------------------------------ internals
+
+
+def _problem(
+    H: ArrayLike | None,
+    g: ArrayLike,
+    A_eq: ArrayLike | None,
+    b_eq: ArrayLike | None,
+    C: ArrayLike | None,
+    l: ArrayLike | None,  # noqa: E741
+    u: ArrayLike | None,
+    lb: ArrayLike | None,
+    ub: ArrayLike | None,
+    regularization: float,
+) -> _Problem:
+    g_arr = _array(g, "g (cost)", 1)
+    n = int(g_arr.size)
+    if n == 0:
+        raise InvalidInputError("an LP/QP needs at least one variable")
+    H_arr = None if H is None else _array(H, "H", 2, (n, n))
+    if regularization > 0:
+        H_arr = (np.zeros((n, n)) if H_arr is None else H_arr) + regularization * np.eye(n)
+    A_arr = b_arr = None
+    if A_eq is not None:
+        A_arr = _array(A_eq, "A_eq", 2, (None, n))
+        k = A_arr.shape[0]
+        b_arr = np.zeros(k) if b_eq is None else _array(b_eq, "b_eq", 1, (k,))
+        if k == 0:
+            A_arr = b_arr = None
+    elif b_eq is not None:
+        raise InvalidInputError("b_eq given without A_eq")
+    blocks: list[NDArray[np.float64]] = []
+    lows: list[NDArray[np.float64]] = []
+    ups: list[NDArray[np.float64]] = []
+    n_user = 0
+    if C is not None:
+        C_arr = _array(C, "C", 2, (None, n))
+        n_user = C_arr.shape[0]
+        blocks.append(C_arr)
+        lows.append(_bound(l, n_user, -np.inf, "l"))
+        ups.append(_bound(u, n_user, np.inf, "u"))
+    elif l is not None or u is not None:
+        raise InvalidInputError("l or u given without C")
+    lo = _bound(lb, n, -np.inf, "lb")
+    hi = _bound(ub, n, np.inf, "ub")
+    bounded = np.flatnonzero(np.isfinite(lo) | np.isfinite(hi))
+    if bounded.size:
+        blocks.append(np.eye(n)[bounded])
+        lows.append(lo[bounded])
+        ups.append(hi[bounded])
+    C_all = l_all = u_all = None
+    if blocks:
+        C_all = np.vstack(blocks)
+        l_all = np.concatenate(lows)
+        u_all = np.concatenate(ups)
+        crossed = np.flatnonzero(l_all > u_all)
+        if crossed.size:
+            i = int(crossed[0])
+            raise InvalidInputError(
+                f"bounds cross at inequality row {i}: lower {l_all[i]} > upper {u_all[i]}"
+            )
+    parts = [np.abs(g_arr).max()]
+    for M in (H_arr, A_arr, b_arr, C_all):
+        if M is not None and M.size:
+            parts.append(np.abs(M).max())
+    for v in (l_all, u_all):
+        if v is not None and np.isfinite(v).any():
+            parts.append(np.abs(v[np.isfinite(v)]).max())
+    return _Problem(
+        n, H_arr, g_arr, A_arr, b_arr, C_all, l_all, u_all, n_user, bounded, float(max(parts))
+    )
+
+
+def _array(
+    value: ArrayLike, name: str, ndim: int, shape: tuple[int | None, ...] | None = None
+) -> NDArray[np.float64]:
+    try:
+        arr = np.array(value, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise InvalidInputError(f"{name} is not an array of numbers") from exc
+    if ndim == 2 and arr.ndim == 1 and shape is not None and shape[1] == arr.size:
+        arr = arr[None, :]
+    if arr.ndim != ndim or (
+        shape is not None
+        and any(w is not None and w != s for w, s in zip(shape, arr.shape, strict=True))
+    ):
+        raise InvalidInputError(f"{name} has shape {arr.shape}, expected {shape or ndim}")
+    if not np.all(np.isfinite(arr)):
+        raise InvalidInputError(f"{name} has non-finite entries")
+    return arr
+
+
+def _bound(value: ArrayLike | None, size: int, default: float, name: str) -> NDArray[np.float64]:
+    if value is None:
+        return np.full(size, default)
+    try:
+        arr = np.array(value, dtype=float).reshape(-1)
+    except (TypeError, ValueError) as exc:
+        raise InvalidInputError(f"{name} is not a vector of numbers") from exc
+    if arr.size == 1 and size != 1:
+        arr = np.full(size, arr[0])
+    if arr.size != size:
+        raise InvalidInputError(f"{name} has {arr.size} entries, expected {size}")
+    if np.isnan(arr).any():
+        raise InvalidInputError(f"{name} has NaN entries")
+    return arr
+
+
+def _new_qp(problem: _Problem, s: SolverSettings) -> object:
+    dense = proxqp.dense
+    hessian = dense.HessianType.Zero if problem.H is None else dense.HessianType.Dense
+    backend = dense.DenseBackend.PrimalDualLDLT if s.primal_dual_backend else None
+    if backend is None:
+        qp = dense.QP(problem.n, problem.n_eq, problem.n_in, False, hessian)
+    else:
+        qp = dense.QP(problem.n, problem.n_eq, problem.n_in, False, hessian, backend)
+    st = qp.settings
+    st.eps_abs = s.eps
+    st.eps_rel = 0.0
+    st.max_iter = s.max_iter
+    st.check_duality_gap = s.check_duality_gap
+    st.eps_duality_gap_abs = s.eps
+    st.eps_duality_gap_rel = 0.0
+    st.verbose = False
+    return qp
+
+
+def _init(qp: object, problem: _Problem, s: SolverSettings) -> None:
+    def clip(v: NDArray[np.float64] | None) -> NDArray[np.float64] | None:
+        return None if v is None else np.clip(v, -PROXQP_INFINITY, PROXQP_INFINITY)
+
+    qp.init(  # type: ignore[attr-defined]
+        problem.H,
+        problem.g,
+        problem.A,
+        problem.b,
+        problem.C,
+        clip(problem.lo),
+        clip(problem.up),
+        compute_preconditioner=s.preconditioner,
+    )
+
+
+def _solve(
+    qp: object,
+    problem: _Problem,
+    s: SolverSettings,
+    x0: ArrayLike | None,
+    z0: ArrayLike | None,
+    z_full: bool = False,
+) -> LPResult:
+    st = qp.settings  # type: ignore[attr-defined]
+    if x0 is None:
+        st.initial_guess = proxqp.InitialGuess.NO_INITIAL_GUESS
+        qp.solve()  # type: ignore[attr-defined]
+    else:
+        x_start = _bound(x0, problem.n, 0.0, "x0")
+        if not np.all(np.isfinite(x_start)):
+            raise InvalidInputError("x0 has non-finite entries")
+        z_start = np.zeros(problem.n_in)
+        if z0 is not None:
+            z_given = np.array(z0, dtype=float).reshape(-1)
+            want = problem.n_in if z_full else problem.n_user_in
+            if z_given.size != want or not np.all(np.isfinite(z_given)):
+                raise InvalidInputError(f"z0 must be {want} finite numbers")
+            z_start[: z_given.size] = z_given
+        st.initial_guess = proxqp.InitialGuess.WARM_START
+        qp.solve(x_start, np.zeros(problem.n_eq), z_start)  # type: ignore[attr-defined]
+    res = qp.results  # type: ignore[attr-defined]
+    x = np.array(res.x, dtype=float)
+    y = np.array(res.y, dtype=float) if problem.n_eq else np.zeros(0)
+    z_all = np.array(res.z, dtype=float)[: problem.n_in] if problem.n_in else np.zeros(0)
+    status = _STATUS.get(res.info.status, LPStatus.NOT_RUN)
+    primal, dual, gap, objective = _residuals(problem, x, y, z_all)
+    if not (np.all(np.isfinite(x)) and np.isfinite(objective)):
+        status = LPStatus.INACCURATE if status is LPStatus.SOLVED else status
+    tol = s.residual_factor * s.eps * (1.0 + problem.scale)
+    if status is LPStatus.SOLVED and max(primal, dual, gap) > tol:
+        status = LPStatus.INACCURATE
+    z_bounds = np.zeros(problem.n)
+    z_bounds[problem.bounded] = z_all[problem.n_user_in :]
+    return LPResult(
+        x=x,
+        status=status,
+        objective=objective,
+        primal_residual=primal,
+        dual_residual=dual,
+        duality_gap=gap,
+        iterations=int(res.info.iter),
+        y=y,
+        z=z_all[: problem.n_user_in],
+        z_bounds=z_bounds,
+        solver_status=str(res.info.status).rsplit(".", 1)[-1],
+    )
+
+
+def _residuals(
+    p: _Problem, x: NDArray[np.float64], y: NDArray[np.float64], z: NDArray[np.float64]
+) -> tuple[float, float, float, float]:
+    """Primal residual, dual residual, complementarity gap and objective, recomputed."""
+    grad = p.g.copy()
+    objective = float(p.g @ x)
+    if p.H is not None:
+        Hx = p.H @ x
+        grad += Hx
+        objective += 0.5 * float(x @ Hx)
+    primal = 0.0
+    if p.A is not None and p.b is not None:
+        primal = float(np.abs(p.A @ x - p.b).max())
+        grad += p.A.T @ y
+    dual_sign = 0.0
+    gap = 0.0
+    if p.C is not None and p.lo is not None and p.up is not None:
+        Cx = p.C @ x
+        grad += p.C.T @ z
+        with np.errstate(invalid="ignore"):
+            viol = np.maximum(np.maximum(p.lo - Cx, Cx - p.up), 0.0)
+        primal = max(primal, float(viol.max()))
+        z_up = np.maximum(z, 0.0)
+        z_low = np.maximum(-z, 0.0)
+        up_fin = np.isfinite(p.up)
+        low_fin = np.isfinite(p.lo)
+        # a multiplier pushing against an infinite bound is dual infeasibility
+        dual_sign = float(max(z_up[~up_fin].max(initial=0.0), z_low[~low_fin].max(initial=0.0)))
+        gap = float(
+            np.sum(z_up[up_fin] * np.abs(p.up[up_fin] - Cx[up_fin]))
+            + np.sum(z_low[low_fin] * np.abs(Cx[low_fin] - p.lo[low_fin]))
+        )
+    dual = max(float(np.abs(grad).max()), dual_sign)
+    return primal, dual, gap, objective
