@@ -12,6 +12,13 @@ from .errors import (
     SpecError,
     URDFError,
 )
+from .form_closure import (
+    FormClosureResult,
+    FreeMotionCone,
+    form_closure,
+    free_motion_cone,
+    partial_form_closure,
+)
 from .grasp import Grasp
 from .grasp_matrix import constraint_matrix, grasp_matrix
 from .internal_forces import InternalForces, Stiffness, controllable_internal_forces
@@ -24,6 +31,8 @@ __all__ = [
     "Contact",
     "ContactError",
     "ContactModel",
+    "FormClosureResult",
+    "FreeMotionCone",
     "Grasp",
     "HandNotFoundError",
     "InternalForces",
@@ -37,5 +46,8 @@ __all__ = [
     "__version__",
     "constraint_matrix",
     "controllable_internal_forces",
+    "form_closure",
+    "free_motion_cone",
     "grasp_matrix",
+    "partial_form_closure",
 ]

@@ -1,0 +1,794 @@
+"""Form closure, partial form closure and the free-motion cone (the paper's Section 2).
+
+Everything here works on the constraint matrix A = GN (d x n): column i is the wrench
+(n_i; c_i × n_i) of a unit normal force at contact i, d = 6 in space and 3 in the plane, so
+the contact constraints of Eq. (4) read Aᵀu ≥ 0 for an object motion u = (v; ω). Every
+function also takes a :class:`~prehensile.Grasp`, read as frictionless contacts through
+:func:`~prehensile.constraint_matrix` (which normalises non-unit normals and refuses zero or
+non-finite ones). A plain matrix is used as given: its columns are not normalised, which
+leaves every verdict and cone unchanged (they are invariant under positive column scaling)
+but changes the margin.
+
+* :func:`form_closure` — Definition 1 via Proposition 2 (Lakshminarayana): form closure iff
+  A has full row rank and A x = 0 for some x > 0. Decided by one always-feasible, bounded LP
+  solved with ProxQP; the certificate is that x, or else a free motion u ≠ 0 with Aᵀu ≥ 0
+  (a feasible point of Eq. 5).
+* :func:`partial_form_closure` — Definition 2 / Eq. (6) for the motions in a subspace.
+* :func:`free_motion_cone` — the free subset U_f = {u : Aᵀu ≥ 0} (Proposition 5): its
+  lineality space N(Aᵀ) (Proposition 3) and its convex basis CB(U_f) by Algorithm 1, with
+  the accessibility classification of Definition 3 / Proposition 6.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from collections.abc import Iterator
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from ._proxqp import LPResult, SolverSettings, solve_lp
+from .errors import InvalidInputError, SolverError
+from .grasp import Grasp
+from .grasp_matrix import constraint_matrix
+from .internal_forces import RANK_RTOL
+
+#: A margin (n · min x for the best x > 0, Σx = 1, with A x = 0) at or below this value
+#: counts as "not form closure": the grasp is on the boundary to within round-off.
+MARGIN_TOL = 1e-9
+#: Relative tolerance of certificate checks: ‖A x‖ ≤ tol‖A‖‖x‖ for a null vector, and
+#: Aᵀu ≥ −tol‖A‖‖u‖ for a free motion (‖·‖ the 2-norm). Ten times ``RANK_RTOL``, so that a
+#: singular vector of a singular value counted as zero passes as a free motion.
+CERTIFICATE_TOL = 1e-8
+#: In Algorithm 1, |a_iᵀw| ≤ CONE_TOL‖a_i‖ (w a unit vector) counts as "constraint i active".
+CONE_TOL = 1e-9
+#: Algorithm 1 refuses to enumerate more than this many (d−h−1)-subsets of contacts.
+MAX_INTERSECTIONS = 5_000_000
+#: A free motion computed from LP multipliers is cleaned by making the constraints with
+#: aᵢᵀu ≤ PURIFY_RTOL · max_j aⱼᵀu exactly active (projection onto their common nullspace).
+PURIFY_RTOL = 1e-6
+
+# subsets per vectorised batch in Algorithm 1 (bounds memory to a few tens of MB)
+_CHUNK = 16_384
+
+_LP_SETTINGS = SolverSettings()
+_LP_RETRY = SolverSettings(preconditioner=True, max_iter=100_000)
+
+
+# ====================================================================== results
+
+
+@dataclass(frozen=True, eq=False)
+class FormClosureResult:
+    """Verdict of :func:`form_closure` or :func:`partial_form_closure`, with its certificate.
+
+    Attributes:
+        is_form_closure: True when every motion (in the subspace, for partial closure)
+            violates a contact constraint.
+        margin: n · min_i x_i for the best x > 0 with A x = 0 and Σx = 1 (1 when the uniform
+            x = 1/n balances; in (0, 1] for a form closure). 0 when not form closure. It
+            depends only on N(A), hence is invariant under rigid motions of all contacts,
+            the choice of the moment origin and the length unit.
+        rank: Rank of A (of UᵀA for partial closure).
+        certificate: For a form closure, x > 0 with A x = 0 (UᵀA x = 0), scaled to Σx = 1
+            (Proposition 2). Otherwise a unit free motion u ≠ 0 (in span U) with Aᵀu ≥ 0:
+            no constraint is violated, so u escapes (Definition 1, Eq. 5).
+        reason: One sentence saying why, with the proposition that decides it.
+        A: The constraint matrix the verdict is about (d x n).
+        subspace: Orthonormal basis (d x m) of the motions considered, or None for all of
+            R^d (plain form closure).
+        reuleaux_somov: When n < m + 1 contacts decide the answer alone (Propositions 1
+            and 4), the note saying so; None otherwise.
+        marginal: True when the LP optimum sits at the boundary to within the tolerances
+            and no clean free motion could be extracted: the verdict "not form closure" is
+            then numerical, and :meth:`check` may fail on the certificate.
+        lp: Diagnostics of the ProxQP solve (None when no LP was needed).
+    """
+
+    is_form_closure: bool
+    margin: float
+    rank: int
+    certificate: NDArray[np.float64]
+    reason: str
+    A: NDArray[np.float64] = field(repr=False)
+    subspace: NDArray[np.float64] | None = field(default=None, repr=False)
+    reuleaux_somov: str | None = None
+    marginal: bool = False
+    lp: LPResult | None = field(default=None, repr=False)
+
+    @property
+    def d(self) -> int:
+        """Dimension of the object's motion space (6, or 3 in the plane)."""
+        return int(self.A.shape[0])
+
+    @property
+    def n(self) -> int:
+        """Number of contact constraints."""
+        return int(self.A.shape[1])
+
+    @property
+    def null_vector(self) -> NDArray[np.float64] | None:
+        """The strictly positive x with A x = 0 of a form closure, else None."""
+        return self.certificate if self.is_form_closure else None
+
+    @property
+    def free_motion(self) -> NDArray[np.float64] | None:
+        """The free motion u (Aᵀu ≥ 0, u ≠ 0) disproving form closure, else None."""
+        return None if self.is_form_closure else self.certificate
+
+    def check(self, tol: float = CERTIFICATE_TOL, rank_rtol: float = RANK_RTOL) -> bool:
+        """Verify the certificate from ``A`` (and ``subspace``) alone, without any solver.
+
+        For a form closure: B = A (or UᵀA) has full row rank, x > 0, ‖B x‖ ≤ tol‖B‖‖x‖, and
+        min x exceeds ‖B x‖/σ_min(B), so that the exact projection of x onto N(B) is still
+        strictly positive. Otherwise: u is finite, non-zero, in span U for partial closure,
+        and Aᵀu ≥ −tol‖A‖‖u‖.
+
+        Args:
+            tol: Relative tolerance, see :data:`CERTIFICATE_TOL`.
+            rank_rtol: Relative singular-value threshold for the rank of B.
+
+        Returns:
+            True when the certificate proves the verdict.
+        """
+        if self.is_form_closure:
+            B = self.A if self.subspace is None else self.subspace.T @ self.A
+            return check_null_vector(B, self.certificate, tol, rank_rtol)
+        return check_free_motion(self.A, self.certificate, tol, self.subspace)
+
+
+@dataclass(frozen=True, eq=False)
+class FreeMotionCone:
+    """The free subset U_f = {u ∈ R^d : Aᵀu ≥ 0} of object motions (Proposition 5).
+
+    U_f = lineality ⊕ cone(rays): the largest subspace in U_f (Proposition 3) plus the
+    pointed cone generated by ``rays``, which lie in the orthogonal complement of the
+    lineality space. The paper's convex basis CB(U_f) is :attr:`convex_basis`.
+
+    Attributes:
+        lineality: Orthonormal basis (d x h) of N(Aᵀ), the motions that touch no constraint.
+        rays: Unit extreme rays (d x k) of the pointed part, orthogonal to ``lineality``;
+            minimal: none is a positive combination of the others.
+        is_accessible: Definition 3, A.D.: U_f ≠ {0}, some non-zero motion is free (the
+            negation of form closure).
+        is_strongly_accessible: Definition 3, S.A.D.: U_f has interior points, i.e. CB(U_f)
+            spans R^d (Proposition 6).
+        rank: Rank of A (d − h).
+        intersections: Number of constraint-hyperplane intersections Algorithm 1 formed.
+        A: The constraint matrix (d x n).
+    """
+
+    lineality: NDArray[np.float64]
+    rays: NDArray[np.float64]
+    is_accessible: bool
+    is_strongly_accessible: bool
+    rank: int
+    intersections: int
+    A: NDArray[np.float64] = field(repr=False)
+
+    @property
+    def d(self) -> int:
+        """Dimension of the motion space."""
+        return int(self.A.shape[0])
+
+    @property
+    def n(self) -> int:
+        """Number of contact constraints."""
+        return int(self.A.shape[1])
+
+    @property
+    def h(self) -> int:
+        """Dimension of the lineality space N(Aᵀ)."""
+        return int(self.lineality.shape[1])
+
+    @property
+    def convex_basis(self) -> NDArray[np.float64]:
+        """CB(U_f) as in Algorithm 1: [W, −W, rays], with W the lineality basis (d x (2h+k))."""
+        return np.hstack([self.lineality, -self.lineality, self.rays])
+
+    @property
+    def dimension(self) -> int:
+        """Dimension of span CB(U_f) (d exactly when S.A.D., Proposition 6)."""
+        return self.h + (_rank(self.rays, RANK_RTOL) if self.rays.size else 0)
+
+    def contains(self, u: ArrayLike, tol: float = CERTIFICATE_TOL) -> bool:
+        """Whether the motion u is free: Aᵀu ≥ −tol‖A‖‖u‖."""
+        return check_free_motion(self.A, np.asarray(u, dtype=float), tol, allow_zero=True)
+
+    def check(self, tol: float = CERTIFICATE_TOL, rank_rtol: float = RANK_RTOL) -> bool:
+        """Verify the cone from ``A`` alone: every generator free, every ray extreme.
+
+        Checks that ``lineality`` is an orthonormal basis of N(Aᵀ) (its dimension d − rank A
+        and ‖Aᵀ W‖ small), that each ray is a unit vector orthogonal to it with Aᵀr ≥ 0,
+        that the active constraints of each ray have rank rank(A) − 1 (an extreme ray), that
+        no two rays coincide, and that the A.D. / S.A.D. flags follow from them.
+
+        Args:
+            tol: Relative tolerance, see :data:`CERTIFICATE_TOL`.
+            rank_rtol: Relative singular-value threshold for ranks.
+
+        Returns:
+            True when all of the above hold.
+        """
+        A, W, R = self.A, self.lineality, self.rays
+        d = self.d
+        scale = max(_norm2(A), np.finfo(float).tiny)
+        rank = _rank(A, rank_rtol)
+        if W.shape != (d, d - rank) or R.shape[0] != d:
+            return False
+        if W.size and (
+            not np.allclose(W.T @ W, np.eye(W.shape[1]), atol=tol)
+            or np.abs(A.T @ W).max(initial=0.0) > tol * scale
+        ):
+            return False
+        if R.shape[1] == 0:
+            rays_ok = True
+        else:
+            if not np.allclose(np.linalg.norm(R, axis=0), 1.0, atol=tol):
+                return False
+            if W.size and np.abs(W.T @ R).max() > tol:
+                return False
+            S = A.T @ R
+            if S.min() < -tol * scale:
+                return False
+            col = np.maximum(np.linalg.norm(A, axis=0), np.finfo(float).tiny)
+            active = np.abs(S) <= tol * col[:, None]
+            for j in range(R.shape[1]):
+                if _rank(A[:, active[:, j]], rank_rtol) != rank - 1:
+                    return False
+            gram = R.T @ R - np.eye(R.shape[1])
+            rays_ok = bool(gram.max(initial=-1.0) < 1.0 - tol)
+        accessible = W.shape[1] > 0 or R.shape[1] > 0
+        strongly = W.shape[1] + (_rank(R, rank_rtol) if R.size else 0) == d
+        return (
+            rays_ok and accessible == self.is_accessible and strongly == self.is_strongly_accessible
+        )
+
+
+# ====================================================================== public functions
+
+
+def form_closure(
+    A_or_grasp: ArrayLike | Grasp,
+    *,
+    margin_tol: float = MARGIN_TOL,
+    rank_rtol: float = RANK_RTOL,
+    certificate_tol: float = CERTIFICATE_TOL,
+) -> FormClosureResult:
+    """Form-closure test of Definition 1, decided by Proposition 2 with one ProxQP LP.
+
+    The contacts are form closure iff A = GN has full row rank d and A x = 0 for some
+    x > 0. With Z an orthonormal basis of N(A) (from the SVD that also gives the rank), the
+    LP is::
+
+        maximise t  over (y, t)   subject to   Z y ≥ t·1,   1ᵀZ y ≤ 1,   0 ≤ t ≤ 1
+
+    always feasible (y = 0, t = 0) and bounded, so no infeasibility detection is needed:
+    the optimum t* > 0 iff a positive null vector x = Z y exists, and margin = n t*. When
+    t* = 0 the LP multipliers of Z y ≥ t·1 are Aᵀu for a free motion u (LP duality), which is
+    the certificate. Fewer than d + 1 contacts (Proposition 1, Reuleaux–Somov) or a rank-
+    deficient A decide the answer without an LP.
+
+    Args:
+        A_or_grasp: The d x n constraint matrix GN (d = 6, or 3 for planar contacts), or a
+            :class:`~prehensile.Grasp` (its contacts read as frictionless).
+        margin_tol: Margins at or below this count as not form closure (:data:`MARGIN_TOL`).
+        rank_rtol: Singular values below rank_rtol·σ_max count as zero.
+        certificate_tol: Tolerance of the certificate checks (:data:`CERTIFICATE_TOL`).
+
+    Returns:
+        The :class:`FormClosureResult`; its ``check()`` verifies the certificate.
+
+    Raises:
+        InvalidInputError: if A is not a finite 2-D matrix.
+        SolverError: if ProxQP fails twice to solve the LP to the checked tolerance.
+    """
+    A = as_constraint_matrix(A_or_grasp)
+    return _closure(A, None, margin_tol, rank_rtol, certificate_tol)
+
+
+def partial_form_closure(
+    A_or_grasp: ArrayLike | Grasp,
+    U: ArrayLike,
+    *,
+    margin_tol: float = MARGIN_TOL,
+    rank_rtol: float = RANK_RTOL,
+    certificate_tol: float = CERTIFICATE_TOL,
+) -> FormClosureResult:
+    """Partial form closure (Definition 2) with respect to the subspace spanned by U.
+
+    Every motion u = U v ≠ 0 must violate a constraint, i.e. no v ≠ 0 with AᵀU v ≥ 0
+    (Eq. 6). With U orthonormalised this is the form closure of UᵀA in R^m (m = rank U),
+    decided as in :func:`form_closure`; at least m + 1 contacts are needed (Proposition 4).
+
+    Args:
+        A_or_grasp: The d x n constraint matrix, or a :class:`~prehensile.Grasp`.
+        U: d x m matrix whose columns span the motions to restrain (or one d-vector).
+        margin_tol: See :func:`form_closure`.
+        rank_rtol: See :func:`form_closure`; also decides the rank of U.
+        certificate_tol: See :func:`form_closure`.
+
+    Returns:
+        The :class:`FormClosureResult`; ``subspace`` holds the orthonormalised U, the
+        certificate is x > 0 with UᵀA x = 0, or a free motion u ∈ span U with Aᵀu ≥ 0.
+
+    Raises:
+        InvalidInputError: if A or U is malformed, or U spans only the zero motion.
+        SolverError: see :func:`form_closure`.
+    """
+    A = as_constraint_matrix(A_or_grasp)
+    d = A.shape[0]
+    try:
+        U_arr = np.array(U, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise InvalidInputError("U is not a matrix of numbers") from exc
+    if U_arr.ndim == 1:
+        U_arr = U_arr[:, None]
+    if U_arr.ndim != 2 or U_arr.shape[0] != d:
+        raise InvalidInputError(f"U must be {d} x m (one motion per column), got {U_arr.shape}")
+    if not np.all(np.isfinite(U_arr)):
+        raise InvalidInputError("U has non-finite entries")
+    basis = _range_basis(U_arr, rank_rtol)
+    if basis.shape[1] == 0:
+        raise InvalidInputError("U spans only the zero motion; give at least one direction")
+    return _closure(A, basis, margin_tol, rank_rtol, certificate_tol)
+
+
+def free_motion_cone(
+    A_or_grasp: ArrayLike | Grasp,
+    *,
+    tol: float = CONE_TOL,
+    rank_rtol: float = RANK_RTOL,
+    max_intersections: int = MAX_INTERSECTIONS,
+) -> FreeMotionCone:
+    """The free-motion cone U_f and its convex basis CB(U_f) by the paper's Algorithm 1.
+
+    Let h = d − rank A and W = N(Aᵀ) (the lineality, Proposition 3); W_i is the nullspace
+    of the i-th constraint aᵢᵀ.
+
+    * Full rank (h = 0): intersect the W_i d − 1 at a time; each intersection gives one
+      vector w (several, a basis, when the d − 1 constraints are dependent).
+    * Rank deficient (0 < h < d − 1): intersect the W_i d − h − 1 at a time; every
+      intersection contains W, and its vectors outside W are taken (computed in W⊥, where
+      the constraints have full rank d − h: the same algorithm, one dimension per contact
+      set smaller).
+    * Limit case h = d − 1: the intersection vectors are replaced by the constraints
+      themselves, w = aᵢ = Gᵀnᵢ.
+
+    Then each w is kept if Aᵀw ≥ 0, negated if Aᵀw ≤ 0, and discarded otherwise; of the
+    survivors only the extreme ones are kept — the vertices of their convex hull, here
+    recognised exactly: w is an extreme ray of the pointed cone iff the constraints active
+    at w have rank d − h − 1 (duplicates share their active set and are merged). CB(U_f) is
+    these rays together with ±(a basis of W).
+
+    Cost: C(n, d − h − 1) intersections, each a small SVD, done in vectorised batches of
+    16384: C(20, 5) = 15 504 for 20 contacts in space (some 30 ms), C(30, 5) = 142 506 for 30
+    (about 0.3 s), C(50, 5) ≈ 2.1 million for 50 (several seconds, the practical limit);
+    in the plane C(n, 2) is small for any n. Beyond ``max_intersections`` it refuses.
+
+    Args:
+        A_or_grasp: The d x n constraint matrix, or a :class:`~prehensile.Grasp`.
+        tol: |aᵢᵀw| ≤ tol‖aᵢ‖ (w unit) counts as active, see :data:`CONE_TOL`.
+        rank_rtol: Singular values below rank_rtol·σ_max count as zero.
+        max_intersections: Largest C(n, d − h − 1) accepted.
+
+    Returns:
+        The :class:`FreeMotionCone`.
+
+    Raises:
+        InvalidInputError: if A is malformed or the enumeration would exceed
+            ``max_intersections``.
+    """
+    A = as_constraint_matrix(A_or_grasp)
+    d, n = A.shape
+    if n == 0 or not np.any(A):
+        return FreeMotionCone(np.eye(d), np.zeros((d, 0)), True, True, 0, 0, A)
+    Uf, s, _ = np.linalg.svd(A)
+    r = int(np.sum(s > rank_rtol * s[0]))
+    lineality = _canonical_signs(Uf[:, r:].copy())  # Proposition 3: N(Aᵀ)
+    Q = Uf[:, :r]  # orthonormal basis of W⊥ = R(A)
+    B = Q.T @ A  # the constraints in W⊥ coordinates: aᵢᵀu = bᵢᵀ(Qᵀu)
+    k = r - 1  # constraints per intersection: d − h − 1
+    if k == 0:
+        # limit case h = d − 1: the candidates are the constraints themselves
+        candidates = _sign_test(B, B.T.copy(), tol)
+        count = n
+    else:
+        count = math.comb(n, k)
+        if count > max_intersections:
+            raise InvalidInputError(
+                f"Algorithm 1 would form C({n}, {k}) = {count} intersections, more than "
+                f"max_intersections = {max_intersections}; raise the limit or use fewer contacts"
+            )
+        candidates = np.vstack([_sign_test(B, w, tol) for w in _intersections(B, k, rank_rtol)])
+    rays_w = _minimal(B, candidates, tol, rank_rtol)
+    rays = _sorted_columns(Q @ rays_w.T) if rays_w.size else np.zeros((d, 0))
+    h = d - r
+    accessible = h > 0 or rays.shape[1] > 0
+    strongly = h + (_rank(rays, rank_rtol) if rays.size else 0) == d
+    return FreeMotionCone(lineality, rays, accessible, strongly, r, count, A)
+
+
+# ====================================================================== certificates
+
+
+def check_null_vector(
+    B: NDArray[np.float64],
+    x: NDArray[np.float64],
+    tol: float = CERTIFICATE_TOL,
+    rank_rtol: float = RANK_RTOL,
+) -> bool:
+    """Whether x proves form closure of B (m x n): full row rank, x > 0, B x ≈ 0.
+
+    The residual must be small (‖B x‖ ≤ tol‖B‖‖x‖) and smaller than min x · σ_min(B), so
+    the exact null vector x − B⁺(B x) is still strictly positive.
+
+    Args:
+        B: The constraint matrix (or UᵀA for partial closure).
+        x: The candidate null vector.
+        tol: Relative residual tolerance.
+        rank_rtol: Relative singular-value threshold of the rank test.
+
+    Returns:
+        True when x is a valid certificate.
+    """
+    m, n = B.shape
+    x = np.asarray(x, dtype=float)
+    if x.shape != (n,) or not np.all(np.isfinite(x)) or m == 0 or n == 0:
+        return False
+    s = np.linalg.svd(B, compute_uv=False)
+    if s.size < m or s[m - 1] <= rank_rtol * s[0]:
+        return False
+    residual = float(np.linalg.norm(B @ x))
+    xmin = float(x.min())
+    return (
+        xmin > 0
+        and residual <= tol * s[0] * float(np.linalg.norm(x))
+        and residual < (xmin * s[m - 1])
+    )
+
+
+def check_free_motion(
+    A: NDArray[np.float64],
+    u: NDArray[np.float64],
+    tol: float = CERTIFICATE_TOL,
+    subspace: NDArray[np.float64] | None = None,
+    allow_zero: bool = False,
+) -> bool:
+    """Whether u is a free motion of A: u ≠ 0 and Aᵀu ≥ −tol‖A‖‖u‖ (Eq. 4 holds).
+
+    Args:
+        A: The d x n constraint matrix.
+        u: The candidate motion (length d).
+        tol: Relative tolerance.
+        subspace: If given (d x m, orthonormal), u must also lie in its span.
+        allow_zero: Accept u = 0 (used by :meth:`FreeMotionCone.contains`).
+
+    Returns:
+        True when u satisfies every contact constraint.
+    """
+    d = A.shape[0]
+    u = np.asarray(u, dtype=float)
+    if u.shape != (d,) or not np.all(np.isfinite(u)):
+        return False
+    norm = float(np.linalg.norm(u))
+    if norm == 0.0:
+        return allow_zero
+    if subspace is not None and np.linalg.norm(u - subspace @ (subspace.T @ u)) > tol * norm:
+        return False
+    if A.shape[1] == 0:
+        return True
+    return bool((A.T @ u).min() >= -tol * _norm2(A) * norm)
+
+
+# ====================================================================== helpers
+
+
+def as_constraint_matrix(A_or_grasp: ArrayLike | Grasp) -> NDArray[np.float64]:
+    """The d x n constraint matrix of a :class:`~prehensile.Grasp`, or a checked copy of A.
+
+    Raises:
+        InvalidInputError: if A is not a 2-D matrix of finite numbers with at least one row.
+    """
+    if isinstance(A_or_grasp, Grasp):
+        return constraint_matrix(A_or_grasp)
+    try:
+        A = np.array(A_or_grasp, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise InvalidInputError(
+            "the constraint matrix A is not a matrix of numbers (give GN, d x n, or a Grasp)"
+        ) from exc
+    if A.ndim != 2 or A.shape[0] == 0:
+        raise InvalidInputError(
+            f"the constraint matrix A must be d x n (d = 6, or 3 in the plane), got shape {A.shape}"
+        )
+    bad = np.argwhere(~np.isfinite(A))
+    if bad.size:
+        i, j = (int(v) for v in bad[0])
+        raise InvalidInputError(f"A[{i}, {j}] = {A[i, j]} is not finite (contact {j})")
+    return A
+
+
+def _closure(
+    A: NDArray[np.float64],
+    basis: NDArray[np.float64] | None,
+    margin_tol: float,
+    rank_rtol: float,
+    certificate_tol: float,
+) -> FormClosureResult:
+    """Form closure of B = A (basis None) or B = UᵀA, certificates mapped back to R^d."""
+    B = A if basis is None else basis.T @ A
+    m, n = B.shape
+    what = "form closure" if basis is None else f"partial form closure in the {m}-D subspace U"
+    prop = "Proposition 1" if basis is None else "Proposition 4"
+    note = None
+    if n < m + 1:
+        note = (
+            f"{prop} (Reuleaux–Somov): {n} contact{'s' if n != 1 else ''} < "
+            f"{'d' if basis is None else 'm'} + 1 = {m + 1}, too few to form-restrain"
+        )
+
+    def lift(v: NDArray[np.float64]) -> NDArray[np.float64]:
+        u = v if basis is None else basis @ v
+        return u / np.linalg.norm(u)
+
+    def not_closed(
+        v: NDArray[np.float64],
+        rank: int,
+        reason: str,
+        marginal: bool = False,
+        lp: LPResult | None = None,
+    ) -> FormClosureResult:
+        return FormClosureResult(False, 0.0, rank, lift(v), reason, A, basis, note, marginal, lp)
+
+    if n == 0:
+        e = np.zeros(m)
+        e[0] = 1.0
+        return not_closed(e, 0, f"no contacts: every motion is free, not {what}")
+    Uf, s, Vt = np.linalg.svd(B)
+    r = int(np.sum(s > rank_rtol * s[0])) if s[0] > 0 else 0
+    if r < m:
+        # Proposition 3: N(Bᵀ) is free, both ways (and Proposition 2 needs full row rank)
+        reason = (
+            f"rank {r} < {m}: the {m - r}-dimensional subspace N(Aᵀ"
+            f"{'' if basis is None else 'U'}) of motions is free (Proposition 3), not {what}"
+        )
+        if note:
+            reason = f"{note}; {reason}"
+        return not_closed(Uf[:, -1], r, reason)
+    if n == m:
+        # the proof of Proposition 1: Bᵀ is invertible, u = B⁻ᵀ·1 has Bᵀu = 1 > 0
+        v0 = np.asarray(np.linalg.solve(B.T, np.ones(m)), dtype=np.float64)
+        return not_closed(v0, r, f"{note}; the motion u = A⁻ᵀ·1 violates no constraint")
+
+    Z = Vt[r:].T  # orthonormal basis of N(B)
+    lp = _margin_lp(Z)
+    k = Z.shape[1]
+    x = Z @ lp.x[:k]
+    total = float(x.sum())
+    margin = n * float(x.min()) / total if total > 0 else 0.0
+    if margin > margin_tol:
+        x = x / total
+        if check_null_vector(B, x, certificate_tol, rank_rtol):
+            return FormClosureResult(
+                True,
+                margin,
+                r,
+                x,
+                f"{what}: full row rank {m} and x > 0 with A"
+                f"{'' if basis is None else 'ᵀU'} x = 0 (Proposition 2), margin {margin:.3g}",
+                A,
+                basis,
+                None,
+                False,
+                lp,
+            )
+    # not closed: the multipliers λ ≥ 0 of Z y ≥ t·1 satisfy Zᵀλ = 0, so λ = Bᵀv (duality)
+    lam = np.maximum(-lp.z[:n], 0.0)
+    inv: NDArray[np.float64] = Uf[:, :r] @ ((Vt[:r] @ lam) / s[:r])
+    v: NDArray[np.float64] | None = _purify(B, inv)
+    if v is None or not check_free_motion(B, v, certificate_tol):
+        v = _free_motion_lp(B, Uf[:, :r], s[:r], Vt[:r], certificate_tol)
+    if v is None:
+        v = inv if np.linalg.norm(inv) > 0 else Uf[:, -1]
+        return not_closed(
+            v,
+            r,
+            f"marginal: the margin {margin:.3g} is within margin_tol = {margin_tol:g} of 0 "
+            f"and no motion escapes by more than the tolerance; not {what} to within round-off",
+            marginal=True,
+            lp=lp,
+        )
+    reason = (
+        f"no x > 0 with A{'' if basis is None else 'ᵀU'} x = 0: the free motion u satisfies "
+        f"Aᵀu ≥ 0 (a feasible point of Eq. {'5' if basis is None else '6'}), not {what}"
+    )
+    return not_closed(v, r, reason, lp=lp)
+
+
+def _margin_lp(Z: NDArray[np.float64]) -> LPResult:
+    """Solve max t s.t. Z y ≥ t·1, 1ᵀZ y ≤ 1, 0 ≤ t ≤ 1 (feasible at 0, bounded: x in a simplex)."""
+    n, k = Z.shape
+    C = np.empty((n + 1, k + 1))
+    C[:n, :k] = Z
+    C[:n, k] = -1.0
+    C[n, :k] = Z.sum(axis=0)
+    C[n, k] = 0.0
+    lo = np.zeros(n + 1)
+    lo[n] = -np.inf
+    up = np.full(n + 1, np.inf)
+    up[n] = 1.0
+    c = np.zeros(k + 1)
+    c[k] = -1.0
+    lb = np.full(k + 1, -np.inf)
+    lb[k] = 0.0
+    ub = np.full(k + 1, np.inf)
+    ub[k] = 1.0
+    result = solve_lp(c, C=C, l=lo, u=up, lb=lb, ub=ub, settings=_LP_SETTINGS)
+    if not result.success:
+        result = solve_lp(c, C=C, l=lo, u=up, lb=lb, ub=ub, settings=_LP_RETRY)
+    if not result.success:
+        raise SolverError(
+            f"the form-closure LP did not solve (ProxQP {result.solver_status}, status "
+            f"{result.status.value}, primal residual {result.primal_residual:.2g}, dual "
+            f"residual {result.dual_residual:.2g}, gap {result.duality_gap:.2g}); the verdict "
+            "is undecided"
+        )
+    return result
+
+
+def _free_motion_lp(
+    B: NDArray[np.float64],
+    U_r: NDArray[np.float64],
+    s_r: NDArray[np.float64],
+    Vt_r: NDArray[np.float64],
+    tol: float,
+) -> NDArray[np.float64] | None:
+    """A free motion outside N(Bᵀ) by max 1ᵀBᵀv s.t. Bᵀv ≥ 0, in SVD coordinates, or None.
+
+    With Bᵀv = V_r q (q = S_r U_rᵀ v): maximise 1ᵀV_r q subject to V_r q ≥ 0, −1 ≤ q ≤ 1,
+    feasible at q = 0 and bounded. An optimum above tolerance gives v = U_r S_r⁻¹ q.
+    """
+    V_r = Vt_r.T
+    r = V_r.shape[1]
+    result = solve_lp(
+        -V_r.sum(axis=0),
+        C=V_r,
+        l=np.zeros(V_r.shape[0]),
+        lb=-np.ones(r),
+        ub=np.ones(r),
+        settings=_LP_SETTINGS,
+    )
+    if not result.success or -result.objective <= tol:
+        return None
+    v = _purify(B, U_r @ (result.x / s_r))
+    if v is None or not check_free_motion(B, v, tol):
+        return None
+    return v
+
+
+def _purify(B: NDArray[np.float64], v: NDArray[np.float64]) -> NDArray[np.float64] | None:
+    """Make the nearly active constraints at v exactly active (project onto their N(B_Jᵀ))."""
+    if not np.all(np.isfinite(v)) or np.linalg.norm(v) == 0:
+        return None
+    w = B.T @ v
+    top = float(np.abs(w).max(initial=0.0))
+    if top == 0.0:
+        return None
+    J = w <= PURIFY_RTOL * top
+    if np.any(J):
+        BJ = B[:, J]
+        coef, *_ = np.linalg.lstsq(BJ, v, rcond=None)
+        v = v - BJ @ coef
+    norm = float(np.linalg.norm(v))
+    if norm <= PURIFY_RTOL * float(np.linalg.norm(w)) / max(_norm2(B), np.finfo(float).tiny):
+        return None
+    return v / norm
+
+
+def _subsets(n: int, k: int) -> Iterator[NDArray[np.intp]]:
+    """All k-subsets of range(n) in batches (rows of indices)."""
+    combos = itertools.combinations(range(n), k)
+    while True:
+        chunk = np.fromiter(
+            itertools.chain.from_iterable(itertools.islice(combos, _CHUNK)), dtype=np.intp
+        )
+        if chunk.size == 0:
+            return
+        yield chunk.reshape(-1, k)
+
+
+def _intersections(
+    B: NDArray[np.float64], k: int, rank_rtol: float
+) -> Iterator[NDArray[np.float64]]:
+    """Unit vectors spanning ∩ W_i over every k-subset of constraints (k = r − 1, in R^r)."""
+    scale = _norm2(B)
+    for idx in _subsets(B.shape[1], k):
+        M = np.transpose(B[:, idx], (1, 2, 0))  # (s, k, r): the subset's constraints as rows
+        _, sv, vt = np.linalg.svd(M, full_matrices=True)
+        rank = np.sum(sv > rank_rtol * scale, axis=1)  # (s,)
+        # rows rank..r−1 of Vᵀ span the intersection; the paper keeps all of them
+        keep = np.arange(vt.shape[1])[None, :] >= rank[:, None]
+        yield vt[keep]
+
+
+def _sign_test(B: NDArray[np.float64], W: NDArray[np.float64], tol: float) -> NDArray[np.float64]:
+    """Algorithm 1's test on candidate rows W: keep if Bᵀw ≥ 0, negate if ≤ 0, else drop."""
+    norms = np.linalg.norm(W, axis=1)
+    W = W[norms > 0] / norms[norms > 0, None]
+    S = W @ B  # (N, n): aᵢᵀw for every candidate
+    slack = tol * np.linalg.norm(B, axis=0)[None, :]
+    keep = np.all(S >= -slack, axis=1)
+    flip = np.all(S <= slack, axis=1) & ~keep
+    return np.vstack([W[keep], -W[flip]])
+
+
+def _minimal(
+    B: NDArray[np.float64], W: NDArray[np.float64], tol: float, rank_rtol: float
+) -> NDArray[np.float64]:
+    """The extreme rays among the free unit rows W (the vertices of their convex hull).
+
+    In the pointed cone {w : Bᵀw ≥ 0} (B of full row rank r), w is extreme iff the
+    constraints active at w have rank r − 1; an extreme ray is fixed by its active set, so
+    one candidate per active set is enough.
+    """
+    r = B.shape[0]
+    if W.shape[0] == 0:
+        return np.zeros((0, r))
+    S = W @ B
+    active = np.abs(S) <= tol * np.linalg.norm(B, axis=0)[None, :]
+    _, first = np.unique(np.packbits(active, axis=1), axis=0, return_index=True)
+    first = np.sort(first)
+    W, active = W[first], active[first]
+    if r == 1:
+        extreme = np.ones(W.shape[0], dtype=bool)
+    else:
+        M = B.T[None, :, :] * active[:, :, None]  # (N, n, r): only the active constraints
+        sv = np.linalg.svd(M, compute_uv=False)
+        extreme = np.sum(sv > rank_rtol * _norm2(B), axis=1) == r - 1
+    W = W[extreme]
+    # merge numerically equal rays whose active sets differ by a borderline constraint
+    gram = W @ W.T
+    unique = np.ones(W.shape[0], dtype=bool)
+    for i in range(W.shape[0]):
+        if unique[i]:
+            unique[i + 1 :] &= gram[i, i + 1 :] <= 1.0 - tol
+    return W[unique]
+
+
+def _sorted_columns(R: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Unit columns in a deterministic order (lexicographic on rounded coordinates)."""
+    R = R / np.linalg.norm(R, axis=0)
+    keys = np.round(R, 9)
+    order = np.lexsort(keys[::-1])
+    return np.ascontiguousarray(R[:, order])
+
+
+def _canonical_signs(M: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Flip columns so that each one's largest entry is positive (a reproducible basis)."""
+    if M.shape[1] == 0:
+        return M
+    idx = np.argmax(np.abs(M), axis=0)
+    signs = np.sign(M[idx, np.arange(M.shape[1])])
+    signs[signs == 0] = 1.0
+    return M * signs
+
+
+def _range_basis(M: NDArray[np.float64], rank_rtol: float) -> NDArray[np.float64]:
+    U, s, _ = np.linalg.svd(M, full_matrices=False)
+    if s.size == 0 or s[0] == 0:
+        return np.zeros((M.shape[0], 0))
+    return U[:, s > rank_rtol * s[0]]
+
+
+def _rank(M: NDArray[np.float64], rank_rtol: float) -> int:
+    if M.size == 0:
+        return 0
+    s = np.linalg.svd(M, compute_uv=False)
+    return int(np.sum(s > rank_rtol * s[0])) if s[0] > 0 else 0
+
+
+def _norm2(M: NDArray[np.float64]) -> float:
+    return float(np.linalg.norm(M, 2)) if M.size else 0.0
