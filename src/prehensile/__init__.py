@@ -21,7 +21,9 @@ from .form_closure import (
 )
 from .grasp import Grasp
 from .grasp_matrix import constraint_matrix, grasp_matrix
+from .hand import Hand, load_hand
 from .internal_forces import InternalForces, Stiffness, controllable_internal_forces
+from .robots import available_hands
 
 __version__ = "0.1.0"
 
@@ -34,6 +36,7 @@ __all__ = [
     "FormClosureResult",
     "FreeMotionCone",
     "Grasp",
+    "Hand",
     "HandNotFoundError",
     "InternalForces",
     "InvalidInputError",
@@ -44,10 +47,12 @@ __all__ = [
     "Stiffness",
     "URDFError",
     "__version__",
+    "available_hands",
     "constraint_matrix",
     "controllable_internal_forces",
     "form_closure",
     "free_motion_cone",
     "grasp_matrix",
+    "load_hand",
     "partial_form_closure",
 ]
