@@ -63,3 +63,25 @@ class SolverError(PrehensileError, RuntimeError):
 
 class SpecError(InvalidInputError):
     """A grasp file (YAML or JSON) is malformed; the message names the file and field path."""
+
+
+class MeshError(InvalidInputError):
+    """A mesh file is missing, unreadable or holds no triangles; the message names the file."""
+
+    def __init__(self, path: object, problem: str) -> None:
+        self.path = str(path)
+        self.problem = problem
+        super().__init__(f"{self.path}: {problem}")
+
+
+class PenetrationError(InvalidInputError):
+    """The hand penetrates the object where it must not, e.g. at the pose a close starts from."""
+
+    def __init__(self, link: str, depth: float, where: str = "") -> None:
+        self.link = link
+        self.depth = depth
+        place = f" {where}" if where else ""
+        super().__init__(
+            f'link "{link}" penetrates the object by {depth:.3g} m{place}; move the object or '
+            "open the hand so that they are apart"
+        )
