@@ -1,0 +1,543 @@
+"""Grasp files: one YAML (or JSON, same schema) file describing a grasp to analyse.
+
+Schema (every field but ``hand``, ``q`` and ``contacts`` is optional)::
+
+    hand: star_gripper          # bundled name, example-robot-data name, or URDF path
+                                # (relative paths are relative to this file)
+    q: [0.511]                  # actuated DoF in the hand's order, or {joint_name: value}
+    q_unit: rad                 # rad (default) or deg; deg converts revolute joints only
+    object_origin: [0, 0, 0]    # wrenches are taken about it (default: object position or 0);
+                                # 2 numbers for a planar grasp (2-D positions and normals)
+    object:                     # the grasped object, drawn in snapshots
+      shape: box                # sphere | box | cylinder | capsule | convex_hull
+      size: [0.05, 0.05, 0.05]  # box: edge lengths
+      radius: 0.03              # sphere, cylinder, capsule
+      length: 0.1               # cylinder, capsule (along the local z axis)
+      vertices: [[x, y, z], ...]  # convex_hull: at least 4 points, not coplanar
+      position: [0, 0, 0]
+      rpy: [0, 0, 0]            # roll-pitch-yaw in rad (or rpy_deg)
+    friction: 0.5               # defaults for every contact
+    model: point_with_friction
+    torsional_friction: 0.0
+    contacts:
+      - link: finger_1_tip
+        position: [0.0, 0.2887, 0.0]   # world frame, m
+        normal: [0, -1, 0]             # into the object
+        friction: 1.0                  # per-contact overrides
+    stiffness: {normal: 1.0, tangential: 1.0, torsional: 1.0, joint: 1.0}
+    quality: {f_min: 0.1, f_max: 100.0, kappa: 1.0e-5}
+    check_limits: true
+
+Every validation error is a :class:`~prehensile.SpecError` that names the file, the field path
+(``contacts[2].normal``) and what was expected.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from .contact import CONTACT_MODELS, Contact
+from .errors import (
+    ConfigurationError,
+    ContactError,
+    HandNotFoundError,
+    InvalidInputError,
+    SpecError,
+)
+from .grasp import Grasp
+from .hand import load_hand
+from .internal_forces import Stiffness
+
+OBJECT_SHAPES = ("sphere", "box", "cylinder", "capsule", "convex_hull")
+_TOP_FIELDS = {
+    "hand",
+    "q",
+    "q_unit",
+    "object",
+    "object_origin",
+    "friction",
+    "model",
+    "torsional_friction",
+    "contacts",
+    "stiffness",
+    "quality",
+    "check_limits",
+    "name",
+    "description",
+}
+_CONTACT_FIELDS = {"link", "position", "normal", "friction", "model", "torsional_friction", "name"}
+
+
+@dataclass(frozen=True)
+class ContactSpec:
+    """One contact of a grasp file, defaults already applied."""
+
+    link: str | None
+    position: tuple[float, ...] | None
+    normal: tuple[float, ...] | None
+    friction: float
+    model: str
+    torsional_friction: float
+    name: str | None = None
+
+
+@dataclass(frozen=True)
+class ObjectSpec:
+    """The grasped object of a grasp file."""
+
+    shape: str
+    size: tuple[float, ...] = ()
+    radius: float | None = None
+    length: float | None = None
+    vertices: tuple[tuple[float, ...], ...] = ()
+    position: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    rpy: tuple[float, float, float] = (0.0, 0.0, 0.0)
+
+
+@dataclass(frozen=True)
+class GraspSpec:
+    """A validated grasp file.
+
+    Attributes:
+        source: The file it came from (None for an in-memory mapping).
+        hand: Hand name, or an absolute URDF path.
+        q: Actuated configuration: a list in the hand's order or a joint-name mapping.
+        q_unit: ``"rad"`` or ``"deg"``.
+        contacts: The contacts, defaults applied.
+        obj: The object, if given.
+        object_origin: Reference point for wrenches, if given.
+        stiffness: Keyword arguments of :class:`~prehensile.Stiffness`, if given.
+        quality: Keyword arguments of the quality index (f_min, f_max, kappa).
+        check_limits: Refuse a q outside the joint limits.
+        name: A label for reports (defaults to the file name).
+    """
+
+    source: Path | None
+    hand: str
+    q: tuple[float, ...] | dict[str, float]
+    q_unit: str
+    contacts: tuple[ContactSpec, ...]
+    obj: ObjectSpec | None = None
+    object_origin: tuple[float, ...] | None = None
+    stiffness: dict[str, Any] | None = None
+    quality: dict[str, float] = field(default_factory=dict)
+    check_limits: bool = True
+    name: str = "grasp"
+
+
+def load_spec(path: str | Path) -> GraspSpec:
+    """Read and validate a grasp file (``.yaml``, ``.yml`` or ``.json``).
+
+    Raises:
+        SpecError: if the file is missing, unreadable, not YAML/JSON, or breaks the schema.
+    """
+    p = Path(path)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise SpecError(f"{p}: no such grasp file") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise SpecError(f"{p}: cannot read the grasp file ({exc})") from None
+    try:
+        data = json.loads(text) if p.suffix.lower() == ".json" else yaml.safe_load(text)
+    except (json.JSONDecodeError, yaml.YAMLError) as exc:
+        detail = str(exc).replace("\n", " ")
+        kind = "JSON" if p.suffix.lower() == ".json" else "YAML"
+        raise SpecError(f"{p}: not valid {kind}: {detail}") from None
+    return parse_spec(data, source=p)
+
+
+def parse_spec(data: Any, source: Path | None = None) -> GraspSpec:
+    """Validate a grasp description already parsed into Python objects.
+
+    Args:
+        data: The mapping (as YAML or JSON gives it).
+        source: The file it came from; relative hand paths resolve against its folder.
+    """
+    v = _Validator(source)
+    if not isinstance(data, Mapping):
+        raise v.error("", f"the top level must be a mapping of fields, got {_kind(data)}")
+    unknown = sorted(set(data) - _TOP_FIELDS)
+    if unknown:
+        raise v.error(unknown[0], f"unknown field; expected one of {sorted(_TOP_FIELDS)}")
+    hand = v.string(data, "hand", required=True)
+    assert hand is not None
+    if hand.endswith(".urdf") or "/" in hand:
+        base = source.parent if source is not None else Path.cwd()
+        hand = str((base / hand).resolve())
+    q = _parse_q(v, data)
+    q_unit = v.string(data, "q_unit") or "rad"
+    if q_unit not in ("rad", "deg"):
+        raise v.error("q_unit", f'expected "rad" or "deg", got "{q_unit}"')
+    friction = v.number(data, "friction", default=0.5, minimum=0.0)
+    model = v.choice(data, "model", CONTACT_MODELS, default="point_with_friction")
+    torsional = v.number(data, "torsional_friction", default=0.0, minimum=0.0)
+    raw_contacts = data.get("contacts")
+    if not isinstance(raw_contacts, list) or len(raw_contacts) == 0:
+        raise v.error(
+            "contacts", f"expected a non-empty list of contacts, got {_kind(raw_contacts)}"
+        )
+    contacts = tuple(
+        _parse_contact(v, item, f"contacts[{i}]", friction, model, torsional)
+        for i, item in enumerate(raw_contacts)
+    )
+    obj = _parse_object(v, data["object"]) if data.get("object") is not None else None
+    origin = v.vector(data, "object_origin", None, path="object_origin")
+    stiffness = _parse_stiffness(v, data.get("stiffness"))
+    quality = _parse_quality(v, data.get("quality"))
+    check_limits = data.get("check_limits", True)
+    if not isinstance(check_limits, bool):
+        raise v.error("check_limits", f"expected true or false, got {check_limits!r}")
+    name = v.string(data, "name") or (source.stem if source is not None else "grasp")
+    return GraspSpec(
+        source=source,
+        hand=hand,
+        q=q,
+        q_unit=q_unit,
+        contacts=contacts,
+        obj=obj,
+        object_origin=None if origin is None else tuple(origin),
+        stiffness=stiffness,
+        quality=quality,
+        check_limits=check_limits,
+        name=name,
+    )
+
+
+def _parse_q(v: _Validator, data: Mapping[str, Any]) -> tuple[float, ...] | dict[str, float]:
+    raw = data.get("q")
+    if raw is None:
+        raise v.error("q", "required field is missing (a list of joint values or a mapping)")
+    if isinstance(raw, Mapping):
+        out = {}
+        for key, value in raw.items():
+            if not isinstance(key, str):
+                raise v.error("q", f"joint names must be strings, got {key!r}")
+            out[key] = v.finite(value, f"q.{key}")
+        return out
+    if isinstance(raw, (int, float)) and not isinstance(raw, bool):
+        raw = [raw]
+    if not isinstance(raw, list):
+        raise v.error("q", f"expected a list of numbers or a joint-name mapping, got {_kind(raw)}")
+    return tuple(v.finite(x, f"q[{i}]") for i, x in enumerate(raw))
+
+
+def _parse_contact(
+    v: _Validator, item: Any, path: str, friction: float, model: str, torsional: float
+) -> ContactSpec:
+    if not isinstance(item, Mapping):
+        raise v.error(path, f"expected a mapping with link, position, normal; got {_kind(item)}")
+    unknown = sorted(set(item) - _CONTACT_FIELDS)
+    if unknown:
+        raise v.error(f"{path}.{unknown[0]}", f"unknown field; expected {sorted(_CONTACT_FIELDS)}")
+    link = v.string(item, "link", path=f"{path}.link")
+    position = v.vector(item, "position", None, path=f"{path}.position")
+    normal = v.vector(item, "normal", None, path=f"{path}.normal")
+    if (position is None) != (normal is None):
+        missing = "normal" if normal is None else "position"
+        raise v.error(f"{path}.{missing}", "give both position and normal, or neither")
+    if position is None and link is None:
+        raise v.error(path, "a contact needs a link, or a position and a normal")
+    if position is not None and normal is not None:
+        if len(position) != len(normal):
+            raise v.error(f"{path}.normal", f"expected {len(position)} numbers like position")
+        if math.fsum(x * x for x in normal) < 1e-18:
+            raise v.error(f"{path}.normal", f"{list(normal)} is zero; give a unit vector")
+    return ContactSpec(
+        link=link,
+        position=position,
+        normal=normal,
+        friction=v.number(item, "friction", default=friction, minimum=0.0, path=f"{path}.friction"),
+        model=v.choice(item, "model", CONTACT_MODELS, default=model, path=f"{path}.model"),
+        torsional_friction=v.number(
+            item, "torsional_friction", default=torsional, minimum=0.0,
+            path=f"{path}.torsional_friction",
+        ),
+        name=v.string(item, "name", path=f"{path}.name"),
+    )  # fmt: skip
+
+
+def _parse_object(v: _Validator, raw: Any) -> ObjectSpec:
+    if not isinstance(raw, Mapping):
+        raise v.error("object", f"expected a mapping with shape and size, got {_kind(raw)}")
+    allowed = {"shape", "size", "radius", "length", "vertices", "position", "rpy", "rpy_deg"}
+    unknown = sorted(set(raw) - allowed)
+    if unknown:
+        raise v.error(f"object.{unknown[0]}", f"unknown field; expected {sorted(allowed)}")
+    shape = v.choice(raw, "shape", OBJECT_SHAPES, default=None, path="object.shape")
+    if shape is None:
+        raise v.error("object.shape", f"required; one of {list(OBJECT_SHAPES)}")
+    size: tuple[float, ...] = ()
+    radius = length = None
+    vertices: tuple[tuple[float, ...], ...] = ()
+    if shape == "convex_hull":
+        raw_vertices = raw.get("vertices")
+        if not isinstance(raw_vertices, list) or len(raw_vertices) < 4:
+            raise v.error("object.vertices", "a convex_hull needs a list of at least 4 points")
+        vertices = tuple(
+            v.vector({"p": p}, "p", 3, path=f"object.vertices[{i}]") or ()
+            for i, p in enumerate(raw_vertices)
+        )
+    elif shape == "box":
+        vec = v.vector(raw, "size", 3, path="object.size")
+        if vec is None or min(vec) <= 0:
+            raise v.error("object.size", "a box needs size: three positive edge lengths (m)")
+        size = vec
+    else:
+        radius = v.number(raw, "radius", default=None, minimum=0.0, path="object.radius")
+        if radius is None or radius <= 0:
+            raise v.error("object.radius", f"a {shape} needs a positive radius (m)")
+        if shape in ("cylinder", "capsule"):
+            length = v.number(raw, "length", default=None, minimum=0.0, path="object.length")
+            if length is None or length <= 0:
+                raise v.error("object.length", f"a {shape} needs a positive length (m)")
+    position = v.vector(raw, "position", 3, path="object.position") or (0.0, 0.0, 0.0)
+    rpy = v.vector(raw, "rpy", 3, path="object.rpy")
+    rpy_deg = v.vector(raw, "rpy_deg", 3, path="object.rpy_deg")
+    if rpy is not None and rpy_deg is not None:
+        raise v.error("object.rpy_deg", "give rpy (rad) or rpy_deg, not both")
+    if rpy_deg is not None:
+        rpy = tuple(math.radians(x) for x in rpy_deg)
+    return ObjectSpec(
+        shape=shape,
+        size=size,
+        radius=radius,
+        length=length,
+        vertices=vertices,
+        position=(position[0], position[1], position[2]),
+        rpy=(0.0, 0.0, 0.0) if rpy is None else (rpy[0], rpy[1], rpy[2]),
+    )
+
+
+def _parse_stiffness(v: _Validator, raw: Any) -> dict[str, Any] | None:
+    if raw is None:
+        return None
+    if not isinstance(raw, Mapping):
+        raise v.error(
+            "stiffness", f"expected a mapping (normal, tangential, ...), got {_kind(raw)}"
+        )
+    out: dict[str, Any] = {}
+    for key in raw:
+        if key not in ("normal", "tangential", "torsional", "joint"):
+            raise v.error(f"stiffness.{key}", "unknown field; expected normal, tangential, "
+                          "torsional, joint")  # fmt: skip
+        value = raw[key]
+        if key == "joint" and isinstance(value, list):
+            out[key] = tuple(v.positive(x, f"stiffness.joint[{i}]") for i, x in enumerate(value))
+        else:
+            out[key] = v.positive(value, f"stiffness.{key}")
+    return out
+
+
+def _parse_quality(v: _Validator, raw: Any) -> dict[str, float]:
+    if raw is None:
+        return {}
+    if not isinstance(raw, Mapping):
+        raise v.error("quality", f"expected a mapping (f_min, f_max, kappa), got {_kind(raw)}")
+    out = {}
+    for key in raw:
+        if key not in ("f_min", "f_max", "kappa"):
+            raise v.error(f"quality.{key}", "unknown field; expected f_min, f_max, kappa")
+        out[key] = v.positive(raw[key], f"quality.{key}")
+    if "f_min" in out and "f_max" in out and out["f_min"] >= out["f_max"]:
+        raise v.error("quality.f_max", f"must exceed f_min = {out['f_min']}")
+    return out
+
+
+class _Validator:
+    """Type checks that raise SpecError naming the file and the field path."""
+
+    def __init__(self, source: Path | None) -> None:
+        self.source = source
+
+    def error(self, path: str, problem: str) -> SpecError:
+        where = f"{self.source}: " if self.source is not None else ""
+        return SpecError(f"{where}{path + ': ' if path else ''}{problem}")
+
+    def string(
+        self, data: Mapping[str, Any], key: str, required: bool = False, path: str | None = None
+    ) -> str | None:
+        value = data.get(key)
+        if value is None:
+            if required:
+                raise self.error(path or key, "required field is missing")
+            return None
+        if not isinstance(value, str) or not value:
+            raise self.error(path or key, f"expected a non-empty string, got {_kind(value)}")
+        return value
+
+    def finite(self, value: Any, path: str) -> float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise self.error(path, f"expected a number, got {_kind(value)}")
+        x = float(value)
+        if not math.isfinite(x):
+            raise self.error(path, f"expected a finite number, got {x}")
+        return x
+
+    def positive(self, value: Any, path: str) -> float:
+        x = self.finite(value, path)
+        if x <= 0:
+            raise self.error(path, f"expected a positive number, got {x}")
+        return x
+
+    def number(
+        self,
+        data: Mapping[str, Any],
+        key: str,
+        default: float | None,
+        minimum: float | None = None,
+        path: str | None = None,
+    ) -> Any:
+        if data.get(key) is None:
+            return default
+        x = self.finite(data[key], path or key)
+        if minimum is not None and x < minimum:
+            raise self.error(path or key, f"must be ≥ {minimum}, got {x}")
+        return x
+
+    def choice(
+        self,
+        data: Mapping[str, Any],
+        key: str,
+        options: tuple[str, ...],
+        default: str | None,
+        path: str | None = None,
+    ) -> Any:
+        value = data.get(key)
+        if value is None:
+            return default
+        if value not in options:
+            raise self.error(path or key, f"expected one of {list(options)}, got {value!r}")
+        return value
+
+    def vector(
+        self, data: Mapping[str, Any], key: str, size: int | None, path: str | None = None
+    ) -> tuple[float, ...] | None:
+        value = data.get(key)
+        where = path or key
+        if value is None:
+            return None
+        if not isinstance(value, list):
+            raise self.error(where, f"expected a list of numbers, got {_kind(value)}")
+        sizes = (size,) if size is not None else (2, 3)
+        if len(value) not in sizes:
+            want = " or ".join(str(s) for s in sizes)
+            raise self.error(where, f"expected {want} numbers, got {len(value)}")
+        return tuple(self.finite(x, f"{where}[{i}]") for i, x in enumerate(value))
+
+
+def _kind(value: Any) -> str:
+    if value is None:
+        return "nothing"
+    if isinstance(value, bool):
+        return f"the boolean {value}"
+    if isinstance(value, (int, float)):
+        return f"the number {value}"
+    if isinstance(value, str):
+        return f'the string "{value}"'
+    if isinstance(value, list):
+        return f"a list of {len(value)}"
+    if isinstance(value, Mapping):
+        return "a mapping"
+    return type(value).__name__
+
+
+def build_grasp(spec: GraspSpec, hand: Any = None) -> Grasp:
+    """Load the hand of a grasp file and build its :class:`~prehensile.Grasp`.
+
+    Args:
+        spec: A validated grasp file.
+        hand: An already loaded hand to reuse (must be the file's hand); loaded if None.
+
+    Raises:
+        SpecError: naming the file and field for every problem found while building: an unknown
+            hand, link or joint, a q of the wrong length or outside the limits, a bad contact.
+        URDFError: if the hand's URDF is broken.
+    """
+    v = _Validator(spec.source)
+    if hand is None:
+        try:
+            hand = load_hand(spec.hand)
+        except HandNotFoundError as exc:
+            raise v.error("hand", str(exc)) from exc
+    q = _resolve_q(v, spec, hand)
+    contacts = []
+    for i, cs in enumerate(spec.contacts):
+        path = f"contacts[{i}]"
+        if cs.link is not None and cs.link not in hand.links:
+            known = ", ".join(hand.fingertips) or ", ".join(hand.links[:20])
+            raise v.error(
+                f"{path}.link", f'"{cs.link}" is not a link of {hand.name} (e.g. {known})'
+            )
+        if cs.position is None or cs.normal is None:
+            raise v.error(
+                path, "give position and normal (contact points found on the object need an object)"
+            )
+        try:
+            contacts.append(
+                Contact(
+                    cs.position,
+                    cs.normal,
+                    friction=cs.friction,
+                    model=cs.model,
+                    link=cs.link,
+                    torsional_friction=cs.torsional_friction,
+                    name=cs.name or (f"{path}:{cs.link}" if cs.link else path),
+                )
+            )
+        except ContactError as exc:
+            raise v.error(path, str(exc)) from exc
+    stiffness = None
+    if spec.stiffness is not None:
+        try:
+            stiffness = Stiffness(**spec.stiffness)
+        except InvalidInputError as exc:
+            raise v.error("stiffness", str(exc)) from exc
+    origin = spec.object_origin
+    if origin is None and spec.obj is not None:
+        origin = spec.obj.position[: contacts[0].dim]
+    try:
+        return hand.grasp(
+            q,
+            contacts,
+            object_origin=origin,
+            stiffness=stiffness,
+            check_limits=spec.check_limits,
+            obj=spec.obj,
+        )
+    except ConfigurationError as exc:
+        raise v.error("q", str(exc)) from exc
+    except InvalidInputError as exc:
+        raise v.error("contacts", str(exc)) from exc
+
+
+def _resolve_q(v: _Validator, spec: GraspSpec, hand: Any) -> list[float]:
+    names: tuple[str, ...] = hand.joint_names
+    if isinstance(spec.q, dict):
+        unknown = [k for k in spec.q if k not in names]
+        if unknown:
+            raise v.error(f"q.{unknown[0]}", f"not an actuated joint of {hand.name}: {list(names)}")
+        missing = [k for k in names if k not in spec.q]
+        if missing:
+            raise v.error("q", f"missing values for joints {missing} of {hand.name}")
+        values = [spec.q[k] for k in names]
+    else:
+        values = list(spec.q)
+        if len(values) != len(names):
+            raise v.error(
+                "q", f"{hand.name} has {len(names)} actuated DoF {list(names)}, got {len(values)}"
+            )
+    if spec.q_unit == "deg":
+        model = hand.model
+        for i, name in enumerate(names):
+            kind = model.joints[model.getJointId(name)].shortname()
+            if kind.startswith("JointModelR"):  # RX, RY, RZ, RevoluteUnaligned, RUB*
+                values[i] = math.radians(values[i])
+    return values
