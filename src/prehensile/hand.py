@@ -102,7 +102,7 @@ class _Urdf:
     meshes: dict[str, str]  # filename as written -> resolved absolute path
 
 
-def read_urdf(path: str | Path, extra_package_dirs: Sequence[str | Path] = ()) -> _Urdf:
+def _read_urdf(path: str | Path, extra_package_dirs: Sequence[str | Path] = ()) -> _Urdf:
     """Read and check a URDF file (structure, limits, mimics, meshes, yourdfpy validation).
 
     Args:
@@ -665,10 +665,22 @@ class Hand:
 
         Rows match the columns of G (Eq. 7): for a contact on link L at world point c,
         J_c = Jv − S(c − o_L) Jω is the velocity of the point of L at c, with [Jv; Jω] the
-        frame Jacobian of L in LOCAL_WORLD_ALIGNED and o_L its origin. A point contact with
-        friction takes the three rows of J_c, a frictionless one nᵀJ_c, a soft finger adds
-        the angular velocity about the normal nᵀJω. Planar (2-D) contacts lie in the world
-        x-y plane and take the rows vx, vy.
+        frame Jacobian of L in LOCAL_WORLD_ALIGNED and o_L its origin. It is computed from
+        L's WORLD-frame Jacobian, the same twist taken at the world origin, as Jv − S(c) Jω:
+        one Pinocchio call per contact instead of two. A point contact with friction takes
+        the three rows of J_c, a frictionless one nᵀJ_c, a soft finger adds the angular
+        velocity about the normal nᵀJω. Planar (2-D) contacts lie in the world x-y plane
+        (z = 0) and take the rows vx, vy (or nᵀ(vx, vy)).
+
+        Args:
+            q: Actuated configuration (``joint_names`` order).
+            contacts: The contacts; each ``link`` must be one of the hand's links.
+            check_limits: If False, a q outside the joint limits is accepted.
+
+        Raises:
+            ConfigurationError: for a bad q.
+            NameNotFoundError: for a contact whose link is not a link of the hand.
+            ContactError: for an empty or mixed (planar and 3-D) contact set.
         """
         return self._matrices(q, tuple(contacts), check_limits, None, with_G=False)[0]
 
@@ -869,7 +881,7 @@ def load_hand(
             raise HandNotFoundError(text, sorted(HANDS))
         path = Path(text)
         name = path.stem
-    urdf = read_urdf(path, package_dirs)
+    urdf = _read_urdf(path, package_dirs)
     if spec is not None and spec.root_link is not None:
         urdf = _subtree(urdf, spec.root_link)
     xml = _pinocchio_xml(urdf)
