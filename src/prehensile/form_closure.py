@@ -54,7 +54,11 @@ PURIFY_RTOL = 1e-6
 _CHUNK = 16_384
 
 _LP_SETTINGS = SolverSettings()
-_LP_RETRY = SolverSettings(preconditioner=True, max_iter=100_000)
+# if ProxQP's answer fails the recheck: tighter, then tighter and preconditioned
+_LP_RETRIES = (
+    SolverSettings(eps=_LP_SETTINGS.eps / 10, residual_factor=1000.0),
+    SolverSettings(eps=_LP_SETTINGS.eps / 100, residual_factor=10_000.0, preconditioner=True),
+)
 
 
 # ====================================================================== results
@@ -135,7 +139,7 @@ class FormClosureResult:
         """
         if self.is_form_closure:
             B = self.A if self.subspace is None else self.subspace.T @ self.A
-            return check_null_vector(B, self.certificate, tol, rank_rtol)
+            return check_null_vector(B, self.certificate, tol, rank_rtol, _norm2(self.A))
         return check_free_motion(self.A, self.certificate, tol, self.subspace)
 
 
@@ -263,9 +267,9 @@ def form_closure(
     x > 0. With Z an orthonormal basis of N(A) (from the SVD that also gives the rank), the
     LP is::
 
-        maximise t  over (y, t)   subject to   Z y ≥ t·1,   1ᵀZ y ≤ 1,   0 ≤ t ≤ 1
+        maximise t  over (y, t)   subject to   Z y ≥ t·1,   1ᵀZ y ≤ 1,   t ≥ 0
 
-    always feasible (y = 0, t = 0) and bounded, so no infeasibility detection is needed:
+    always feasible (y = 0, t = 0) and bounded (t ≤ 1/n), so no infeasibility detection is needed:
     the optimum t* > 0 iff a positive null vector x = Z y exists, and margin = n t*. When
     t* = 0 the LP multipliers of Z y ≥ t·1 are Aᵀu for a free motion u (LP duality), which is
     the certificate. Fewer than d + 1 contacts (Proposition 1, Reuleaux–Somov) or a rank-
@@ -363,10 +367,12 @@ def free_motion_cone(
     at w have rank d − h − 1 (duplicates share their active set and are merged). CB(U_f) is
     these rays together with ±(a basis of W).
 
-    Cost: C(n, d − h − 1) intersections, each a small SVD, done in vectorised batches of
-    16384: C(20, 5) = 15 504 for 20 contacts in space (some 30 ms), C(30, 5) = 142 506 for 30
-    (about 0.3 s), C(50, 5) ≈ 2.1 million for 50 (several seconds, the practical limit);
-    in the plane C(n, 2) is small for any n. Beyond ``max_intersections`` it refuses.
+    Cost: C(n, d − h − 1) intersections, each a small QR, done in vectorised batches of
+    16384, some 3–4 µs each: C(20, 5) = 15 504 for 20 contacts in space (about 50 ms),
+    C(30, 5) = 142 506 for 30 (about 0.4 s), C(40, 5) = 658 008 for 40 (about 3 s); in the plane
+    C(n, 2) stays small for any n. Beyond ``max_intersections`` it refuses. A double-
+    description method (e.g. cdd) is much faster for many contacts; Algorithm 1 is kept
+    here because it is the paper's.
 
     Args:
         A_or_grasp: The d x n constraint matrix, or a :class:`~prehensile.Grasp`.
@@ -419,6 +425,7 @@ def check_null_vector(
     x: NDArray[np.float64],
     tol: float = CERTIFICATE_TOL,
     rank_rtol: float = RANK_RTOL,
+    scale: float | None = None,
 ) -> bool:
     """Whether x proves form closure of B (m x n): full row rank, x > 0, B x ≈ 0.
 
@@ -430,6 +437,8 @@ def check_null_vector(
         x: The candidate null vector.
         tol: Relative residual tolerance.
         rank_rtol: Relative singular-value threshold of the rank test.
+        scale: Reference for the rank test, σ_max(B) if None; for partial closure pass
+            ‖A‖, so that a B = UᵀA that is zero to round-off does not count as full rank.
 
     Returns:
         True when x is a valid certificate.
@@ -439,7 +448,8 @@ def check_null_vector(
     if x.shape != (n,) or not np.all(np.isfinite(x)) or m == 0 or n == 0:
         return False
     s = np.linalg.svd(B, compute_uv=False)
-    if s.size < m or s[m - 1] <= rank_rtol * s[0]:
+    ref = max(s[0], scale or 0.0)
+    if s.size < m or s[m - 1] <= rank_rtol * ref:
         return False
     residual = float(np.linalg.norm(B @ x))
     xmin = float(x.min())
@@ -548,7 +558,9 @@ def _closure(
         e[0] = 1.0
         return not_closed(e, 0, f"no contacts: every motion is free, not {what}")
     Uf, s, Vt = np.linalg.svd(B)
-    r = int(np.sum(s > rank_rtol * s[0])) if s[0] > 0 else 0
+    # rank relative to ‖A‖: a UᵀA that is zero to round-off has rank 0, not 1
+    ref = max(float(s[0]), _norm2(A))
+    r = int(np.sum(s > rank_rtol * ref)) if ref > 0 else 0
     if r < m:
         # Proposition 3: N(Bᵀ) is free, both ways (and Proposition 2 needs full row rank)
         reason = (
@@ -571,7 +583,7 @@ def _closure(
     margin = n * float(x.min()) / total if total > 0 else 0.0
     if margin > margin_tol:
         x = x / total
-        if check_null_vector(B, x, certificate_tol, rank_rtol):
+        if check_null_vector(B, x, certificate_tol, rank_rtol, ref):
             return FormClosureResult(
                 True,
                 margin,
@@ -609,7 +621,7 @@ def _closure(
 
 
 def _margin_lp(Z: NDArray[np.float64]) -> LPResult:
-    """Solve max t s.t. Z y ≥ t·1, 1ᵀZ y ≤ 1, 0 ≤ t ≤ 1 (feasible at 0, bounded: x in a simplex)."""
+    """Solve max t s.t. Z y ≥ t·1, 1ᵀZ y ≤ 1, t ≥ 0: feasible at 0, bounded (t ≤ 1/n)."""
     n, k = Z.shape
     C = np.empty((n + 1, k + 1))
     C[:n, :k] = Z
@@ -624,11 +636,11 @@ def _margin_lp(Z: NDArray[np.float64]) -> LPResult:
     c[k] = -1.0
     lb = np.full(k + 1, -np.inf)
     lb[k] = 0.0
-    ub = np.full(k + 1, np.inf)
-    ub[k] = 1.0
-    result = solve_lp(c, C=C, l=lo, u=up, lb=lb, ub=ub, settings=_LP_SETTINGS)
-    if not result.success:
-        result = solve_lp(c, C=C, l=lo, u=up, lb=lb, ub=ub, settings=_LP_RETRY)
+    result = solve_lp(c, C=C, l=lo, u=up, lb=lb, settings=_LP_SETTINGS)
+    for retry in _LP_RETRIES:
+        if result.success:
+            break
+        result = solve_lp(c, C=C, l=lo, u=up, lb=lb, settings=retry)
     if not result.success:
         raise SolverError(
             f"the form-closure LP did not solve (ProxQP {result.solver_status}, status "
@@ -703,15 +715,29 @@ def _subsets(n: int, k: int) -> Iterator[NDArray[np.intp]]:
 def _intersections(
     B: NDArray[np.float64], k: int, rank_rtol: float
 ) -> Iterator[NDArray[np.float64]]:
-    """Unit vectors spanning ∩ W_i over every k-subset of constraints (k = r − 1, in R^r)."""
+    """Unit vectors spanning ∩ W_i over every k-subset of constraints (k = r − 1, in R^r).
+
+    A complete QR of each subset's k x r block (as columns) gives the orthogonal
+    complement of their span in its last column: the intersection when the k constraints
+    are independent, one vector of it otherwise. Subsets with a small diagonal entry of R
+    (possibly dependent: σ_min ≤ min|R_ii|) are redone by SVD, which gives the rank and the
+    whole intersection, all of whose basis vectors the paper keeps.
+    """
     scale = _norm2(B)
+    flag = np.sqrt(rank_rtol) * scale  # generous: QR without pivoting only bounds σ_min
     for idx in _subsets(B.shape[1], k):
-        M = np.transpose(B[:, idx], (1, 2, 0))  # (s, k, r): the subset's constraints as rows
-        _, sv, vt = np.linalg.svd(M, full_matrices=True)
-        rank = np.sum(sv > rank_rtol * scale, axis=1)  # (s,)
-        # rows rank..r−1 of Vᵀ span the intersection; the paper keeps all of them
-        keep = np.arange(vt.shape[1])[None, :] >= rank[:, None]
-        yield vt[keep]
+        Mt = np.transpose(B[:, idx], (1, 0, 2))  # (s, r, k): the subset's constraints
+        q, rr = np.linalg.qr(Mt, mode="complete")
+        diag = np.abs(np.diagonal(rr, axis1=1, axis2=2)).min(axis=1)
+        suspect = diag <= flag
+        yield q[~suspect, :, -1]
+        if np.any(suspect):
+            M = np.transpose(Mt[suspect], (0, 2, 1))  # (s', k, r)
+            _, sv, vt = np.linalg.svd(M, full_matrices=True)
+            rank = np.sum(sv > rank_rtol * scale, axis=1)
+            # rows rank..r−1 of Vᵀ span the intersection
+            keep = np.arange(vt.shape[1])[None, :] >= rank[:, None]
+            yield vt[keep]
 
 
 def _sign_test(B: NDArray[np.float64], W: NDArray[np.float64], tol: float) -> NDArray[np.float64]:

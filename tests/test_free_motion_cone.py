@@ -1,0 +1,308 @@
+"""The free-motion cone (Algorithm 1) against the paper's examples and cdd's vertex enumeration."""
+
+import math
+
+import cdd
+import numpy as np
+import pytest
+from problems import PAPER_CONES, example1_cube, gn_matrix, paper_example, random_contacts
+from problems import random_rigid_motion as rigid
+from scipy.optimize import linprog
+
+import prehensile as ph
+
+# ------------------------------------------------------------------ independent oracles
+
+
+def cdd_cone(A: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Lineality basis and extreme rays of {u : Aᵀu ≥ 0} by cdd's double description.
+
+    Rays are returned projected onto the orthogonal complement of the lineality space and
+    normalised, so they compare with prehensile's rays up to positive scaling.
+    """
+    d, n = A.shape
+    rows = [[0.0, *A[:, i]] for i in range(n)] or [[0.0] * (d + 1)]
+    mat = cdd.matrix_from_array(rows, rep_type=cdd.RepType.INEQUALITY)
+    gen = cdd.copy_generators(cdd.polyhedron_from_matrix(mat))
+    arr = np.array(gen.array, dtype=float).reshape(-1, d + 1)
+    lin = sorted(gen.lin_set)
+    L = arr[lin, 1:].T if lin else np.zeros((d, 0))
+    if L.shape[1]:
+        Q, s, _ = np.linalg.svd(L, full_matrices=False)
+        L = Q[:, s > 1e-9 * s[0]]
+    rays = []
+    for i in range(arr.shape[0]):
+        if i in lin or arr[i, 0] != 0.0:  # skip lineality and the origin vertex
+            continue
+        r = arr[i, 1:] - L @ (L.T @ arr[i, 1:])
+        if np.linalg.norm(r) > 1e-9:
+            rays.append(r / np.linalg.norm(r))
+    return L, np.array(rays).T.reshape(d, -1)
+
+
+def same_subspace(P: np.ndarray, Q: np.ndarray) -> bool:
+    if P.shape[1] != Q.shape[1]:
+        return False
+    if P.shape[1] == 0:
+        return True
+    Pp = P @ np.linalg.pinv(P)
+    Qq = Q @ np.linalg.pinv(Q)
+    return np.allclose(Pp, Qq, atol=1e-8)
+
+
+def same_rays(R: np.ndarray, S: np.ndarray, lineality: np.ndarray | None = None) -> bool:
+    """Same set of rays up to positive scaling (after removing any lineality component)."""
+
+    def unit(M: np.ndarray) -> np.ndarray:
+        if lineality is not None and lineality.shape[1]:
+            Q = np.linalg.qr(lineality)[0]
+            M = M - Q @ (Q.T @ M)
+        return M / np.linalg.norm(M, axis=0)
+
+    if R.shape[1] != S.shape[1]:
+        return False
+    if R.shape[1] == 0:
+        return True
+    cos = unit(R).T @ unit(S)
+    return bool(np.all(cos.max(axis=1) > 1 - 1e-7) and np.all(cos.max(axis=0) > 1 - 1e-7))
+
+
+def highs_strongly_accessible(A: np.ndarray) -> bool:
+    """Interior of U_f non-empty: some u with aᵢᵀu > 0 for every non-zero column."""
+    cols = A[:, np.linalg.norm(A, axis=0) > 1e-12]
+    d, n = cols.shape
+    if n == 0:
+        return True
+    c = np.zeros(d + 1)
+    c[-1] = -1.0
+    A_ub = np.hstack([-cols.T / np.linalg.norm(cols, axis=0)[:, None], np.ones((n, 1))])
+    res = linprog(
+        c, A_ub=A_ub, b_ub=np.zeros(n), bounds=[(-1, 1)] * d + [(None, 1)], method="highs"
+    )
+    assert res.status == 0
+    return -res.fun > 1e-9
+
+
+def assert_minimal(cone: ph.FreeMotionCone) -> None:
+    """No ray is a non-negative combination of the others plus a lineality vector (HiGHS)."""
+    R, L = cone.rays, cone.lineality
+    for j in range(R.shape[1]):
+        others = np.delete(R, j, axis=1)
+        M = np.hstack([others, L, -L])
+        if M.shape[1] == 0:
+            continue
+        res = linprog(np.zeros(M.shape[1]), A_eq=M, b_eq=R[:, j], bounds=(0, None), method="highs")
+        assert res.status == 2, f"ray {j} is a combination of the others"
+
+
+def assert_matches_cdd(A: np.ndarray, cone: ph.FreeMotionCone) -> None:
+    L, rays = cdd_cone(A)
+    assert same_subspace(cone.lineality, L)
+    assert same_rays(cone.rays, rays, L), (cone.rays, rays)
+
+
+# ------------------------------------------------------------------ the paper's examples
+
+
+@pytest.mark.parametrize("name", sorted(PAPER_CONES))
+def test_paper_examples_convex_basis(name):
+    lineality, rays, accessible, strongly = PAPER_CONES[name]
+    A = gn_matrix(*paper_example(name))
+    cone = ph.free_motion_cone(A)
+    assert same_subspace(cone.lineality, lineality)
+    assert same_rays(cone.rays, rays)
+    assert cone.is_accessible is accessible
+    assert cone.is_strongly_accessible is strongly
+    assert cone.check()
+    assert_matches_cdd(A, cone)
+    # CB(U_f) = ±lineality basis plus the rays; Proposition 6: S.A.D. needs |CB| ≥ d
+    assert cone.convex_basis.shape[1] == 2 * lineality.shape[1] + rays.shape[1]
+    if strongly:
+        assert cone.convex_basis.shape[1] >= cone.d
+
+
+@pytest.mark.parametrize(
+    ("name", "intersections"),
+    [("example2", math.comb(4, 2)), ("example3", 3), ("example4", 3), ("example5", 6)],
+)
+def test_algorithm1_forms_the_papers_number_of_intersections(name, intersections):
+    # Ex. 2: C(4, 2) two-by-two; Ex. 3: one at a time (d − h − 1 = 1); Ex. 4: the limit
+    # case takes the three constraints themselves; Ex. 5: C(6, 5)
+    cone = ph.free_motion_cone(gn_matrix(*paper_example(name)))
+    assert cone.intersections == intersections
+
+
+def test_example1_cube_has_no_free_motion():
+    cone = ph.free_motion_cone(gn_matrix(*example1_cube()))
+    assert cone.h == 0 and cone.rays.shape[1] == 0
+    assert not cone.is_accessible and not cone.is_strongly_accessible
+    assert cone.check()
+
+
+def test_accepts_a_grasp():
+    points, normals = paper_example("example5")
+    grasp = ph.Grasp.from_matrices([ph.Contact(p, n) for p, n in zip(points, normals)])
+    cone = ph.free_motion_cone(grasp)
+    assert same_rays(cone.rays, PAPER_CONES["example5"][1])
+
+
+# ------------------------------------------------------------------ random sets vs cdd
+
+
+@pytest.mark.parametrize("planar", [False, True], ids=["3d", "planar"])
+def test_random_cones_match_cdd(rng, planar):
+    nontrivial = 0
+    for trial in range(60):
+        n = int(rng.integers(1, 8 if planar else 10))
+        spread = [0.3, 1.0, 3.0][trial % 3]
+        A = gn_matrix(*random_contacts(rng, n, planar, spread))
+        cone = ph.free_motion_cone(A)
+        assert cone.check()
+        assert_matches_cdd(A, cone)
+        assert_minimal(cone)
+        assert cone.is_strongly_accessible == highs_strongly_accessible(A)
+        assert cone.is_accessible == (not ph.form_closure(A).is_form_closure)
+        nontrivial += cone.rays.shape[1] > 0
+    assert nontrivial >= 30
+
+
+def rank_deficient_sets(rng):
+    """Constructions with 0 < h ≤ d − 1, in space and in the plane."""
+    s = rng.uniform(-1, 1, size=7)
+    yield "collinear-3d", np.column_stack([s, 0 * s, 0 * s]), rng.normal(size=(7, 3))
+    p = rng.normal(size=(8, 3))
+    yield "parallel-normals-3d", p, np.tile([0.0, 0.0, 1.0], (8, 1)) * np.sign(p[:, :1])
+    ang = rng.uniform(0, 2 * np.pi, size=5)
+    ring = np.column_stack([np.cos(ang), np.sin(ang)])
+    yield "concurrent-normals-planar", ring, -ring  # all normals through the origin (h = 1)
+    z = rng.uniform(-1, 1, size=4)
+    yield "one-line-3d", np.column_stack([0 * z, 0 * z, z]), np.tile([0, 0, 1.0], (4, 1))
+    yield (
+        "one-line-3d-opposed",
+        np.column_stack([0 * z, 0 * z, z]),
+        np.array([[0, 0, 1.0], [0, 0, -1.0], [0, 0, 1.0], [0, 0, 1.0]]),
+    )
+    yield "planar-parallel", np.column_stack([s[:4], 0 * s[:4]]), np.tile([0, 1.0], (4, 1))
+
+
+def test_rank_deficient_and_limit_cases_match_cdd(rng):
+    seen = set()
+    for name, points, normals in rank_deficient_sets(rng):
+        A = gn_matrix(points, normals)
+        cone = ph.free_motion_cone(A)
+        assert 0 < cone.h < cone.d, name
+        assert cone.check(), name
+        assert_matches_cdd(A, cone)
+        assert_minimal(cone)
+        assert cone.is_strongly_accessible == highs_strongly_accessible(A), name
+        seen.add("limit" if cone.h == cone.d - 1 else "deficient")
+    assert seen == {"limit", "deficient"}
+
+
+def test_twenty_contacts_in_space(rng):
+    # contacts on the lower half of a sphere pushing up: the object can lift off
+    points, normals = random_contacts(rng, 20, False, 0.2)
+    points[:, 2] = -np.abs(points[:, 2])
+    normals[:, 2] = np.abs(normals[:, 2])
+    A = gn_matrix(points, normals)
+    cone = ph.free_motion_cone(A)
+    assert cone.intersections == math.comb(20, 5)
+    assert cone.rays.shape[1] > 0
+    assert cone.check()
+    assert_matches_cdd(A, cone)
+
+
+def test_refuses_beyond_max_intersections(rng):
+    A = gn_matrix(*random_contacts(rng, 12, False, 1.0))
+    with pytest.raises(ph.InvalidInputError, match="C\\(12, 5\\) = 792"):
+        ph.free_motion_cone(A, max_intersections=100)
+
+
+# ------------------------------------------------------------------ invariances
+
+
+def twist_transform(R: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """T with GN(moved) = T GN for points p ↦ R p + t, normals n ↦ R n (about the origin)."""
+    if R.shape == (2, 2):
+        T = np.zeros((3, 3))
+        T[:2, :2] = R
+        T[2, :2] = [-t[1], t[0]] @ R
+        T[2, 2] = 1.0
+        return T
+    S = np.array([[0, -t[2], t[1]], [t[2], 0, -t[0]], [-t[1], t[0], 0]])
+    T = np.zeros((6, 6))
+    T[:3, :3] = R
+    T[3:, :3] = S @ R
+    T[3:, 3:] = R
+    return T
+
+
+@pytest.mark.parametrize("planar", [False, True], ids=["3d", "planar"])
+def test_rigid_motion_maps_the_cone(rng, planar):
+    for _ in range(15):
+        points, normals = random_contacts(rng, int(rng.integers(3, 8)), planar, 1.0)
+        R, t = rigid(rng, planar)
+        A = gn_matrix(points, normals)
+        A_moved = gn_matrix(points @ R.T + t, normals @ R.T)
+        T = twist_transform(R, t)
+        np.testing.assert_allclose(A_moved, T @ A, atol=1e-12)
+        cone, moved = ph.free_motion_cone(A), ph.free_motion_cone(A_moved)
+        Tinv_T = np.linalg.inv(T).T  # Aᵀu ≥ 0 ⇔ (TA)ᵀ(T⁻ᵀu) ≥ 0
+        assert same_subspace(moved.lineality, Tinv_T @ cone.lineality)
+        assert same_rays(moved.rays, Tinv_T @ cone.rays, moved.lineality)
+        assert moved.is_strongly_accessible == cone.is_strongly_accessible
+
+
+def test_permutation_and_duplicates_leave_the_cone_unchanged(rng):
+    for _ in range(15):
+        points, normals = random_contacts(rng, 6, False, 1.0)
+        A = gn_matrix(points, normals)
+        cone = ph.free_motion_cone(A)
+        perm = rng.permutation(6)
+        permuted = ph.free_motion_cone(A[:, perm])
+        np.testing.assert_allclose(permuted.rays, cone.rays, atol=1e-9)  # same sorted order
+        doubled = ph.free_motion_cone(np.hstack([A, A[:, :3]]))  # coincident contacts
+        assert same_rays(doubled.rays, cone.rays)
+
+
+# ------------------------------------------------------------------ degenerate input
+
+
+def test_no_contacts_everything_is_free():
+    for d in (3, 6):
+        cone = ph.free_motion_cone(np.zeros((d, 0)))
+        assert cone.h == d and cone.rays.shape[1] == 0
+        assert cone.is_accessible and cone.is_strongly_accessible
+        assert cone.check()
+
+
+def test_one_contact_halfspace():
+    A = gn_matrix(np.array([[0.0, 0.0, 1.0]]), np.array([[0.0, 0.0, -1.0]]))
+    cone = ph.free_motion_cone(A)
+    # the half-space a1ᵀu ≥ 0: five free directions both ways and a1 itself
+    assert cone.h == 5
+    assert same_rays(cone.rays, A)
+    assert cone.is_strongly_accessible
+
+
+def test_contains_and_tampered_cone():
+    A = gn_matrix(*paper_example("example2"))
+    cone = ph.free_motion_cone(A)
+    assert cone.contains([0.0, 1.0, 1.0]) and not cone.contains([1.0, 0.0, 0.0])
+    fake = ph.FreeMotionCone(
+        cone.lineality,
+        np.hstack([cone.rays, (cone.rays[:, :1] + cone.rays[:, 1:2]) / np.sqrt(2)]),
+        True,
+        False,
+        cone.rank,
+        0,
+        A,
+    )
+    assert not fake.check()  # the added ray is not extreme
+
+
+def test_nan_is_refused():
+    A = np.ones((3, 3))
+    A[1, 1] = np.inf
+    with pytest.raises(ph.InvalidInputError, match="not finite"):
+        ph.free_motion_cone(A)
