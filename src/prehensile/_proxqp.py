@@ -11,10 +11,10 @@ imports ``proxsuite``. The problem form is ProxQP's own::
 ProxQP's own verdicts are not taken on trust:
 
 * its status is mapped explicitly to :class:`LPStatus` (``PROXQP_SOLVED`` → ``SOLVED``, ...);
-* on an infeasible problem ProxQP returns the *closest* feasible point or runs to
-  ``max_iter`` (its primal-infeasibility detection is unreliable on the closure LPs), so
-  callers should pose problems that are feasible and bounded by construction and decide
-  from the optimum;
+* ProxQP's infeasibility detection is unreliable (it flags feasible LPs as infeasible, and
+  misses infeasible ones, running to ``max_iter``), so it is switched off here and callers
+  should pose problems that are feasible and bounded by construction and decide from the
+  optimum;
 * ProxQP stops on primal and dual residuals; on LPs that can leave complementarity unmet (a
   feasible, stationary, non-optimal point), so the duality-gap check is on by default;
 * the primal residual, dual residual and duality gap are recomputed here, in numpy, from
@@ -104,6 +104,10 @@ class SolverSettings:
             inequalities); False lets ProxQP choose.
         regularization: ρ_H ≥ 0 added to H's diagonal (turns an LP into a strictly convex QP
             whose solution is the least-norm optimum when ρ_H → 0; 0 keeps the LP exact).
+        infeasibility_tol: ProxQP's ``eps_primal_inf`` and ``eps_dual_inf``. The default 0
+            switches its infeasibility tests off: at ProxQP's own default (1e-4) they
+            declared about one in ten random feasible, bounded LPs PRIMAL_INFEASIBLE (and
+            still 1 % at 1e-12). Infeasible problems then run to ``max_iter``.
     """
 
     eps: float = DEFAULT_EPS
@@ -113,12 +117,17 @@ class SolverSettings:
     preconditioner: bool = False
     primal_dual_backend: bool = True
     regularization: float = 0.0
+    infeasibility_tol: float = 0.0
 
     def __post_init__(self) -> None:
         if not (np.isfinite(self.eps) and self.eps > 0):
             raise InvalidInputError(f"SolverSettings.eps = {self.eps} must be finite and > 0")
         if self.max_iter < 1:
             raise InvalidInputError(f"SolverSettings.max_iter = {self.max_iter} must be >= 1")
+        if not (np.isfinite(self.infeasibility_tol) and self.infeasibility_tol >= 0):
+            raise InvalidInputError(
+                f"SolverSettings.infeasibility_tol = {self.infeasibility_tol} must be >= 0"
+            )
         if not (np.isfinite(self.regularization) and self.regularization >= 0):
             raise InvalidInputError(
                 f"SolverSettings.regularization = {self.regularization} must be finite, >= 0"
@@ -445,6 +454,8 @@ def _new_qp(problem: _Problem, s: SolverSettings) -> object:
     st.check_duality_gap = s.check_duality_gap
     st.eps_duality_gap_abs = s.eps
     st.eps_duality_gap_rel = 0.0
+    st.eps_primal_inf = s.infeasibility_tol
+    st.eps_dual_inf = s.infeasibility_tol
     st.verbose = False
     return qp
 

@@ -1,0 +1,157 @@
+"""The ProxSuite wrapper: closed-form LPs/QPs, HiGHS as oracle, status mapping, rechecks."""
+
+import numpy as np
+import pytest
+from scipy.optimize import linprog
+
+from prehensile import InvalidInputError
+from prehensile._proxqp import DenseSolver, LPStatus, SolverSettings, solve_lp, solve_qp
+
+
+def kkt_residual(c, C, lo, up, x, z, lb=None, ub=None, zb=None):
+    """‖c + Cᵀz + z_b‖∞, recomputed here from the returned multipliers."""
+    g = np.asarray(c, float) + np.asarray(C, float).T @ z
+    if zb is not None:
+        g = g + zb
+    return float(np.abs(g).max())
+
+
+def test_small_lp_closed_form():
+    # min −x − 2y s.t. x + y ≤ 1, x, y ≥ 0: optimum (0, 1), value −2, multiplier 2 on the row
+    res = solve_lp([-1.0, -2.0], C=[[1.0, 1.0]], u=[1.0], lb=[0.0, 0.0])
+    assert res.success and res.status is LPStatus.SOLVED
+    np.testing.assert_allclose(res.x, [0.0, 1.0], atol=1e-7)
+    assert res.objective == pytest.approx(-2.0, abs=1e-7)
+    assert res.z[0] == pytest.approx(2.0, abs=1e-6)  # ProxQP sign: > 0 on an active upper
+    assert res.z_bounds[0] == pytest.approx(-1.0, abs=1e-6)  # x ≥ 0 active: < 0
+    assert kkt_residual([-1, -2], [[1, 1]], None, None, res.x, res.z, zb=res.z_bounds) < 1e-7
+
+
+def test_equality_constrained_lp():
+    # min x1 + 2 x2 + 3 x3 s.t. Σx = 1, x ≥ 0: x = e1
+    res = solve_lp([1.0, 2.0, 3.0], A_eq=[[1.0, 1.0, 1.0]], b_eq=[1.0], lb=np.zeros(3))
+    assert res.success
+    np.testing.assert_allclose(res.x, [1.0, 0.0, 0.0], atol=1e-7)
+    assert res.y[0] == pytest.approx(-1.0, abs=1e-6)  # c + A_eqᵀ y + z_b = 0
+
+
+def test_qp_projection_onto_a_box():
+    a = np.array([2.0, -3.0, 0.25])
+    res = solve_qp(np.eye(3), -a, lb=-np.ones(3), ub=np.ones(3))
+    assert res.success
+    np.testing.assert_allclose(res.x, np.clip(a, -1, 1), atol=1e-7)
+
+
+def test_random_lps_agree_with_highs(rng):
+    for _ in range(60):
+        n, p = int(rng.integers(2, 8)), int(rng.integers(1, 10))
+        C = rng.normal(size=(p, n))
+        x0 = rng.uniform(-0.5, 0.5, size=n)  # a feasible point, so the LP is feasible
+        lo = C @ x0 - rng.uniform(0, 1, size=p)
+        up = C @ x0 + rng.uniform(0, 1, size=p)
+        lo[rng.random(p) < 0.3] = -np.inf
+        up[rng.random(p) < 0.3] = np.inf
+        c = rng.normal(size=n)
+        res = solve_lp(c, C=C, l=lo, u=up, lb=-np.ones(n), ub=np.ones(n))
+        fin_u, fin_l = np.isfinite(up), np.isfinite(lo)
+        ref = linprog(
+            c,
+            A_ub=np.vstack([C[fin_u], -C[fin_l]]),
+            b_ub=np.concatenate([up[fin_u], -lo[fin_l]]),
+            bounds=(-1, 1),
+            method="highs",
+        )
+        assert ref.status == 0
+        assert res.success, res
+        assert res.objective == pytest.approx(ref.fun, abs=1e-6)
+        assert res.primal_residual <= 1e-7
+
+
+def closure_lp(rng, n):
+    """max t s.t. Z y ≥ t, 1ᵀZy ≤ 1, t ≥ 0 for a random 6 x n matrix (the closure LP)."""
+    A = rng.normal(size=(6, n))
+    Z = np.linalg.svd(A)[2][6:].T
+    k = Z.shape[1]
+    C = np.vstack([np.hstack([Z, -np.ones((n, 1))]), np.append(Z.sum(0), 0.0)])
+    lo = np.append(np.zeros(n), -np.inf)
+    up = np.append(np.full(n, np.inf), 1.0)
+    c = np.append(np.zeros(k), -1.0)
+    lb = np.append(np.full(k, -np.inf), 0.0)
+    # the same LP in x for HiGHS: max t, A x = 0, x ≥ t, Σx ≤ 1
+    A_ub = np.vstack([np.hstack([-np.eye(n), np.ones((n, 1))]), np.append(np.ones(n), 0.0)])
+    ref = linprog(
+        np.append(np.zeros(n), -1.0),
+        A_ub=A_ub,
+        b_ub=np.append(np.zeros(n), 1.0),
+        A_eq=np.hstack([A, np.zeros((6, 1))]),
+        b_eq=np.zeros(6),
+        bounds=(0, None),
+        method="highs",
+    )
+    return (c, C, lo, up, lb), ref.fun
+
+
+def test_recheck_never_passes_a_non_optimal_point(rng):
+    # Without ProxQP's duality-gap test, its answer can be stationary and feasible but not
+    # optimal; the recomputed gap must then refuse SOLVED.
+    settings = SolverSettings(check_duality_gap=False)
+    for _ in range(60):
+        (c, C, lo, up, lb), ref = closure_lp(rng, int(rng.integers(7, 16)))
+        res = solve_lp(c, C=C, l=lo, u=up, lb=lb, settings=settings)
+        if res.success:
+            assert res.objective == pytest.approx(ref, abs=1e-6)
+        else:
+            assert res.status in (LPStatus.INACCURATE, LPStatus.MAX_ITER_REACHED)
+        default = solve_lp(c, C=C, l=lo, u=up, lb=lb)
+        assert default.success and default.objective == pytest.approx(ref, abs=1e-7)
+
+
+def test_status_mapping_max_iter_and_infeasible():
+    res = solve_lp(
+        [-1.0, -1.0],
+        C=[[1.0, 2.0], [3.0, 1.0]],
+        u=[1.0, 1.0],
+        lb=[0.0, 0.0],
+        settings=SolverSettings(max_iter=1),
+    )
+    assert res.status is LPStatus.MAX_ITER_REACHED and not res.success
+    # x ≥ 1 and x ≤ 0 as separate rows: infeasible, must not come back SOLVED
+    bad = solve_lp(
+        [1.0],
+        C=[[1.0], [1.0]],
+        l=[1.0, -np.inf],
+        u=[np.inf, 0.0],
+        settings=SolverSettings(max_iter=200),
+    )
+    assert not bad.success and bad.primal_residual > 0.1
+    # unbounded below: must not come back SOLVED
+    unb = solve_lp([-1.0], lb=[0.0], settings=SolverSettings(max_iter=200))
+    assert not unb.success
+
+
+def test_dense_solver_reuse_and_warm_start(rng):
+    solver = DenseSolver()
+    (c, C, lo, up, lb), ref = closure_lp(rng, 9)
+    cold = solver.solve(None, c, C=C, l=lo, u=up, lb=lb)
+    warm = solver.solve(None, c, C=C, l=lo, u=up, lb=lb)
+    assert cold.success and warm.success
+    assert warm.objective == pytest.approx(ref, abs=1e-7)
+    assert warm.iterations <= cold.iterations
+    # a different shape re-creates the ProxQP object
+    other = solver.solve(None, [-1.0, -2.0], C=[[1.0, 1.0]], u=[1.0], lb=[0.0, 0.0])
+    assert other.success and other.objective == pytest.approx(-2.0, abs=1e-7)
+
+
+def test_bad_input_is_refused():
+    with pytest.raises(InvalidInputError, match="at least one variable"):
+        solve_lp([])
+    with pytest.raises(InvalidInputError, match="C has shape"):
+        solve_lp([1.0, 1.0], C=[[1.0, 1.0, 1.0]])
+    with pytest.raises(InvalidInputError, match="non-finite"):
+        solve_lp([1.0, np.nan])
+    with pytest.raises(InvalidInputError, match="cross"):
+        solve_lp([1.0], C=[[1.0]], l=[1.0], u=[0.0])
+    with pytest.raises(InvalidInputError, match="without A_eq"):
+        solve_lp([1.0], b_eq=[1.0])
+    with pytest.raises(InvalidInputError, match="eps"):
+        SolverSettings(eps=0.0)
