@@ -273,7 +273,14 @@ def test_star_gripper_fingertips_close_along_their_rays(hands) -> None:
 
 @pytest.mark.parametrize(
     "name",
-    ["star_gripper", "parallel_jaw", "planar_three_finger", "underactuated_gripper", "panda_hand"],
+    [
+        "star_gripper",
+        "parallel_jaw",
+        "planar_three_finger",
+        "underactuated_gripper",
+        "panda_hand",
+        "allegro_right",
+    ],
 )
 def test_closing_direction_brings_the_fingertips_together(hands, name) -> None:
     hand = hands[name]

@@ -70,6 +70,7 @@ for _i, _j, _k in ((0, 1, 2), (1, 2, 0), (2, 0, 1)):
 _SHIFT = np.zeros((3, 18))
 _SHIFT.reshape(3, 3, 6)[:, :, 3:] = -_CROSS.reshape(3, 3, 3)
 _SHIFT_I = np.hstack([np.eye(3), np.zeros((3, 3))])
+_EYE3 = np.eye(3)
 
 _MOVABLE = ("revolute", "prismatic", "continuous")
 _JOINT_TYPES = (*_MOVABLE, "fixed", "floating", "planar")
@@ -454,6 +455,10 @@ class Hand:
         offset: The coupling's offset, one entry per joint.
         lower: Lower limits of the actuated DoF (implied by the joints they drive).
         upper: Upper limits of the actuated DoF.
+        full_lower: Lower limit of every joint (a row of S); -inf for continuous joints.
+        full_upper: Upper limit of every joint.
+        mixed_rows: Joints (rows of S) driven by more than one DoF: their limits are not in
+            ``lower``/``upper`` and are checked on q_full instead.
         fingertips: Names of the fingertip links.
         closing_direction: Direction in q that closes the hand (None if unknown).
         base: 4 x 4 placement of the hand's root link in the world frame.
@@ -486,14 +491,16 @@ class Hand:
         self.coupling = _frozen(coupling)
         self.offset = _frozen(offset)
         self.base = _frozen(base)
-        self._full_lower = _frozen(full_lower)
-        self._full_upper = _frozen(full_upper)
+        self.full_lower = self._full_lower = _frozen(full_lower)
+        self.full_upper = self._full_upper = _frozen(full_upper)
         lo, hi, self._mixed_rows = _derived_limits(
             coupling, offset, full_lower, full_upper, self.joint_names
         )
         self.lower, self.upper = _frozen(lo), _frozen(hi)
         big = np.finfo(float).max
         self._shape = (len(self.joint_names),)
+        self._mixed_rows.setflags(write=False)
+        self.mixed_rows = self._mixed_rows
         self._mixed = bool(self._mixed_rows.size)
         self._finite = (np.full(self._shape, -big), np.full(self._shape, big))
         self._bounds = (
@@ -643,16 +650,29 @@ class Hand:
             )
         return fid
 
-    def link_placement(self, q: ArrayLike, link: str) -> NDArray[np.float64]:
-        """World placement of a link's frame at configuration q, as a 4 x 4 matrix."""
-        return self.link_placements(q, [link])[link]
+    def link_placement(
+        self, q: ArrayLike, link: str, check_limits: bool = True
+    ) -> NDArray[np.float64]:
+        """World placement of a link's frame at configuration q, as a 4 x 4 matrix.
+
+        Raises:
+            ConfigurationError: for a bad q (limits only if ``check_limits``).
+            NameNotFoundError: if ``link`` is not a link of the hand.
+        """
+        return self.link_placements(q, [link], check_limits)[link]
 
     def link_placements(
-        self, q: ArrayLike, links: Iterable[str] | None = None
+        self, q: ArrayLike, links: Iterable[str] | None = None, check_limits: bool = True
     ) -> dict[str, NDArray[np.float64]]:
-        """World placements (4 x 4) of several links (default: all) at configuration q."""
+        """World placements (4 x 4) of several links (default: all) at configuration q.
+
+        Raises:
+            ConfigurationError: for a bad q (limits only if ``check_limits``).
+            NameNotFoundError: for a name that is not a link of the hand.
+        """
         fids = {link: self.frame_id(link) for link in (self.links if links is None else links)}
-        pin.forwardKinematics(self.model, self.data, self._q_full(self.check_configuration(q)))
+        z = self.check_configuration(q, check_limits)
+        pin.forwardKinematics(self.model, self.data, self._q_full(z))
         return {
             link: np.array(pin.updateFramePlacement(self.model, self.data, fid).homogeneous)
             for link, fid in fids.items()
@@ -755,7 +775,7 @@ class Hand:
             J = Jc.reshape(3 * nc, model.nv)
             G = np.empty((6, 3 * nc)) if with_G else _EMPTY
             if with_G:
-                G[:3] = np.tile(np.eye(3), nc)
+                G[:3].reshape(3, nc, 3)[:] = _EYE3[:, None, :]  # [I I ... I]
                 # Moment blocks S(r_i) side by side (Eq. 7).
                 G[3:] = (r @ _CROSS).reshape(nc, 3, 3).transpose(1, 0, 2).reshape(3, 3 * nc)
         else:
