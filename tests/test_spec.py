@@ -70,12 +70,12 @@ def test_q_as_mapping_and_degrees(tmp_path):
     assert build_grasp(spec).q.tolist() == [0.511324865]
     data = {
         "hand": "underactuated_gripper",
-        "q": [30.0, 45.0],
+        "q": [20.0, 30.0],
         "q_unit": "deg",
         "contacts": [{"link": "left_tip", "position": [0, 0.08], "normal": [-1, 0]}],
     }
     g = build_grasp(parse_spec(data))
-    np.testing.assert_allclose(g.q, np.radians([30.0, 45.0]))
+    np.testing.assert_allclose(g.q, np.radians([20.0, 30.0]))
 
 
 def test_hand_path_is_relative_to_the_file(tmp_path):
