@@ -1,12 +1,22 @@
 """prehensile: exact closure analysis of robotic grasps (Bicchi, IJRR 1995) on URDF hands."""
 
 from .contact import CONTACT_MODELS, Contact, ContactModel
+from .contact_detection import (
+    CloseResult,
+    ContactReport,
+    DetectedContact,
+    FingerOutcome,
+    close_hand,
+    find_contacts,
+)
 from .errors import (
     ConfigurationError,
     ContactError,
     HandNotFoundError,
     InvalidInputError,
+    MeshError,
     NameNotFoundError,
+    PenetrationError,
     PrehensileError,
     SolverError,
     SpecError,
@@ -23,33 +33,49 @@ from .grasp import Grasp
 from .grasp_matrix import constraint_matrix, grasp_matrix
 from .hand import Hand, load_hand
 from .internal_forces import InternalForces, Stiffness, controllable_internal_forces
+from .objects import Box, Capsule, ConvexHull, Cylinder, GraspObject, Mesh, Sphere
 from .robots import available_hands
 
 __version__ = "0.1.0"
 
 __all__ = [
     "CONTACT_MODELS",
+    "Box",
+    "Capsule",
+    "CloseResult",
     "ConfigurationError",
     "Contact",
     "ContactError",
     "ContactModel",
+    "ContactReport",
+    "ConvexHull",
+    "Cylinder",
+    "DetectedContact",
+    "FingerOutcome",
     "FormClosureResult",
     "FreeMotionCone",
     "Grasp",
+    "GraspObject",
     "Hand",
     "HandNotFoundError",
     "InternalForces",
     "InvalidInputError",
+    "Mesh",
+    "MeshError",
     "NameNotFoundError",
+    "PenetrationError",
     "PrehensileError",
     "SolverError",
     "SpecError",
+    "Sphere",
     "Stiffness",
     "URDFError",
     "__version__",
     "available_hands",
+    "close_hand",
     "constraint_matrix",
     "controllable_internal_forces",
+    "find_contacts",
     "form_closure",
     "free_motion_cone",
     "grasp_matrix",

@@ -734,9 +734,10 @@ class Hand:
         """
         contacts = tuple(contacts)
         J, G, z, origin = self._matrices(q, contacts, check_limits, object_origin, with_G=True)
-        g = Grasp.from_matrices(contacts, G=G, J=J, K=stiffness, object_origin=origin)
         z.setflags(write=False)
-        return dataclasses.replace(g, hand=self, q=z, obj=obj)
+        return Grasp.from_matrices(
+            contacts, G=G, J=J, K=stiffness, object_origin=origin, hand=self, q=z, obj=obj
+        )
 
     def _matrices(
         self,
@@ -808,6 +809,33 @@ class Hand:
     def collision_model(self) -> pin.GeometryModel:
         """Pinocchio collision geometry (meshes resolved), placed like the model."""
         return pin.buildGeomFromUrdfString(self.model, self._xml, pin.GeometryType.COLLISION)
+
+    def find_contacts(self, q: ArrayLike, obj: Any, **options: Any) -> Any:
+        """The contacts of this hand at q with an object.
+
+        Same as :func:`prehensile.find_contacts` ``(self, q, obj, **options)``, which
+        documents the options (tolerance, links, friction, model, all_links, ...).
+
+        Returns:
+            A :class:`~prehensile.ContactReport`; its ``contacts`` feed :meth:`grasp`.
+        """
+        from .contact_detection import find_contacts
+
+        return find_contacts(self, q, obj, **options)
+
+    def close(self, q_open: ArrayLike, obj: Any, **options: Any) -> Any:
+        """Close this hand from q_open until it touches an object (auto-grasp).
+
+        Same as :func:`prehensile.close_hand` ``(self, q_open, obj, **options)``, which
+        documents the options (direction, tolerance, max_iterations, ...).
+
+        Returns:
+            A :class:`~prehensile.CloseResult`: q at first contact, the contacts, and which
+            fingers touched.
+        """
+        from .contact_detection import close_hand
+
+        return close_hand(self, q_open, obj, **options)
 
     def __repr__(self) -> str:
         return (
