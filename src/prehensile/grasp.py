@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from functools import cached_property
 from typing import Any
 
@@ -21,8 +21,12 @@ from .internal_forces import (
     _nullspace,
     _range,
     controllable_internal_forces,
-    passive_internal_forces,
 )
+
+#: The stiffness used when none is given: isotropic contacts and joints.
+DEFAULT_STIFFNESS = Stiffness()
+#: A given E is accepted when max |G E| (orthonormalised E) is below this times max |G|.
+E_IN_NULLSPACE_TOL = 1e-7
 
 
 @dataclass(frozen=True, eq=False)
@@ -68,6 +72,10 @@ class Grasp:
         K: ArrayLike | Stiffness | None = None,
         object_origin: ArrayLike | None = None,
         rank_rtol: float = RANK_RTOL,
+        *,
+        hand: Any = None,
+        q: NDArray[np.float64] | None = None,
+        obj: Any = None,
     ) -> Grasp:
         """A grasp from plain matrices, with no hand model.
 
@@ -81,6 +89,9 @@ class Grasp:
             K: m x m stiffness matrix or a :class:`Stiffness`; isotropic if None.
             object_origin: Reference point of the wrenches; the world origin if None.
             rank_rtol: Relative singular-value threshold for ranks and bases.
+            hand: The hand the matrices come from, kept for reports (see Hand.grasp).
+            q: The hand's configuration, kept for reports.
+            obj: The grasped object's geometry, kept for reports.
 
         Raises:
             InvalidInputError: on shapes that do not match, non-finite entries, both J and E,
@@ -95,10 +106,15 @@ class Grasp:
             raise InvalidInputError("give J (E then follows from Eq. 10) or E, not both")
         J_arr = None if J is None else _matrix(J, "J", (m, None))
         if E is not None:
-            return cls._with_E(contacts, G_arr, _matrix(E, "E", (m, None)), origin, rank_rtol)
-        K_arr = _stiffness(K, contacts, J_arr, m)
-        internal = controllable_internal_forces(G_arr, J_arr, K_arr, rank_rtol)
-        return cls(contacts, G_arr, J_arr, K_arr, internal, origin)
+            g = cls._with_E(contacts, G_arr, _matrix(E, "E", (m, None)), origin, rank_rtol)
+            return (
+                g
+                if hand is None and q is None and obj is None
+                else replace(g, hand=hand, q=q, obj=obj)
+            )
+        K_arr, C = _stiffness(K, contacts, J_arr, m)
+        internal = controllable_internal_forces(G_arr, J_arr, rank_rtol=rank_rtol, compliance=C)
+        return cls(contacts, G_arr, J_arr, K_arr, internal, origin, hand, q, obj)
 
     @classmethod
     def _with_E(
@@ -110,16 +126,14 @@ class Grasp:
         rank_rtol: float,
     ) -> Grasp:
         nullspace, rank_G = _nullspace(G, rank_rtol)
-        scale = max(float(np.linalg.norm(G, 2)), 1.0) * max(float(np.linalg.norm(E, 2)), 1.0)
-        residual = float(np.linalg.norm(G @ E, 2)) if E.size else 0.0
-        if residual > 1e-7 * scale:
-            raise InvalidInputError(
-                f"E is not a set of internal forces: ‖G E‖ = {residual:.3g} (it must be 0)"
-            )
         E_orth = _canonical_signs(_range(E, rank_rtol))
-        internal = InternalForces(
-            E_orth, passive_internal_forces(nullspace, E_orth, rank_rtol), nullspace, rank_G, None
-        )
+        # E's orthonormal columns must lie in N(G), relative to the size of G.
+        residual = float(np.abs(G @ E_orth).max()) if E_orth.size else 0.0
+        if residual > E_IN_NULLSPACE_TOL * max(float(np.abs(G).max()), 1.0):
+            raise InvalidInputError(
+                f"E is not a set of internal forces: max |G E| = {residual:.3g} (it must be 0)"
+            )
+        internal = InternalForces(E_orth, nullspace, rank_G, None, rank_rtol)
         return cls(contacts, G, None, None, internal, origin)
 
     # ----------------------------------------------------------------- views
@@ -200,17 +214,19 @@ def _stiffness(
     contacts: Sequence[Contact],
     J: NDArray[np.float64] | None,
     m: int,
-) -> NDArray[np.float64]:
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """K and the compliance C = K⁻¹."""
     if K is None:
-        K = Stiffness()
+        K = DEFAULT_STIFFNESS
     if isinstance(K, Stiffness):
-        return K.matrix(contacts, J)
+        C = K.compliance(contacts, J)
+        return np.asarray(np.linalg.inv(C), dtype=np.float64), C
     K_arr = _matrix(K, "K", (m, m))
     if not np.allclose(K_arr, K_arr.T, rtol=1e-9, atol=1e-12):
         raise InvalidInputError("K must be symmetric")
     if np.linalg.eigvalsh(K_arr).min() <= 0:
         raise InvalidInputError("K must be positive definite")
-    return K_arr
+    return K_arr, np.asarray(np.linalg.inv(K_arr), dtype=np.float64)
 
 
 def _matrix(value: ArrayLike, name: str, shape: tuple[int, int | None]) -> NDArray[np.float64]:

@@ -734,9 +734,10 @@ class Hand:
         """
         contacts = tuple(contacts)
         J, G, z, origin = self._matrices(q, contacts, check_limits, object_origin, with_G=True)
-        g = Grasp.from_matrices(contacts, G=G, J=J, K=stiffness, object_origin=origin)
         z.setflags(write=False)
-        return dataclasses.replace(g, hand=self, q=z, obj=obj)
+        return Grasp.from_matrices(
+            contacts, G=G, J=J, K=stiffness, object_origin=origin, hand=self, q=z, obj=obj
+        )
 
     def _matrices(
         self,

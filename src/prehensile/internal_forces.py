@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -72,30 +73,58 @@ class Stiffness:
         self, contacts: Sequence[Contact], J: NDArray[np.float64] | None
     ) -> NDArray[np.float64]:
         """The grasp stiffness K = (Ks⁻¹ + J Kq⁻¹ Jᵀ)⁻¹ (m x m, symmetric positive definite)."""
-        C = self.contact_compliance(contacts)
+        return np.asarray(np.linalg.inv(self.compliance(contacts, J)), dtype=np.float64)
+
+    def compliance(
+        self, contacts: Sequence[Contact], J: NDArray[np.float64] | None
+    ) -> NDArray[np.float64]:
+        """The grasp compliance K⁻¹ = Ks⁻¹ + J Kq⁻¹ Jᵀ (contact and joint springs in series)."""
+        if self.normal == self.tangential == self.torsional:
+            m = sum(c.n_components for c in contacts)
+            C = np.eye(m) / self.normal  # isotropic: Ks⁻¹ is a multiple of I
+        else:
+            C = self.contact_compliance(contacts)
         if J is not None and J.shape[1] > 0:
             kq = np.broadcast_to(np.asarray(self.joint, dtype=float), (J.shape[1],))
             C = C + (J / kq) @ J.T
-        return np.asarray(np.linalg.inv(C), dtype=np.float64)
+        return C
 
 
-@dataclass(frozen=True)
 class InternalForces:
     """Subspaces of the internal forces N(G) (Eq. 10).
 
+    The passive basis and the rank of J are computed on first use: planning loops that only
+    need E do not pay for them.
+
     Attributes:
         E: m x h orthonormal basis of the controllable internal forces F_hc.
-        passive: m x (h0 - h) orthonormal basis of the rest of N(G) (not controllable).
         nullspace: m x h0 orthonormal basis of N(G).
         rank_G: Rank of G.
-        rank_J: Rank of J (None when no J was given).
     """
 
-    E: NDArray[np.float64]
-    passive: NDArray[np.float64]
-    nullspace: NDArray[np.float64]
-    rank_G: int
-    rank_J: int | None
+    def __init__(
+        self,
+        E: NDArray[np.float64],
+        nullspace: NDArray[np.float64],
+        rank_G: int,
+        J: NDArray[np.float64] | None = None,
+        rank_rtol: float = RANK_RTOL,
+    ) -> None:
+        self.E = E
+        self.nullspace = nullspace
+        self.rank_G = rank_G
+        self._J = J
+        self._rtol = rank_rtol
+
+    @cached_property
+    def passive(self) -> NDArray[np.float64]:
+        """Orthonormal m x (h0 - h) basis of the rest of N(G): internal forces not controllable."""
+        return passive_internal_forces(self.nullspace, self.E, self._rtol)
+
+    @cached_property
+    def rank_J(self) -> int | None:
+        """Rank of J (None when no J was given)."""
+        return None if self._J is None else _rank(self._J, self._rtol)
 
     @property
     def h0(self) -> int:
@@ -107,25 +136,37 @@ class InternalForces:
         """Dimension of F_hc, the controllable internal forces."""
         return int(self.E.shape[1])
 
+    def __repr__(self) -> str:
+        return f"InternalForces(h0={self.h0}, h={self.h}, rank_G={self.rank_G})"
+
 
 def controllable_internal_forces(
     G: ArrayLike,
     J: ArrayLike | None = None,
     K: ArrayLike | None = None,
     rank_rtol: float = RANK_RTOL,
+    *,
+    compliance: ArrayLike | None = None,
 ) -> InternalForces:
-    """Basis E of F_hc = N(G) ∩ (R(KJ) + R(KGᵀ)) (Eq. 10) and of the passive rest of N(G).
+    """Basis E of F_hc = N(G) ∩ (R(KJ) + R(KGᵀ)) (Eq. 10), and N(G) with its passive rest.
 
-    When G has full row rank, F_hc = R((I − G_K^R G) K J) with the K-weighted right inverse
-    G_K^R = K Gᵀ (G K Gᵀ)⁻¹: any x = KJa + KGᵀb with Gx = 0 has b = −(GKGᵀ)⁻¹GKJa. When G
-    is rank-deficient, the two subspaces are intersected directly: x = R c with G R c = 0,
-    R a basis of R(KJ) + R(KGᵀ).
+    With N an orthonormal basis of N(G) and C = K⁻¹ the grasp compliance, x = N c is in F_hc
+    iff C x ∈ R(J) + R(Gᵀ) = R(J) + R(N)^⊥, i.e. iff (NᵀCN) c ∈ R(NᵀJ). NᵀCN is symmetric
+    positive definite, so
+
+        F_hc = N (NᵀCN)⁻¹ R(NᵀJ),   h = rank(NᵀJ).
+
+    This holds whether or not G has full row rank (it agrees with the K-weighted right-inverse
+    form R((I − K Gᵀ(GKGᵀ)⁻¹G) K J) when it does), and needs neither K nor G's right inverse:
+    only two small SVDs and an h0 x h0 solve. K changes which forces are controllable, never
+    how many.
 
     Args:
         G: d x m grasp matrix.
         J: m x q hand Jacobian; None means a non-defective hand (F_hc = N(G)).
         K: m x m symmetric positive-definite grasp stiffness; identity if None.
         rank_rtol: Relative singular-value threshold for ranks and bases.
+        compliance: C = K⁻¹, if already known (then K is ignored).
 
     Returns:
         The bases, ranks and dimensions, with E's columns signed so that their largest
@@ -135,30 +176,29 @@ def controllable_internal_forces(
     m = G.shape[1]
     nullspace, rank_G = _nullspace(G, rank_rtol)
     if J is None:
-        return InternalForces(nullspace, np.zeros((m, 0)), nullspace, rank_G, None)
+        return InternalForces(nullspace, nullspace, rank_G, None, rank_rtol)
     J = np.asarray(J, dtype=float)
     if J.ndim != 2 or J.shape[0] != m:
         raise InvalidInputError(f"J must have {m} rows (the columns of G), got shape {J.shape}")
-    K = np.eye(m) if K is None else np.asarray(K, dtype=float)
-    if K.shape != (m, m):
-        raise InvalidInputError(f"K must be {m} x {m}, got {K.shape}")
-    rank_J = _rank(J, rank_rtol)
-    KJ = K @ J
-    if rank_G == G.shape[0]:
-        KGt = K @ G.T
-        right_inverse = KGt @ np.linalg.solve(G @ KGt, np.eye(G.shape[0]))
-        M = KJ - right_inverse @ (G @ KJ)
-        E = _range(M, rank_rtol, scale=_norm2(KJ))
+    if compliance is not None:
+        C = np.asarray(compliance, dtype=float)
+    elif K is not None:
+        C = np.linalg.inv(np.asarray(K, dtype=float))
     else:
-        R = _range(np.hstack([KJ, K @ G.T]), rank_rtol)
-        if R.shape[1] == 0:
-            E = np.zeros((m, 0))
-        else:
-            c, _ = _nullspace(G @ R, rank_rtol, scale=_norm2(G))
-            E = _range(R @ c, rank_rtol) if c.shape[1] else np.zeros((m, 0))
-    E = _canonical_signs(E)
-    passive = passive_internal_forces(nullspace, E, rank_rtol)
-    return InternalForces(E, passive, nullspace, rank_G, rank_J)
+        C = np.eye(m)
+    if C.shape != (m, m):
+        raise InvalidInputError(f"K must be {m} x {m}, got {C.shape}")
+    N = nullspace
+    E = np.zeros((m, 0))
+    if N.shape[1] and J.shape[1]:
+        # Internal-force directions the joints reach, ranked against J's own size.
+        U, s, _ = np.linalg.svd(N.T @ J, full_matrices=False)
+        h = int(np.sum(s > rank_rtol * max(_norm_f(J), np.finfo(float).tiny)))
+        if h:
+            X = np.linalg.solve(N.T @ C @ N, U[:, :h])
+            Q, _ = np.linalg.qr(X)
+            E = N @ Q
+    return InternalForces(_canonical_signs(E), nullspace, rank_G, J, rank_rtol)
 
 
 def passive_internal_forces(
@@ -172,8 +212,9 @@ def passive_internal_forces(
     return _range(rest, rank_rtol, scale=1.0)
 
 
-def _norm2(M: NDArray[np.float64]) -> float:
-    return float(np.linalg.norm(M, 2)) if M.size else 0.0
+def _norm_f(M: NDArray[np.float64]) -> float:
+    """Frobenius norm: a cheap scale (within √rank of the spectral norm) for rank decisions."""
+    return float(np.sqrt(np.einsum("ij,ij->", M, M))) if M.size else 0.0
 
 
 def _rank(M: NDArray[np.float64], rtol: float) -> int:
