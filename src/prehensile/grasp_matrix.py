@@ -40,6 +40,18 @@ def grasp_matrix(
     """
     d = contact_dimension(contacts)
     o = as_origin(origin, 3 if d == 6 else 2)
+    if d == 6 and all(c.model == "point_with_friction" for c in contacts):
+        # The common case in one shot: [I ... I; S(r_1) ... S(r_n)], r_i = c_i − o.
+        r = np.array([c.position for c in contacts]) - o
+        n = len(contacts)
+        G = np.zeros((6, 3 * n))
+        G[:3] = np.tile(np.eye(3), n)
+        x, y, z = r[:, 0], r[:, 1], r[:, 2]
+        moments = G[3:].reshape(3, n, 3)
+        moments[0, :, 1], moments[0, :, 2] = -z, y
+        moments[1, :, 0], moments[1, :, 2] = z, -x
+        moments[2, :, 0], moments[2, :, 1] = -y, x
+        return G
     return np.hstack([c.wrench_basis(o) for c in contacts])
 
 

@@ -46,7 +46,7 @@ from .errors import (
     URDFError,
 )
 from .grasp import Grasp
-from .grasp_matrix import as_origin, contact_dimension
+from .grasp_matrix import as_origin, contact_dimension, grasp_matrix
 from .internal_forces import Stiffness
 from .robots import HANDS, HandSpec, package_dirs, spec_urdf_path
 
@@ -70,7 +70,6 @@ for _i, _j, _k in ((0, 1, 2), (1, 2, 0), (2, 0, 1)):
 _SHIFT = np.zeros((3, 18))
 _SHIFT.reshape(3, 3, 6)[:, :, 3:] = -_CROSS.reshape(3, 3, 3)
 _SHIFT_I = np.hstack([np.eye(3), np.zeros((3, 3))])
-_EYE3 = np.eye(3)
 
 _MOVABLE = ("revolute", "prismatic", "continuous")
 _JOINT_TYPES = (*_MOVABLE, "fixed", "floating", "planar")
@@ -771,30 +770,20 @@ class Hand:
         # Row blocks [I, −S(c_i)] for all contacts at once, then one batched product.
         Jc = ((c3 @ _SHIFT).reshape(nc, 3, 6) + _SHIFT_I) @ frames
         origin = as_origin(object_origin, dim)
-        r = P - origin
         if not planar and all(c.model == "point_with_friction" for c in contacts):
             J = Jc.reshape(3 * nc, model.nv)
-            G = np.empty((6, 3 * nc)) if with_G else _EMPTY
-            if with_G:
-                G[:3].reshape(3, nc, 3)[:] = _EYE3[:, None, :]  # [I I ... I]
-                # Moment blocks S(r_i) side by side (Eq. 7).
-                G[3:] = (r @ _CROSS).reshape(nc, 3, 3).transpose(1, 0, 2).reshape(3, 3 * nc)
         else:
-            m = sum(c.n_components for c in contacts)
-            J = np.empty((m, model.nv))
-            G = np.zeros((3 if planar else 6, m)) if with_G else _EMPTY
+            J = np.empty((sum(c.n_components for c in contacts), model.nv))
             row = 0
             for i, c in enumerate(contacts):
-                n = c.normal
                 if c.model == "frictionless":
-                    J[row] = n @ Jc[i, :dim]
+                    J[row] = c.normal @ Jc[i, :dim]
                 else:
                     J[row : row + dim] = Jc[i, :dim]
                     if c.model == "soft_finger":
-                        J[row + 3] = n @ frames[i, 3:]
-                if with_G:
-                    _wrench_block(G, row, c, r[i], planar)
+                        J[row + 3] = c.normal @ frames[i, 3:]
                 row += c.n_components
+        G = grasp_matrix(contacts, origin) if with_G else _EMPTY
         if not self._identity:
             J = J @ self.coupling
         return J, G, z, origin
@@ -842,37 +831,6 @@ class Hand:
             f"Hand({self.name!r}, nq={self.nq}, joints={len(self.full_joint_names)}, "
             f"fingertips={list(self.fingertips)})"
         )
-
-
-def _wrench_block(
-    G: NDArray[np.float64], col: int, c: Contact, r: NDArray[np.float64], planar: bool
-) -> None:
-    """Write contact c's columns of G (Eq. 7): force, and moment r × f about the origin."""
-    n = c.normal
-    if planar:
-        if c.model == "frictionless":
-            G[:2, col] = n
-            G[2, col] = r[0] * n[1] - r[1] * n[0]
-        else:
-            G[0, col] = G[1, col + 1] = 1.0
-            G[2, col] = -r[1]
-            G[2, col + 1] = r[0]
-    elif c.model == "frictionless":
-        G[:3, col] = n
-        G[3:, col] = (
-            r[1] * n[2] - r[2] * n[1],
-            r[2] * n[0] - r[0] * n[2],
-            r[0] * n[1] - r[1] * n[0],
-        )
-    else:
-        G[0, col] = G[1, col + 1] = G[2, col + 2] = 1.0
-        G[3:, col : col + 3] = _skew(r)
-        if c.model == "soft_finger":
-            G[3:, col + 3] = n
-
-
-def _skew(v: NDArray[np.float64]) -> NDArray[np.float64]:
-    return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
 
 
 def _frozen(a: ArrayLike) -> NDArray[np.float64]:
