@@ -239,3 +239,23 @@ def test_mesh_bad_scale(tmp_path):
     f.write_text(CUBE_OBJ)
     with pytest.raises(InvalidInputError, match="scale"):
         ph.Mesh(f, scale=0.0)
+
+
+def test_surface_normals(pose):
+    p, R = pose
+    b = ph.Box([0.2, 0.4, 0.6], position=p, rotation=R)
+    assert np.allclose(b.surface_normal(p + R @ [0.05, 0.2, 0.1]), R[:, 1])
+    assert b.surface_normal(p + R @ [0.1, 0.2, 0.1]) is None  # an edge
+    c = ph.Cylinder(0.1, 0.6, position=p, rotation=R)
+    side = np.array([0.06, 0.08, 0.1])
+    assert np.allclose(c.surface_normal(p + R @ side), R @ [0.6, 0.8, 0.0])
+    assert np.allclose(c.surface_normal(p + R @ [0.02, 0.0, -0.3]), -R[:, 2])
+    assert c.surface_normal(p + R @ [0.1, 0.0, 0.3]) is None  # the rim
+    k = ph.Capsule(0.1, 0.6, position=p, rotation=R)
+    assert np.allclose(k.surface_normal(p + R @ [0.0, 0.06, 0.38]), R @ [0.0, 0.6, 0.8])
+    s = ph.Sphere(0.1, position=p)
+    assert np.allclose(s.surface_normal(p + np.array([0.0, 0.0, 0.1])), [0, 0, 1])
+    cube = [[x, y, z] for x in (0, 1) for y in (0, 1) for z in (0, 1)]
+    h = ph.ConvexHull(cube, position=p, rotation=R)
+    assert np.allclose(h.surface_normal(p + R @ [0.3, 0.6, 1.0]), R[:, 2])
+    assert h.surface_normal(p + R @ [1.0, 0.6, 1.0]) is None  # an edge

@@ -88,8 +88,13 @@ class DetectedContact:
 
     @property
     def penetrating(self) -> bool:
-        """Whether the geometry penetrates the object (signed distance below zero)."""
-        return self.distance < 0.0
+        """Whether the geometry penetrates the object: distance below −:data:`GJK_TOLERANCE`.
+
+        coal resolves signed distances to about its GJK/EPA tolerance, so a geometry exactly
+        on the surface may come out a few 1e-11 m negative; that is touching, not
+        penetrating.
+        """
+        return self.distance < -GJK_TOLERANCE
 
     @property
     def point(self) -> NDArray[np.float64]:
@@ -315,8 +320,13 @@ class _Scene:
                 normal = (gap if inside or d < 0 else -gap) / span
                 return d, p_obj, p_hand, normal
             return d, p_obj, p_hand, self._fallback_normal(p_obj, res)
-        # coal's normal points from the object to the hand geometry (outward), for a gap and
-        # for penetration alike, even when the witness points coincide.
+        # The object's own normal where its surface has one (a face, a smooth patch): exact
+        # even when the witness points coincide.
+        outward = obj.surface_normal(p_obj)
+        if outward is not None:
+            return d, p_obj, p_hand, -outward
+        # At an edge or corner, coal's normal: from the object to the hand geometry
+        # (outward), for a gap and for penetration alike.
         n = np.array(res.normal, dtype=float)
         norm = float(np.linalg.norm(n))
         if np.isfinite(norm) and norm > MIN_DIRECTION:

@@ -42,6 +42,9 @@ from .errors import InvalidInputError, MeshError
 #: A ``rotation`` must be orthonormal with determinant +1 to this tolerance.
 ROTATION_TOL = 1e-6
 
+#: A point this close to a face's plane (m) lies on that face, for :meth:`surface_normal`.
+SURFACE_TOL = 1e-7
+
 #: A point counts as inside a non-convex mesh when its winding number exceeds this.
 WINDING_INSIDE = 0.5
 
@@ -130,6 +133,19 @@ class GraspObject:
     def _contains_local(self, p: NDArray[np.float64]) -> NDArray[np.bool_]:
         raise NotImplementedError
 
+    def surface_normal(self, point: ArrayLike) -> NDArray[np.float64] | None:
+        """The outward unit normal at a surface point (world frame), None where it has none.
+
+        A point on a face (within :data:`SURFACE_TOL`) or on a smooth surface has one
+        normal; an edge or a corner has none (contact detection then takes the direction
+        between the witness points).
+        """
+        n = self._normal_local(self.to_local(np.asarray(point, dtype=float)))
+        return None if n is None else self.rotation @ n
+
+    def _normal_local(self, p: NDArray[np.float64]) -> NDArray[np.float64] | None:
+        return None
+
     def moved(self, position: ArrayLike | None = None, rotation: ArrayLike | None = None) -> Any:
         """The same object at another pose (arguments left None keep the current one).
 
@@ -170,6 +186,9 @@ class Sphere(GraspObject):
     def _contains_local(self, p: NDArray[np.float64]) -> NDArray[np.bool_]:
         return np.asarray(np.linalg.norm(p, axis=1) <= self.radius)
 
+    def _normal_local(self, p: NDArray[np.float64]) -> NDArray[np.float64] | None:
+        return _unit(p)
+
 
 class Box(GraspObject):
     """A box of edge lengths ``size`` = (x, y, z) (m), centred at ``position``."""
@@ -200,6 +219,14 @@ class Box(GraspObject):
     def _contains_local(self, p: NDArray[np.float64]) -> NDArray[np.bool_]:
         return np.asarray((np.abs(p) <= 0.5 * self.size).all(axis=1))
 
+    def _normal_local(self, p: NDArray[np.float64]) -> NDArray[np.float64] | None:
+        on = np.flatnonzero(np.abs(np.abs(p) - 0.5 * self.size) <= SURFACE_TOL)
+        if on.size != 1:
+            return None
+        n = np.zeros(3)
+        n[on[0]] = np.sign(p[on[0]])
+        return n
+
 
 class Cylinder(GraspObject):
     """A solid cylinder of ``radius`` and ``length`` (m), centred, axis along the frame's z."""
@@ -229,6 +256,15 @@ class Cylinder(GraspObject):
         radial = np.hypot(p[:, 0], p[:, 1]) <= self.radius
         return np.asarray(radial & (np.abs(p[:, 2]) <= 0.5 * self.length))
 
+    def _normal_local(self, p: NDArray[np.float64]) -> NDArray[np.float64] | None:
+        side = abs(float(np.hypot(p[0], p[1])) - self.radius) <= SURFACE_TOL
+        cap = abs(abs(float(p[2])) - 0.5 * self.length) <= SURFACE_TOL
+        if side == cap:
+            return None  # on a rim, or not on the surface
+        if side:
+            return _unit(np.array([p[0], p[1], 0.0]))
+        return np.array([0.0, 0.0, np.sign(p[2])])
+
 
 class Capsule(GraspObject):
     """A capsule: the points within ``radius`` of a z-axis segment of ``length`` (m), centred."""
@@ -257,6 +293,10 @@ class Capsule(GraspObject):
     def _contains_local(self, p: NDArray[np.float64]) -> NDArray[np.bool_]:
         z = np.clip(p[:, 2], -0.5 * self.length, 0.5 * self.length)
         return np.asarray(np.linalg.norm(p - np.outer(z, [0, 0, 1]), axis=1) <= self.radius)
+
+    def _normal_local(self, p: NDArray[np.float64]) -> NDArray[np.float64] | None:
+        z = float(np.clip(p[2], -0.5 * self.length, 0.5 * self.length))
+        return _unit(p - np.array([0.0, 0.0, z]))
 
 
 class ConvexHull(GraspObject):
@@ -292,6 +332,9 @@ class ConvexHull(GraspObject):
 
     def _contains_local(self, p: NDArray[np.float64]) -> NDArray[np.bool_]:
         return _inside_planes(self._planes, p)
+
+    def _normal_local(self, p: NDArray[np.float64]) -> NDArray[np.float64] | None:
+        return _face_normal(self._planes, p)
 
 
 class Mesh(GraspObject):
@@ -379,6 +422,9 @@ class Mesh(GraspObject):
             return _inside_planes(self._planes, p)
         return np.asarray(winding_number(self._vertices, self._faces, p) > WINDING_INSIDE)
 
+    def _normal_local(self, p: NDArray[np.float64]) -> NDArray[np.float64] | None:
+        return None if self._planes is None else _face_normal(self._planes, p)
+
 
 # ====================================================================== helpers
 
@@ -456,6 +502,19 @@ def _hull(
 def _inside_planes(planes: NDArray[np.float64], p: NDArray[np.float64]) -> NDArray[np.bool_]:
     scale = max(1.0, float(np.abs(planes[:, 3]).max()))
     return np.asarray((p @ planes[:, :3].T + planes[:, 3] <= ROTATION_TOL * scale).all(axis=1))
+
+
+def _face_normal(planes: NDArray[np.float64], p: NDArray[np.float64]) -> NDArray[np.float64] | None:
+    """The outward normal of the one face plane through p (coplanar facets agree), or None."""
+    on = planes[np.abs(planes[:, :3] @ p + planes[:, 3]) <= SURFACE_TOL, :3]
+    if len(on) == 0 or np.abs(on - on[0]).max() > SURFACE_TOL:
+        return None
+    return _unit(on[0])
+
+
+def _unit(v: NDArray[np.float64]) -> NDArray[np.float64] | None:
+    norm = float(np.linalg.norm(v))
+    return v / norm if norm > 1e-12 else None
 
 
 def _coal_convex(vertices: NDArray[np.float64], faces: NDArray[np.int64]) -> coal.Convex:
