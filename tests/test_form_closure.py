@@ -414,3 +414,52 @@ def test_check_rejects_a_tampered_certificate():
     assert not tampered.check()
     bad_u = ph.FormClosureResult(False, 0.0, 6, np.eye(6)[0], "", EXAMPLE1_GN)
     assert not bad_u.check()  # e_1 violates the contacts pushing −x
+
+
+# ------------------------------------------------------------------ fallback paths
+
+
+def form_closure_module():
+    import sys
+
+    return sys.modules["prehensile.form_closure"]
+
+
+def test_free_motion_lp_fallback_finds_a_certified_motion():
+    fc = form_closure_module()
+    A = gn_matrix(*example2_planar())
+    U, s, Vt = np.linalg.svd(A)  # rank 3 = d: the whole SVD is the range part
+    v = fc._free_motion_lp(A, U, s, Vt[:3], fc.CERTIFICATE_TOL)
+    assert v is not None
+    assert_free_motion(A, v)
+    U, s, Vt = np.linalg.svd(EXAMPLE1_GN)
+    assert fc._free_motion_lp(EXAMPLE1_GN, U, s, Vt[:6], fc.CERTIFICATE_TOL) is None
+
+
+def test_multiplier_certificate_failure_falls_back_then_reports_marginal(monkeypatch):
+    fc = form_closure_module()
+    A = gn_matrix(*random_contacts(np.random.default_rng(3), 9, False, 1.5))
+    assert highs_verdict(A)[0] is False and np.linalg.matrix_rank(A) == 6
+    calls = []
+    real = fc._free_motion_lp
+
+    def spy(*args):
+        calls.append(1)
+        return real(*args)
+
+    real_purify = fc._purify
+    purified = []
+
+    def first_fails(B, v):  # the motion from the LP multipliers "fails", later ones do not
+        purified.append(1)
+        return None if len(purified) == 1 else real_purify(B, v)
+
+    monkeypatch.setattr(fc, "_purify", first_fails)
+    monkeypatch.setattr(fc, "_free_motion_lp", spy)
+    res = ph.form_closure(A)
+    assert calls and not res.is_form_closure and not res.marginal
+    assert_free_motion(A, res.certificate)
+    monkeypatch.setattr(fc, "_free_motion_lp", lambda *args: None)
+    purified.clear()
+    res = ph.form_closure(A)
+    assert not res.is_form_closure and res.marginal and "marginal" in res.reason

@@ -134,6 +134,9 @@ class SolverSettings:
             )
 
 
+_DEFAULT_SETTINGS = SolverSettings()
+
+
 @dataclass(frozen=True)
 class LPResult:
     """Solution of an LP or QP with residuals recomputed independently of ProxQP.
@@ -181,11 +184,19 @@ class _Problem:
     A: NDArray[np.float64] | None
     b: NDArray[np.float64] | None
     C: NDArray[np.float64] | None
-    lo: NDArray[np.float64] | None
-    up: NDArray[np.float64] | None
+    lo: NDArray[np.float64]  # bounds of C x, ±inf allowed (empty when C is None)
+    up: NDArray[np.float64]
     n_user_in: int
     bounded: NDArray[np.intp]
     scale: float
+    # derived once for the residual recheck: 1.0 where a bound is finite, the bound with
+    # infinities replaced by 0, and the bounds clipped to ProxQP's infinity
+    lo_fin: NDArray[np.float64] = field(repr=False)
+    up_fin: NDArray[np.float64] = field(repr=False)
+    lo0: NDArray[np.float64] = field(repr=False)
+    up0: NDArray[np.float64] = field(repr=False)
+    lo_q: NDArray[np.float64] = field(repr=False)
+    up_q: NDArray[np.float64] = field(repr=False)
 
     @property
     def n_eq(self) -> int:
@@ -209,6 +220,7 @@ def solve_lp(
     settings: SolverSettings | None = None,
     x0: ArrayLike | None = None,
     z0: ArrayLike | None = None,
+    validate: bool = True,
 ) -> LPResult:
     """Minimise cᵀx subject to A_eq x = b_eq, l ≤ C x ≤ u, lb ≤ x ≤ ub, with ProxQP.
 
@@ -227,6 +239,8 @@ def solve_lp(
         settings: Solver settings; :class:`SolverSettings` defaults if None.
         x0: Optional primal warm start (length n).
         z0: Optional warm start of the C-row multipliers (length p).
+        validate: Check shapes, finiteness and bounds (False skips it, for internal callers
+            whose data are float arrays of the right shapes by construction).
 
     Returns:
         The :class:`LPResult`.
@@ -234,7 +248,9 @@ def solve_lp(
     Raises:
         InvalidInputError: on inconsistent shapes, non-finite data or crossed bounds.
     """
-    return solve_qp(None, c, A_eq, b_eq, C, l, u, lb, ub, settings=settings, x0=x0, z0=z0)
+    return solve_qp(
+        None, c, A_eq, b_eq, C, l, u, lb, ub, settings=settings, x0=x0, z0=z0, validate=validate
+    )
 
 
 def solve_qp(
@@ -251,6 +267,7 @@ def solve_qp(
     settings: SolverSettings | None = None,
     x0: ArrayLike | None = None,
     z0: ArrayLike | None = None,
+    validate: bool = True,
 ) -> LPResult:
     """Minimise ½xᵀHx + gᵀx under the constraints of :func:`solve_lp` (H symmetric PSD).
 
@@ -267,6 +284,7 @@ def solve_qp(
         settings: Solver settings; :class:`SolverSettings` defaults if None.
         x0: Optional primal warm start (length n).
         z0: Optional warm start of the C-row multipliers (length p).
+        validate: See :func:`solve_lp`.
 
     Returns:
         The :class:`LPResult`.
@@ -274,8 +292,8 @@ def solve_qp(
     Raises:
         InvalidInputError: on inconsistent shapes, non-finite data or crossed bounds.
     """
-    s = settings or SolverSettings()
-    problem = _problem(H, g, A_eq, b_eq, C, l, u, lb, ub, s.regularization)
+    s = settings or _DEFAULT_SETTINGS
+    problem = _problem(H, g, A_eq, b_eq, C, l, u, lb, ub, s.regularization, validate)
     qp = _new_qp(problem, s)
     _init(qp, problem, s)
     return _solve(qp, problem, s, x0, z0)
@@ -345,19 +363,20 @@ def _problem(
     lb: ArrayLike | None,
     ub: ArrayLike | None,
     regularization: float,
+    validate: bool = True,
 ) -> _Problem:
-    g_arr = _array(g, "g (cost)", 1)
+    g_arr = _array(g, "g (cost)", 1, None, validate)
     n = int(g_arr.size)
     if n == 0:
         raise InvalidInputError("an LP/QP needs at least one variable")
-    H_arr = None if H is None else _array(H, "H", 2, (n, n))
+    H_arr = None if H is None else _array(H, "H", 2, (n, n), validate)
     if regularization > 0:
         H_arr = (np.zeros((n, n)) if H_arr is None else H_arr) + regularization * np.eye(n)
     A_arr = b_arr = None
     if A_eq is not None:
-        A_arr = _array(A_eq, "A_eq", 2, (None, n))
+        A_arr = _array(A_eq, "A_eq", 2, (None, n), validate)
         k = A_arr.shape[0]
-        b_arr = np.zeros(k) if b_eq is None else _array(b_eq, "b_eq", 1, (k,))
+        b_arr = np.zeros(k) if b_eq is None else _array(b_eq, "b_eq", 1, (k,), validate)
         if k == 0:
             A_arr = b_arr = None
     elif b_eq is not None:
@@ -367,46 +386,70 @@ def _problem(
     ups: list[NDArray[np.float64]] = []
     n_user = 0
     if C is not None:
-        C_arr = _array(C, "C", 2, (None, n))
+        C_arr = _array(C, "C", 2, (None, n), validate)
         n_user = C_arr.shape[0]
         blocks.append(C_arr)
-        lows.append(_bound(l, n_user, -np.inf, "l"))
-        ups.append(_bound(u, n_user, np.inf, "u"))
+        lows.append(_bound(l, n_user, -np.inf, "l", validate))
+        ups.append(_bound(u, n_user, np.inf, "u", validate))
     elif l is not None or u is not None:
         raise InvalidInputError("l or u given without C")
-    lo = _bound(lb, n, -np.inf, "lb")
-    hi = _bound(ub, n, np.inf, "ub")
+    lo = _bound(lb, n, -np.inf, "lb", validate)
+    hi = _bound(ub, n, np.inf, "ub", validate)
     bounded = np.flatnonzero(np.isfinite(lo) | np.isfinite(hi))
     if bounded.size:
         blocks.append(np.eye(n)[bounded])
         lows.append(lo[bounded])
         ups.append(hi[bounded])
-    C_all = l_all = u_all = None
+    C_all = None
+    l_all = u_all = np.zeros(0)
     if blocks:
-        C_all = np.vstack(blocks)
-        l_all = np.concatenate(lows)
-        u_all = np.concatenate(ups)
-        crossed = np.flatnonzero(l_all > u_all)
+        C_all = np.vstack(blocks) if len(blocks) > 1 else blocks[0]
+        l_all = np.concatenate(lows) if len(lows) > 1 else lows[0]
+        u_all = np.concatenate(ups) if len(ups) > 1 else ups[0]
+        crossed = np.flatnonzero(l_all > u_all) if validate else np.zeros(0, dtype=np.intp)
         if crossed.size:
             i = int(crossed[0])
             raise InvalidInputError(
                 f"bounds cross at inequality row {i}: lower {l_all[i]} > upper {u_all[i]}"
             )
-    parts = [np.abs(g_arr).max()]
-    for M in (H_arr, A_arr, b_arr, C_all):
+    lo_ok = np.isfinite(l_all)
+    up_ok = np.isfinite(u_all)
+    lo0 = np.where(lo_ok, l_all, 0.0)
+    up0 = np.where(up_ok, u_all, 0.0)
+    scale = float(np.abs(g_arr).max())
+    for M in (H_arr, A_arr, b_arr, C_all, lo0, up0):
         if M is not None and M.size:
-            parts.append(np.abs(M).max())
-    for v in (l_all, u_all):
-        if v is not None and np.isfinite(v).any():
-            parts.append(np.abs(v[np.isfinite(v)]).max())
+            scale = max(scale, float(np.abs(M).max()))
     return _Problem(
-        n, H_arr, g_arr, A_arr, b_arr, C_all, l_all, u_all, n_user, bounded, float(max(parts))
+        n,
+        H_arr,
+        g_arr,
+        A_arr,
+        b_arr,
+        C_all,
+        l_all,
+        u_all,
+        n_user,
+        bounded,
+        scale,
+        lo_ok.astype(float),
+        up_ok.astype(float),
+        lo0,
+        up0,
+        np.maximum(l_all, -PROXQP_INFINITY),
+        np.minimum(u_all, PROXQP_INFINITY),
     )
 
 
 def _array(
-    value: ArrayLike, name: str, ndim: int, shape: tuple[int | None, ...] | None = None
+    value: ArrayLike,
+    name: str,
+    ndim: int,
+    shape: tuple[int | None, ...] | None = None,
+    validate: bool = True,
 ) -> NDArray[np.float64]:
+    if not validate:
+        return np.asarray(value, dtype=float)
     try:
         arr = np.array(value, dtype=float)
     except (TypeError, ValueError) as exc:
@@ -423,9 +466,13 @@ def _array(
     return arr
 
 
-def _bound(value: ArrayLike | None, size: int, default: float, name: str) -> NDArray[np.float64]:
+def _bound(
+    value: ArrayLike | None, size: int, default: float, name: str, validate: bool = True
+) -> NDArray[np.float64]:
     if value is None:
         return np.full(size, default)
+    if not validate:
+        return np.asarray(value, dtype=float)
     try:
         arr = np.array(value, dtype=float).reshape(-1)
     except (TypeError, ValueError) as exc:
@@ -461,17 +508,15 @@ def _new_qp(problem: _Problem, s: SolverSettings) -> object:
 
 
 def _init(qp: object, problem: _Problem, s: SolverSettings) -> None:
-    def clip(v: NDArray[np.float64] | None) -> NDArray[np.float64] | None:
-        return None if v is None else np.clip(v, -PROXQP_INFINITY, PROXQP_INFINITY)
-
+    has_C = problem.C is not None
     qp.init(  # type: ignore[attr-defined]
         problem.H,
         problem.g,
         problem.A,
         problem.b,
         problem.C,
-        clip(problem.lo),
-        clip(problem.up),
+        problem.lo_q if has_C else None,
+        problem.up_q if has_C else None,
         compute_preconditioner=s.preconditioner,
     )
 
@@ -545,21 +590,18 @@ def _residuals(
         grad += p.A.T @ y
     dual_sign = 0.0
     gap = 0.0
-    if p.C is not None and p.lo is not None and p.up is not None:
+    if p.C is not None:
         Cx = p.C @ x
         grad += p.C.T @ z
-        with np.errstate(invalid="ignore"):
-            viol = np.maximum(np.maximum(p.lo - Cx, Cx - p.up), 0.0)
-        primal = max(primal, float(viol.max()))
+        slack_lo = (Cx - p.lo0) * p.lo_fin  # ≥ 0 when feasible, 0 on infinite bounds
+        slack_up = (p.up0 - Cx) * p.up_fin
+        primal = max(primal, -float(slack_lo.min()), -float(slack_up.min()))
         z_up = np.maximum(z, 0.0)
         z_low = np.maximum(-z, 0.0)
-        up_fin = np.isfinite(p.up)
-        low_fin = np.isfinite(p.lo)
         # a multiplier pushing against an infinite bound is dual infeasibility
-        dual_sign = float(max(z_up[~up_fin].max(initial=0.0), z_low[~low_fin].max(initial=0.0)))
-        gap = float(
-            np.sum(z_up[up_fin] * np.abs(p.up[up_fin] - Cx[up_fin]))
-            + np.sum(z_low[low_fin] * np.abs(Cx[low_fin] - p.lo[low_fin]))
+        dual_sign = max(
+            float((z_up * (1.0 - p.up_fin)).max()), float((z_low * (1.0 - p.lo_fin)).max())
         )
+        gap = float(z_up @ np.abs(slack_up) + z_low @ np.abs(slack_lo))
     dual = max(float(np.abs(grad).max()), dual_sign)
     return primal, dual, gap, objective

@@ -443,11 +443,25 @@ def check_null_vector(
     Returns:
         True when x is a valid certificate.
     """
+    if B.size == 0:
+        return False
+    s = np.asarray(np.linalg.svd(B, compute_uv=False), dtype=np.float64)
+    return _null_vector_ok(B, x, s, tol, rank_rtol, scale)
+
+
+def _null_vector_ok(
+    B: NDArray[np.float64],
+    x: NDArray[np.float64],
+    s: NDArray[np.float64],
+    tol: float,
+    rank_rtol: float,
+    scale: float | None,
+) -> bool:
+    """:func:`check_null_vector` given the singular values s of B."""
     m, n = B.shape
     x = np.asarray(x, dtype=float)
     if x.shape != (n,) or not np.all(np.isfinite(x)) or m == 0 or n == 0:
         return False
-    s = np.linalg.svd(B, compute_uv=False)
     ref = max(s[0], scale or 0.0)
     if s.size < m or s[m - 1] <= rank_rtol * ref:
         return False
@@ -456,7 +470,7 @@ def check_null_vector(
     return (
         xmin > 0
         and residual <= tol * s[0] * float(np.linalg.norm(x))
-        and residual < (xmin * s[m - 1])
+        and residual < xmin * s[m - 1]
     )
 
 
@@ -533,6 +547,7 @@ def _closure(
     m, n = B.shape
     what = "form closure" if basis is None else f"partial form closure in the {m}-D subspace U"
     prop = "Proposition 1" if basis is None else "Proposition 4"
+    lhs = "A" if basis is None else "UᵀA"
     note = None
     if n < m + 1:
         note = (
@@ -559,7 +574,7 @@ def _closure(
         return not_closed(e, 0, f"no contacts: every motion is free, not {what}")
     Uf, s, Vt = np.linalg.svd(B)
     # rank relative to ‖A‖: a UᵀA that is zero to round-off has rank 0, not 1
-    ref = max(float(s[0]), _norm2(A))
+    ref = float(s[0]) if basis is None else max(float(s[0]), _norm2(A))
     r = int(np.sum(s > rank_rtol * ref)) if ref > 0 else 0
     if r < m:
         # Proposition 3: N(Bᵀ) is free, both ways (and Proposition 2 needs full row rank)
@@ -583,14 +598,14 @@ def _closure(
     margin = n * float(x.min()) / total if total > 0 else 0.0
     if margin > margin_tol:
         x = x / total
-        if check_null_vector(B, x, certificate_tol, rank_rtol, ref):
+        if _null_vector_ok(B, x, s, certificate_tol, rank_rtol, ref):
             return FormClosureResult(
                 True,
                 margin,
                 r,
                 x,
-                f"{what}: full row rank {m} and x > 0 with A"
-                f"{'' if basis is None else 'ᵀU'} x = 0 (Proposition 2), margin {margin:.3g}",
+                f"{what}: full row rank {m} and x > 0 with {lhs} x = 0 (Proposition 2), "
+                f"margin {margin:.3g}",
                 A,
                 basis,
                 None,
@@ -614,7 +629,7 @@ def _closure(
             lp=lp,
         )
     reason = (
-        f"no x > 0 with A{'' if basis is None else 'ᵀU'} x = 0: the free motion u satisfies "
+        f"no x > 0 with {lhs} x = 0: the free motion u satisfies "
         f"Aᵀu ≥ 0 (a feasible point of Eq. {'5' if basis is None else '6'}), not {what}"
     )
     return not_closed(v, r, reason, lp=lp)
@@ -623,24 +638,23 @@ def _closure(
 def _margin_lp(Z: NDArray[np.float64]) -> LPResult:
     """Solve max t s.t. Z y ≥ t·1, 1ᵀZ y ≤ 1, t ≥ 0: feasible at 0, bounded (t ≤ 1/n)."""
     n, k = Z.shape
-    C = np.empty((n + 1, k + 1))
+    # rows: Z y − t ≥ 0 (n), 1ᵀZ y ≤ 1, t ≥ 0 (as a row: cheaper than a bound here)
+    C = np.zeros((n + 2, k + 1))
     C[:n, :k] = Z
     C[:n, k] = -1.0
     C[n, :k] = Z.sum(axis=0)
-    C[n, k] = 0.0
-    lo = np.zeros(n + 1)
+    C[n + 1, k] = 1.0
+    lo = np.zeros(n + 2)
     lo[n] = -np.inf
-    up = np.full(n + 1, np.inf)
+    up = np.full(n + 2, np.inf)
     up[n] = 1.0
     c = np.zeros(k + 1)
     c[k] = -1.0
-    lb = np.full(k + 1, -np.inf)
-    lb[k] = 0.0
-    result = solve_lp(c, C=C, l=lo, u=up, lb=lb, settings=_LP_SETTINGS)
+    result = solve_lp(c, C=C, l=lo, u=up, settings=_LP_SETTINGS, validate=False)
     for retry in _LP_RETRIES:
         if result.success:
             break
-        result = solve_lp(c, C=C, l=lo, u=up, lb=lb, settings=retry)
+        result = solve_lp(c, C=C, l=lo, u=up, settings=retry, validate=False)
     if not result.success:
         raise SolverError(
             f"the form-closure LP did not solve (ProxQP {result.solver_status}, status "
@@ -672,6 +686,7 @@ def _free_motion_lp(
         lb=-np.ones(r),
         ub=np.ones(r),
         settings=_LP_SETTINGS,
+        validate=False,
     )
     if not result.success or -result.objective <= tol:
         return None
