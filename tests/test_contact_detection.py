@@ -421,3 +421,30 @@ def test_not_an_object(star):
 def test_hand_without_default_direction(pointed_star):
     with pytest.raises(InvalidInputError, match="closing direction"):
         pointed_star.close([0.0], ph.Sphere(0.1))
+
+
+def test_detector_reuse_matches_one_off_calls(panda, star):
+    box = ph.Box([0.03, 0.04, 0.03], position=[0.0, 0.0, 0.1])
+    detector = ph.ContactDetector(panda)
+    for q in (0.03, 0.0205, 0.02):
+        once = panda.find_contacts([q], box, tolerance=0.01)
+        again = detector.find_contacts([q], box, tolerance=0.01)
+        assert [d.geometry for d in once] == [d.geometry for d in again]
+        assert np.allclose([d.distance for d in once], [d.distance for d in again])
+    assert detector.close([0.04], box).q[0] == pytest.approx(panda.close([0.04], box).q[0])
+    with pytest.raises(InvalidInputError, match="panda_hand"):
+        ph.find_contacts(star, [0.0], box, detector=detector)
+
+
+def test_palm_mesh_distance_is_signed(panda):
+    """The Panda palm is a collision mesh; its distance is taken to its convex hull."""
+    trimesh = pytest.importorskip("trimesh")
+    palm = next(g for g in panda.collision_model.geometryObjects if g.name == "panda_hand_0")
+    assert np.allclose(palm.placement.homogeneous, np.eye(4))  # the mesh is in the hand frame
+    top = trimesh.load(palm.meshPath, force="mesh").vertices[:, 2].max()
+    for gap in (2e-3, 5e-5, -1e-3):
+        # A wide slab whose lower face is `gap` above the palm's highest point.
+        slab = ph.Box([0.5, 0.5, 0.02], position=[0.0, 0.0, top + gap + 0.01])
+        (d,) = panda.find_contacts([0.04], slab, links=["panda_hand"], tolerance=0.01)
+        assert d.distance == pytest.approx(gap, abs=1e-7)
+        assert np.allclose(d.normal, [0, 0, 1], atol=1e-7)  # into the slab, upwards

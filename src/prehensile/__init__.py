@@ -3,6 +3,7 @@
 from .contact import CONTACT_MODELS, Contact, ContactModel
 from .contact_detection import (
     CloseResult,
+    ContactDetector,
     ContactReport,
     DetectedContact,
     FingerOutcome,
@@ -45,6 +46,7 @@ __all__ = [
     "CloseResult",
     "ConfigurationError",
     "Contact",
+    "ContactDetector",
     "ContactError",
     "ContactModel",
     "ContactReport",

@@ -25,7 +25,7 @@ from __future__ import annotations
 
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Literal, overload
+from typing import TYPE_CHECKING, Any, Literal, overload
 
 import coal
 import numpy as np
@@ -262,17 +262,20 @@ class CloseResult:
 # ====================================================================== hand geometry
 
 
-class _Scene:
-    """A hand's collision geometry and an object, with coal distance queries."""
+class ContactDetector:
+    """A hand's collision geometry prepared for repeated contact queries.
 
-    def __init__(self, hand: Hand, obj: GraspObject) -> None:
-        if not isinstance(obj, GraspObject):
-            raise InvalidInputError(
-                f"the object must be a prehensile object (Sphere, Box, Cylinder, Capsule, "
-                f"ConvexHull, Mesh), got {type(obj).__name__}"
-            )
+    :func:`find_contacts` and :func:`close_hand` prepare it on every call (the convex hulls
+    of mesh geometry are the costly part); planning code that queries one hand many times
+    makes one detector and calls its methods instead. A detector keeps its own
+    ``pin.Data``, so one detector must not be used from two threads at once.
+
+    Args:
+        hand: The hand.
+    """
+
+    def __init__(self, hand: Hand) -> None:
         self.hand = hand
-        self.obj = obj
         self.model = hand.model
         self.data = hand.model.createData()
         self.gmodel = hand.collision_model
@@ -288,19 +291,42 @@ class _Scene:
         self.request.gjk_tolerance = GJK_TOLERANCE
         self.request.epa_tolerance = GJK_TOLERANCE
         self.request.enable_signed_distance = True
+        self.obj: GraspObject | None = None
 
-    def place(self, q_full: NDArray[np.float64], jacobians: bool = False) -> None:
+    def find_contacts(self, q: ArrayLike, obj: GraspObject, **options: Any) -> ContactReport:
+        """:func:`find_contacts` for this detector's hand (same options)."""
+        return find_contacts(self.hand, q, obj, detector=self, **options)
+
+    def close(self, q_open: ArrayLike, obj: GraspObject, **options: Any) -> CloseResult:
+        """:func:`close_hand` for this detector's hand (same options)."""
+        return close_hand(self.hand, q_open, obj, detector=self, **options)
+
+    def _with(self, hand: Hand, obj: GraspObject) -> ContactDetector:
+        if not isinstance(obj, GraspObject):
+            raise InvalidInputError(
+                f"the object must be a prehensile object (Sphere, Box, Cylinder, Capsule, "
+                f"ConvexHull, Mesh), got {type(obj).__name__}"
+            )
+        if hand is not self.hand:
+            raise InvalidInputError(
+                f'this detector was made for hand "{self.hand.name}", not "{hand.name}"'
+            )
+        self.obj = obj
+        return self
+
+    def _place(self, q_full: NDArray[np.float64], jacobians: bool = False) -> None:
         if jacobians:
             pin.computeJointJacobians(self.model, self.data, q_full)
         else:
             pin.forwardKinematics(self.model, self.data, q_full)
         pin.updateGeometryPlacements(self.model, self.data, self.gmodel, self.gdata)
 
-    def distance(
+    def _distance(
         self, i: int
     ) -> tuple[float, NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
         """Signed distance, object point, hand point and normal into the object."""
         obj = self.obj
+        assert obj is not None  # set by _with
         M = self.gdata.oMg[i]
         res = coal.DistanceResult()
         d = float(
@@ -339,6 +365,7 @@ class _Scene:
         self, p_obj: NDArray[np.float64], res: coal.DistanceResult
     ) -> NDArray[np.float64]:
         obj = self.obj
+        assert obj is not None  # set by _with
         faces = obj.faces
         vertices = obj.vertices
         if faces is not None and vertices is not None and 0 <= int(res.b1) < len(faces):
@@ -354,7 +381,7 @@ class _Scene:
             )
         return n / norm
 
-    def speeds(self, velocity: NDArray[np.float64], which: Sequence[int]) -> NDArray[np.float64]:
+    def _speeds(self, velocity: NDArray[np.float64], which: Sequence[int]) -> NDArray[np.float64]:
         """Bounds on the speed of any point of each geometry (after ``place(jacobians=True)``)."""
         out = np.zeros(len(which))
         joint_twist: dict[int, tuple[NDArray[np.float64], NDArray[np.float64]]] = {}
@@ -401,6 +428,7 @@ def find_contacts(
     all_links: bool = False,
     torsional_friction: float = 0.0,
     check_limits: bool = True,
+    detector: ContactDetector | None = None,
 ) -> ContactReport:
     """The contacts between a hand at configuration q and an object.
 
@@ -420,6 +448,7 @@ def find_contacts(
             (the link's nearest geometry).
         torsional_friction: μ_t (m) for ``soft_finger`` contacts.
         check_limits: If False, a q outside the joint limits is accepted.
+        detector: A :class:`ContactDetector` of this hand to reuse (one is made if None).
 
     Returns:
         A :class:`ContactReport` (a sequence of :class:`DetectedContact`; ``.contacts`` are
@@ -433,16 +462,16 @@ def find_contacts(
         ContactError: for a bad friction or contact model.
     """
     tol = _tolerance(tolerance)
-    scene = _Scene(hand, obj)
+    scene = (detector or ContactDetector(hand))._with(hand, obj)
     z = hand.check_configuration(q, check_limits)
     keep = None if links is None else {hand.model.frames[hand.frame_id(n)].name for n in links}
-    scene.place(hand.q_full(z))
+    scene._place(hand.q_full(z))
     found: list[tuple[float, int, NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]]
     found = []
     for i, link in enumerate(scene.links):
         if keep is not None and link not in keep:
             continue
-        d, p_obj, p_hand, n = scene.distance(i)
+        d, p_obj, p_hand, n = scene._distance(i)
         if d <= tol:
             found.append((d, i, p_obj, p_hand, n))
     if not all_links:
@@ -483,6 +512,7 @@ def close_hand(
     max_iterations: int = DEFAULT_MAX_ITERATIONS,
     friction: float = 0.5,
     model: str = "point_with_friction",
+    detector: ContactDetector | None = None,
 ) -> CloseResult:
     """Close the hand from ``q_open`` until its fingers touch the object (auto-grasp).
 
@@ -503,6 +533,7 @@ def close_hand(
             reported as stopped by ``"iterations"``.
         friction: Coulomb μ of the contacts reported.
         model: Contact model of the contacts reported.
+        detector: A :class:`ContactDetector` of this hand to reuse (one is made if None).
 
     Returns:
         A :class:`CloseResult`: q at first contact, the contacts there, and which fingers
@@ -520,7 +551,7 @@ def close_hand(
         raise InvalidInputError(f"max_iterations = {max_iterations!r} must be a positive integer")
     z0 = hand.check_configuration(q_open)
     rate = _direction(hand, direction)
-    scene = _Scene(hand, obj)
+    scene = (detector or ContactDetector(hand))._with(hand, obj)
     S = hand.coupling
     n_geom = len(scene.names)
 
@@ -531,8 +562,8 @@ def close_hand(
         if rows:
             moves[i] = (S[rows] != 0).any(axis=0)
 
-    scene.place(hand.q_full(z0))
-    start = [scene.distance(i)[0] for i in range(n_geom)]
+    scene._place(hand.q_full(z0))
+    start = [scene._distance(i)[0] for i in range(n_geom)]
     worst = int(np.argmin(start)) if n_geom else -1
     if n_geom and start[worst] < -tol:
         raise PenetrationError(scene.links[worst], -start[worst], "at q_open, where closing starts")
@@ -570,7 +601,7 @@ def close_hand(
                 reasons[k] = "limit"
                 active[k] = False
 
-    contacts = find_contacts(hand, z, obj, tol, friction=friction, model=model)
+    contacts = find_contacts(hand, z, obj, tol, friction=friction, model=model, detector=scene)
     stopped_by = {hand.joint_names[k]: reasons.get(k, "limit") for k in range(hand.nq)}
     fingers = _fingers(hand, scene, moves, contacts, stopped_by)
     z.setflags(write=False)
@@ -602,7 +633,7 @@ def _stop_touching(
 
 
 def _first_contact(
-    scene: _Scene,
+    scene: ContactDetector,
     hand: Hand,
     z: NDArray[np.float64],
     velocity_z: NDArray[np.float64],
@@ -622,8 +653,8 @@ def _first_contact(
         if budget[0] <= 0:
             return None
         budget[0] -= 1
-        scene.place(hand.q_full(z + t * velocity_z), jacobians)
-        return [scene.distance(i)[0] for i in moving]
+        scene._place(hand.q_full(z + t * velocity_z), jacobians)
+        return [scene._distance(i)[0] for i in moving]
 
     t_lo = 0.0
     d_lo = evaluate(0.0, True)
@@ -637,7 +668,7 @@ def _first_contact(
             return t_limit, [False] * len(d_lo)
         # Conservative advancement: no point of geometry i moves faster than speeds[i], so
         # none can close its gap d_i before d_i / speeds[i] (to first order in t).
-        speeds = scene.speeds(velocity_full, moving)
+        speeds = scene._speeds(velocity_full, moving)
         with np.errstate(divide="ignore"):
             times = np.where(speeds > 0, (np.array(d_lo) - 0.5 * tol) / speeds, np.inf)
         step = float(times.min())
@@ -707,7 +738,7 @@ def _limit_time(
 
 def _fingers(
     hand: Hand,
-    scene: _Scene,
+    scene: ContactDetector,
     moves: NDArray[np.bool_],
     contacts: ContactReport,
     stopped_by: dict[str, StopReason],
