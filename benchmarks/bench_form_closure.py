@@ -9,7 +9,8 @@ For each problem family the script times
 * HiGHS on the same nullspace-reduced LP prehensile solves (max t s.t. Z y ≥ t, 1ᵀZy ≤ 1),
   to separate the formulation from the solver;
 
-checks that the verdicts agree, and prints the ratios. It also times Algorithm 1
+checks that the verdicts agree, and prints the ratios of median times (rounds of the
+sides interleaved, so machine load hits them alike). It also times Algorithm 1
 (``free_motion_cone``) against cdd's double description for reference.
 
 Run: ``python benchmarks/bench_form_closure.py`` (about a minute).
@@ -28,7 +29,7 @@ from problems import EXAMPLE1_GN, gn_matrix, random_contacts
 
 import prehensile as ph
 
-REPEATS = 5
+ROUNDS = 7
 
 
 def highs_textbook(A: np.ndarray) -> float:
@@ -61,15 +62,20 @@ def highs_reduced(A: np.ndarray) -> float:
     return n * float(res.x[-1])
 
 
-def per_call(f: Callable[[np.ndarray], object], problems: list[np.ndarray]) -> float:
-    """Best-of-REPEATS mean time per problem, in µs."""
-    best = np.inf
-    for _ in range(REPEATS):
-        t0 = time.perf_counter()
-        for A in problems:
-            f(A)
-        best = min(best, time.perf_counter() - t0)
-    return best / len(problems) * 1e6
+def per_call(
+    sides: list[Callable[[np.ndarray], object]], problems: list[np.ndarray]
+) -> list[float]:
+    """Median time per problem (µs) of each side, rounds interleaved so load hits all alike."""
+    times: list[list[float]] = [[] for _ in sides]
+    for r in range(ROUNDS):
+        order = list(range(len(sides)))
+        order = order[r % len(order) :] + order[: r % len(order)]  # rotate who goes first
+        for i in order:
+            t0 = time.perf_counter()
+            for A in problems:
+                sides[i](A)
+            times[i].append((time.perf_counter() - t0) / len(problems) * 1e6)
+    return [float(np.median(t)) for t in times]
 
 
 def family(rng: np.random.Generator, n: int, planar: bool, count: int) -> list[np.ndarray]:
@@ -102,9 +108,9 @@ def main() -> int:
             for r, t, A in zip(ours, ref, problems)
         )
         assert all(r.check() for r in ours), "a certificate failed its check"
-        t_ours = per_call(ph.form_closure, problems)
-        t_highs = per_call(highs_textbook, problems)
-        t_red = per_call(highs_reduced, problems)
+        t_ours, t_highs, t_red = per_call(
+            [ph.form_closure, highs_textbook, highs_reduced], problems
+        )
         worst = min(worst, t_highs / t_ours)
         print(
             f"{name:28s} {closed:4d}/{len(problems):<2d} {agree:3d}/{len(problems):<2d}"
@@ -130,8 +136,7 @@ def main() -> int:
             points[:, 2] = -np.abs(points[:, 2])  # contacts below, pushing up: a real cone
             normals[:, 2] = np.abs(normals[:, 2])
             problems.append(gn_matrix(points, normals))
-        t_alg = per_call(ph.free_motion_cone, problems)
-        t_cdd = per_call(cdd_cone, problems)
+        t_alg, t_cdd = per_call([ph.free_motion_cone, cdd_cone], problems)
         rays = np.mean([ph.free_motion_cone(A).rays.shape[1] for A in problems])
         print(
             f"  {n:2d} contacts in space: {t_alg / 1e3:8.2f} ms vs cdd {t_cdd / 1e3:6.2f} ms"

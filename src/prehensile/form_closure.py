@@ -28,6 +28,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+from scipy.linalg import lapack
 
 from ._proxqp import LPResult, SolverSettings, solve_lp
 from .errors import InvalidInputError, SolverError
@@ -528,9 +529,8 @@ def as_constraint_matrix(A_or_grasp: ArrayLike | Grasp) -> NDArray[np.float64]:
         raise InvalidInputError(
             f"the constraint matrix A must be d x n (d = 6, or 3 in the plane), got shape {A.shape}"
         )
-    bad = np.argwhere(~np.isfinite(A))
-    if bad.size:
-        i, j = (int(v) for v in bad[0])
+    if not np.isfinite(A).all():
+        i, j = (int(v) for v in np.argwhere(~np.isfinite(A))[0])
         raise InvalidInputError(f"A[{i}, {j}] = {A[i, j]} is not finite (contact {j})")
     return A
 
@@ -572,7 +572,7 @@ def _closure(
         e = np.zeros(m)
         e[0] = 1.0
         return not_closed(e, 0, f"no contacts: every motion is free, not {what}")
-    Uf, s, Vt = np.linalg.svd(B)
+    Uf, s, Vt = _svd(B)
     # rank relative to ‖A‖: a UᵀA that is zero to round-off has rank 0, not 1
     ref = float(s[0]) if basis is None else max(float(s[0]), _norm2(A))
     r = int(np.sum(s > rank_rtol * ref)) if ref > 0 else 0
@@ -822,6 +822,19 @@ def _range_basis(M: NDArray[np.float64], rank_rtol: float) -> NDArray[np.float64
     if s.size == 0 or s[0] == 0:
         return np.zeros((M.shape[0], 0))
     return U[:, s > rank_rtol * s[0]]
+
+
+def _svd(
+    M: NDArray[np.float64],
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """Full SVD by LAPACK's gesdd directly (numpy's wrapper costs more than the work here)."""
+    u, s, vt, info = lapack.dgesdd(M, full_matrices=1)
+    if info != 0:  # gesdd did not converge: try numpy's (same driver, own workspace)
+        try:
+            u, s, vt = np.linalg.svd(M)
+        except np.linalg.LinAlgError as exc:
+            raise SolverError(f"the SVD of the {M.shape} constraint matrix failed") from exc
+    return u, s, vt
 
 
 def _rank(M: NDArray[np.float64], rank_rtol: float) -> int:
