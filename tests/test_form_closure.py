@@ -197,10 +197,10 @@ def test_random_contact_sets_agree_with_highs(rng, planar):
 
 
 def test_margin_invariant_under_rigid_motion_scaling_and_permutation(rng):
-    checked = 0
+    checked = unique = 0
     for planar in (False, True):
         for _ in range(30):
-            n = int(rng.integers(4 if planar else 7, 10 if planar else 14))
+            n = int(rng.integers(4 if planar else 7, 7 if planar else 11))
             points, normals = random_contacts(rng, n, planar, 0.3)
             R, t = random_rigid_motion(rng, planar)
             base = ph.form_closure(gn_matrix(points, normals))
@@ -213,11 +213,13 @@ def test_margin_invariant_under_rigid_motion_scaling_and_permutation(rng):
                 assert other.margin == pytest.approx(base.margin, abs=1e-7)
             if base.is_form_closure:
                 checked += 1
-                # the maximin x is unique here when N(A) is 1-D; in general compare margins
-                np.testing.assert_allclose(
-                    permuted.certificate.min(), base.certificate.min(), atol=1e-7
-                )
-    assert checked >= 10
+                if n == (3 if planar else 6) + 1:
+                    # N(A) is 1-D: x > 0 with Σx = 1 is unique and must follow the contacts
+                    np.testing.assert_allclose(
+                        permuted.certificate, base.certificate[perm], atol=1e-9
+                    )
+                    unique += 1
+    assert checked >= 10 and unique >= 2
 
 
 def test_rigid_motion_maps_the_free_motion(rng):

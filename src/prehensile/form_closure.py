@@ -2,7 +2,9 @@
 
 Everything here works on the constraint matrix A = GN (d x n): column i is the wrench
 (n_i; c_i × n_i) of a unit normal force at contact i, d = 6 in space and 3 in the plane, so
-the contact constraints of Eq. (4) read Aᵀu ≥ 0 for an object motion u = (v; ω). Every
+the contact constraints of Eq. (4) read Aᵀu ≥ 0 for an object motion u = (v; ω), v the
+velocity of the point moments are taken about (the world origin, or a grasp's
+``object_origin``) and ω the angular velocity (in the plane u = (v_x, v_y, ω)). Every
 function also takes a :class:`~prehensile.Grasp`, read as frictionless contacts through
 :func:`~prehensile.constraint_matrix` (which normalises non-unit normals and refuses zero or
 non-finite ones). A plain matrix is used as given: its columns are not normalised, which
@@ -270,8 +272,8 @@ def form_closure(
 
         maximise t  over (y, t)   subject to   Z y ≥ t·1,   1ᵀZ y ≤ 1,   t ≥ 0
 
-    always feasible (y = 0, t = 0) and bounded (t ≤ 1/n), so no infeasibility detection is needed:
-    the optimum t* > 0 iff a positive null vector x = Z y exists, and margin = n t*. When
+    always feasible (y = 0, t = 0) and bounded (t ≤ 1/n), so no infeasibility detection is
+    needed: the optimum t* > 0 iff a positive null vector x = Z y exists, and margin = n t*. When
     t* = 0 the LP multipliers of Z y ≥ t·1 are Aᵀu for a free motion u (LP duality), which is
     the certificate. Fewer than d + 1 contacts (Proposition 1, Reuleaux–Somov) or a rank-
     deficient A decide the answer without an LP.
@@ -288,7 +290,8 @@ def form_closure(
 
     Raises:
         InvalidInputError: if A is not a finite 2-D matrix.
-        SolverError: if ProxQP fails twice to solve the LP to the checked tolerance.
+        SolverError: if ProxQP fails to solve the LP to the rechecked tolerance, also after
+            two retries with tighter settings: the verdict is then undecided.
     """
     A = as_constraint_matrix(A_or_grasp)
     return _closure(A, None, margin_tol, rank_rtol, certificate_tol)
@@ -356,9 +359,9 @@ def free_motion_cone(
     * Full rank (h = 0): intersect the W_i d − 1 at a time; each intersection gives one
       vector w (several, a basis, when the d − 1 constraints are dependent).
     * Rank deficient (0 < h < d − 1): intersect the W_i d − h − 1 at a time; every
-      intersection contains W, and its vectors outside W are taken (computed in W⊥, where
-      the constraints have full rank d − h: the same algorithm, one dimension per contact
-      set smaller).
+      intersection contains W, and its vectors outside W are taken (computed in
+      coordinates of W⊥, where the constraints have full rank d − h: the full-rank case in
+      d − h dimensions).
     * Limit case h = d − 1: the intersection vectors are replaced by the constraints
       themselves, w = aᵢ = Gᵀnᵢ.
 
@@ -588,7 +591,8 @@ def _closure(
     if n == m:
         # the proof of Proposition 1: Bᵀ is invertible, u = B⁻ᵀ·1 has Bᵀu = 1 > 0
         v0 = np.asarray(np.linalg.solve(B.T, np.ones(m)), dtype=np.float64)
-        return not_closed(v0, r, f"{note}; the motion u = A⁻ᵀ·1 violates no constraint")
+        inverse = "A⁻ᵀ" if basis is None else "U (UᵀA)⁻ᵀ"
+        return not_closed(v0, r, f"{note}; the motion u = {inverse}·1 violates no constraint")
 
     Z = Vt[r:].T  # orthonormal basis of N(B)
     lp = _margin_lp(Z)
