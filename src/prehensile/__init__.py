@@ -23,6 +23,17 @@ from .errors import (
     SpecError,
     URDFError,
 )
+from .force_closure import (
+    BatchForceClosureResult,
+    CertificateCheck,
+    ForceClosureProblem,
+    ForceClosureResult,
+    PartialForceClosureResult,
+    force_closure,
+    force_closure_batch,
+    partial_force_closure,
+    planar_force_closure,
+)
 from .form_closure import (
     FormClosureResult,
     FreeMotionCone,
@@ -41,8 +52,10 @@ __version__ = "0.1.0"
 
 __all__ = [
     "CONTACT_MODELS",
+    "BatchForceClosureResult",
     "Box",
     "Capsule",
+    "CertificateCheck",
     "CloseResult",
     "ConfigurationError",
     "Contact",
@@ -54,6 +67,8 @@ __all__ = [
     "Cylinder",
     "DetectedContact",
     "FingerOutcome",
+    "ForceClosureProblem",
+    "ForceClosureResult",
     "FormClosureResult",
     "FreeMotionCone",
     "Grasp",
@@ -65,6 +80,7 @@ __all__ = [
     "Mesh",
     "MeshError",
     "NameNotFoundError",
+    "PartialForceClosureResult",
     "PenetrationError",
     "PrehensileError",
     "SolverError",
@@ -78,9 +94,13 @@ __all__ = [
     "constraint_matrix",
     "controllable_internal_forces",
     "find_contacts",
+    "force_closure",
+    "force_closure_batch",
     "form_closure",
     "free_motion_cone",
     "grasp_matrix",
     "load_hand",
+    "partial_force_closure",
     "partial_form_closure",
+    "planar_force_closure",
 ]
