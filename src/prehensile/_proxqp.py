@@ -503,6 +503,8 @@ def _new_qp(problem: _Problem, s: SolverSettings) -> object:
     st.eps_duality_gap_rel = 0.0
     st.eps_primal_inf = s.infeasibility_tol
     st.eps_dual_inf = s.infeasibility_tol
+    if s.infeasibility_tol == 0:
+        st.frequence_infeasibility_check = s.max_iter + 1  # tests off: skip computing them
     st.verbose = False
     return qp
 
