@@ -165,3 +165,29 @@ def test_out_of_limits_q_is_allowed_only_on_request(tmp_path):
         build_grasp(parse_spec(data))
     data["check_limits"] = False
     assert build_grasp(parse_spec(data)).q.tolist() == [0.9]
+
+
+def test_contacts_named_by_link_are_found_on_the_object():
+    g = build_grasp(load_spec(GRASPS / "allegro_sphere.yaml"))
+    centre, radius = np.array([0.088, 0.0, 0.024]), 0.043
+    assert sorted(c.link for c in g.contacts) == sorted(g.hand.fingertips)
+    for c in g.contacts:
+        # on the sphere's surface, normal towards its centre (geometry, not the detector)
+        assert abs(np.linalg.norm(c.position - centre) - radius) < 1e-9
+        to_centre = (centre - c.position) / np.linalg.norm(centre - c.position)
+        np.testing.assert_allclose(c.normal, to_centre, atol=1e-9)
+    np.testing.assert_allclose(g.object_origin, centre)
+
+
+def test_link_that_does_not_touch_is_named(tmp_path):
+    data = {
+        "hand": "panda_hand",
+        "q": [0.04],
+        "object": {"shape": "box", "size": [0.03, 0.04, 0.03], "position": [0, 0, 0.1]},
+        "contacts": [{"link": "panda_leftfinger"}],
+    }
+    with pytest.raises(ph.SpecError, match=r"contacts\[0\].link: \"panda_leftfinger\" does not"):
+        build_grasp(load_spec(write(tmp_path, data)))
+    del data["object"]
+    with pytest.raises(ph.SpecError, match=r"contacts\[0\]: give position and normal, or an"):
+        build_grasp(load_spec(write(tmp_path, data)))

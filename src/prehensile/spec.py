@@ -24,6 +24,7 @@ Schema (every field but ``hand``, ``q`` and ``contacts`` is optional)::
         position: [0.0, 0.2887, 0.0]   # world frame, m
         normal: [0, -1, 0]             # into the object
         friction: 1.0                  # per-contact overrides
+      - link: finger_2_tip             # no position: found where the link touches the object
     stiffness: {normal: 1.0, tangential: 1.0, torsional: 1.0, joint: 1.0}
     quality: {f_min: 0.1, f_max: 100.0, kappa: 1.0e-5}
     check_limits: true
@@ -49,11 +50,13 @@ from .errors import (
     ContactError,
     HandNotFoundError,
     InvalidInputError,
+    PrehensileError,
     SpecError,
 )
 from .grasp import Grasp
 from .hand import load_hand
 from .internal_forces import Stiffness
+from .objects import Box, Capsule, ConvexHull, Cylinder, GraspObject, Sphere
 
 OBJECT_SHAPES = ("sphere", "box", "cylinder", "capsule", "convex_hull")
 _TOP_FIELDS = {
@@ -468,7 +471,8 @@ def build_grasp(spec: GraspSpec, hand: Any = None) -> Grasp:
         except HandNotFoundError as exc:
             raise v.error("hand", str(exc)) from exc
     q = _resolve_q(v, spec, hand)
-    contacts = []
+    obj = make_object(spec.obj, v) if spec.obj is not None else None
+    contacts: list[Contact] = []
     for i, cs in enumerate(spec.contacts):
         path = f"contacts[{i}]"
         if cs.link is not None and cs.link not in hand.links:
@@ -477,9 +481,8 @@ def build_grasp(spec: GraspSpec, hand: Any = None) -> Grasp:
                 f"{path}.link", f'"{cs.link}" is not a link of {hand.name} (e.g. {known})'
             )
         if cs.position is None or cs.normal is None:
-            raise v.error(
-                path, "give position and normal (contact points found on the object need an object)"
-            )
+            contacts.append(_found_contact(v, spec, hand, q, cs, path))
+            continue
         try:
             contacts.append(
                 Contact(
@@ -510,12 +513,87 @@ def build_grasp(spec: GraspSpec, hand: Any = None) -> Grasp:
             object_origin=origin,
             stiffness=stiffness,
             check_limits=spec.check_limits,
-            obj=spec.obj,
+            obj=obj,
         )
     except ConfigurationError as exc:
         raise v.error("q", str(exc)) from exc
     except InvalidInputError as exc:
         raise v.error("contacts", str(exc)) from exc
+
+
+def make_object(spec: ObjectSpec, v: _Validator | None = None) -> GraspObject:
+    """The :mod:`prehensile.objects` geometry of a grasp file's ``object``."""
+    kw: dict[str, Any] = {"position": spec.position, "rotation": _rpy_matrix(spec.rpy)}
+    try:
+        if spec.shape == "sphere":
+            return Sphere(spec.radius, **kw)  # type: ignore[arg-type]
+        if spec.shape == "box":
+            return Box(spec.size, **kw)
+        if spec.shape == "cylinder":
+            return Cylinder(spec.radius, spec.length, **kw)  # type: ignore[arg-type]
+        if spec.shape == "capsule":
+            return Capsule(spec.radius, spec.length, **kw)  # type: ignore[arg-type]
+        return ConvexHull(spec.vertices, **kw)
+    except InvalidInputError as exc:
+        raise (v or _Validator(None)).error("object", str(exc)) from exc
+
+
+def _rpy_matrix(rpy: tuple[float, float, float]) -> list[list[float]]:
+    """R = Rz(yaw) Ry(pitch) Rx(roll), the URDF convention."""
+    r, p, y = rpy
+    cr, sr, cp, sp, cy, sy = (
+        math.cos(r),
+        math.sin(r),
+        math.cos(p),
+        math.sin(p),
+        math.cos(y),
+        math.sin(y),
+    )
+    return [
+        [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+        [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+        [-sp, cp * sr, cp * cr],
+    ]
+
+
+def _found_contact(
+    v: _Validator, spec: GraspSpec, hand: Any, q: list[float], cs: ContactSpec, path: str
+) -> Contact:
+    """A contact given by its link alone: the point where that link touches the object."""
+    if spec.obj is None:
+        raise v.error(path, "give position and normal, or an object to find the contact on")
+    obj = make_object(spec.obj, v)
+    try:
+        report = hand.find_contacts(
+            q,
+            obj,
+            links=[cs.link],
+            friction=cs.friction,
+            model=cs.model,
+            torsional_friction=cs.torsional_friction,
+            check_limits=spec.check_limits,
+        )
+    except ConfigurationError as exc:
+        raise v.error("q", str(exc)) from exc
+    except PrehensileError as exc:
+        raise v.error(path, str(exc)) from exc
+    found = list(report.contacts)
+    if not found:
+        raise v.error(
+            f"{path}.link",
+            f'"{cs.link}" does not touch the object at this q; close the hand further or '
+            "give position and normal",
+        )
+    c = found[0]
+    return Contact(
+        c.position,
+        c.normal,
+        friction=cs.friction,
+        model=cs.model,
+        link=cs.link,
+        torsional_friction=cs.torsional_friction,
+        name=cs.name or f"{path}:{cs.link}",
+    )
 
 
 def _resolve_q(v: _Validator, spec: GraspSpec, hand: Any) -> list[float]:
