@@ -431,11 +431,11 @@ def test_free_motion_lp_fallback_finds_a_certified_motion():
     fc = form_closure_module()
     A = gn_matrix(*example2_planar())
     U, s, Vt = np.linalg.svd(A)  # rank 3 = d: the whole SVD is the range part
-    v = fc._free_motion_lp(A, U, s, Vt[:3], fc.CERTIFICATE_TOL)
+    v = fc._free_motion_lp(A, U, s, Vt[:3], fc.CERTIFICATE_TOL, s[0])
     assert v is not None
     assert_free_motion(A, v)
     U, s, Vt = np.linalg.svd(EXAMPLE1_GN)
-    assert fc._free_motion_lp(EXAMPLE1_GN, U, s, Vt[:6], fc.CERTIFICATE_TOL) is None
+    assert fc._free_motion_lp(EXAMPLE1_GN, U, s, Vt[:6], fc.CERTIFICATE_TOL, s[0]) is None
 
 
 def test_multiplier_certificate_failure_falls_back_then_reports_marginal(monkeypatch):
@@ -443,25 +443,35 @@ def test_multiplier_certificate_failure_falls_back_then_reports_marginal(monkeyp
     A = gn_matrix(*random_contacts(np.random.default_rng(3), 9, False, 1.5))
     assert highs_verdict(A)[0] is False and np.linalg.matrix_rank(A) == 6
     calls = []
-    real = fc._free_motion_lp
+    real_lp, real_escape = fc._free_motion_lp, fc._escape
 
     def spy(*args):
         calls.append(1)
-        return real(*args)
+        return real_lp(*args)
 
-    real_purify = fc._purify
-    purified = []
+    escapes = []
 
-    def first_fails(B, v):  # the motion from the LP multipliers "fails", later ones do not
-        purified.append(1)
-        return None if len(purified) == 1 else real_purify(B, v)
+    def first_fails(*args):  # the motion from the LP multipliers "fails", later ones do not
+        escapes.append(1)
+        return None if len(escapes) == 1 else real_escape(*args)
 
-    monkeypatch.setattr(fc, "_purify", first_fails)
+    monkeypatch.setattr(fc, "_escape", first_fails)
     monkeypatch.setattr(fc, "_free_motion_lp", spy)
     res = ph.form_closure(A)
     assert calls and not res.is_form_closure and not res.marginal
     assert_free_motion(A, res.certificate)
     monkeypatch.setattr(fc, "_free_motion_lp", lambda *args: None)
-    purified.clear()
+    escapes.clear()
     res = ph.form_closure(A)
     assert not res.is_form_closure and res.marginal and "marginal" in res.reason
+
+
+def test_purify_makes_near_active_constraints_exact():
+    fc = form_closure_module()
+    A = gn_matrix(*example2_planar())
+    # e3 + a tiny push against c2 (a2ᵀu < 0 by 1e-9): cleaned to an exact free motion
+    u = np.array([0.0, 0.0, 1.0]) + 1e-9 * np.array([-1.0, 0.0, 0.0])
+    assert (A.T @ u).min() < 0
+    clean = fc._purify(A, u, np.linalg.norm(A, 2))
+    assert clean is not None and (A.T @ clean).min() >= -1e-15
+    assert np.linalg.norm(clean - u / np.linalg.norm(u)) < 1e-8

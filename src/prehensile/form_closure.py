@@ -619,9 +619,9 @@ def _closure(
     # not closed: the multipliers λ ≥ 0 of Z y ≥ t·1 satisfy Zᵀλ = 0, so λ = Bᵀv (duality)
     lam = np.maximum(-lp.z[:n], 0.0)
     inv: NDArray[np.float64] = Uf[:, :r] @ ((Vt[:r] @ lam) / s[:r])
-    v: NDArray[np.float64] | None = _purify(B, inv)
-    if v is None or not check_free_motion(B, v, certificate_tol):
-        v = _free_motion_lp(B, Uf[:, :r], s[:r], Vt[:r], certificate_tol)
+    v: NDArray[np.float64] | None = _escape(B, inv, certificate_tol, ref)
+    if v is None:
+        v = _free_motion_lp(B, Uf[:, :r], s[:r], Vt[:r], certificate_tol, ref)
     if v is None:
         v = inv if np.linalg.norm(inv) > 0 else Uf[:, -1]
         return not_closed(
@@ -675,6 +675,7 @@ def _free_motion_lp(
     s_r: NDArray[np.float64],
     Vt_r: NDArray[np.float64],
     tol: float,
+    scale: float,
 ) -> NDArray[np.float64] | None:
     """A free motion outside N(Bᵀ) by max 1ᵀBᵀv s.t. Bᵀv ≥ 0, in SVD coordinates, or None.
 
@@ -694,16 +695,29 @@ def _free_motion_lp(
     )
     if not result.success or -result.objective <= tol:
         return None
-    v = _purify(B, U_r @ (result.x / s_r))
-    if v is None or not check_free_motion(B, v, tol):
+    return _escape(B, U_r @ (result.x / s_r), tol, scale)
+
+
+def _escape(
+    B: NDArray[np.float64], v: NDArray[np.float64], tol: float, scale: float
+) -> NDArray[np.float64] | None:
+    """Return v as a checked unit free motion of B (Bᵀv ≥ −tol·scale), cleaned if need be."""
+    norm = float(np.linalg.norm(v))
+    if not np.isfinite(norm) or norm == 0.0:
         return None
-    return v
+    u = v / norm
+    if float((B.T @ u).min()) >= -tol * scale:
+        return u
+    u2 = _purify(B, u, scale)
+    if u2 is None or float((B.T @ u2).min()) < -tol * scale:
+        return None
+    return u2
 
 
-def _purify(B: NDArray[np.float64], v: NDArray[np.float64]) -> NDArray[np.float64] | None:
+def _purify(
+    B: NDArray[np.float64], v: NDArray[np.float64], scale: float
+) -> NDArray[np.float64] | None:
     """Make the nearly active constraints at v exactly active (project onto their N(B_Jᵀ))."""
-    if not np.all(np.isfinite(v)) or np.linalg.norm(v) == 0:
-        return None
     w = B.T @ v
     top = float(np.abs(w).max(initial=0.0))
     if top == 0.0:
@@ -714,8 +728,8 @@ def _purify(B: NDArray[np.float64], v: NDArray[np.float64]) -> NDArray[np.float6
         coef, *_ = np.linalg.lstsq(BJ, v, rcond=None)
         v = v - BJ @ coef
     norm = float(np.linalg.norm(v))
-    if norm <= PURIFY_RTOL * float(np.linalg.norm(w)) / max(_norm2(B), np.finfo(float).tiny):
-        return None
+    if norm <= PURIFY_RTOL * top / max(scale, np.finfo(float).tiny):
+        return None  # the projection all but annihilated v: no clean motion near it
     return v / norm
 
 
