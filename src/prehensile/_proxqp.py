@@ -86,6 +86,9 @@ _STATUS: dict[object, LPStatus] = {
 }
 
 
+_NAMES = {key: str(key).rsplit(".", 1)[-1] for key in _STATUS}
+
+
 @dataclass(frozen=True)
 class SolverSettings:
     """ProxQP settings used by :func:`solve_qp` and :class:`DenseSolver`.
@@ -174,7 +177,7 @@ class LPResult:
         return self.status is LPStatus.SOLVED
 
 
-@dataclass(frozen=True)
+@dataclass(slots=True)
 class _Problem:
     """A validated problem in ProxQP's form, bounds folded into C."""
 
@@ -189,12 +192,12 @@ class _Problem:
     n_user_in: int
     bounded: NDArray[np.intp]
     scale: float
-    # derived once for the residual recheck: 1.0 where a bound is finite, the bound with
-    # infinities replaced by 0, and the bounds clipped to ProxQP's infinity
-    lo_fin: NDArray[np.float64] = field(repr=False)
-    up_fin: NDArray[np.float64] = field(repr=False)
-    lo0: NDArray[np.float64] = field(repr=False)
-    up0: NDArray[np.float64] = field(repr=False)
+    # derived once for the residual recheck: the upper and lower bounds stacked as
+    # (u; −l) with infinities replaced by 0, 1.0 where finite, 1.0 where infinite; and the
+    # bounds clipped to ProxQP's infinity
+    bounds2: NDArray[np.float64] = field(repr=False)  # (up0; −lo0)
+    finite2: NDArray[np.float64] = field(repr=False)
+    infinite2: NDArray[np.float64] = field(repr=False)
     lo_q: NDArray[np.float64] = field(repr=False)
     up_q: NDArray[np.float64] = field(repr=False)
 
@@ -393,9 +396,12 @@ def _problem(
         ups.append(_bound(u, n_user, np.inf, "u", validate))
     elif l is not None or u is not None:
         raise InvalidInputError("l or u given without C")
-    lo = _bound(lb, n, -np.inf, "lb", validate)
-    hi = _bound(ub, n, np.inf, "ub", validate)
-    bounded = np.flatnonzero(np.isfinite(lo) | np.isfinite(hi))
+    if lb is None and ub is None:
+        bounded = np.zeros(0, dtype=np.intp)
+    else:
+        lo = _bound(lb, n, -np.inf, "lb", validate)
+        hi = _bound(ub, n, np.inf, "ub", validate)
+        bounded = np.flatnonzero(np.isfinite(lo) | np.isfinite(hi))
     if bounded.size:
         blocks.append(np.eye(n)[bounded])
         lows.append(lo[bounded])
@@ -416,10 +422,12 @@ def _problem(
     up_ok = np.isfinite(u_all)
     lo0 = np.where(lo_ok, l_all, 0.0)
     up0 = np.where(up_ok, u_all, 0.0)
-    scale = float(np.abs(g_arr).max())
-    for M in (H_arr, A_arr, b_arr, C_all, lo0, up0):
-        if M is not None and M.size:
-            scale = max(scale, float(np.abs(M).max()))
+    bounds2 = np.concatenate((up0, -lo0))
+    scale = max(
+        float(np.abs(M).max()) if M is not None and M.size else 0.0
+        for M in (g_arr, H_arr, A_arr, b_arr, C_all, bounds2)
+    )
+    finite2 = np.concatenate((up_ok, lo_ok)).astype(float)
     return _Problem(
         n,
         H_arr,
@@ -432,10 +440,9 @@ def _problem(
         n_user,
         bounded,
         scale,
-        lo_ok.astype(float),
-        up_ok.astype(float),
-        lo0,
-        up0,
+        bounds2,
+        finite2,
+        1.0 - finite2,
         np.maximum(l_all, -PROXQP_INFINITY),
         np.minimum(u_all, PROXQP_INFINITY),
     )
@@ -557,7 +564,8 @@ def _solve(
     if not (np.all(np.isfinite(x)) and np.isfinite(objective)):
         status = LPStatus.INACCURATE if status is LPStatus.SOLVED else status
     tol = s.residual_factor * s.eps * (1.0 + problem.scale)
-    if status is LPStatus.SOLVED and max(primal, dual, gap) > tol:
+    # written so that a NaN residual fails too
+    if status is LPStatus.SOLVED and not (primal <= tol and dual <= tol and gap <= tol):
         status = LPStatus.INACCURATE
     z_bounds = np.zeros(problem.n)
     z_bounds[problem.bounded] = z_all[problem.n_user_in :]
@@ -572,7 +580,7 @@ def _solve(
         y=y,
         z=z_all[: problem.n_user_in],
         z_bounds=z_bounds,
-        solver_status=str(res.info.status).rsplit(".", 1)[-1],
+        solver_status=_NAMES.get(res.info.status, str(res.info.status)),
     )
 
 
@@ -595,15 +603,13 @@ def _residuals(
     if p.C is not None:
         Cx = p.C @ x
         grad += p.C.T @ z
-        slack_lo = (Cx - p.lo0) * p.lo_fin  # ≥ 0 when feasible, 0 on infinite bounds
-        slack_up = (p.up0 - Cx) * p.up_fin
-        primal = max(primal, -float(slack_lo.min()), -float(slack_up.min()))
-        z_up = np.maximum(z, 0.0)
-        z_low = np.maximum(-z, 0.0)
+        # upper and lower sides stacked: slack ≥ 0 when feasible (0 on infinite bounds),
+        # multiplier z⁺ on the upper side, z⁻ on the lower one (ProxQP's signs)
+        slack = (p.bounds2 - np.concatenate((Cx, -Cx))) * p.finite2
+        primal = max(primal, -float(slack.min()))
+        z2 = np.maximum(np.concatenate((z, -z)), 0.0)
+        gap = float(z2 @ np.abs(slack))
         # a multiplier pushing against an infinite bound is dual infeasibility
-        dual_sign = max(
-            float((z_up * (1.0 - p.up_fin)).max()), float((z_low * (1.0 - p.lo_fin)).max())
-        )
-        gap = float(z_up @ np.abs(slack_up) + z_low @ np.abs(slack_lo))
+        dual_sign = float((z2 * p.infinite2).max())
     dual = max(float(np.abs(grad).max()), dual_sign)
     return primal, dual, gap, objective
