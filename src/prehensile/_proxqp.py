@@ -24,13 +24,17 @@ ProxQP's own verdicts are not taken on trust:
 Multiplier signs follow ProxQP: H x + g + A_eqᵀ y + Cᵀ z + z_bounds = 0, with z_i > 0 where
 the upper bound u_i is active and z_i < 0 where the lower bound l_i is.
 
-Performance notes (measured on the form-closure LPs, 2–21 variables): the dense backend
-with the primal-dual LDLᵀ factorisation, no initial guess (``NO_INITIAL_GUESS``) and no
-Ruiz preconditioning is the fastest setting that converges on all of them; the automatic
-backend choice (primal LDLᵀ) takes about twice as many iterations, and ProxQP's box-constraint
-mode is slower than box rows in C. Creating and initialising a ProxQP object costs a few µs
-only, so :func:`solve_qp` builds a fresh one per call; :class:`DenseSolver` keeps one
-and warm-starts it from the previous solution for sweeps over similar problems.
+Performance notes (measured on 300 form-closure LPs of 2–16 variables and 9–22 rows, and
+1 500 random bounded LPs): the dense backend with the primal-dual LDLᵀ factorisation, no
+initial guess (``NO_INITIAL_GUESS``: 9 iterations on average against 16 with ProxQP's
+default equality-constrained guess) and no Ruiz preconditioning (a third faster on these
+well-scaled problems) is the fastest setting that converges on all of them. The automatic
+backend choice (primal LDLᵀ) is about twice as slow; ProxQP's box-constraint mode is slower
+than box rows in C; a small proximal term on H (ρ_H = 1e-8 … 1e-6) changes neither the
+iteration count nor the time, so LPs are solved with H = 0 (``HessianType.Zero``).
+Creating and initialising a ProxQP object costs a few µs only, so :func:`solve_qp` builds a
+fresh one per call; :class:`DenseSolver` keeps one and warm-starts it from the previous
+solution for sweeps over similar problems.
 """
 
 from __future__ import annotations
