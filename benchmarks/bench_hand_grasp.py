@@ -24,11 +24,8 @@ import pinocchio as pin
 import prehensile as ph
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    parser.add_argument("--repeats", type=int, default=20000)
-    args = parser.parse_args()
-
+def measure(repeats: int = 20000) -> dict[str, float]:
+    """Median seconds per call of each case, by name (the floor first)."""
     hand = ph.load_hand("allegro_right")
     q = hand.neutral()
     # Contacts at the fingertip frames, normals towards the hand's centroid of the tips.
@@ -58,17 +55,24 @@ def main() -> None:
     for fn in cases.values():  # warm up
         fn()
     clock = time.perf_counter
-    for _ in range(args.repeats):
+    for _ in range(repeats):
         for name, fn in cases.items():
             t0 = clock()
             fn()
             times[name].append(clock() - t0)
 
-    base = float(np.median(times["pinocchio floor"]))
-    print(f"Allegro right hand, {len(contacts)} point contacts with friction, nq = {hand.nq}")
+    return {name: float(np.median(ts)) for name, ts in times.items()}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--repeats", type=int, default=20000)
+    args = parser.parse_args()
+    medians = measure(args.repeats)
+    base = medians["pinocchio floor"]
+    print("Allegro right hand, 4 point contacts with friction, nq = 16")
     print(f"{'':24s} {'median µs':>10s} {'x floor':>8s}")
-    for name, ts in times.items():
-        med = float(np.median(ts))
+    for name, med in medians.items():
         print(f"{name:24s} {med * 1e6:10.1f} {med / base:8.1f}")
 
 
