@@ -99,6 +99,7 @@ def main() -> int:
     print(head)
     print("-" * len(head))
     worst = np.inf
+    disagreements = 0
     for name, problems in families:
         ours = [ph.form_closure(A) for A in problems]
         ref = [highs_textbook(A) for A in problems]
@@ -119,7 +120,11 @@ def main() -> int:
         )
         if agree != len(problems):
             print(f"  verdicts differ on {len(problems) - agree} problems")
-    print(f"\nsmallest speed-up over HiGHS (textbook LP): {worst:.1f}x")
+            disagreements += len(problems) - agree
+    print(
+        f"\nsmallest speed-up over HiGHS (textbook LP): {worst:.1f}x "
+        f"(target 10x: {'met' if worst >= 10 else 'not met on this run'})"
+    )
 
     import cdd  # test-only oracle, timed for reference
 
@@ -142,7 +147,7 @@ def main() -> int:
             f"  {n:2d} contacts in space: {t_alg / 1e3:8.2f} ms vs cdd {t_cdd / 1e3:6.2f} ms"
             f"  ({rays:.0f} rays on average)"
         )
-    return 0
+    return 1 if disagreements else 0
 
 
 if __name__ == "__main__":

@@ -565,7 +565,7 @@ def _solve(
     z_all = np.array(res.z, dtype=float)[: problem.n_in] if problem.n_in else np.zeros(0)
     status = _STATUS.get(res.info.status, LPStatus.NOT_RUN)
     primal, dual, gap, objective = _residuals(problem, x, y, z_all)
-    if not (np.all(np.isfinite(x)) and np.isfinite(objective)):
+    if not (np.isfinite(x).all() and np.isfinite(objective)):
         status = LPStatus.INACCURATE if status is LPStatus.SOLVED else status
     tol = s.residual_factor * s.eps * (1.0 + problem.scale)
     # written so that a NaN residual fails too

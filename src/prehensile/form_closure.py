@@ -464,17 +464,16 @@ def _null_vector_ok(
     """:func:`check_null_vector` given the singular values s of B."""
     m, n = B.shape
     x = np.asarray(x, dtype=float)
-    if x.shape != (n,) or not np.all(np.isfinite(x)) or m == 0 or n == 0:
+    if x.shape != (n,) or not np.isfinite(x).all() or m == 0 or n == 0:
         return False
     ref = max(s[0], scale or 0.0)
     if s.size < m or s[m - 1] <= rank_rtol * ref:
         return False
-    residual = float(np.linalg.norm(B @ x))
+    Bx = B @ x
+    residual = math.sqrt(float(Bx @ Bx))
     xmin = float(x.min())
     return (
-        xmin > 0
-        and residual <= tol * s[0] * float(np.linalg.norm(x))
-        and residual < xmin * s[m - 1]
+        xmin > 0 and residual <= tol * s[0] * math.sqrt(float(x @ x)) and residual < xmin * s[m - 1]
     )
 
 
@@ -499,9 +498,9 @@ def check_free_motion(
     """
     d = A.shape[0]
     u = np.asarray(u, dtype=float)
-    if u.shape != (d,) or not np.all(np.isfinite(u)):
+    if u.shape != (d,) or not np.isfinite(u).all():
         return False
-    norm = float(np.linalg.norm(u))
+    norm = math.sqrt(float(u @ u))
     if norm == 0.0:
         return allow_zero
     if subspace is not None and np.linalg.norm(u - subspace @ (subspace.T @ u)) > tol * norm:
@@ -560,7 +559,7 @@ def _closure(
 
     def lift(v: NDArray[np.float64]) -> NDArray[np.float64]:
         u = v if basis is None else basis @ v
-        return u / np.linalg.norm(u)
+        return u / math.sqrt(float(u @ u))
 
     def not_closed(
         v: NDArray[np.float64],
@@ -578,7 +577,7 @@ def _closure(
     Uf, s, Vt = _svd(B)
     # rank relative to ‖A‖: a UᵀA that is zero to round-off has rank 0, not 1
     ref = float(s[0]) if basis is None else max(float(s[0]), _norm2(A))
-    r = int(np.sum(s > rank_rtol * ref)) if ref > 0 else 0
+    r = int((s > rank_rtol * ref).sum()) if ref > 0 else 0
     if r < m:
         # Proposition 3: N(Bᵀ) is free, both ways (and Proposition 2 needs full row rank)
         reason = (
@@ -702,8 +701,8 @@ def _escape(
     B: NDArray[np.float64], v: NDArray[np.float64], tol: float, scale: float
 ) -> NDArray[np.float64] | None:
     """Return v as a checked unit free motion of B (Bᵀv ≥ −tol·scale), cleaned if need be."""
-    norm = float(np.linalg.norm(v))
-    if not np.isfinite(norm) or norm == 0.0:
+    norm = math.sqrt(float(v @ v))
+    if not math.isfinite(norm) or norm == 0.0:
         return None
     u = v / norm
     if float((B.T @ u).min()) >= -tol * scale:
@@ -723,11 +722,11 @@ def _purify(
     if top == 0.0:
         return None
     J = w <= PURIFY_RTOL * top
-    if np.any(J):
+    if J.any():
         BJ = B[:, J]
         coef, *_ = np.linalg.lstsq(BJ, v, rcond=None)
         v = v - BJ @ coef
-    norm = float(np.linalg.norm(v))
+    norm = math.sqrt(float(v @ v))
     if norm <= PURIFY_RTOL * top / max(scale, np.finfo(float).tiny):
         return None  # the projection all but annihilated v: no clean motion near it
     return v / norm
