@@ -47,6 +47,7 @@ from .hand import Hand, load_hand
 from .internal_forces import InternalForces, Stiffness, controllable_internal_forces
 from .objects import Box, Capsule, ConvexHull, Cylinder, GraspObject, Mesh, Sphere
 from .robots import available_hands
+from .snapshot import snapshot
 
 __version__ = "0.1.0"
 
@@ -103,4 +104,5 @@ __all__ = [
     "partial_force_closure",
     "partial_form_closure",
     "planar_force_closure",
+    "snapshot",
 ]
