@@ -27,9 +27,9 @@ What a snapshot shows (paths under ``/meshcat`` in the viewer's scene tree):
   the velocity of the grasp centre, axes for rotations (right-hand rule);
 * ``world``: the world axes (x red, y green, z blue).
 
-The camera looks at the grasp: the scene is shifted so that the centre of the contacts and
-the object sits at the viewer's orbit target, and the camera is placed far enough to see a
-sphere of :data:`FRAME_MARGIN` times the grasp's radius.
+The camera looks at the grasp: the scene is shifted so that the centre of the contacts, the
+object and the fingertips sits at the viewer's orbit target, and the camera is placed far
+enough to see a sphere of :data:`FRAME_MARGIN` times the grasp's radius.
 """
 
 from __future__ import annotations
@@ -42,7 +42,7 @@ import os
 import re
 import uuid
 from collections.abc import Iterator, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -79,8 +79,13 @@ CONE_LENGTH = 0.4
 FORCE_LENGTH = 0.7
 #: Length of a free-motion arrow or rotation axis, in grasp radii.
 MOTION_LENGTH = 0.8
-#: A free motion (v; ω) is a pure translation when ‖ω‖·radius ≤ this times ‖v‖.
+#: The translation or rotation part of a free motion (v; ω) is round-off, and not drawn,
+#: below this fraction of the motion's size max(‖v‖, ‖ω‖·radius).
 ROTATION_RTOL = 1e-9
+#: Results must belong to the grasp: certificate forces with ‖G p‖ above this fraction of
+#: ‖G‖‖p‖, or a free-motion cone whose constraint columns differ from the grasp's by more
+#: than this (as unit vectors), are refused.
+RESULT_RTOL = 1e-6
 #: Rotation axes farther than this many grasp radii from the centre are not drawn (the
 #: motion's velocity at the centre still is).
 MAX_AXIS_DISTANCE = 3.0
@@ -97,7 +102,6 @@ COLOURS = {
     "force": 0x8E24AA,
     "motion": 0x00838F,
     "object": 0xFFCC80,
-    "hand": 0xB0B0B0,
 }
 #: Background gradient (top, bottom), RGB in [0, 1]: light, so that dark hands stand out.
 BACKGROUND = ((0.98, 0.98, 0.99), (0.78, 0.82, 0.88))
@@ -521,7 +525,7 @@ class GraspScene:
     radius: float
     camera: FloatArray
     contacts: tuple[ContactView, ...] = ()
-    skipped: tuple[str, ...] = field(default=())
+    skipped: tuple[str, ...] = ()
 
     def html(self) -> str:
         """The standalone HTML page: meshcat's static page, titled, with the legend."""
@@ -573,9 +577,9 @@ def snapshot(
             ``object_origin``, as :func:`~prehensile.free_motion_cone` does for a grasp;
             overrides the report's.
         title: The page title and the legend's heading; the hand's name by default.
-        view: Direction from the grasp centre towards the camera (world frame); chosen
-            from the grasp if None (along the normal of a planar grasp, else obliquely
-            from the side away from the palm).
+        view: Direction from the grasp centre towards the camera (world frame). If None:
+            along the direction the contacts spread least in (the normal of a planar
+            grasp), from the side away from the palm, raised by :data:`VIEW_TILT`.
         geometry: ``"visual"`` or ``"collision"``: which of the hand's geometries to draw.
 
     Returns:
@@ -693,6 +697,13 @@ def _contact_views(grasp: Any, result: Any) -> list[ContactView]:
                 f"{c.n_components} finite force components ({c.model})"
             )
         loads.append(float(np.linalg.norm(c.norm_weights * f)))
+    p = np.concatenate(forces)
+    residual = float(np.linalg.norm(grasp.G @ p))
+    if residual > RESULT_RTOL * float(np.linalg.norm(grasp.G, 2)) * float(np.linalg.norm(p)):
+        raise InvalidInputError(
+            f"the force-closure result's contact forces are not internal forces of this grasp "
+            f"(‖G p‖ = {residual:.3g}): it was computed for another grasp"
+        )
     largest = max(loads, default=0.0)
     views = []
     for c, f, sigma, load in zip(contacts, forces, margins, loads, strict=True):
@@ -1106,6 +1117,9 @@ def _draw_free_motions(s: _Scene, grasp: Any, cone: Any, centre: FloatArray, rad
             raise InvalidInputError(
                 f"free_motion.{name} must be {grasp.d} x k for this grasp, got shape {M.shape}"
             )
+    A = getattr(cone, "A", None)
+    if A is not None:
+        _check_constraints(grasp, np.asarray(A, dtype=float))
     origin = _point3(grasp.object_origin)
     items = [(f"ray_{k}", u, 1) for k, u in enumerate(rays.T)]
     items += [(f"line_{k}", u, 2) for k, u in enumerate(lineality.T)]
@@ -1152,6 +1166,22 @@ def _draw_free_motions(s: _Scene, grasp: Any, cone: Any, centre: FloatArray, rad
                 )
                 s.put(f"{path}/axis/ring", ring, _material(f"{path}/axis/ring", COLOURS["motion"]))
                 s.place(f"{path}/axis/ring", _translation(0.0, 0.75 * length, 0.0))
+
+
+def _check_constraints(grasp: Any, A: FloatArray) -> None:
+    """Refuse a free-motion cone computed from another constraint matrix than the grasp's."""
+    from .grasp_matrix import constraint_matrix
+
+    own = constraint_matrix(grasp)
+    if A.shape == own.shape:
+        unit = A / np.maximum(np.linalg.norm(A, axis=0), np.finfo(float).tiny)
+        own_unit = own / np.linalg.norm(own, axis=0)
+        if np.abs(unit - own_unit).max() <= RESULT_RTOL:
+            return
+    raise InvalidInputError(
+        "free_motion was computed for another constraint matrix than this grasp's (other "
+        "contacts, or moments about another point than object_origin)"
+    )
 
 
 def _draw_world_axes(s: _Scene, radius: float) -> None:

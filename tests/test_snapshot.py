@@ -1,0 +1,557 @@
+"""Meshcat HTML snapshots: the recorder against meshcat's own server, the drawn scene against
+the paper, and the written file in a real browser (headless Chromium).
+
+Oracles: meshcat's ZMQ server code (its scene tree and HTML template, driven without sockets)
+for the recorder; Example 6 (45° cones for μ = 1, force closure at θ = 60° and not at θ = 5°)
+and Example 2's free-motion cone for the glyphs; the certificate forces' own check; pixels of
+Chromium's screenshot for what a reader sees.
+"""
+
+from __future__ import annotations
+
+import base64
+import math
+import os
+import re
+import runpy
+import shutil
+import signal
+import subprocess
+import sys
+from pathlib import Path
+from types import SimpleNamespace
+from typing import Any
+
+import numpy as np
+import pytest
+import umsgpack
+from PIL import Image
+
+import prehensile as ph
+from prehensile.errors import InvalidInputError
+from prehensile.force_closure import force_closure
+from prehensile.objects import Box, ConvexHull, Sphere
+from prehensile.snapshot import (
+    CAMERA_FOV,
+    COLOURS,
+    FORCE_LENGTH,
+    FRAME_MARGIN,
+    SceneRecorder,
+    grasp_scene,
+    snapshot,
+)
+
+S3 = math.sqrt(3.0)
+#: Screenshot size (px) and how long Chromium may run the page (virtual ms).
+WIDTH, HEIGHT = 800, 600
+BUDGET_MS = 5000
+#: Seconds after which a hung browser is killed and the test fails.
+BROWSER_TIMEOUT = 180
+#: A pixel "changed" when some channel differs by more than this (0-255).
+PIXEL_TOL = 24
+
+
+# ====================================================================== builders
+
+
+def example6(theta_deg: float, mu: float = 1.0) -> ph.Grasp:
+    """Example 6: the star gripper turned by θ on the unit-side prism (paper's c_i, n_i)."""
+    th = math.radians(theta_deg)
+    a = 1.0 / (2.0 * S3 * math.sin(math.radians(30.0) + th))
+    base = np.eye(4)
+    base[:2, :2] = [[math.cos(th), -math.sin(th)], [math.sin(th), math.cos(th)]]
+    hand = ph.load_hand("star_gripper", base=base)
+    d30p, d30m = math.radians(30.0) + th, math.radians(30.0) - th
+    points = [
+        [-a * math.sin(th), a * math.cos(th), 0.0],
+        [-a * math.cos(d30p), -a * math.sin(d30p), 0.0],
+        [a * math.cos(d30m), -a * math.sin(d30m), 0.0],
+    ]
+    normals = [[S3 / 2, -0.5, 0.0], [0.0, 1.0, 0.0], [-S3 / 2, -0.5, 0.0]]
+    contacts = [
+        ph.Contact(p, n, friction=mu, link=f"finger_{k + 1}_tip")
+        for k, (p, n) in enumerate(zip(points, normals))
+    ]
+    r = 1.0 / S3  # the prism's corners, opposite its faces
+    corners = [[r * math.cos(t), r * math.sin(t)] for t in np.radians([90.0, 210.0, 330.0])]
+    prism = ConvexHull([[x, y, z] for x, y in corners for z in (-0.07, 0.07)])
+    return hand.grasp([0.8 - a], contacts, obj=prism)
+
+
+def allegro_grasp() -> ph.Grasp:
+    """The Allegro hand's four fingertips on a sphere (contacts towards the tip spheres)."""
+    hand = ph.load_hand("allegro_right")
+    q = np.array([0, 0.81, 0.81, 0.81, 1.29, 0.29, 0.29, 0.29, 0, 0.68, 0.68, 0.68,
+                  0, 0.81, 0.81, 0.81])  # fmt: skip
+    ball = Sphere(0.045, position=(0.11, 0.0, 0.0))
+    tips = hand.link_placements(q, hand.fingertips)
+    contacts = []
+    for link, T in tips.items():
+        u = T[:3, 3] - ball.position
+        u /= np.linalg.norm(u)
+        contacts.append(ph.Contact(ball.position + ball.radius * u, -u, friction=0.8, link=link))
+    return hand.grasp(q, contacts, object_origin=ball.position, obj=ball)
+
+
+def panda_grasp() -> ph.Grasp:
+    """The Panda gripper's fingers on a 3 cm cube between them."""
+    hand = ph.load_hand("panda_hand")
+    w = 0.015
+    cube = Box([2 * w] * 3, position=(0.0, 0.0, 0.1034))
+    contacts = [
+        ph.Contact(np.add(cube.position, [0, s * w, 0]), [0, -s, 0], friction=0.5, link=link)
+        for s, link in ((1.0, "panda_leftfinger"), (-1.0, "panda_rightfinger"))
+    ]
+    return hand.grasp([w], contacts, object_origin=cube.position, obj=cube)
+
+
+def decode(recorder: SceneRecorder) -> list[dict[str, Any]]:
+    return [umsgpack.unpackb(c) for c in recorder.commands()]
+
+
+def objects_by_path(commands: list[dict[str, Any]]) -> dict[str, dict[str, Any]]:
+    return {c["path"]: c["object"] for c in commands if c["type"] == "set_object"}
+
+
+def transforms_by_path(commands: list[dict[str, Any]]) -> dict[str, np.ndarray]:
+    return {
+        c["path"]: np.array(c["matrix"]).reshape(4, 4).T
+        for c in commands
+        if c["type"] == "set_transform"
+    }
+
+
+def world_transform(transforms: dict[str, np.ndarray], path: str) -> np.ndarray:
+    """The composed placement of a path (the /meshcat shift excluded)."""
+    T = np.eye(4)
+    parts = path.strip("/").split("/")
+    for k in range(2, len(parts) + 1):
+        T = T @ transforms.get("/" + "/".join(parts[:k]), np.eye(4))
+    return T
+
+
+def geometry_of(obj: dict[str, Any]) -> dict[str, Any]:
+    return obj["geometries"][0]
+
+
+def colour_of(obj: dict[str, Any]) -> int:
+    return int(obj["materials"][0]["color"])
+
+
+# ====================================================================== the recorder
+
+
+class _ServerStandIn:
+    """Just what meshcat's ZMQWebSocketBridge.handle_zmq touches, with no socket behind it."""
+
+    def __init__(self) -> None:
+        from meshcat.servers.tree import SceneTree
+
+        self.tree = SceneTree()
+        self.websocket_pool: set[Any] = set()
+        self.replies: list[bytes] = []
+        self.zmq_socket = SimpleNamespace(send=self.replies.append)
+
+    def forward_to_websockets(self, frames: list[bytes]) -> None:
+        pass
+
+
+class _ServerWindow:
+    """A Visualizer window that hands each command to meshcat's server code, as ZMQ would."""
+
+    def __init__(self) -> None:
+        self.server = _ServerStandIn()
+
+    def send(self, command: Any) -> None:
+        from meshcat.servers.zmqserver import ZMQWebSocketBridge
+
+        data = command.lower()
+        frames = [data["type"].encode(), data["path"].encode(), umsgpack.packb(data)]
+        ZMQWebSocketBridge.handle_zmq(self.server, frames)
+        assert self.server.replies.pop() == b"ok"
+
+    def scene(self) -> str:
+        from meshcat.servers.zmqserver import ZMQWebSocketBridge
+
+        ZMQWebSocketBridge.handle_zmq(self.server, [b"get_scene"])
+        return self.server.replies.pop().decode("utf-8")
+
+
+def _draw_some(window: Any) -> None:
+    import meshcat
+    import meshcat.geometry as g
+
+    vis = meshcat.Visualizer(window=window)
+    box = g.Mesh(g.Box([0.1, 0.2, 0.3]), g.MeshLambertMaterial(color=0xFF0000))
+    box.uuid = box.geometry.uuid = box.material.uuid = "0"  # equal on both sides
+    vis["a/b"].set_object(box)
+    vis["a"].set_transform(np.diag([1.0, 2.0, 3.0, 1.0]))
+    vis["a/b"].set_property("visible", False)
+    vis["a/b"].set_object(box)  # a new object drops the node's properties
+    vis["c"].set_property("position", [1, 2, 3])
+    vis["x/y"].delete()  # creates x on the way, as the server does
+    vis["/Cameras/default/rotated/<object>"].set_property("position", [0.1, 0.2, 0.3])
+    vis["c"].delete()
+    vis["d"].set_object(box)
+
+
+@pytest.mark.filterwarnings("ignore::DeprecationWarning")  # meshcat's server imports
+def test_recorder_writes_what_meshcat_server_writes() -> None:
+    recorder, server = SceneRecorder(), _ServerWindow()
+    _draw_some(recorder)
+    _draw_some(server)
+    assert recorder.static_html() == server.scene()
+
+
+def test_recorder_refuses_commands_the_server_refuses() -> None:
+    with pytest.raises(InvalidInputError, match="capture_image"):
+        SceneRecorder().record("capture_image", "", b"")
+
+
+def test_only_the_snapshot_module_imports_meshcat() -> None:
+    src = Path(ph.__file__).parent
+    importers = sorted(
+        p.name
+        for p in src.glob("*.py")
+        if re.search(r"^\s*(import|from) meshcat", p.read_text(), re.M)
+    )
+    assert importers == ["snapshot.py"]
+    code = "import sys, prehensile; sys.exit('meshcat' in sys.modules)"
+    assert subprocess.run([sys.executable, "-c", code], check=False).returncode == 0
+
+
+# ====================================================================== the scene
+
+
+@pytest.fixture(scope="module")
+def ex6_60() -> tuple[ph.Grasp, Any]:
+    g = example6(60.0)
+    return g, force_closure(g)
+
+
+def test_cones_have_the_true_half_angle_and_margin_colours(ex6_60: tuple[ph.Grasp, Any]) -> None:
+    g, fc = ex6_60
+    assert fc.is_force_closure and fc.check()  # the paper: θ = 60° is force closure
+    scene = grasp_scene(g, force_closure=fc)
+    objects = objects_by_path(decode(scene.recorder))
+    for i in range(3):
+        cone = geometry_of(objects[f"/meshcat/contacts/{i}/cone"])
+        # Example 6: α = √2/2, 45° cones.
+        half_angle = math.atan2(cone["radiusTop"], cone["height"])
+        assert half_angle == pytest.approx(math.pi / 4, abs=1e-12)
+        assert colour_of(objects[f"/meshcat/contacts/{i}/point"]) == COLOURS["inside"]
+    assert [v.status for v in scene.contacts] == ["inside"] * 3
+
+
+def test_a_grasp_that_is_not_force_closure_shows_a_contact_off_its_cone() -> None:
+    g = example6(5.0)  # the paper: 0° < θ < 15° are not force closure
+    fc = force_closure(g)
+    assert not fc.is_prehensile
+    scene = grasp_scene(g, force_closure=fc)
+    objects = objects_by_path(decode(scene.recorder))
+    colours = {colour_of(objects[f"/meshcat/contacts/{i}/point"]) for i in range(3)}
+    # Were every contact strictly inside its cone, these forces would prove prehensility.
+    assert colours & {COLOURS["violated"], COLOURS["marginal"]}
+    assert f"{fc.status}" in scene.legend and "force closure: <b>no</b>" in scene.legend
+
+
+def test_soft_finger_torsion_ring_and_planar_wedge() -> None:
+    mu, mu_t = 0.5, 0.01
+    soft = ph.Contact([0.0, 0.0, 0.05], [0, 0, -1], friction=mu, model="soft_finger",
+                      torsional_friction=mu_t)  # fmt: skip
+    other = ph.Contact([0.0, 0.0, -0.05], [0, 0, 1], friction=mu)
+    scene = grasp_scene(ph.Grasp.from_matrices([soft, other]))
+    objects = objects_by_path(decode(scene.recorder))
+    ring = geometry_of(objects["/meshcat/contacts/0/torsion"])
+    assert ring["radiusTop"] == ring["radiusBottom"] == pytest.approx(mu_t)
+    assert "/meshcat/contacts/1/torsion" not in objects
+    cone = geometry_of(objects["/meshcat/contacts/0/cone"])
+    assert math.atan2(cone["radiusTop"], cone["height"]) == pytest.approx(math.atan(mu))
+
+    planar = [ph.Contact([-1.0, 0.0], [1.0, 0.0], friction=1.0),
+              ph.Contact([1.0, 0.0], [-1.0, 0.0], friction=1.0)]  # fmt: skip
+    objects = objects_by_path(decode(grasp_scene(ph.Grasp.from_matrices(planar)).recorder))
+    wedge = geometry_of(objects["/meshcat/contacts/0/cone"])["data"]
+    v = np.frombuffer(wedge["attributes"]["position"]["array"].data, np.float32).reshape(-1, 3)
+    apex, left, right = v.astype(float)
+    assert np.allclose(apex, 0) and np.allclose(left[2], 0) and np.allclose(right[2], 0)
+    angle = math.acos(left @ right / (np.linalg.norm(left) * np.linalg.norm(right)))
+    assert angle == pytest.approx(2 * math.atan(1.0))  # a 90° wedge for μ = 1
+
+
+def test_forces_are_the_certificate_scaled_to_the_scene(ex6_60: tuple[ph.Grasp, Any]) -> None:
+    g, fc = ex6_60
+    assert fc.check()  # the forces drawn are a valid certificate
+    scene = grasp_scene(g, force_closure=fc)
+    commands = decode(scene.recorder)
+    transforms, objects = transforms_by_path(commands), objects_by_path(commands)
+    forces = [np.asarray(f[:3]) for f in fc.contact_forces]
+    largest = max(np.linalg.norm(f) for f in forces)
+    for i, (c, f) in enumerate(zip(g.contacts, forces)):
+        T = world_transform(transforms, f"/meshcat/forces/{i}")
+        assert np.allclose(T[:3, 3], c.position)  # from the contact point
+        assert np.allclose(T[:3, 1], f / np.linalg.norm(f))  # along the force
+        head = transforms[f"/meshcat/forces/{i}/head"][1, 3]
+        height = geometry_of(objects[f"/meshcat/forces/{i}/head"])["height"]
+        length = head + 0.5 * height
+        expected = FORCE_LENGTH * scene.radius * np.linalg.norm(f) / largest
+        assert length == pytest.approx(expected, rel=1e-9)
+
+
+def test_free_motion_rays_of_example2() -> None:
+    # Example 2: four planar contacts; U_f is the cone of (0, 1, 0) and (0, 0, 1) (paper).
+    points = np.array([[-1.0, 0.0], [-math.sqrt(0.5), -math.sqrt(0.5)], [0.0, -1.0], [1.0, 0.0]])
+    normals = np.array([[1.0, 0.0], [1.0, 0.0], [0.0, 1.0], [-1.0, 0.0]])
+    g = ph.Grasp.from_matrices([ph.Contact(p, n, friction=0.0, model="frictionless")
+                                for p, n in zip(points, normals)])  # fmt: skip
+    cone = SimpleNamespace(
+        rays=np.array([[0, 1, 0], [0, 0, 1]], float).T, lineality=np.zeros((3, 0))
+    )
+    scene = grasp_scene(g, free_motion=cone)
+    transforms = transforms_by_path(decode(scene.recorder))
+    # (0, 1, 0): translation along +y, drawn at the grasp centre.
+    T = world_transform(transforms, "/meshcat/free_motions/ray_0/velocity")
+    assert np.allclose(T[:3, 3], scene.centre) and np.allclose(T[:3, 1], [0, 1, 0])
+    assert "/meshcat/free_motions/ray_0/axis" not in transforms
+    # (0, 0, 1): rotation about the z axis through the origin (ω × c is the centre's velocity).
+    T = world_transform(transforms, "/meshcat/free_motions/ray_1/axis")
+    assert np.allclose(T[:3, 1], [0, 0, 1]) and np.allclose(T[:2, 3], 0, atol=1e-12)
+    T = world_transform(transforms, "/meshcat/free_motions/ray_1/velocity")
+    v = np.cross([0, 0, 1], scene.centre)
+    assert np.allclose(T[:3, 1], v / np.linalg.norm(v))
+
+
+def test_camera_frames_example6(ex6_60: tuple[ph.Grasp, Any]) -> None:
+    g, _ = ex6_60
+    scene = grasp_scene(g)
+    a = 1 / (2 * S3)
+    # The prism's bounding box holds the contacts: x ∈ ±1/2, y ∈ [−a, 2a], z ∈ ±0.07.
+    extent = np.array([1.0, 3 * a, 0.14])
+    assert np.allclose(scene.centre, [0.0, a / 2, 0.0])
+    assert scene.radius == pytest.approx(np.linalg.norm(extent) / 2)
+    commands = decode(scene.recorder)
+    shift = transforms_by_path(commands)["/meshcat"]
+    assert np.allclose(shift[:3, 3], -scene.centre)  # the viewer orbits about the centre
+    cam = next(c for c in commands if c["path"] == "/Cameras/default/rotated/<object>"
+               and c["property"] == "position")  # fmt: skip
+    x, y, z = cam["value"]  # in the y-up frame of meshcat's camera: world (x, −z, y)
+    offset = np.array([x, -z, y])
+    assert np.allclose(scene.centre + offset, scene.camera)
+    half_fov = math.radians(CAMERA_FOV / 2)
+    assert np.linalg.norm(offset) * math.sin(half_fov) == pytest.approx(FRAME_MARGIN * scene.radius)
+    assert offset[2] > 0  # a planar grasp seen from above, the palm (z = −0.1) behind it
+
+
+def test_report_is_read_like_its_parts(ex6_60: tuple[ph.Grasp, Any]) -> None:
+    g, fc = ex6_60
+    cone = ph.free_motion_cone(g)
+    report = SimpleNamespace(grasp=g, force_closure=fc, free_motion=cone)
+    a = grasp_scene(report).html()
+    b = grasp_scene(g, force_closure=fc, free_motion=cone).html()
+    assert a == b  # deterministic: the same grasp gives the same file
+    assert a != grasp_scene(g).html()
+    assert "star_gripper" in a and "0.5113" in a and "force closure: <b>yes</b>" in a
+
+
+def test_bad_input(ex6_60: tuple[ph.Grasp, Any], tmp_path: Path) -> None:
+    g, fc = ex6_60
+    with pytest.raises(InvalidInputError, match="Grasp or a GraspReport"):
+        grasp_scene(g.G)
+    other = example6(60.0)
+    two = ph.Grasp.from_matrices(other.contacts[:2])
+    with pytest.raises(InvalidInputError, match="2 contacts"):
+        grasp_scene(two, force_closure=fc)
+    with pytest.raises(InvalidInputError, match="6 x k"):
+        grasp_scene(
+            g, free_motion=SimpleNamespace(rays=np.zeros((3, 1)), lineality=np.zeros((3, 0)))
+        )
+    with pytest.raises(InvalidInputError, match="another grasp"):
+        grasp_scene(example6(40.0), force_closure=fc)  # same contact count, other grasp
+    with pytest.raises(InvalidInputError, match="another constraint matrix"):
+        grasp_scene(example6(40.0), free_motion=ph.free_motion_cone(g))
+    with pytest.raises(InvalidInputError, match="view"):
+        grasp_scene(g, view=[0, 0, 0])
+    with pytest.raises(InvalidInputError, match="geometry"):
+        grasp_scene(g, geometry="both")
+    with pytest.raises(InvalidInputError, match="does not exist"):
+        snapshot(g, tmp_path / "missing" / "g.html")
+    with pytest.raises(InvalidInputError, match="folder"):
+        snapshot(g, tmp_path)
+    import dataclasses
+
+    with pytest.raises(InvalidInputError, match="shape"):
+        grasp_scene(dataclasses.replace(g, obj=object()))
+
+
+# ====================================================================== the file
+
+
+URL = re.compile(rb"https?://[^\s\"'<>)]*")
+#: XML namespace names, which no browser fetches.
+NAMESPACES = {b"http://www.w3.org/1999/xhtml", b"http://www.collada.org/2005/11/COLLADASchema"}
+
+
+def _urls(blob: bytes) -> set[bytes]:
+    found = set()
+    for m in URL.finditer(blob):
+        url = m.group().rstrip(b".,;")
+        before = blob[max(0, m.start() - 12) : m.start()]
+        if url in NAMESPACES or b"xmlns" in before:
+            continue
+        found.add(url)
+    return found
+
+
+@pytest.mark.parametrize("build", [allegro_grasp, panda_grasp], ids=["allegro", "panda"])
+def test_one_offline_file(build: Any, tmp_path: Path) -> None:
+    g = build()
+    out = snapshot(g, tmp_path / "grasp.html", force_closure=force_closure(g))
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["grasp.html"]
+    page = out.read_bytes()
+    assert out.stat().st_size < 5e6
+    assert not _urls(page), "the page names a URL a browser would fetch"
+    assert not re.search(rb"<(script|link|img|iframe)[^>]+(src|href)=", page, re.I)
+    fetched = re.findall(rb'fetch\("([^"]*)"\)', page)
+    assert fetched and all(f.startswith(b"data:") for f in fetched)
+    # Inside the commands too (meshes, DAE text): no URL but XML namespaces.
+    for blob in fetched:
+        data = base64.b64decode(blob.split(b",", 1)[1])
+        assert not _urls(data)
+    assert b"allegro_right" in page or b"panda_hand" in page
+
+
+# ====================================================================== in a browser
+
+
+def _chromium() -> str:
+    for name in ("chromium", "chromium-browser", "google-chrome", "google-chrome-stable"):
+        found = shutil.which(name)
+        if found:
+            return found
+    if os.environ.get("PREHENSILE_REQUIRE_BROWSER") == "1":
+        pytest.fail("PREHENSILE_REQUIRE_BROWSER=1 but no chromium is installed")
+    pytest.skip("chromium is not installed")
+
+
+def _screenshot(exe: str, page: Path, size: tuple[int, int], profile: Path) -> np.ndarray:
+    png = page.with_suffix(".png")
+    cmd = [
+        exe,
+        "--headless",
+        "--no-sandbox",  # required as root
+        "--enable-unsafe-swiftshader",  # software WebGL; without it the canvas stays blank
+        "--disable-gpu",
+        "--disable-background-networking",
+        "--disable-component-update",
+        "--no-first-run",
+        "--disable-sync",
+        f"--user-data-dir={profile}",
+        f"--window-size={size[0]},{size[1]}",
+        f"--virtual-time-budget={BUDGET_MS}",  # let the page's fetches and first frames run
+        f"--screenshot={png}",
+        page.as_uri(),
+    ]
+    proc = subprocess.Popen(
+        cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, start_new_session=True
+    )
+    try:
+        _, err = proc.communicate(timeout=BROWSER_TIMEOUT)
+    except subprocess.TimeoutExpired:
+        os.killpg(proc.pid, signal.SIGKILL)  # the browser and the helpers it started
+        proc.communicate()
+        pytest.fail(f"chromium took more than {BROWSER_TIMEOUT} s on {page}")
+    assert png.is_file(), f"chromium wrote no screenshot:\n{err[-2000:]}"
+    return np.asarray(Image.open(png).convert("RGB"), dtype=np.int16)
+
+
+@pytest.fixture(scope="module")
+def screens(tmp_path_factory: pytest.TempPathFactory) -> dict[str, np.ndarray]:
+    """Screenshots (HEIGHT x WIDTH x 3) of four snapshots, taken in ONE browser run.
+
+    ``allegro`` and ``allegro_empty`` (everything under /meshcat deleted: same camera and
+    legend); ``panda`` and ``panda_bare`` (the hand's meshes deleted). Each page is shown
+    in an iframe of the window's size, a tile of a 2 x 2 grid: one Chromium start-up
+    instead of four.
+    """
+    exe = _chromium()
+    folder = tmp_path_factory.mktemp("snapshots")
+    allegro, panda = grasp_scene(allegro_grasp()), grasp_scene(panda_grasp())
+    pages = {"allegro": allegro.write(folder / "allegro.html")}
+    allegro.recorder.visualizer.delete()
+    pages["allegro_empty"] = allegro.write(folder / "allegro_empty.html")
+    pages["panda"] = panda.write(folder / "panda.html")
+    panda.recorder.visualizer["hand"].delete()
+    pages["panda_bare"] = panda.write(folder / "panda_bare.html")
+    tiles = {name: divmod(k, 2) for k, name in enumerate(pages)}  # (row, column)
+    frames = "".join(
+        f'<iframe src="{p.name}" style="left:{c * WIDTH}px;top:{r * HEIGHT}px"></iframe>'
+        for p, (r, c) in zip(pages.values(), tiles.values())
+    )
+    grid = folder / "grid.html"
+    grid.write_text(
+        '<!DOCTYPE html><html><head><meta charset="utf-8"><style>body{margin:0;overflow:hidden}'
+        f"iframe{{position:absolute;width:{WIDTH}px;height:{HEIGHT}px;border:0}}</style>"
+        f"</head><body>{frames}</body></html>"
+    )
+    image = _screenshot(exe, grid, (2 * WIDTH, 2 * HEIGHT), folder / "profile")
+    assert image.shape == (2 * HEIGHT, 2 * WIDTH, 3)
+    return {
+        name: image[r * HEIGHT : (r + 1) * HEIGHT, c * WIDTH : (c + 1) * WIDTH]
+        for name, (r, c) in tiles.items()
+    }
+
+
+def _changed(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    return np.abs(a - b).max(axis=2) > PIXEL_TOL
+
+
+def test_allegro_snapshot_shows_the_grasp(screens: dict[str, np.ndarray]) -> None:
+    full, empty = screens["allegro"], screens["allegro_empty"]
+    packed = (full[..., 0].astype(np.int64) << 16) | (full[..., 1] << 8) | full[..., 2]
+    assert len(np.unique(packed)) > 100  # not one colour
+    changed = _changed(full, empty)
+    assert changed.mean() > 0.03  # the grasp covers a visible part of the frame
+    rows, cols = np.nonzero(changed)
+    # The camera looks at the grasp: its pixels gather about the middle of the frame.
+    assert abs(cols.mean() - WIDTH / 2) < 0.15 * WIDTH
+    assert abs(rows.mean() - HEIGHT / 2) < 0.15 * HEIGHT
+    assert changed[HEIGHT // 2 - 20 : HEIGHT // 2 + 20, WIDTH // 2 - 20 : WIDTH // 2 + 20].any()
+
+
+def test_panda_meshes_render(screens: dict[str, np.ndarray]) -> None:
+    changed = _changed(screens["panda"], screens["panda_bare"])  # the COLLADA meshes alone
+    assert changed.mean() > 0.03
+    cols = np.nonzero(changed)[1]
+    assert abs(cols.mean() - WIDTH / 2) < 0.1 * WIDTH  # a symmetric gripper, seen face on
+    # Both fingers: hand pixels either side of the cube, at the height of the grasp.
+    middle = changed[HEIGHT // 3 : 2 * HEIGHT // 3]
+    assert middle[:, : WIDTH // 2 - 40].any() and middle[:, WIDTH // 2 + 40 :].any()
+
+
+@pytest.mark.parametrize("name", ["snapshot_allegro.py", "snapshot_star_gripper.py"])
+def test_examples_reproduce_their_checks(
+    name: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    example = runpy.run_path(str(Path(__file__).parents[1] / "examples" / name))
+    out = tmp_path / "out.html"
+    monkeypatch.setattr(sys, "argv", [name, str(out)])
+    assert example["main"]() == 0
+    assert out.is_file()
+
+
+def test_hand_meshes_placed_as_yourdfpy_places_them() -> None:
+    import yourdfpy
+
+    g = allegro_grasp()
+    hand = g.hand
+    transforms = transforms_by_path(decode(grasp_scene(g).recorder))
+    urdf = yourdfpy.URDF.load(str(hand.urdf_path), build_scene_graph=True, load_meshes=False)
+    urdf.update_cfg(dict(zip(hand.full_joint_names, hand.q_full(g.q))))
+    drawn = 0
+    for name, link in urdf.link_map.items():
+        for k, visual in enumerate(link.visuals):
+            origin = np.eye(4) if visual.origin is None else visual.origin
+            expected = urdf.get_transform(name) @ origin  # world (= base) frame
+            assert np.allclose(transforms[f"/meshcat/hand/{name}_{k}"], expected, atol=1e-9)
+            drawn += 1
+    assert drawn == len(hand.visual_model.geometryObjects) > 0
