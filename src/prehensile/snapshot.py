@@ -628,16 +628,18 @@ def grasp_scene(
     views = _contact_views(grasp, force_closure)
     hand = getattr(grasp, "hand", None)
     obj = _object_view(getattr(grasp, "obj", None))
-    centre, radius = _framing(contacts, obj, hand, getattr(grasp, "q", None))
-    direction = _view_direction(view, contacts, centre, radius, hand)
+    parts = [] if hand is None else _hand_geometry(hand, grasp.q, geometry)
+    centre, radius = _framing(contacts, obj, hand, grasp.q)
+    # Where the hand's geometry is, to look at the grasp from the other side.
+    hand_centre = np.mean([T[:3, 3] for _, T in parts], axis=0) if parts else None
+    direction = _view_direction(view, contacts, centre, radius, hand_centre)
     distance = FRAME_MARGIN * radius / math.sin(math.radians(0.5 * CAMERA_FOV))
     camera = centre + distance * direction
 
     recorder = SceneRecorder()
     s = _Scene(recorder)
     _set_stage(s, centre, distance, direction)
-    if hand is not None:
-        _draw_hand(s, hand, grasp.q, geometry)
+    _draw_hand(s, parts)
     if obj is not None:
         _draw_object(s, obj)
     _draw_contacts(s, contacts, views, radius)
@@ -804,7 +806,7 @@ def _view_direction(
     contacts: Sequence[Contact],
     centre: FloatArray,
     radius: float,
-    hand: Any,
+    hand_centre: FloatArray | None,
 ) -> FloatArray:
     """Unit direction from the grasp centre to the camera."""
     if view is not None:
@@ -814,9 +816,9 @@ def _view_direction(
             raise InvalidInputError(f"view must be a non-zero 3-vector, got {v.tolist()}")
         return v / norm
     up = np.array([0.0, 0.0, 1.0])
-    approach = None  # from the palm to the grasp
-    if hand is not None:
-        a = centre - np.asarray(hand.base, dtype=float)[:3, 3]
+    approach = None  # from the hand to the grasp
+    if hand_centre is not None:
+        a = centre - hand_centre
         if np.linalg.norm(a) > 1e-9 * radius:
             approach = a / np.linalg.norm(a)
     P = np.array([_point3(c.position) for c in contacts])
@@ -834,7 +836,7 @@ def _view_direction(
     k = k / np.linalg.norm(k)
     if approach is not None:
         if float(k @ approach) < 0:
-            k = -k  # look from beyond the grasp: the palm stays behind it
+            k = -k  # look from beyond the grasp: the hand stays behind it
     elif k[2] < 0:
         k = -k
     # Raise the camera a little so that depth shows (for a view from above: move it south).
@@ -867,21 +869,28 @@ def _set_stage(s: _Scene, centre: FloatArray, distance: float, direction: FloatA
     cam.set_property("far", distance * 100.0)
 
 
-def _draw_hand(s: _Scene, hand: Any, q: Any, which: str) -> None:
+def _hand_geometry(hand: Any, q: Any, which: str) -> list[tuple[Any, FloatArray]]:
+    """The hand's visual (or collision) geometry objects with their world placements at q."""
     import pinocchio as pin
 
     if q is None:
         raise InvalidInputError(f'the grasp has hand "{hand.name}" but no configuration q')
     model = hand.model
     gmodel = hand.visual_model if which == "visual" else hand.collision_model
-    data = model.createData()
+    data = model.createData()  # not the hand's own: a snapshot leaves the hand untouched
     gdata = pin.GeometryData(gmodel)
     pin.forwardKinematics(model, data, hand.q_full(q))
     pin.updateGeometryPlacements(model, data, gmodel, gdata)
+    return [
+        (go, np.asarray(gdata.oMg[i].homogeneous, dtype=float))
+        for i, go in enumerate(gmodel.geometryObjects)
+    ]
+
+
+def _draw_hand(s: _Scene, geometry: list[tuple[Any, FloatArray]]) -> None:
     files: dict[str, bytes] = {}
-    for i, go in enumerate(gmodel.geometryObjects):
+    for i, (go, T) in enumerate(geometry):
         path = "hand/" + re.sub(r"[^A-Za-z0-9_.\-]", "_", go.name or f"geometry_{i}")
-        T = np.asarray(gdata.oMg[i].homogeneous, dtype=float)
         colour, opacity = _rgba_colour(go.meshColor)
         if not _draw_geometry(s, path, go, T, colour, opacity, files):
             s.skipped.append(f"{go.name} ({type(go.geometry).__name__})")
