@@ -1,6 +1,7 @@
 """Force closure (Section 3, Algorithm 2) against independent oracles and closed forms."""
 
 import collections
+import json
 
 import numpy as np
 import pytest
@@ -132,7 +133,7 @@ def test_gradient_and_hessian_match_finite_differences(rng, with_max):
         n = len(g.contacts)
         fmin = np.full((1, n), 0.5)
         fmax = np.full((1, n), 4.0) if with_max else None
-        eps = np.full((1, n), 1e-9)
+        eps = np.full((1, n), 1e-18)  # ε²
         y = rng.normal(size=(1, g.h)) * 2
 
         def V(z, c=c, fmin=fmin, fmax=fmax, eps=eps):
@@ -185,6 +186,7 @@ def test_agrees_with_the_clarabel_socp_on_2000_random_grasps():
             assert lo <= oracle.t + 1e-7 * (1 + abs(oracle.t))
             assert oracle.t <= up + 1e-7 * (1 + abs(oracle.t))
         assert r.is_force_closure == (r.is_prehensile and g.rank_G == g.d)
+        json.dumps(r.to_dict())
         by_layout[(tuple(c.model for c in g.contacts), g.d)].append((g, r))
     print(f"\nstatuses {dict(counts)}; |t*| <= 1e-6 (marginal band): {len(marginal)} {marginal}")
     assert counts["prehensile"] > 300 and counts["not_prehensile"] > 300
@@ -512,11 +514,7 @@ def test_warm_started_sweeps_converge_in_a_step_or_two():
         if previous is not None:
             iters.append(r.iterations)
         previous = r
-    cold = []
-    for theta in np.arange(0.5, 14.0, 0.5):
-        contacts, J = example6(theta)
-        cold.append(force_closure(ph.Grasp.from_matrices(contacts, J=J)).iterations)
-    assert np.mean(iters) < np.mean(cold)
+    assert max(iters) <= 2
 
 
 def test_batch_from_arrays_matches_single_grasps(rng):

@@ -46,6 +46,7 @@ from .grasp_matrix import constraint_matrix, grasp_matrix
 from .hand import Hand, load_hand
 from .internal_forces import InternalForces, Stiffness, controllable_internal_forces
 from .objects import Box, Capsule, ConvexHull, Cylinder, GraspObject, Mesh, Sphere
+from .quality import DominantConstraint, QualityResult, quality_index, sweep
 from .robots import available_hands
 from .snapshot import snapshot
 
@@ -67,6 +68,7 @@ __all__ = [
     "ConvexHull",
     "Cylinder",
     "DetectedContact",
+    "DominantConstraint",
     "FingerOutcome",
     "ForceClosureProblem",
     "ForceClosureResult",
@@ -84,6 +86,7 @@ __all__ = [
     "PartialForceClosureResult",
     "PenetrationError",
     "PrehensileError",
+    "QualityResult",
     "SolverError",
     "SpecError",
     "Sphere",
@@ -104,5 +107,7 @@ __all__ = [
     "partial_force_closure",
     "partial_form_closure",
     "planar_force_closure",
+    "quality_index",
     "snapshot",
+    "sweep",
 ]

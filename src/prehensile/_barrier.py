@@ -15,9 +15,18 @@ Eq. (14) in u_i:
 friction (α_i, −1, 0) (Eq. 11), minimum normal force (0, −1, f_min) (Eq. 13) and, for the
 index of Section 4, maximum force (1, 0, −f_max) with S_j the force components.
 
+Constraint values are laid out as (B, J·n): the n friction constraints, then the n minimum-
+force constraints, then (Section 4) the n maximum-force constraints.
+
 The norm ‖u‖ has a kink at u = 0 where its Hessian (Eq. 19) divides by ‖u‖: it is replaced
 by ‖u‖_ε = √(‖u‖² + ε²). That is convex, never smaller than ‖u‖ (so a point that satisfies
 the smoothed friction constraint satisfies the true one), and keeps the Hessian finite.
+
+Cost notes (3 contacts, measured): the per-call overhead of numpy dominates, so the kernels
+use one matmul for u and the normal forces together, a value-only barrier inside line
+searches, and for a single grasp LAPACK's ``dgels`` (QR least squares, ~10 µs) instead of
+``numpy.linalg.qr`` (~80 µs); for a batch, the normal equations with a batched LU solve
+(~1 µs per grasp) and QR only for the grasps where that fails.
 """
 
 from __future__ import annotations
@@ -27,6 +36,7 @@ from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
+from scipy.linalg import lapack
 
 FloatArray = NDArray[np.float64]
 
@@ -46,19 +56,26 @@ def barrier(sigma: FloatArray, kappa: float) -> tuple[FloatArray, FloatArray, Fl
     """V(σ), V'(σ) and V''(σ) of Eq. (15), elementwise.
 
     Written as the Taylor expansion about z = min(σ, −κ) with excess e = σ − z ≥ 0: inside
-    Ω^κ (e = 0) it is 1/(2σ²) exactly, outside it is the quadratic of Lemma 3, with no
-    branches and no division by a σ near 0.
+    Ω^κ (e = 0) it is 1/(2σ²) exactly, outside it is the quadratic of Lemma 3 (which *is*
+    that expansion, see :func:`barrier_coefficients`), with no branches and no division by
+    a σ near 0. With w = e/z ≤ 0: V = (1/2 − w + 3w²/2)/z², V' = (3w − 1)/z³, V'' = 3/z⁴.
     """
     z = np.minimum(sigma, -kappa)
-    e = sigma - z
     inv = 1.0 / z
+    w = (sigma - z) * inv
     i2 = inv * inv
-    i3 = i2 * inv
-    i4 = i2 * i2
-    value = 0.5 * i2 - i3 * e + 1.5 * i4 * e * e
-    slope = 3.0 * i4 * e - i3
-    curvature = 3.0 * i4
-    return value, slope, curvature
+    value = i2 * (0.5 + w * (1.5 * w - 1.0))
+    slope = i2 * inv * (3.0 * w - 1.0)
+    return value, slope, 3.0 * i2 * i2
+
+
+def barrier_value(sigma: FloatArray, kappa: float) -> FloatArray:
+    """V(σ) of Eq. (15) only (the line search needs no derivatives)."""
+    z = np.minimum(sigma, -kappa)
+    inv = 1.0 / z
+    w = (sigma - z) * inv
+    value: FloatArray = inv * inv * (0.5 + w * (1.5 * w - 1.0))
+    return value
 
 
 @dataclass(frozen=True, eq=False)
@@ -69,6 +86,8 @@ class ConeArrays:
         E: (B, n, k, h) p-space blocks E_i (rows of E), zero-padded to k rows.
         M: (B, n, k, h) cone-coordinate blocks M_i = D_i E_i.
         N: (B, n, h) normal-force rows n̄_iᵀ M_i (u_n,i = N_i y).
+        MN: (B, n (k + 1), h): M_i with N_i appended to each block, so one matmul gives u
+            and the normal forces.
         axis: (B, n, k) cone axes n̄_i, zero-padded.
         weights: (B, n, k) diagonals of D_i, padded with ones.
         alpha: (B, n) the α_i of Eq. (11) (0 for frictionless contacts).
@@ -83,6 +102,7 @@ class ConeArrays:
     E: FloatArray
     M: FloatArray
     N: FloatArray
+    MN: FloatArray
     axis: FloatArray
     weights: FloatArray
     alpha: FloatArray
@@ -90,6 +110,25 @@ class ConeArrays:
     frictionless: NDArray[np.bool_]
     force_mask: NDArray[np.bool_] | None
     norm_factor: FloatArray
+
+    @classmethod
+    def build(
+        cls,
+        E: FloatArray,
+        M: FloatArray,
+        axis: FloatArray,
+        weights: FloatArray,
+        alpha: FloatArray,
+        mu: FloatArray,
+        frictionless: NDArray[np.bool_],
+        force_mask: NDArray[np.bool_] | None,
+        norm_factor: FloatArray,
+    ) -> ConeArrays:
+        """Assemble the arrays, deriving N and MN from M and the axes."""
+        B, n, k, h = M.shape
+        N = np.matmul(axis[:, :, None, :], M)[:, :, 0, :]
+        MN = np.concatenate([M, N[:, :, None, :]], axis=2).reshape(B, n * (k + 1), h)
+        return cls(E, M, N, MN, axis, weights, alpha, mu, frictionless, force_mask, norm_factor)
 
     @property
     def shape(self) -> tuple[int, int, int, int]:
@@ -103,6 +142,7 @@ class ConeArrays:
             self.E[index],
             self.M[index],
             self.N[index],
+            self.MN[index],
             self.axis[index],
             self.weights[index],
             self.alpha[index],
@@ -121,8 +161,7 @@ class Point(NamedTuple):
     un: FloatArray  # (B, n) normal forces n̄ᵀu
     s: FloatArray  # (B, n) smoothed ‖u‖_ε
     sF: FloatArray | None  # (B, n) smoothed norm of the force part (max constraint only)
-    sigma: FloatArray  # (B, n, J) constraint values, J = 2 (friction, min) or 3 (+ max)
-    value: FloatArray  # (B, n, J) barrier terms V_ij
+    sigma: FloatArray  # (B, J n) constraint values: friction, minimum (, maximum) force
     V: FloatArray  # (B,)
 
 
@@ -131,14 +170,24 @@ def evaluate(
     y: FloatArray,
     f_min: FloatArray,
     kappa: float,
-    eps: FloatArray,
+    eps2: FloatArray,
     f_max: FloatArray | None = None,
 ) -> Point:
-    """V(0, y) of Eq. (16) (V̄ of Section 4 when ``f_max`` is given) at y (B, h)."""
-    B, n, k, h = c.M.shape
-    u = np.matmul(c.M.reshape(B, n * k, h), y[:, :, None]).reshape(B, n, k)
-    un = np.einsum("bnh,bh->bn", c.N, y)
-    s = np.sqrt(np.einsum("bnk,bnk->bn", u, u) + eps * eps)
+    """V(0, y) of Eq. (16) (V̄ of Section 4 when ``f_max`` is given) at y (B, h).
+
+    Args:
+        c: The cone arrays.
+        y: (B, h) internal-force coordinates.
+        f_min: (B, n) minimum normal forces of Eq. (13).
+        kappa: κ of Eq. (15).
+        eps2: (B, n) squared smoothing ε² of the norm.
+        f_max: (B, n) maximum contact forces of Section 4, or None.
+    """
+    B, n, k, _ = c.M.shape
+    uu = np.matmul(c.MN, y[:, :, None]).reshape(B, n, k + 1)
+    u = uu[:, :, :k]
+    un = uu[:, :, k]
+    s = np.sqrt((u * u).sum(axis=2) + eps2)
     parts = [c.alpha * s - un, f_min - un]  # Eq. (11), Eq. (13)
     sF = None
     if f_max is not None:
@@ -146,11 +195,11 @@ def evaluate(
             sF = s
         else:
             uF = u * c.force_mask
-            sF = np.sqrt(np.einsum("bnk,bnk->bn", uF, uF) + eps * eps)
+            sF = np.sqrt((uF * uF).sum(axis=2) + eps2)
         parts.append(sF - f_max)  # Section 4: ‖p_i‖ ≤ f_max
-    sigma = np.stack(parts, axis=-1)
-    value, _, _ = barrier(sigma, kappa)
-    return Point(y, u, un, s, sF, sigma, value, value.sum(axis=(1, 2)))
+    sigma = np.concatenate(parts, axis=1)
+    V = barrier_value(sigma, kappa).sum(axis=1)
+    return Point(y, u, un, s, sF, sigma, V)
 
 
 class Derivatives(NamedTuple):
@@ -159,7 +208,7 @@ class Derivatives(NamedTuple):
     grad: FloatArray  # (B, h), Eq. (17)
     R: FloatArray  # (B, L, h) with RᵀR the Hessian of Eq. (19)
     r: FloatArray  # (B, L) with Rᵀr = grad
-    slope: FloatArray  # (B, n, J) V'_ij, the weights of the dual certificate
+    slope: FloatArray  # (B, J n) V'_ij, the weights of the dual certificate
 
 
 def derivatives(c: ConeArrays, pt: Point, kappa: float) -> Derivatives:
@@ -172,72 +221,104 @@ def derivatives(c: ConeArrays, pt: Point, kappa: float) -> Derivatives:
     root of the Hessian's condition number, which reaches (|σ|/κ)⁴ when some constraints sit
     in the steep quadratic continuation while others are far inside their barrier.
     """
-    B, h = c.M.shape[0], c.M.shape[3]
+    B, n, _, h = c.M.shape
+    J = pt.sigma.shape[1] // n
     _, slope, curv = barrier(pt.sigma, kappa)
-    uh = pt.u / pt.s[:, :, None]
-    A = np.einsum("bnkh,bnk->bnh", c.M, uh)  # M_iᵀ û_i, Eq. (18)
-    F = c.alpha[:, :, None] * A - c.N  # ∇σ_f
-    w = slope[:, :, 1]
-    grad = np.einsum("bn,bnh->bh", slope[:, :, 0], F) - np.einsum("bn,bnh->bh", w, c.N)
     root = np.sqrt(curv)
-    rows = [root[:, :, 0, None] * F, -root[:, :, 1, None] * c.N]
-    rhs = [slope[:, :, 0] / root[:, :, 0], slope[:, :, 1] / root[:, :, 1]]
-    bend = slope[:, :, 0] * c.alpha / pt.s
-    J = pt.sigma.shape[2]
-    if J == 3 and c.force_mask is None:
-        # The maximum-force constraint uses the same norm: ∇σ_M = M_iᵀ û_i.
-        grad = grad + np.einsum("bn,bnh->bh", slope[:, :, 2], A)
-        rows.append(root[:, :, 2, None] * A)
-        rhs.append(slope[:, :, 2] / root[:, :, 2])
-        bend = bend + slope[:, :, 2] / pt.s
-    curvature = [_curvature_rows(c.M, uh, A, bend)]
-    if J == 3 and c.force_mask is not None:
-        assert pt.sF is not None
-        MF = c.M * c.force_mask[None, :, :, None]
-        vh = pt.u * c.force_mask / pt.sF[:, :, None]
-        AF = np.einsum("bnkh,bnk->bnh", MF, vh)
-        grad = grad + np.einsum("bn,bnh->bh", slope[:, :, 2], AF)
-        rows.append(root[:, :, 2, None] * AF)
-        rhs.append(slope[:, :, 2] / root[:, :, 2])
-        curvature.append(_curvature_rows(MF, vh, AF, slope[:, :, 2] / pt.sF))
+    uh = pt.u / pt.s[:, :, None]
+    A = np.matmul(uh[:, :, None, :], c.M)[:, :, 0, :]  # M_iᵀ û_i, Eq. (18)
+    F = c.alpha[:, :, None] * A - c.N  # ∇σ_f
+    sf, sm = slope[:, :n], slope[:, n : 2 * n]
+    grad = np.matmul(sf[:, None, :], F)[:, 0] - np.matmul(sm[:, None, :], c.N)[:, 0]
+    rows = [root[:, :n, None] * F, -root[:, n : 2 * n, None] * c.N]
+    bend = sf * c.alpha / pt.s
+    curvature = []
+    if J == 3:
+        sM = slope[:, 2 * n :]
+        if c.force_mask is None:
+            # The maximum-force constraint uses the same norm: ∇σ_M = M_iᵀ û_i.
+            grad = grad + np.matmul(sM[:, None, :], A)[:, 0]
+            rows.append(root[:, 2 * n :, None] * A)
+            bend = bend + sM / pt.s
+        else:
+            assert pt.sF is not None
+            MF = c.M * c.force_mask[None, :, :, None]
+            vh = pt.u * c.force_mask / pt.sF[:, :, None]
+            AF = np.matmul(vh[:, :, None, :], MF)[:, :, 0, :]
+            grad = grad + np.matmul(sM[:, None, :], AF)[:, 0]
+            rows.append(root[:, 2 * n :, None] * AF)
+            curvature.append(_curvature_rows(MF, vh, AF, sM / pt.sF))
     # rows with a right-hand side first, then the curvature rows (zero right-hand side)
-    rows.extend(curvature)
-    R = np.concatenate([r.reshape(B, -1, h) for r in rows], axis=1)
-    r = np.concatenate(rhs, axis=1)
-    r = np.concatenate([r, np.zeros((B, R.shape[1] - r.shape[1]))], axis=1)
+    curvature.insert(0, _curvature_rows(c.M, uh, A, bend))
+    R = np.concatenate(rows + [cr.reshape(B, -1, h) for cr in curvature], axis=1)
+    r = np.zeros(R.shape[:2])
+    r[:, : J * n] = slope / root
     return Derivatives(grad, R, r, slope)
 
 
 def _curvature_rows(M: FloatArray, uh: FloatArray, A: FloatArray, coef: FloatArray) -> FloatArray:
     """Rows √coef (I − βûûᵀ) M_i with (I − βûûᵀ)² = I − ûûᵀ (‖û‖ < 1 by the smoothing)."""
-    q = np.einsum("bnk,bnk->bn", uh, uh)
+    q = (uh * uh).sum(axis=2)
     # β = (1 − √(1 − q))/q, written as 1/(1 + √(1 − q)) to stay exact as q → 0.
     beta = 1.0 / (1.0 + np.sqrt(np.maximum(1.0 - q, 0.0)))
     root = np.sqrt(np.maximum(coef, 0.0))
-    return root[:, :, None, None] * (M - (beta[:, :, None] * uh)[:, :, :, None] * A[:, :, None, :])
+    return root[:, :, None, None] * M - (root * beta)[:, :, None, None] * (
+        uh[:, :, :, None] * A[:, :, None, :]
+    )
 
 
 def newton_step(
     d: Derivatives, regularisation: float
 ) -> tuple[FloatArray, FloatArray, NDArray[np.bool_]]:
-    """The Newton direction −H⁻¹∇V (Eq. 22) and the decrement ∇Vᵀ H⁻¹ ∇V, by QR of R.
+    """The Newton direction −H⁻¹∇V (Eq. 22) and the decrement ∇Vᵀ H⁻¹ ∇V.
 
-    A Levenberg term ``regularisation`` · ‖R‖ I is appended to R: it keeps the triangular
-    factor invertible when V is nearly flat in some direction (a hand that cannot load a
-    contact) and limits steps along directions of vanishing curvature.
+    A Levenberg term ``regularisation`` · ‖R‖ I keeps the system invertible when V is
+    nearly flat in some direction (a hand that cannot load a contact) and limits steps
+    along directions of vanishing curvature. One grasp: least squares on [R; reg I] by
+    LAPACK's QR (``dgels``). A batch: the normal equations RᵀR + reg² I, LU-solved in one
+    batched call; grasps whose step comes out non-finite or not a descent direction are
+    redone by QR.
 
     Returns:
         Direction (B, h), decrement (B,), and a mask of grasps whose step is finite.
     """
-    L, h = d.R.shape[1:]
-    scale = np.sqrt(np.einsum("blh,blh->b", d.R, d.R)) + np.finfo(float).tiny
-    reg = (regularisation * scale)[:, None, None] * np.eye(h)[None]
-    Q, T = np.linalg.qr(np.concatenate([d.R, reg], axis=1))
-    qr_ = np.einsum("blh,bl->bh", Q[:, :L], d.r)
-    ok = np.all(np.isfinite(T), axis=(1, 2)) & np.all(np.isfinite(qr_), axis=1)
-    diag = np.abs(np.diagonal(T, axis1=1, axis2=2))
-    ok &= np.all(diag > 0, axis=1)
-    T = np.where(ok[:, None, None], T, np.eye(h)[None])
-    step = -np.linalg.solve(T, np.where(ok[:, None], qr_, 0.0)[:, :, None])[:, :, 0]
-    decrement = np.einsum("bh,bh->b", qr_, qr_)
+    B, _, h = d.R.shape
+    scale = np.sqrt((d.R * d.R).sum(axis=(1, 2))) + np.finfo(float).tiny
+    reg = regularisation * scale
+    if B == 1:
+        one, dec, fine = _qr_step(d.R[0], d.r[0], float(reg[0]))
+        return one[None], np.array([dec]), np.array([fine])
+    step: FloatArray
+    Rt = d.R.transpose(0, 2, 1)
+    H = np.matmul(Rt, d.R)
+    H[:, np.arange(h), np.arange(h)] += (reg * reg)[:, None]
+    try:
+        step = np.asarray(-np.linalg.solve(H, d.grad[:, :, None])[:, :, 0], dtype=np.float64)
+        bad = ~np.all(np.isfinite(step), axis=1)
+    except np.linalg.LinAlgError:
+        step = np.zeros((B, h))
+        bad = np.ones(B, dtype=bool)
+    decrement: FloatArray = -(step * d.grad).sum(axis=1)
+    bad |= ~(decrement > 0) & np.any(d.grad != 0, axis=1)
+    ok: NDArray[np.bool_] = np.ones(B, dtype=bool)
+    for b in np.flatnonzero(bad):
+        step[b], decrement[b], ok[b] = _qr_step(d.R[b], d.r[b], float(reg[b]))
     return step, decrement, ok
+
+
+def _qr_step(R: FloatArray, r: FloatArray, reg: float) -> tuple[FloatArray, float, bool]:
+    """−argmin ‖[R; reg I] s + [r; 0]‖ by LAPACK dgels, and the decrement ‖Qᵀr‖²."""
+    L, h = R.shape
+    A = np.empty((L + h, h), order="F")
+    A[:L] = R
+    A[L:] = reg * np.eye(h)
+    rhs = np.zeros(L + h)
+    rhs[:L] = r
+    if not (np.all(np.isfinite(A)) and np.all(np.isfinite(rhs))):
+        return np.zeros(h), 0.0, False
+    _, x, info = lapack.dgels(A, rhs, overwrite_a=True, overwrite_b=True)
+    if info != 0:
+        return np.zeros(h), 0.0, False
+    sol = x[:h]
+    decrement = float(r @ (R @ sol))
+    return -sol, decrement, bool(np.all(np.isfinite(sol)))

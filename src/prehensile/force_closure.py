@@ -47,13 +47,15 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import Any, Literal, cast
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+from scipy.linalg import lapack
 
 from . import _barrier
-from ._barrier import ConeArrays
+from ._barrier import ConeArrays, barrier, barrier_value
 from ._proxqp import SolverSettings, solve_lp
 from .contact import CONTACT_MODELS, Contact, normal_frame
 from .errors import InvalidInputError, SolverError
@@ -317,7 +319,6 @@ class ForceClosureProblem:
                 weights[:, i, 3] = friction[:, i] / torsion[:, i]
         alpha = np.where(frictionless, 0.0, 1.0 / np.hypot(1.0, friction))
         M = weights[..., None] * Ep
-        N = np.einsum("bnkh,bnk->bnh", M, axis)
         force_mask = None
         if np.any(soft):
             force_mask = np.zeros((n, k), dtype=bool)
@@ -325,10 +326,9 @@ class ForceClosureProblem:
                 force_mask[i, : min(size, 3)] = True
         dmin = np.where(soft, np.minimum(1.0, weights[:, :, min(3, k - 1)]), 1.0)
         norm_factor = np.where(frictionless, 1.0, 1.0 / (np.maximum(alpha, 1e-300) * dmin))
-        cones = ConeArrays(
+        cones = ConeArrays.build(
             Ep,
             M,
-            N,
             axis,
             weights,
             alpha,
@@ -340,6 +340,11 @@ class ForceClosureProblem:
         return cls(cones, E, G, full_rank, models, labels, tuple(slices), dim)
 
     # ------------------------------------------------------------------ views
+    @cached_property
+    def lean(self) -> _Lean:
+        """2-D arrays of grasp 0 for the single-grasp path (built once per problem)."""
+        return _Lean.build(self.cones)
+
     @property
     def batch_size(self) -> int:
         """Number of grasps B."""
@@ -376,6 +381,60 @@ class ForceClosureProblem:
             friction=c.mu[b].copy(),
             models=self.models,
             labels=self.labels,
+        )
+
+
+@dataclass(frozen=True, eq=False)
+class _Lean:
+    """Grasp 0 of a problem as contiguous 2-D arrays, plus the constants of the bounds."""
+
+    n: int
+    k: int
+    h: int
+    MN: FloatArray  # (n (k + 1), h): M_i with N_i appended
+    M3: FloatArray  # (n, k, h)
+    MT: FloatArray  # (h, n k) = Mᵀ
+    N: FloatArray  # (n, h)
+    E2: FloatArray  # (n k, h) p-space rows, padded
+    axis: FloatArray  # (n, k)
+    weights: FloatArray  # (n, k)
+    alpha: FloatArray  # (n,)
+    mu: FloatArray  # (n,)
+    mu_eff: FloatArray  # (n,) μ, 1 for frictionless contacts (f_n ≥ t)
+    friction_mask: FloatArray  # (n,) 0 for frictionless contacts, 1 otherwise
+    frictionless: NDArray[np.bool_]
+    Y: float  # ‖p‖ bound of the strict dual bound (see dual_bound)
+    zero_mu: bool
+    cones: ConeArrays
+
+    @classmethod
+    def build(cls, c: ConeArrays) -> _Lean:
+        _, n, k, h = c.shape
+        mu_eff = np.where(c.frictionless, 1.0, c.mu[0])
+        zero_mu = bool(np.any(mu_eff <= 0))
+        mu_safe = np.where(mu_eff > 0, mu_eff, 1.0)
+        inv_d = c.norm_factor[0] * np.where(c.frictionless, 1.0, c.alpha[0])
+        Y = float(np.max((1 + mu_safe) * inv_d) * (1 + 2 * np.sum(1 / mu_safe)) + n * inv_d.max())
+        M3 = np.ascontiguousarray(c.M[0])
+        return cls(
+            n,
+            k,
+            h,
+            np.ascontiguousarray(c.MN[0]),
+            M3,
+            np.ascontiguousarray(M3.reshape(n * k, h).T),
+            np.ascontiguousarray(c.N[0]),
+            np.ascontiguousarray(c.E[0].reshape(n * k, h)),
+            c.axis[0],
+            c.weights[0],
+            c.alpha[0],
+            c.mu[0],
+            mu_safe,
+            np.where(c.frictionless, 0.0, 1.0),
+            c.frictionless,
+            Y,
+            zero_mu,
+            c,
         )
 
 
@@ -467,7 +526,26 @@ class ForceClosureResult:
     reason: str | None
     blocking_contacts: tuple[str, ...] = ()
     method: Method = "exact"
-    _data: _ContactData | None = field(default=None, repr=False)
+    _data: _ContactData | tuple[ForceClosureProblem, int] | None = field(default=None, repr=False)
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-safe dictionary (numbers, lists, strings; non-finite numbers become None)."""
+        return {
+            "status": self.status,
+            "is_prehensile": bool(self.is_prehensile),
+            "is_force_closure": bool(self.is_force_closure),
+            "full_rank": bool(self.full_rank),
+            "y": self.y.tolist(),
+            "contact_forces": [f.tolist() for f in self.contact_forces],
+            "friction_margins": [_finite(v) for v in self.friction_margins],
+            "dual": None if self.dual is None else [d.tolist() for d in self.dual],
+            "margin_bounds": [_finite(v) for v in self.margin_bounds],
+            "iterations": int(self.iterations),
+            "V": _finite(self.V),
+            "reason": self.reason,
+            "blocking_contacts": list(self.blocking_contacts),
+            "method": self.method,
+        }
 
     @property
     def p(self) -> FloatArray:
@@ -490,6 +568,8 @@ class ForceClosureResult:
             A :class:`CertificateCheck` (truthy when valid).
         """
         data = self._data
+        if isinstance(data, tuple):  # built on demand: (problem, index in its batch)
+            data = data[0].contact_data(data[1])
         if data is None:
             return CertificateCheck(False, "none", 0.0, 0.0, -np.inf, np.inf, "no data")
         p = data.E @ self.y[: data.E.shape[1]] if data.E.shape[1] else np.zeros(data.E.shape[0])
@@ -628,9 +708,13 @@ def force_closure(
         return _pyramid(problem, edges)
     if method != "exact":
         raise InvalidInputError(f'method must be "exact" or "pyramid", got "{method}"')
-    y_start = None if y0 is None else _warm_start(problem, y0)[None, :]
-    batch = _run(problem, y_start, f_min, kappa, max_iterations, step, decrement_rtol, margin_tol)
-    return batch[0]
+    y_start = None if y0 is None else _warm_start(problem, y0)
+    if problem.h == 0:
+        batch = _run(problem, None, f_min, kappa, max_iterations, step, decrement_rtol, margin_tol)
+        return batch[0]
+    return _solve_one(
+        problem, y_start, f_min, kappa, max_iterations, step, decrement_rtol, margin_tol
+    )
 
 
 def force_closure_batch(
@@ -709,40 +793,290 @@ def primal_bound(data: _ContactData, p: FloatArray) -> float:
 def dual_bound(data: _ContactData, lam: FloatArray) -> float:
     """Upper bound on t* proven by a dual vector λ (p-space, stacked like p).
 
-    For any internal force p = E y with ‖f_t,i‖ ≤ μ_i f_n,i − t (t ≥ 0) and Σ f_n = 1, write
-    λ_i in cone coordinates (λ_i / D_i) as λ_n n̄ + λ_t, δ_i = λ_n − μ_i‖λ_t‖. Then
-    λ_iᵀp_i ≥ t(δ_i⁺/μ_i + ‖λ_t‖) − δ_i⁻ (frictionless: λ_n⁺ t − λ_n⁻), while
-    Σ λ_iᵀp_i = (Eᵀλ)ᵀy ≤ ‖Eᵀλ‖ ‖p‖ and ‖p‖ ≤ Σ‖p_i‖ ≤ max_i 1/(α_i min D_i). Hence
+    Write λ_i in cone coordinates (λ_i / D_i) as λ_n n̄ + λ_t, δ_i = λ_n − μ_i‖λ_t‖ (for a
+    frictionless contact δ_i = λ_n and "μ_i" = 1 below, its constraint being f_n ≥ t). Any
+    internal force p = E y with ‖f_t,i‖ ≤ μ_i f_n,i − t and Σ f_n = 1 has
 
-        t* ≤ (‖Eᵀλ‖ max_i 1/(α_i min D_i) + Σ δ_i⁻) / Σ_i (δ_i⁺/μ_i + ‖λ_t,i‖).
+        λ_iᵀp_i ≥ λ_n f_n,i − ‖λ_t‖(μ_i f_n,i − t) = δ_i f_n,i + ‖λ_t,i‖ t,
+        Σ λ_iᵀp_i = (Eᵀλ)ᵀy ≤ ‖Eᵀλ‖ ‖p‖.
 
-    A point contact with μ = 0 has an empty cone interior: t* ≤ 0 outright.
+    *General bound* (t ≥ 0, so f_n,i ≥ t/μ_i, ‖p‖ ≤ Σ‖p_i‖ ≤ max_i 1/(α_i min D_i) =: F):
+
+        t* ≤ (‖Eᵀλ‖ F + Σ δ_i⁻) / Σ_i (δ_i⁺/μ_i + ‖λ_t,i‖).
+
+    *Strict bound* (every δ_i ≥ 0, t ∈ [−1, 0]: f_n,i ≥ t/μ_i, so Σδ_i f_n,i ≥
+    δ_min + t Σ(δ_i − δ_min)/μ_i, and ‖p‖ ≤ Y := max_i (1 + μ_i)/min D_i · (1 + 2Σ 1/μ_i)
+    + n / min_i min D_i):
+
+        t* ≤ −(δ_min − ‖Eᵀλ‖ Y) / (Σ (δ_i − δ_min)/μ_i + Σ ‖λ_t,i‖),
+
+    negative when δ_min > ‖Eᵀλ‖ Y: λ in the interior of every dual cone proves a grasp
+    strictly not prehensile, never possible when t* = 0 (a marginal grasp). (If t* < −1
+    the conclusion t* < 0 holds anyway.) The smaller bound is returned. A point contact
+    with μ = 0 has an empty cone interior: t* ≤ 0 outright.
     """
     r = float(np.linalg.norm(data.E.T @ lam)) if data.E.shape[1] else 0.0
-    num_neg = 0.0
-    denom = 0.0
-    factor = 0.0
+    num_neg = denom = factor = 0.0
+    deltas, mus, lts, inv_d = [], [], [], []
     for s, axis, w, mu, model in zip(
         data.slices, data.axes, data.weights, data.friction, data.models, strict=True
     ):
         lu = lam[s] / w
         ln = float(axis @ lu)
         if model == "frictionless":
-            denom += max(ln, 0.0)
-            num_neg += max(-ln, 0.0)
-            factor = max(factor, 1.0)
-            continue
-        if mu <= 0:
-            return 0.0
-        lt = float(np.linalg.norm(lu - ln * axis))
-        delta = ln - mu * lt
-        denom += max(delta, 0.0) / mu + lt
+            delta, lt, mu_eff, alpha = ln, 0.0, 1.0, 1.0
+        else:
+            if mu <= 0:
+                return 0.0
+            lt = float(np.linalg.norm(lu - ln * axis))
+            delta, mu_eff, alpha = ln - mu * lt, float(mu), 1.0 / float(np.hypot(1.0, mu))
+        dmin = min(1.0, float(w.min()))
+        denom += max(delta, 0.0) / mu_eff + lt
         num_neg += max(-delta, 0.0)
-        alpha = 1.0 / float(np.hypot(1.0, mu))
-        factor = max(factor, 1.0 / (alpha * min(1.0, float(w.min()))))
-    if denom <= 0:
+        factor = max(factor, 1.0 / (alpha * dmin))
+        deltas.append(delta)
+        mus.append(mu_eff)
+        lts.append(lt)
+        inv_d.append(1.0 / dmin)
+    general = (r * factor + num_neg) / denom if denom > 0 else np.inf
+    d_arr, mu_arr, inv_arr = np.array(deltas), np.array(mus), np.array(inv_d)
+    if d_arr.size == 0 or d_arr.min() < 0:
+        return general
+    Y = float(
+        np.max((1 + mu_arr) * inv_arr) * (1 + 2 * np.sum(1 / mu_arr)) + d_arr.size * inv_arr.max()
+    )
+    lead = float(d_arr.min()) - r * Y
+    spread = float(np.sum((d_arr - d_arr.min()) / mu_arr) + np.sum(lts))
+    if lead <= 0:
+        return general
+    strict = -lead / spread if spread > 0 else -np.inf
+    return min(general, strict)
+
+
+# ====================================================================== one grasp
+
+
+def _solve_one(
+    problem: ForceClosureProblem,
+    y0: FloatArray | None,
+    f_min: float | ArrayLike,
+    kappa: float,
+    max_iterations: int,
+    step: float,
+    decrement_rtol: float,
+    margin_tol: float,
+) -> ForceClosureResult:
+    """Algorithm 2 for one grasp: the formulas of :func:`_run` on 2-D arrays.
+
+    The same iteration as the batch path (tests check they agree), written for the per-call
+    overhead of numpy: no masks or index bookkeeping, a value-only barrier in the line
+    search, the Newton system by one LAPACK ``dgels`` call, and the strict dual test on
+    the projected certificate only while some friction constraint is violated.
+    """
+    L = problem.lean
+    n, k, h = L.n, L.k, L.h
+    fmin = _per_contact(f_min, 1, n, "f_min")[0]
+    _check_params(kappa, max_iterations, step, decrement_rtol, margin_tol)
+    eps2 = (NORM_SMOOTHING * fmin) ** 2
+    if y0 is None:
+        y = L.N.sum(axis=0)
+        if not np.linalg.norm(y) > 1e-12 * np.linalg.norm(L.N):
+            y = _default_start(L.cones, fmin[None])[0]
+        top = float(np.max(np.abs(L.N @ y) / fmin))
+        y = y * (INITIAL_FORCE / top if top > 0 else 1.0)
+    else:
+        y = np.array(y0, dtype=float)
+    k1 = k + 1
+    rows = 2 * n + n * k
+    eye = np.eye(h)
+
+    def point(
+        z: FloatArray,
+    ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray, float]:
+        uu = (L.MN @ z).reshape(n, k1)
+        u = uu[:, :k]
+        un = uu[:, k]
+        q = np.einsum("ij,ij->i", u, u)
+        sv = np.sqrt(q + eps2)
+        sig = np.concatenate((L.alpha * sv - un, fmin - un))
+        return u, un, q, sv, sig, float(barrier_value(sig, kappa).sum())
+
+    u, un, q, sv, sig, V = point(y)
+    code = 0
+    lower = -np.inf
+    upper = np.inf
+    lam_best: FloatArray | None = None
+    it = 0
+    for it in range(max_iterations + 1):
+        if sig[:n].max() < 0.0:
+            lower = _lean_margin(L, u, un)
+            if lower > CERTIFICATE_TOL:
+                code = 1
+                break
+        _, slope, curv = barrier(sig, kappa)
+        sf, sm = slope[:n], slope[n:]
+        uh = u / sv[:, None]
+        A = np.einsum("nkh,nk->nh", L.M3, uh)
+        F = L.alpha[:, None] * A - L.N
+        grad = sf @ F - sm @ L.N
+        if sig[:n].max() > 0.0:
+            # Farkas: λ_i = V'_f (n̄ − αû) + V'_m n̄ projected onto N(Eᵀ) may already prove
+            # t* < −margin_tol (dual_bound's strict bound) long before V's minimiser.
+            lam = (sf + sm)[:, None] * L.axis - (sf * L.alpha)[:, None] * uh
+            lam2 = lam + (L.E2 @ grad).reshape(n, k) / L.weights
+            strict = _lean_strict(L, lam2, float(np.linalg.norm(L.MT @ lam2.ravel())))
+            if strict < -margin_tol:
+                code, upper, lam_best = 2, strict, lam2
+                lower = _lean_margin(L, u, un)
+                break
+        if it == max_iterations:
+            break
+        root = np.sqrt(curv)
+        R = np.empty((rows + h, h), order="F")
+        R[:n] = root[:n, None] * F
+        R[n : 2 * n] = root[n:, None] * L.N
+        qh = q / (sv * sv)
+        beta = 1.0 / (1.0 + np.sqrt(np.maximum(1.0 - qh, 0.0)))
+        c2 = np.sqrt(sf * L.alpha / sv)
+        R[2 * n : rows] = (
+            c2[:, None, None] * L.M3 - (c2 * beta)[:, None, None] * (uh[:, :, None] * A[:, None, :])
+        ).reshape(n * k, h)
+        reg = REGULARISATION * float(np.sqrt(np.einsum("ij,ij->", R[:rows], R[:rows])))
+        R[rows:] = reg * eye
+        rhs = np.zeros(rows + h)
+        rhs[:n] = sf / root[:n]
+        rhs[n : 2 * n] = -sm / root[n:]
+        if not (np.isfinite(V) and np.isfinite(rhs).all() and np.isfinite(R).all()):
+            break
+        _, x, info = lapack.dgels(R, rhs, overwrite_a=True, overwrite_b=True)
+        direction = -x[:h]
+        decrement = -float(grad @ direction)
+        if info != 0 or not np.isfinite(decrement):
+            break
+        if decrement <= decrement_rtol * V or float(np.max(un / fmin)) > FORCE_LIMIT:
+            code, lower, upper, lam_best = _lean_final(L, u, un, sv, slope, grad, margin_tol)
+            if code or float(np.max(un / fmin)) > FORCE_LIMIT:
+                break
+        # Armijo backtracking from ζ = step, with the rounding slack of VALUE_RTOL
+        bound = V + VALUE_RTOL * abs(V)
+        t = step
+        for _ in range(MAX_BACKTRACKS + 1):
+            trial = point(y + t * direction)
+            if trial[5] <= bound - ARMIJO * t * decrement:
+                break
+            t *= BACKTRACK
+        else:
+            code, lower, upper, lam_best = _lean_final(L, u, un, sv, slope, grad, margin_tol)
+            break
+        y = y + t * direction
+        u, un, q, sv, sig, V = trial
+    else:  # pragma: no cover - the loop always breaks
+        pass
+    if code == 0 and lam_best is None:
+        # iteration cap, or a non-finite step: the certificates at the last point decide
+        _, slope, _ = barrier(sig, kappa)
+        uh = u / sv[:, None]
+        A = np.einsum("nkh,nk->nh", L.M3, uh)
+        grad = slope[:n] @ (L.alpha[:, None] * A - L.N) - slope[n:] @ L.N
+        code, lower, upper, lam_best = _lean_final(L, u, un, sv, slope, grad, margin_tol)
+    return _lean_result(problem, y, u, un, q, V, code, it, lower, upper, lam_best)
+
+
+def _lean_margin(L: _Lean, u: FloatArray, un: FloatArray) -> float:
+    """t_lower(y): min_i (μ_i f_n,i − ‖f_t,i‖) / Σ f_n (f_n,i for frictionless contacts)."""
+    ut = u - un[:, None] * L.axis
+    margin = np.where(L.frictionless, un, L.mu * un - np.sqrt(np.einsum("ij,ij->i", ut, ut)))
+    total = float(un.sum())
+    return float(margin.min()) / total if total > 0 else -np.inf
+
+
+def _lean_strict(L: _Lean, lam: FloatArray, r: float) -> float:
+    """The strict bound of :func:`dual_bound` for cone-coordinate λ with ‖Eᵀλ‖ = r."""
+    if L.zero_mu:
         return np.inf
-    return (r * factor + num_neg) / denom
+    ln = np.einsum("ij,ij->i", lam, L.axis)
+    lt_vec = lam - ln[:, None] * L.axis
+    lt = np.sqrt(np.einsum("ij,ij->i", lt_vec, lt_vec)) * L.friction_mask
+    delta = ln - L.mu_eff * lt
+    dmin = float(delta.min())
+    lead = dmin - r * L.Y
+    if dmin < 0 or lead <= 0:
+        return np.inf
+    spread = float(((delta - dmin) / L.mu_eff + lt).sum())
+    return -lead / spread if spread > 0 else -np.inf
+
+
+def _lean_final(
+    L: _Lean,
+    u: FloatArray,
+    un: FloatArray,
+    sv: FloatArray,
+    slope: FloatArray,
+    grad: FloatArray,
+    margin_tol: float,
+) -> tuple[int, float, float, FloatArray | None]:
+    """Classify at V's minimiser, in the stall or at the cap (code 0 when still unproven)."""
+    c = L.cones
+    pt = _barrier.Point(
+        grad[None] * 0, u[None], un[None], sv[None], None, np.zeros((1, 1)), np.zeros(1)
+    )
+    lam = _dual_vectors(c, pt, slope[None])
+    upper = _bound_terms(c, lam, np.array([np.linalg.norm(grad)]))
+    lam2, upper2 = _projected_dual(c, lam, grad[None])
+    if upper2[0] < upper[0]:
+        lam, upper = lam2, upper2
+    up = float(upper[0])
+    lower = _lean_margin(L, u, un)
+    if up <= margin_tol:
+        marginal = lower >= -margin_tol and up >= -margin_tol
+        return (3 if marginal else 2), lower, up, lam[0]
+    return 0, lower, up, lam[0]
+
+
+def _lean_result(
+    problem: ForceClosureProblem,
+    y: FloatArray,
+    u: FloatArray,
+    un: FloatArray,
+    q: FloatArray,
+    V: float,
+    code: int,
+    iterations: int,
+    lower: float,
+    upper: float,
+    lam: FloatArray | None,
+) -> ForceClosureResult:
+    L = problem.lean
+    status = _CODES[code]
+    prehensile = code == 1
+    full = bool(problem.full_rank[0])
+    p = problem.E[0] @ y
+    forces = tuple(p[s] for s in problem.slices)
+    sigma_f = L.alpha * np.sqrt(q) - un
+    dual = None
+    blocking: tuple[str, ...] = ()
+    if not prehensile and lam is not None:
+        lam_p = lam * L.weights
+        dual = tuple(lam_p[i, : s.stop - s.start].copy() for i, s in enumerate(problem.slices))
+        blocking = _blocking(problem, 0, np.concatenate(dual))
+    reason = _reason_text(status, full, problem, sigma_f, blocking, lower, upper)
+    return ForceClosureResult(
+        status=status,
+        is_prehensile=prehensile,
+        is_force_closure=prehensile and full,
+        full_rank=full,
+        y=y,
+        contact_forces=forces,
+        friction_margins=sigma_f,
+        dual=dual,
+        margin_bounds=(lower, np.inf if prehensile else upper),
+        iterations=iterations,
+        V=V,
+        reason=reason,
+        blocking_contacts=blocking,
+        method="exact",
+        _data=(problem, 0),
+    )
 
 
 # ====================================================================== the iteration
@@ -757,7 +1091,6 @@ class _State:
     V: FloatArray
     iterations: NDArray[np.int_]
     lower: FloatArray
-    best_lower: FloatArray
     upper: FloatArray
     dual: FloatArray  # (B, n, k) cone-coordinate dual vectors (NaN until set)
 
@@ -772,11 +1105,12 @@ def _run(
     decrement_rtol: float,
     margin_tol: float,
 ) -> BatchForceClosureResult:
+    """Algorithm 2 on a batch: damped Newton on V(0, y) until every grasp is decided."""
     c = problem.cones
     B, n, k, h = c.shape
     fmin = _per_contact(f_min, B, n, "f_min")
     _check_params(kappa, max_iterations, step, decrement_rtol, margin_tol)
-    eps = NORM_SMOOTHING * fmin
+    eps2 = (NORM_SMOOTHING * fmin) ** 2
     y = _default_start(c, fmin) if y0 is None else y0.copy()
     state = _State(
         code=np.zeros(B, dtype=int),
@@ -784,7 +1118,6 @@ def _run(
         V=np.full(B, np.nan),
         iterations=np.zeros(B, dtype=int),
         lower=np.full(B, -np.inf),
-        best_lower=np.full(B, -np.inf),
         upper=np.full(B, np.inf),
         dual=np.full((B, n, k), np.nan),
     )
@@ -794,147 +1127,152 @@ def _run(
         state.upper[:] = 0.0
         state.dual[:] = c.axis
         state.V[:] = 0.0
-        return _finish(problem, state, fmin, kappa, eps)
+        return _finish(problem, state)
     idx = np.arange(B)  # grasps still running
-    sub, f_sub, e_sub = c, fmin, eps
+    sub, f_sub, e_sub = c, fmin, eps2
     pt = _barrier.evaluate(sub, y, f_sub, kappa, e_sub)
     for it in range(max_iterations + 1):
         state.iterations[idx] = it
         state.y[idx] = pt.y
         state.V[idx] = pt.V
-        lower = _primal_margin(sub, pt)
-        state.lower[idx] = lower
-        state.best_lower[idx] = np.maximum(state.best_lower[idx], lower)
-        done = lower > CERTIFICATE_TOL
-        state.code[idx[done]] = 1
+        # Stop as soon as every friction constraint holds (screened on the smoothed σ_f,
+        # which is never below the true one, then confirmed on the exact margins).
+        done = np.all(pt.sigma[:, :n] < 0.0, axis=1)
+        if np.any(done):
+            lower = _primal_margin(sub, pt, done)
+            state.lower[idx[done]] = lower
+            done[done] = lower > CERTIFICATE_TOL
+            state.code[idx[done]] = 1
         if it == max_iterations:
-            if np.any(~done):
+            if not np.all(done):
                 der = _barrier.derivatives(sub, pt, kappa)
-                _classify_from(state, idx, sub, pt, der, ~done, margin_tol)
+                _classify(state, idx, sub, pt, der, ~done, margin_tol, final=True)
             break
         der = _barrier.derivatives(sub, pt, kappa)
+        # A dual certificate proving t* < −margin_tol ends the iteration before V's minimiser
+        # is reached (Farkas needs no minimiser); marginal grasps can never pass this test.
+        stop = ~done & _classify(state, idx, sub, pt, der, ~done, margin_tol, final=False)
         direction, decrement, ok = _barrier.newton_step(der, REGULARISATION)
         finite = np.isfinite(pt.V) & ok
         converged = decrement <= decrement_rtol * pt.V
         runaway = (np.max(pt.un / f_sub, axis=1) > FORCE_LIMIT) | ~finite
-        stop = ~done & runaway
-        ask = ~done & (converged | runaway)
+        ask = ~done & ~stop & (converged | runaway)
         if np.any(ask):
             # At the minimiser (or in the stall) the dual certificate decides; a converged
             # grasp whose bound is not yet small enough takes further Newton steps.
-            decided = _classify_from(state, idx, sub, pt, der, ask, margin_tol)
-            stop |= decided
+            stop |= _classify(state, idx, sub, pt, der, ask, margin_tol, final=True)
+        stop |= ~done & runaway
         keep = ~done & ~stop
+        if not np.any(keep):
+            break
         # ---- line search on the grasps that go on (Armijo, backtracking from ζ = step)
-        t = np.full(int(keep.sum()), step)
-        if t.size == 0:
-            break
         kidx = np.flatnonzero(keep)
-        sub_k = sub if kidx.size == sub.M.shape[0] else sub.take(kidx)
-        fk, ek = f_sub[kidx], e_sub[kidx]
-        yk, dk, Vk, deck = pt.y[kidx], direction[kidx], pt.V[kidx], decrement[kidx]
+        whole = kidx.size == idx.size
+        sub_k = sub if whole else sub.take(kidx)
+        fk, ek = (f_sub, e_sub) if whole else (f_sub[kidx], e_sub[kidx])
+        yk, dk = pt.y[kidx], direction[kidx]
+        Vk, deck = pt.V[kidx], decrement[kidx]
+        t = np.full(kidx.size, step)
+        # slack: near the minimiser a Newton step's decrease is below the rounding of V
+        bound = Vk + VALUE_RTOL * np.abs(Vk)
         trial = _barrier.evaluate(sub_k, yk + t[:, None] * dk, fk, kappa, ek)
-        slack = VALUE_RTOL * np.abs(Vk)
-        accept = trial.V <= Vk - ARMIJO * t * deck + slack
-        new_points = [trial]
-        new_index = [np.arange(kidx.size)]
-        pending = np.flatnonzero(~accept)
-        for _ in range(MAX_BACKTRACKS):
-            if pending.size == 0:
-                break
-            t[pending] *= BACKTRACK
-            sub_p = sub_k.take(pending)
-            tr = _barrier.evaluate(
-                sub_p, yk[pending] + t[pending, None] * dk[pending], fk[pending], kappa, ek[pending]
-            )
-            good = tr.V <= Vk[pending] - ARMIJO * t[pending] * deck[pending] + slack[pending]
-            new_points.append(tr)
-            new_index.append(pending)
-            accept[pending[good]] = True
-            pending = pending[~good]
-        failed = ~accept
-        if np.any(failed):
-            # No decrease possible: precision reached; decide from the certificates.
-            fmask = np.zeros(keep.size, dtype=bool)
-            fmask[kidx[failed]] = True
-            _classify_from(state, idx, sub, pt, der, fmask, margin_tol)
-        # assemble the accepted points of the grasps that go on
-        go = kidx[accept]
-        if go.size == 0:
+        accept = trial.V <= bound - ARMIJO * t * deck
+        if np.all(accept):
+            new = trial
+        else:
+            fields = [np.array(f, copy=True) if f is not None else None for f in trial]
+            pending = np.flatnonzero(~accept)
+            for _ in range(MAX_BACKTRACKS):
+                t[pending] *= BACKTRACK
+                sub_p = sub_k.take(pending)
+                tr = _barrier.evaluate(
+                    sub_p,
+                    yk[pending] + t[pending, None] * dk[pending],
+                    fk[pending],
+                    kappa,
+                    ek[pending],
+                )
+                good = tr.V <= bound[pending] - ARMIJO * t[pending] * deck[pending]
+                for f, value in enumerate(tr):
+                    if value is not None:
+                        fields[f][pending[good]] = value[good]  # type: ignore[index]
+                accept[pending[good]] = True
+                pending = pending[~good]
+                if pending.size == 0:
+                    break
+            if pending.size:
+                # No decrease possible: precision reached; decide from the certificates.
+                fmask = np.zeros(idx.size, dtype=bool)
+                fmask[kidx[pending]] = True
+                _classify(state, idx, sub, pt, der, fmask, margin_tol, final=True)
+            new = _barrier.Point(*fields)  # type: ignore[arg-type]
+            if not np.all(accept):
+                new = _barrier.Point(*[None if f is None else f[accept] for f in new])  # type: ignore[arg-type]
+                kidx = kidx[accept]
+                sub_k = sub_k.take(np.flatnonzero(accept))
+                fk, ek = fk[accept], ek[accept]
+        if kidx.size == 0:
             break
-        pt = _gather(new_points, new_index, accept, kidx.size, go.size)
-        idx = idx[go]
-        sub = sub.take(go) if go.size != sub.M.shape[0] else sub
-        f_sub, e_sub = f_sub[go], e_sub[go]
-    return _finish(problem, state, fmin, kappa, eps)
+        pt = new
+        idx = idx[kidx]
+        sub, f_sub, e_sub = sub_k, fk, ek
+    return _finish(problem, state)
 
 
-def _gather(
-    points: list[_barrier.Point],
-    indices: list[NDArray[np.intp]],
-    accept: NDArray[np.bool_],
-    size: int,
-    count: int,
-) -> _barrier.Point:
-    """The last accepted trial point of each grasp, in the order of the accepted grasps."""
-    if len(points) == 1:
-        p = points[0]
-        if count == size:
-            return p
-        return _barrier.Point(*[None if a is None else a[accept] for a in p])  # type: ignore[arg-type]
-    # later trials overwrite earlier ones (a grasp is re-tried only while not accepted)
-    fields: list[Any] = []
-    for f, first in enumerate(points[0]):
-        if first is None:
-            fields.append(None)
-            continue
-        out = np.empty((size, *first.shape[1:]))
-        for p, ix in zip(points, indices, strict=True):
-            out[ix] = p[f]
-        fields.append(out[accept])
-    return _barrier.Point(*fields)
+def _primal_margin(c: ConeArrays, pt: _barrier.Point, rows: NDArray[np.bool_]) -> FloatArray:
+    """t_lower(y) = min_i margin_i / Σ f_n for the grasps in ``rows`` (−inf if Σ f_n ≤ 0).
 
-
-def _primal_margin(c: ConeArrays, pt: _barrier.Point) -> FloatArray:
-    """t_lower(y) = min_i margin_i / Σ f_n for each grasp (−inf when Σ f_n ≤ 0)."""
-    ut = pt.u - pt.un[:, :, None] * c.axis
-    margin = c.mu * pt.un - np.sqrt(np.einsum("bnk,bnk->bn", ut, ut))
-    margin = np.where(c.frictionless, pt.un, margin)
-    total = pt.un.sum(axis=1)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        out = np.where(total > 0, margin.min(axis=1) / np.where(total > 0, total, 1.0), -np.inf)
+    margin_i = μ_i f_n,i − ‖f_t,i‖ from the explicit tangential part (not ‖u‖² − f_n²,
+    which cancels to ~1e-8 relative when u is nearly normal).
+    """
+    u, un, axis = pt.u[rows], pt.un[rows], c.axis[rows]
+    ut = u - un[:, :, None] * axis
+    margin = c.mu[rows] * un - np.sqrt((ut * ut).sum(axis=2))
+    margin = np.where(c.frictionless, un, margin)
+    total = un.sum(axis=1)
+    positive = total > 0
+    out = np.full(total.shape, -np.inf)
+    out[positive] = margin[positive].min(axis=1) / total[positive]
     return np.where(np.isfinite(out), out, -np.inf)
 
 
 def _dual_vectors(c: ConeArrays, pt: _barrier.Point, slope: FloatArray) -> FloatArray:
     """λ_i = V'_f (n̄ − α û) + V'_m n̄ in cone coordinates: minus ℓ_i, ∇V = Σ M_iᵀ ℓ_i."""
+    n = c.alpha.shape[1]
     uh = pt.u / pt.s[:, :, None]
-    lam = slope[:, :, 0, None] * (c.axis - c.alpha[:, :, None] * uh)
-    return lam + slope[:, :, 1, None] * c.axis
-
-
-def _dual_upper(c: ConeArrays, lam: FloatArray, grad: FloatArray) -> FloatArray:
-    """The bound of :func:`dual_bound`, vectorised, with ‖Eᵀλ‖ = ‖∇V‖ (Eᵀλ = −∇V)."""
-    r = np.sqrt(np.einsum("bh,bh->b", grad, grad))
-    return _bound_terms(c, lam, r)
+    sf, sm = slope[:, :n, None], slope[:, n : 2 * n, None]
+    lam: FloatArray = (sf + sm) * c.axis - (sf * c.alpha[:, :, None]) * uh
+    return lam
 
 
 def _bound_terms(c: ConeArrays, lam: FloatArray, r: FloatArray) -> FloatArray:
-    ln = np.einsum("bnk,bnk->bn", lam, c.axis)
+    """The smaller of the bounds of :func:`dual_bound`, vectorised, given ‖Eᵀλ‖ = r."""
+    n = c.alpha.shape[1]
+    ln = (lam * c.axis).sum(axis=2)
     lt_vec = lam - ln[:, :, None] * c.axis
-    lt = np.sqrt(np.einsum("bnk,bnk->bn", lt_vec, lt_vec))
-    delta = ln - c.mu * lt
-    with np.errstate(divide="ignore", invalid="ignore"):
-        fric_term = np.maximum(delta, 0.0) / c.mu + lt
-    term = np.where(c.frictionless, np.maximum(ln, 0.0), fric_term)
-    neg = np.where(c.frictionless, np.maximum(-ln, 0.0), np.maximum(-delta, 0.0)).sum(axis=1)
-    denom = term.sum(axis=1)
+    lt = np.sqrt((lt_vec * lt_vec).sum(axis=2))
+    lt = np.where(c.frictionless, 0.0, lt)
+    mu = np.where(c.frictionless, 1.0, c.mu)
+    zero_mu = np.any(mu <= 0, axis=1)
+    mu = np.where(mu > 0, mu, 1.0)
+    delta = ln - mu * lt
+    denom = (np.maximum(delta, 0.0) / mu + lt).sum(axis=1)
+    neg = np.maximum(-delta, 0.0).sum(axis=1)
     factor = c.norm_factor.max(axis=1)
     with np.errstate(divide="ignore", invalid="ignore"):
-        out = (r * factor + neg) / denom
-    zero_mu = np.any(~c.frictionless & (c.mu <= 0), axis=1)
-    out = np.where(zero_mu, 0.0, out)
-    return np.where((np.isfinite(out) & (denom > 0)) | zero_mu, out, np.inf)
+        general = (r * factor + neg) / denom
+        general = np.where(denom > 0, general, np.inf)
+        # strict bound (all δ_i ≥ 0, t ∈ [−1, 0])
+        inv_d = c.norm_factor * np.where(c.frictionless, 1.0, c.alpha)  # 1 / min D_i
+        Y = np.max((1 + mu) * inv_d, axis=1) * (1 + 2 * (1 / mu).sum(axis=1))
+        Y = Y + n * inv_d.max(axis=1)
+        dmin = delta.min(axis=1)
+        lead = dmin - r * Y
+        spread = ((delta - dmin[:, None]) / mu + lt).sum(axis=1)
+        strict = np.where(spread > 0, -lead / spread, -np.inf)
+        strict = np.where((dmin >= 0) & (lead > 0), strict, np.inf)
+    out = np.where(zero_mu, 0.0, np.minimum(general, strict))
+    return np.where(np.isnan(out), np.inf, out)
 
 
 def _projected_dual(
@@ -949,10 +1287,10 @@ def _projected_dual(
     shift = np.matmul(c.E.reshape(B, n * k, h), grad[:, :, None]).reshape(B, n, k)
     lam2 = lam + shift / c.weights
     r = np.matmul(c.M.reshape(B, n * k, h).transpose(0, 2, 1), lam2.reshape(B, n * k, 1))
-    return lam2, _bound_terms(c, lam2, np.sqrt(np.einsum("bhi,bhi->b", r, r)))
+    return lam2, _bound_terms(c, lam2, np.sqrt((r * r).sum(axis=(1, 2))))
 
 
-def _classify_from(
+def _classify(
     state: _State,
     idx: NDArray[np.intp],
     sub: ConeArrays,
@@ -960,27 +1298,54 @@ def _classify_from(
     der: _barrier.Derivatives,
     mask: NDArray[np.bool_],
     margin_tol: float,
+    final: bool,
 ) -> NDArray[np.bool_]:
     """Decide the grasps in ``mask`` from the dual certificate at their current point.
 
+    The unprojected λ has Eᵀλ = −∇V; its projection onto N(Eᵀ) usually proves a far smaller
+    bound; the better of the two is kept. With ``final`` (at V's minimiser, in the stall or
+    at the iteration cap) a bound t* ≤ margin_tol decides: marginal when both that bound and
+    the current y's t_lower are within ±margin_tol, else not prehensile. Otherwise only a
+    strict bound t* < −margin_tol decides (not prehensile).
+
     Returns:
-        Mask (over the current grasps) of those now decided (dual bound ≤ margin_tol);
-        the others in ``mask`` are marked undecided until a later call decides them.
+        Mask (over the current grasps) of those now decided; the others keep running, or
+        end undecided if this was the final call for them.
     """
-    lam = _dual_vectors(sub, pt, der.slope)
-    upper = _dual_upper(sub, lam, der.grad)
-    lam2, upper2 = _projected_dual(sub, lam, der.grad)
+    rows = np.flatnonzero(mask)
+    out = np.zeros(mask.size, dtype=bool)
+    if rows.size == 0:
+        return out
+    whole = rows.size == mask.size
+    c = sub if whole else sub.take(rows)
+    p = pt if whole else _barrier.Point(*[None if f is None else f[rows] for f in pt])  # type: ignore[arg-type]
+    slope = der.slope if whole else der.slope[rows]
+    grad = der.grad if whole else der.grad[rows]
+    lam = _dual_vectors(c, p, slope)
+    upper = _bound_terms(c, lam, np.sqrt((grad * grad).sum(axis=1)))
+    lam2, upper2 = _projected_dual(c, lam, grad)
     better = upper2 < upper
     lam = np.where(better[:, None, None], lam2, lam)
     upper = np.minimum(upper, upper2)
-    g = idx[mask]
-    state.upper[g] = upper[mask]
-    state.dual[g] = lam[mask]
-    best = state.best_lower[g]
-    decided = upper[mask] <= margin_tol
-    state.code[g] = np.where(decided, np.where(best >= -margin_tol, 3, 2), 0)
-    out = np.zeros(mask.size, dtype=bool)
-    out[mask] = decided
+    if final:
+        decided = upper <= margin_tol
+        lower = _primal_margin(c, p, np.ones(rows.size, dtype=bool))
+        code = np.where(decided, np.where((lower >= -margin_tol) & (upper >= -margin_tol), 3, 2), 0)
+    else:
+        decided = upper < -margin_tol
+        if not np.any(decided):
+            return out
+        lower = np.full(rows.size, -np.inf)
+        lower[decided] = _primal_margin(c, p, decided)
+        code = np.where(decided, 2, 0)
+    sel = rows if final else rows[decided]
+    pick = slice(None) if final else decided
+    g = idx[sel]
+    state.upper[g] = upper[pick]
+    state.lower[g] = lower[pick]
+    state.dual[g] = lam[pick]
+    state.code[g] = code[pick]
+    out[rows] = decided
     return out
 
 
@@ -1003,13 +1368,7 @@ def _default_start(c: ConeArrays, fmin: FloatArray) -> FloatArray:
     return np.asarray(y * scale[:, None], dtype=float)
 
 
-def _finish(
-    problem: ForceClosureProblem,
-    state: _State,
-    fmin: FloatArray,
-    kappa: float,
-    eps: FloatArray,
-) -> BatchForceClosureResult:
+def _finish(problem: ForceClosureProblem, state: _State) -> BatchForceClosureResult:
     c = problem.cones
     B, n, k, h = c.shape
     y = state.y
@@ -1026,7 +1385,7 @@ def _finish(
         dual[:, s] = lam_p[:, i, : s.stop - s.start]
     dual[prehensile] = np.nan
     upper = np.where(prehensile, np.inf, state.upper)
-    lower = np.where(prehensile, state.lower, state.best_lower)
+    lower = state.lower
     return BatchForceClosureResult(
         status=status,
         is_prehensile=prehensile,
@@ -1072,7 +1431,7 @@ def _single_result(batch: BatchForceClosureResult, b: int) -> ForceClosureResult
         reason=reason,
         blocking_contacts=blocking,
         method="exact",
-        _data=problem.contact_data(b),
+        _data=(problem, b),
     )
 
 
@@ -1097,6 +1456,19 @@ def _reason(
     batch: BatchForceClosureResult,
     b: int,
 ) -> str | None:
+    lower, upper = float(batch.margin_lower[b]), float(batch.margin_upper[b])
+    return _reason_text(status, full, problem, sigma_f, blocking, lower, upper)
+
+
+def _reason_text(
+    status: str,
+    full: bool,
+    problem: ForceClosureProblem,
+    sigma_f: FloatArray,
+    blocking: tuple[str, ...],
+    lower: float,
+    upper: float,
+) -> str | None:
     rank_note = (
         ""
         if full
@@ -1109,7 +1481,7 @@ def _reason(
     if status == "undecided":
         return (
             "undecided: Algorithm 2 stopped without a certificate either way "
-            f"(t* in [{batch.margin_lower[b]:.3g}, {batch.margin_upper[b]:.3g}])." + rank_note
+            f"(t* in [{lower:.3g}, {upper:.3g}])." + rank_note
         )
     outside = [problem.labels[i] for i, v in enumerate(sigma_f) if v > 0]
     names = ", ".join(blocking) if blocking else ", ".join(outside)
@@ -1120,7 +1492,7 @@ def _reason(
         )
     return (
         f"not prehensile: no controllable internal force puts {names} strictly inside their "
-        f"friction cones together (dual certificate: t* ≤ {batch.margin_upper[b]:.2g})." + rank_note
+        f"friction cones together (dual certificate: t* ≤ {upper:.2g})." + rank_note
     )
 
 
@@ -1537,6 +1909,11 @@ def _check_params(
         raise InvalidInputError(f"margin_tol = {margin_tol} must be finite and >= 0")
     if int(max_iterations) != max_iterations or max_iterations < 0:
         raise InvalidInputError(f"max_iterations = {max_iterations} must be an integer >= 0")
+
+
+def _finite(value: float) -> float | None:
+    v = float(value)
+    return v if np.isfinite(v) else None
 
 
 def _label(c: Contact, i: int) -> str:
