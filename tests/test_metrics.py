@@ -106,4 +106,12 @@ def test_linf_refuses_huge_products():
     g = ph.Grasp.from_matrices([ph.Contact(p, -p) for p in pts])
     with pytest.raises(ph.InvalidInputError, match="candidate points"):
         wrench_space(g, "Linf", edges=8)
+    assert classic_metrics(g, linf=True).epsilon_linf is None
+
+
+def test_classic_metrics_linf_is_opt_in():
+    g = antipodal_planar(0.7)
     assert classic_metrics(g).epsilon_linf is None
+    assert classic_metrics(g, linf=True).epsilon_linf == pytest.approx(
+        wrench_space(g, "Linf").epsilon
+    )

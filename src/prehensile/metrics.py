@@ -166,21 +166,33 @@ def wrench_space(
 
 
 def classic_metrics(
-    grasp: Grasp, edges: int = DEFAULT_EDGES, torque_scale: float = 1.0
+    grasp: Grasp, edges: int = DEFAULT_EDGES, torque_scale: float = 1.0, linf: bool = False
 ) -> ClassicMetrics:
-    """All the classic metrics of a grasp; the L∞ ones are None when too costly."""
+    """The classic metrics of a grasp.
+
+    Args:
+        grasp: The grasp.
+        edges: Pyramid edges per friction cone.
+        torque_scale: Length dividing the moments (m).
+        linf: Also compute the L∞ space. Its hull has up to (k+1)^n points in 6-D, which
+            qhull takes about a second for with 3 contacts and 8 edges, and many seconds
+            with 4; so it is off by default and None when skipped or above
+            ``MAX_LINF_POINTS``.
+    """
     l1 = wrench_space(grasp, "L1", edges, torque_scale)
-    try:
-        linf: WrenchSpace | None = wrench_space(grasp, "Linf", edges, torque_scale)
-    except InvalidInputError:
-        linf = None
+    space: WrenchSpace | None = None
+    if linf:
+        try:
+            space = wrench_space(grasp, "Linf", edges, torque_scale)
+        except InvalidInputError:
+            space = None
     return ClassicMetrics(
         min_singular_value=min_singular_value(grasp),
         isotropy=isotropy_index(grasp),
         epsilon_l1=l1.epsilon,
         volume_l1=l1.volume,
-        epsilon_linf=None if linf is None else linf.epsilon,
-        volume_linf=None if linf is None else linf.volume,
+        epsilon_linf=None if space is None else space.epsilon,
+        volume_linf=None if space is None else space.volume,
     )
 
 
