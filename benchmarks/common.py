@@ -281,7 +281,8 @@ def _verdict(row: Row) -> str:
 
 
 def table(rows: Iterable[Row], markdown: bool = False) -> str:
-    """The rows as a fixed-width text table, or a GitHub markdown table."""
+    """The rows as a fixed-width text table (notes listed below it) or a markdown table."""
+    rows = list(rows)
     header = ["benchmark", "case", "prehensile", "alternative", "its time", "ratio", "target", ""]
     body = [
         [
@@ -297,14 +298,19 @@ def table(rows: Iterable[Row], markdown: bool = False) -> str:
         for r in rows
     ]
     if markdown:
-        lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
-        lines += ["| " + " | ".join(cells) + " |" for cells in body]
+        header[-1] = "status"
+        lines = ["| " + " | ".join([*header, "notes"]) + " |", "|" + "---|" * (len(header) + 1)]
+        lines += [
+            "| " + " | ".join([*cells, r.note.replace("|", "/")]) + " |"
+            for cells, r in zip(body, rows)
+        ]
         return "\n".join(lines)
     widths = [max(len(str(c)) for c in col) for col in zip(header, *body)]
     lines = ["  ".join(h.ljust(w) for h, w in zip(header, widths)).rstrip()]
     lines.append("  ".join("-" * w for w in widths))
     lines += ["  ".join(c.ljust(w) for c, w in zip(cells, widths)).rstrip() for cells in body]
-    return "\n".join(lines)
+    notes = [f"  {r.benchmark}, {r.case}: {r.note}" for r in rows if r.note]
+    return "\n".join(lines + (["", "notes:", *notes] if notes else []))
 
 
 # ====================================================================== scaling

@@ -26,6 +26,7 @@ from __future__ import annotations
 import argparse
 import json
 import re
+import subprocess
 import sys
 import time
 import traceback
@@ -42,6 +43,8 @@ from common import MissingTool, Row, VerdictMismatch
 README = common.ROOT / "README.md"
 START, END = "<!-- bench:start -->", "<!-- bench:end -->"
 COMMAND = "python benchmarks/run.py"
+#: Seconds a module benchmark script may take.
+MODULE_TIMEOUT = 600
 
 #: The target comparisons, in report order: (title, function of ``quick``).
 SECTIONS: tuple[tuple[str, Callable[[bool], list[Row]]], ...] = (
@@ -83,6 +86,52 @@ def run_sections(
     return rows, failures, notes
 
 
+#: Module benchmarks reused through their functions by ``targets.py`` (not run again).
+REUSED = ("bench_hand_grasp.py",)
+#: Arguments for a quick run of a module benchmark.
+QUICK_ARGS: dict[str, list[str]] = {
+    "bench_force_closure.py": ["--quick"],
+    "bench_snapshot.py": ["--repeats", "3"],
+}
+#: Output that means a module benchmark's two sides disagreed (for scripts that only print).
+DISAGREEMENT = {"bench_snapshot.py": ("identical to the recorder's: False",)}
+
+
+def module_benchmarks(quick: bool) -> tuple[list[tuple[str, str]], list[str]]:
+    """Run each analysis's own ``benchmarks/bench_*.py`` script as it is, in a subprocess.
+
+    Returns (script, its output) pairs and the failures: a non-zero exit status (the
+    scripts exit 1 when their sides disagree) or a known disagreement in the output.
+    """
+    outputs, failures = [], []
+    for script in sorted(common.BENCHMARKS.glob("bench_*.py")):
+        if script.name in REUSED:
+            continue
+        args = QUICK_ARGS.get(script.name, []) if quick else []
+        t0 = time.perf_counter()
+        try:
+            r = subprocess.run(
+                [sys.executable, str(script), *args],
+                cwd=common.ROOT,
+                capture_output=True,
+                text=True,
+                timeout=MODULE_TIMEOUT,
+            )
+        except subprocess.TimeoutExpired:
+            failures.append(f"{script.name} did not finish in {MODULE_TIMEOUT} s")
+            continue
+        text = r.stdout.strip()
+        outputs.append((script.name, text))
+        if r.returncode != 0:
+            tail = "\n".join(r.stderr.strip().splitlines()[-5:])
+            failures.append(f"{script.name} exited with status {r.returncode}: {tail}")
+        for marker in DISAGREEMENT.get(script.name, ()):
+            if marker in text:
+                failures.append(f"{script.name}: {marker}")
+        print(f"  {script.name}: {time.perf_counter() - t0:.1f} s", file=sys.stderr)
+    return outputs, failures
+
+
 def targets_summary(rows: Sequence[Row]) -> str:
     """One line per target row: met or not, with its numbers."""
     lines = []
@@ -104,6 +153,7 @@ def markdown_report(
     argv: Sequence[str],
     plot: str | None,
     notes: Sequence[str],
+    modules: Sequence[tuple[str, str]] = (),
 ) -> str:
     """The performance section: how to reproduce, machine, tables, targets, figure."""
     flags = " ".join(a for a in argv if a in ("--quick", "--check-only"))
@@ -133,6 +183,22 @@ def markdown_report(
             parts += ["", scaling.panel_table(panel, markdown=True)]
     if plot:
         parts += ["", f"![cost vs size, log-log]({plot})"]
+    if modules:
+        parts += [
+            "",
+            "Each analysis's own benchmark script, run by the same command (output as printed):",
+        ]
+        for name, text in modules:
+            parts += [
+                "",
+                f"<details><summary><code>benchmarks/{name}</code></summary>",
+                "",
+                "```text",
+                text,
+                "```",
+                "",
+                "</details>",
+            ]
     if notes:
         parts += ["", *(f"- note: {n}" for n in notes)]
     return "\n".join(parts)
@@ -201,12 +267,21 @@ def main(argv: Sequence[str] | None = None) -> int:
                 raise
             notes.append(f"scaling: skipped, {exc}")
 
+    modules: list[tuple[str, str]] = []
+    if args.check_only or args.only:
+        notes.append("module benchmark scripts not run (--check-only / --only)")
+    else:
+        modules, module_failures = module_benchmarks(quick)
+        failures += module_failures
+
     print(common.table(rows))
     print()
     print(targets_summary(rows))
     for panel in panels:
         print()
         print(scaling.panel_table(panel))
+    for name, text in modules:
+        print(f"\n== benchmarks/{name}\n{text}")
     for note in notes:
         print(f"note: {note}")
     if args.plot and panels:
@@ -219,7 +294,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             plot_link = str(plot_path.relative_to(README.parent))
         except ValueError:
             plot_link = str(plot_path)
-    section = markdown_report(rows, panels, info, argv, plot_link, notes)
+    section = markdown_report(rows, panels, info, argv, plot_link, notes, modules)
     if args.markdown:
         Path(args.markdown).write_text(section + "\n")
         print(f"wrote {args.markdown}")

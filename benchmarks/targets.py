@@ -252,11 +252,14 @@ def clarabel_margin(E: np.ndarray, contacts: Sequence[ph.Contact]) -> float:
 
 
 def _fc_inputs(rng: np.random.Generator, count: int, n: int) -> list[ph.Grasp]:
-    from socp_oracle import random_grasp
+    """The grasps of ``bench_force_closure.py`` (its ``grasps_3d``).
 
-    return [
-        random_grasp(rng, n=n, planar=False, models="point_with_friction") for _ in range(count)
-    ]
+    Random 3-D grasps of n point contacts with friction, hands from 1 DoF (defective) to
+    full rank.
+    """
+    from bench_force_closure import grasps_3d
+
+    return grasps_3d(rng, count, n)
 
 
 def _decisive(margins: Sequence[float]) -> list[bool]:
@@ -441,10 +444,12 @@ def force_closure_rows(quick: bool = False) -> list[Row]:
 
 
 def analyse_rows(quick: bool = False) -> list[Row]:
-    """The full ``analyse`` of the Allegro grasp (hand.grasp, then every analysis).
+    """The full ``analyse`` of the Allegro grasp, and without the classic metrics.
 
     Checked against the independent tools: its form-closure verdict against HiGHS, its
-    force-closure verdict against Clarabel's margin, and both certificates.
+    force-closure verdict against Clarabel's margin, and both certificates. With ``quick``
+    only the analysis without the classic metrics runs (their L∞ wrench space alone takes
+    seconds on this grasp; the breakdown of the full analysis is in the row's note).
     """
     from bench_form_closure import highs_textbook
 
@@ -453,10 +458,32 @@ def analyse_rows(quick: bool = False) -> list[Row]:
     hand, q, contacts = allegro_setup()
     g = hand.grasp(q, contacts)
     timings, results = interleaved(
-        {"analyse": lambda: analyse(g), "grasp+analyse": lambda: analyse(hand.grasp(q, contacts))},
+        {
+            "lean": lambda: analyse(g, metrics=False),
+            "grasp+lean": lambda: analyse(hand.grasp(q, contacts), metrics=False),
+        },
         **(_settings(quick) | {"rounds": 2 if quick else 21}),
     )
-    report = results["analyse"]
+    rows = []
+    if not quick:
+        full, full_results = interleaved(
+            {"full": lambda: analyse(g)}, rounds=2, min_rounds=2, budget=0.0
+        )
+        report = full_results["full"]
+        parts = ", ".join(
+            f"{k} {common.fmt_time(v)}" for k, v in report.seconds.items() if k != "total"
+        )
+        rows.append(
+            Row(
+                "analyse",
+                "Allegro, 4 contacts, everything",
+                full["full"].median,
+                relation="absolute",
+                compared=2,
+                note=f"one call: {parts}",
+            )
+        )
+    report = results["lean"]
     if not report.form_closure.check() or not report.force_closure.check():
         raise common.VerdictMismatch("analyse, Allegro: a certificate failed its check")
     A = ph.constraint_matrix(g)
@@ -481,22 +508,23 @@ def analyse_rows(quick: bool = False) -> list[Row]:
     )
     fc = report.force_closure
     verdict = "force closure" if fc.is_force_closure else "not force closure"
-    return [
+    rows += [
         Row(
             "analyse",
-            "Allegro, 4 contacts",
-            timings["analyse"].median,
+            "Allegro, without classic metrics",
+            timings["lean"].median,
             compared=2,
             relation="absolute",
-            note=f"{verdict}; {parts}",
+            note=f"{verdict} (HiGHS and Clarabel agree); one call: {parts}",
         ),
         Row(
             "analyse",
-            "Allegro, hand.grasp + analyse",
-            timings["grasp+analyse"].median,
+            "Allegro, hand.grasp + analyse without metrics",
+            timings["grasp+lean"].median,
             relation="absolute",
         ),
     ]
+    return rows
 
 
 # ====================================================================== Example 6 sweep
