@@ -1,5 +1,6 @@
 """prehensile: exact closure analysis of robotic grasps (Bicchi, IJRR 1995) on URDF hands."""
 
+from .analysis import GraspReport, analyse
 from .contact import CONTACT_MODELS, Contact, ContactModel
 from .contact_detection import (
     CloseResult,
@@ -45,6 +46,14 @@ from .grasp import Grasp
 from .grasp_matrix import constraint_matrix, grasp_matrix
 from .hand import Hand, load_hand
 from .internal_forces import InternalForces, Stiffness, controllable_internal_forces
+from .metrics import (
+    ClassicMetrics,
+    WrenchSpace,
+    classic_metrics,
+    isotropy_index,
+    min_singular_value,
+    wrench_space,
+)
 from .objects import Box, Capsule, ConvexHull, Cylinder, GraspObject, Mesh, Sphere
 from .quality import DominantConstraint, QualityResult, quality_index, sweep
 from .robots import available_hands
@@ -58,6 +67,7 @@ __all__ = [
     "Box",
     "Capsule",
     "CertificateCheck",
+    "ClassicMetrics",
     "CloseResult",
     "ConfigurationError",
     "Contact",
@@ -76,6 +86,7 @@ __all__ = [
     "FreeMotionCone",
     "Grasp",
     "GraspObject",
+    "GraspReport",
     "Hand",
     "HandNotFoundError",
     "InternalForces",
@@ -92,8 +103,11 @@ __all__ = [
     "Sphere",
     "Stiffness",
     "URDFError",
+    "WrenchSpace",
     "__version__",
+    "analyse",
     "available_hands",
+    "classic_metrics",
     "close_hand",
     "constraint_matrix",
     "controllable_internal_forces",
@@ -103,11 +117,14 @@ __all__ = [
     "form_closure",
     "free_motion_cone",
     "grasp_matrix",
+    "isotropy_index",
     "load_hand",
+    "min_singular_value",
     "partial_force_closure",
     "partial_form_closure",
     "planar_force_closure",
     "quality_index",
     "snapshot",
     "sweep",
+    "wrench_space",
 ]

@@ -1,0 +1,152 @@
+"""One call that answers everything the paper asks of a grasp: :func:`analyse`."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from ._json import jsonable
+from .errors import InvalidInputError
+from .force_closure import ForceClosureResult, force_closure
+from .form_closure import FormClosureResult, FreeMotionCone, form_closure, free_motion_cone
+from .grasp import Grasp
+from .metrics import ClassicMetrics, classic_metrics
+from .quality import QualityResult, quality_index
+
+#: Above this many contacts the free-motion cone (C(n, d−1) intersections) is skipped.
+MAX_CONE_CONTACTS = 20
+
+
+@dataclass(frozen=True)
+class GraspReport:
+    """Everything :func:`analyse` found about one grasp.
+
+    Attributes:
+        grasp: The grasp analysed.
+        form_closure: Form closure of the frictionless reading of the contacts (Section 2).
+        free_motion: The free-motion cone (Algorithm 1), or None when skipped.
+        force_closure: The exact force-closure test (Algorithm 2) with its certificate.
+        quality: The index 1/V̄ of Section 4, or None when skipped.
+        metrics: The kinematics-blind classic metrics, or None when skipped.
+        seconds: Wall time of each part of the analysis.
+    """
+
+    grasp: Grasp
+    form_closure: FormClosureResult
+    free_motion: FreeMotionCone | None
+    force_closure: ForceClosureResult
+    quality: QualityResult | None
+    metrics: ClassicMetrics | None
+    seconds: dict[str, float] = field(default_factory=dict)
+
+    def to_dict(self) -> dict[str, Any]:
+        """A JSON-safe dictionary of the whole report (numbers, strings, lists, None)."""
+        g = self.grasp
+        hand = g.hand
+        contacts = []
+        for i, (c, s) in enumerate(zip(g.contacts, g.slices, strict=True)):
+            fc = self.force_closure
+            contacts.append(
+                {
+                    "index": i,
+                    "name": c.label,
+                    "link": c.link,
+                    "model": c.model,
+                    "position": c.position,
+                    "normal": c.normal,
+                    "friction": c.friction,
+                    "torsional_friction": c.torsional_friction,
+                    "force": fc.contact_forces[i],
+                    "friction_margin": fc.friction_margins[i],
+                    "columns": [s.start, s.stop],
+                }
+            )
+        out: dict[str, Any] = {
+            "hand": None
+            if hand is None
+            else {
+                "name": hand.name,
+                "urdf": str(hand.urdf_path),
+                "dof": hand.nq,
+                "joint_names": list(hand.joint_names),
+            },
+            "q": g.q,
+            "object_origin": g.object_origin,
+            "d": g.d,
+            "m": g.m,
+            "rank_G": g.rank_G,
+            "rank_J": g.rank_J,
+            "h0": g.h0,
+            "h": g.h,
+            "is_defective": g.is_defective,
+            "contacts": contacts,
+            "form_closure": _result_dict(self.form_closure),
+            "free_motion": None if self.free_motion is None else _result_dict(self.free_motion),
+            "force_closure": _result_dict(self.force_closure),
+            "quality": None if self.quality is None else _result_dict(self.quality),
+            "metrics": None if self.metrics is None else self.metrics.to_dict(),
+            "seconds": self.seconds,
+        }
+        return jsonable(out)
+
+
+def analyse(
+    grasp: Grasp,
+    *,
+    quality: bool = True,
+    metrics: bool = True,
+    free_motion: bool = True,
+    f_min: float = 0.1,
+    f_max: float = 100.0,
+    kappa: float = 1e-5,
+) -> GraspReport:
+    """Run every analysis on a grasp: ranks, Eq. (10), form and force closure, quality.
+
+    Args:
+        grasp: The grasp.
+        quality: Compute the Section 4 index.
+        metrics: Compute the classic (kinematics-blind) metrics.
+        free_motion: Compute the free-motion cone (skipped above ``MAX_CONE_CONTACTS``).
+        f_min: Minimum normal force of the quality index (N).
+        f_max: Maximum contact force of the quality index (N).
+        kappa: Barrier margin κ of the quality index.
+
+    Returns:
+        The :class:`GraspReport`; ``report.to_dict()`` is JSON-safe.
+    """
+    if not isinstance(grasp, Grasp):
+        raise InvalidInputError(f"analyse needs a prehensile.Grasp, got {type(grasp).__name__}")
+    seconds: dict[str, float] = {}
+
+    def timed(name: str, fn: Any, *args: Any, **kwargs: Any) -> Any:
+        t0 = time.perf_counter()
+        result = fn(*args, **kwargs)
+        seconds[name] = time.perf_counter() - t0
+        return result
+
+    fc = timed("form_closure", form_closure, grasp)
+    cone = None
+    if free_motion and len(grasp.contacts) <= MAX_CONE_CONTACTS:
+        cone = timed("free_motion", free_motion_cone, grasp)
+    force = timed("force_closure", force_closure, grasp)
+    q = None
+    if quality:
+        q = timed("quality", quality_index, grasp, f_min=f_min, f_max=f_max, kappa=kappa)
+    m = timed("metrics", classic_metrics, grasp) if metrics else None
+    seconds["total"] = float(np.sum(list(seconds.values())))
+    return GraspReport(grasp, fc, cone, force, q, m, seconds)
+
+
+def _result_dict(result: Any) -> dict[str, Any]:
+    """Public fields of a result dataclass (solver internals such as raw LP output left out)."""
+    if hasattr(result, "to_dict"):
+        return result.to_dict()
+    out = {}
+    for name, value in vars(result).items():
+        if name.startswith("_") or name in ("lp", "grasp", "solver"):
+            continue
+        out[name] = value
+    return jsonable(out)

@@ -1,0 +1,444 @@
+"""prehensile: what a robot grasp can and cannot do, after Bicchi (IJRR 1995).
+
+Exit codes: 0 success, 2 bad input (file, schema, URDF, q), 1 internal error.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import io
+import json
+import os
+import sys
+import tempfile
+import time
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any, TextIO
+
+import numpy as np
+
+from . import __version__
+from .analysis import GraspReport, analyse
+from .errors import PrehensileError, SpecError
+from .spec import GraspSpec, build_grasp, load_spec
+
+EXIT_OK = 0
+EXIT_INTERNAL = 1
+EXIT_BAD_INPUT = 2
+
+
+class _ArgumentParser(argparse.ArgumentParser):
+    """Argparse that reports usage errors with exit code 2 and one line on stderr."""
+
+    def error(self, message: str) -> Any:
+        self.print_usage(sys.stderr)
+        self.exit(EXIT_BAD_INPUT, f"prehensile: error: {message}\n")
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``prehensile`` command."""
+    parser = _parser()
+    args = parser.parse_args(argv)
+    if args.command is None:
+        parser.print_help(sys.stderr)
+        return EXIT_BAD_INPUT
+    try:
+        return int(args.run(args))
+    except PrehensileError as exc:
+        if args.debug:
+            raise
+        print(f"prehensile: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except KeyboardInterrupt:
+        print("prehensile: interrupted", file=sys.stderr)
+        return EXIT_INTERNAL
+    except Exception as exc:
+        if args.debug:
+            raise
+        print(
+            f"prehensile: internal error: {type(exc).__name__}: {exc} (run with --debug "
+            "for the traceback)",
+            file=sys.stderr,
+        )
+        return EXIT_INTERNAL
+
+
+def _parser() -> argparse.ArgumentParser:
+    parser = _ArgumentParser(prog="prehensile", description=__doc__)
+    parser.add_argument("--version", action="version", version=f"prehensile {__version__}")
+    common = _ArgumentParser(add_help=False)
+    common.add_argument("--debug", action="store_true", help="show tracebacks")
+    sub = parser.add_subparsers(dest="command", parser_class=_ArgumentParser)
+
+    p = sub.add_parser("analyse", parents=[common], help="analyse a grasp file and report")
+    p.add_argument("file", type=Path, help="grasp file (.yaml, .yml or .json)")
+    p.add_argument("--json", metavar="OUT", help="write the report as JSON to OUT (- for stdout)")
+    p.add_argument("--html", metavar="OUT", type=Path, help="write a meshcat HTML snapshot")
+    p.add_argument("--quiet", action="store_true", help="print no text report")
+    p.set_defaults(run=_cmd_analyse)
+
+    p = sub.add_parser("snapshot", parents=[common], help="write a grasp's HTML snapshot")
+    p.add_argument("file", type=Path, help="grasp file")
+    p.add_argument("out", type=Path, help="HTML file to write")
+    p.set_defaults(run=_cmd_snapshot)
+
+    p = sub.add_parser("hands", parents=[common], help="list the hands known by name")
+    p.set_defaults(run=_cmd_hands)
+
+    p = sub.add_parser(
+        "batch",
+        parents=[common],
+        help="analyse one grasp file at many configurations",
+        description="Contacts move with their links: a contact given at the file's q keeps its "
+        "position and normal in its link's frame at every configuration.",
+    )
+    p.add_argument("file", type=Path, help="grasp file (its q is the reference configuration)")
+    p.add_argument("--configs", type=Path, required=True, help="configurations: .csv or .npy")
+    p.add_argument("--out", type=Path, required=True, help="results: .csv or .jsonl")
+    p.add_argument("--no-quality", action="store_true", help="skip the quality index")
+    p.set_defaults(run=_cmd_batch)
+
+    for name in ("analyse", "snapshot", "hands", "batch"):
+        sub.choices[name].set_defaults(debug=False)
+    parser.set_defaults(debug=False)
+    return parser
+
+
+# ------------------------------------------------------------------------- commands
+def _cmd_analyse(args: argparse.Namespace) -> int:
+    _check_writable(args.json if args.json not in (None, "-") else None, "--json")
+    _check_writable(args.html, "--html")
+    t0 = time.perf_counter()
+    spec = load_spec(args.file)
+    grasp = build_grasp(spec)
+    report = analyse(grasp, **_quality_options(spec))
+    elapsed = time.perf_counter() - t0
+    if args.json is not None:
+        text = json.dumps(report.to_dict(), indent=2, allow_nan=False)
+        if args.json == "-":
+            sys.stdout.write(text + "\n")
+        else:
+            _atomic_write(Path(args.json), text + "\n")
+    if args.html is not None:
+        _write_snapshot(report, args.html, spec)
+    if not args.quiet and args.json != "-":
+        sys.stdout.write(format_report(report, spec, elapsed))
+    return EXIT_OK
+
+
+def _cmd_snapshot(args: argparse.Namespace) -> int:
+    _check_writable(args.out, "OUT")
+    spec = load_spec(args.file)
+    report = analyse(build_grasp(spec), **_quality_options(spec))
+    _write_snapshot(report, args.out, spec)
+    print(f"wrote {args.out}")
+    return EXIT_OK
+
+
+def _cmd_hands(args: argparse.Namespace) -> int:
+    from .hand import load_hand
+    from .robots import HANDS
+
+    out = io.StringIO()
+    for name, entry in HANDS.items():
+        try:
+            hand = load_hand(name)
+            tips = ", ".join(hand.fingertips)
+            out.write(f"{name:24s} {hand.nq:2d} DoF  {entry.source:18s} {entry.description}\n")
+            out.write(f"{'':24s} fingertips: {tips}\n")
+        except PrehensileError as exc:
+            out.write(f"{name:24s} unavailable: {exc}\n")
+    sys.stdout.write(out.getvalue())
+    return EXIT_OK
+
+
+def _cmd_batch(args: argparse.Namespace) -> int:
+    suffix = args.out.suffix.lower()
+    if suffix not in (".csv", ".jsonl"):
+        raise SpecError(f"{args.out}: --out must end in .csv or .jsonl")
+    _check_writable(args.out, "--out")
+    spec = load_spec(args.file)
+    reference = build_grasp(spec)
+    hand = reference.hand
+    configs = _read_configs(args.configs, list(hand.joint_names))
+    carried = _carried_contacts(reference)
+    show = sys.stderr.isatty()
+    rows: list[dict[str, Any]] = []
+    y_force = y_quality = None
+    from .force_closure import force_closure
+    from .quality import quality_index
+
+    for k, q in enumerate(configs):
+        contacts = _move_contacts(hand, q, carried)
+        try:
+            grasp = hand.grasp(
+                q,
+                contacts,
+                object_origin=reference.object_origin,
+                stiffness=None if spec.stiffness is None else reference.K,
+                check_limits=spec.check_limits,
+            )
+        except PrehensileError as exc:
+            raise SpecError(f"{args.configs}: row {k}: {exc}") from exc
+        fc = force_closure(grasp, y0=y_force if _same_h(y_force, grasp) else None)
+        y_force = fc.y
+        row: dict[str, Any] = {"row": k}
+        row.update({name: float(v) for name, v in zip(hand.joint_names, q, strict=True)})
+        row.update(
+            {
+                "force_closure": bool(fc.is_force_closure),
+                "prehensile": bool(fc.is_prehensile),
+                "status": str(fc.status),
+                "h0": grasp.h0,
+                "h": grasp.h,
+                "rank_G": grasp.rank_G,
+                "iterations": int(fc.iterations),
+            }
+        )
+        if not args.no_quality:
+            qr = quality_index(
+                grasp,
+                y0=y_quality if _same_h(y_quality, grasp) else None,
+                **_quality_options(spec),
+            )
+            y_quality = qr.y
+            row["quality"] = float(qr.value)
+        rows.append(row)
+        if show:
+            _progress(k + 1, len(configs))
+    if show:
+        sys.stderr.write("\n")
+    if suffix == ".csv":
+        buffer = io.StringIO()
+        writer = csv.DictWriter(buffer, fieldnames=list(rows[0]), lineterminator="\n")
+        writer.writeheader()
+        writer.writerows(rows)
+        _atomic_write(args.out, buffer.getvalue())
+    else:
+        _atomic_write(args.out, "".join(json.dumps(r) + "\n" for r in rows))
+    n_fc = sum(r["force_closure"] for r in rows)
+    print(f"{len(rows)} configurations, {n_fc} force closure; wrote {args.out}")
+    return EXIT_OK
+
+
+# ------------------------------------------------------------------------- report text
+def format_report(report: GraspReport, spec: GraspSpec | None = None, seconds: float = 0.0) -> str:
+    """The human-readable report printed by ``prehensile analyse``."""
+    g = report.grasp
+    fc = report.force_closure
+    out = io.StringIO()
+    w = out.write
+    title = spec.name if spec is not None else "grasp"
+    w(f"prehensile {__version__} — {title}\n")
+    if g.hand is not None and g.q is not None:
+        q = ", ".join(f"{n}={v:.4g}" for n, v in zip(g.hand.joint_names, g.q, strict=True))
+        w(f"hand        {g.hand.name} ({g.hand.nq} actuated DoF)  {g.hand.urdf_path}\n")
+        w(f"q           {q}\n")
+    w(f"contacts    {len(g.contacts)} ({', '.join(sorted({c.model for c in g.contacts}))})\n")
+    rank_j = "-" if g.rank_J is None else str(g.rank_J)
+    w(f"ranks       G {g.rank_G}/{g.d}   J {rank_j}\n")
+    kind = "DEFECTIVE: the hand cannot apply every squeeze" if g.is_defective else "non-defective"
+    w(f"internal    h0 = {g.h0} (dim N(G)), h = {g.h} controllable — {kind}\n")
+    form = report.form_closure
+    w(f"form        {'FORM CLOSURE' if form.is_form_closure else 'not form closure'}")
+    w(f" (margin {form.margin:.3g}){'' if form.is_form_closure else ': ' + form.reason}\n")
+    if report.free_motion is not None:
+        cone = report.free_motion
+        access = (
+            "S.A.D." if cone.is_strongly_accessible else "A.D." if cone.is_accessible else "none"
+        )
+        w(
+            f"free motion {cone.lineality.shape[1]}-dim free subspace, "
+            f"{cone.rays.shape[1]} rays; accessible: {access}\n"
+        )
+    verdict = (
+        "FORCE CLOSURE"
+        if fc.is_force_closure
+        else "prehensile, not force closure"
+        if fc.is_prehensile
+        else f"NOT force closure ({fc.status})"
+    )
+    w(f"force       {verdict} in {fc.iterations} Newton steps\n")
+    if not fc.is_prehensile and fc.reason:
+        w(f"            {fc.reason}\n")
+    if report.quality is not None:
+        w(f"quality     1/V̄ = {report.quality.value:.6g}\n")
+    if report.metrics is not None:
+        m = report.metrics
+        w(
+            f"classic     σ_min(G) {m.min_singular_value:.3g}, isotropy {m.isotropy:.3g}, "
+            f"ε_L1 {m.epsilon_l1:.3g} (kinematics-blind)\n"
+        )
+    if fc.is_prehensile:
+        w("certificate internal forces p = E y (N); friction margin σ_f < 0: inside the cone\n")
+    else:
+        w("best internal forces found p = E y (N); σ_f > 0: outside the cone\n")
+    for i, c in enumerate(g.contacts):
+        p = np.asarray(fc.contact_forces[i])
+        force = ", ".join(f"{x:+.4g}" for x in p)
+        w(f"  [{i}] {c.label:28s} [{force}]  σ_f {fc.friction_margins[i]:+.3g}\n")
+    w(f"time        {seconds * 1e3:.1f} ms (analysis {report.seconds['total'] * 1e3:.2f} ms)\n")
+    return out.getvalue()
+
+
+# ------------------------------------------------------------------------- helpers
+def _quality_options(spec: GraspSpec) -> dict[str, Any]:
+    """The grasp file's quality settings (f_min, f_max, kappa) as keyword arguments."""
+    return dict(spec.quality)
+
+
+def _write_snapshot(report: GraspReport, path: Path, spec: GraspSpec) -> None:
+    from .snapshot import snapshot
+
+    with tempfile.TemporaryDirectory(dir=_parent(path)) as tmp:
+        scratch = Path(tmp) / path.name
+        snapshot(report, scratch, title=spec.name)
+        os.replace(scratch, path)
+
+
+def _check_writable(path: str | Path | None, what: str) -> None:
+    """Refuse an output path before any work: a folder, a missing folder, no permission."""
+    if path is None:
+        return
+    p = Path(path)
+    parent = _parent(p)
+    if p.is_dir():
+        raise SpecError(f"{what}: {p} is a directory, not a file")
+    if not parent.is_dir():
+        raise SpecError(f"{what}: folder {parent} does not exist")
+    try:  # the honest test (root ignores permission bits; some file systems refuse files)
+        fd, probe = tempfile.mkstemp(dir=parent, prefix=f".{p.name}.", suffix=".probe")
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as exc:
+        raise SpecError(f"{what}: cannot write {p} ({exc.strerror or exc})") from None
+    if p.exists() and not os.access(p, os.W_OK):
+        raise SpecError(f"{what}: cannot write {p} (permission denied)")
+
+
+def _parent(p: Path) -> Path:
+    return p.parent if str(p.parent) else Path(".")
+
+
+def _atomic_write(path: Path, text: str) -> None:
+    """Write all of ``text`` or nothing: a temporary file in the same folder, then rename."""
+    try:
+        fd, tmp = tempfile.mkstemp(dir=_parent(path), prefix=f".{path.name}.", suffix=".tmp")
+    except OSError as exc:
+        raise SpecError(f"cannot write {path} ({exc.strerror or exc})") from None
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as f:
+            f.write(text)
+        os.replace(tmp, path)
+    except OSError as exc:
+        Path(tmp).unlink(missing_ok=True)
+        raise SpecError(f"cannot write {path} ({exc.strerror or exc})") from None
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def _read_configs(path: Path, names: list[str]) -> list[np.ndarray]:
+    if not path.is_file():
+        raise SpecError(f"{path}: no such configurations file")
+    if path.suffix.lower() == ".npy":
+        try:
+            data = np.load(path, allow_pickle=False)
+        except (ValueError, OSError) as exc:
+            raise SpecError(f"{path}: not a .npy array ({exc})") from None
+        data = np.atleast_2d(np.asarray(data, dtype=float))
+    elif path.suffix.lower() == ".csv":
+        data = _read_csv(path, names)
+    else:
+        raise SpecError(f"{path}: --configs must be a .csv or .npy file")
+    if data.ndim != 2 or data.shape[1] != len(names):
+        raise SpecError(
+            f"{path}: each configuration needs {len(names)} values {names}, got shape {data.shape}"
+        )
+    bad = np.flatnonzero(~np.all(np.isfinite(data), axis=1))
+    if bad.size:
+        raise SpecError(f"{path}: row {int(bad[0])} has a non-finite value")
+    if data.shape[0] == 0:
+        raise SpecError(f"{path}: no configurations")
+    return list(data)
+
+
+def _read_csv(path: Path, names: list[str]) -> np.ndarray:
+    with path.open(newline="", encoding="utf-8") as f:
+        rows = [r for r in csv.reader(f) if r and not r[0].startswith("#")]
+    if not rows:
+        raise SpecError(f"{path}: no configurations")
+    header = rows[0]
+    order: list[int] | None = None
+    if not _is_number(header[0]):
+        missing = [n for n in names if n not in header]
+        if missing:
+            raise SpecError(f"{path}: header lacks joints {missing}")
+        order = [header.index(n) for n in names]
+        rows = rows[1:]
+    out = []
+    for k, r in enumerate(rows):
+        try:
+            values = [float(x) for x in r]
+        except ValueError:
+            raise SpecError(f"{path}: row {k} is not all numbers: {r}") from None
+        out.append([values[i] for i in order] if order is not None else values)
+    return np.array(out, dtype=float) if out else np.zeros((0, len(names)))
+
+
+def _is_number(text: str) -> bool:
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True
+
+
+def _carried_contacts(reference: Any) -> list[tuple[Any, np.ndarray, np.ndarray]]:
+    """Each contact's point and normal in its link's frame at the file's configuration."""
+    hand, q = reference.hand, reference.q
+    out = []
+    for c in reference.contacts:
+        if c.link is None or c.dim != 3:
+            out.append((c, c.position, c.normal))
+            continue
+        T = hand.link_placement(q, c.link)
+        R, t = T[:3, :3], T[:3, 3]
+        out.append((c, R.T @ (c.position - t), R.T @ c.normal))
+    return out
+
+
+def _move_contacts(hand: Any, q: np.ndarray, carried: list[Any]) -> list[Any]:
+    from .contact import Contact
+
+    out = []
+    for c, p_local, n_local in carried:
+        if c.link is None or c.dim != 3:
+            out.append(c)
+            continue
+        T = hand.link_placement(q, c.link)
+        out.append(
+            Contact(
+                T[:3, :3] @ p_local + T[:3, 3],
+                T[:3, :3] @ n_local,
+                friction=c.friction,
+                model=c.model,
+                link=c.link,
+                torsional_friction=c.torsional_friction,
+                name=c.name,
+            )
+        )
+    return out
+
+
+def _same_h(y: Any, grasp: Any) -> bool:
+    return y is not None and np.asarray(y).shape == (grasp.h,)
+
+
+def _progress(done: int, total: int, out: TextIO = sys.stderr) -> None:
+    width = 30
+    filled = int(width * done / total)
+    out.write(f"\r[{'#' * filled}{'.' * (width - filled)}] {done}/{total}")
+    out.flush()

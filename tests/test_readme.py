@@ -1,0 +1,35 @@
+"""The README stays true: CI runs its test command verbatim, and its Python example runs."""
+
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).parents[1]
+README = (ROOT / "README.md").read_text()
+
+
+def fenced(lang: str) -> list[str]:
+    return re.findall(rf"```{lang}\n(.*?)```", README, flags=re.S)
+
+
+def test_readme_starts_with_two_commands_and_ci_runs_the_second():
+    bash = fenced("bash")
+    install_and_run, install_and_test = bash[0].strip(), bash[1].strip()
+    assert README.index(install_and_run) < README.index(install_and_test) < README.index("---")
+    assert "prehensile analyse examples/grasps/" in install_and_run
+    assert "pytest" in install_and_test
+    assert install_and_test in (ROOT / ".ci" / "run").read_text()
+    grasp = install_and_run.split("prehensile analyse ")[1].split()[0]
+    assert (ROOT / grasp).is_file()
+
+
+def test_python_example_runs(tmp_path):
+    code = fenced("python")[0]
+    r = subprocess.run(
+        [sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True, timeout=300
+    )
+    assert r.returncode == 0, r.stderr
+    # the example prints Example 6's h0, h and defectiveness: "3 1 True" (paper text)
+    assert r.stdout.splitlines()[0] == "3 1 True"
+    assert (tmp_path / "grasp.html").is_file()
