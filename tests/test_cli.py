@@ -224,3 +224,15 @@ def test_bad_input_through_the_real_command(tmp_path):
 def test_debug_shows_the_traceback(tmp_path):
     r = run("analyse", tmp_path / "nope.yaml", "--debug")
     assert r.returncode != 0 and "Traceback" in r.stderr
+
+
+def test_snapshot_and_html_outputs(tmp_path):
+    r = run("snapshot", STAR, tmp_path / "s.html")
+    assert r.returncode == 0, r.stderr
+    r2 = run("analyse", STAR, "--quiet", "--html", tmp_path / "a.html")
+    assert r2.returncode == 0, r2.stderr
+    for name in ("s.html", "a.html"):
+        html = (tmp_path / name).read_text()
+        assert html.lstrip().lower().startswith("<!doctype html") or "<html" in html[:200]
+        assert "star_gripper" in html
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a.html", "s.html"]  # no leftovers
