@@ -103,16 +103,17 @@ def interleaved(
         rounds: Upper bound on rounds.
         budget: Seconds of the slowest case after which no new round starts.
         min_rounds: Rounds always run.
-        warmup: Untimed calls of each case first (imports, caches, JIT-compiled paths).
+        warmup: Untimed calls of each case first (imports, caches, lazy set-up); 0 for
+            cases too long to run twice.
 
     Returns:
-        The timings by name (seconds per call), and each case's return value from the
-        warm-up (or first) call, for the verdict checks.
+        The timings by name (seconds per call), and each case's return value from its
+        first call, for the verdict checks.
     """
     names = list(cases)
     results: dict[str, Any] = {}
     for name in names:
-        for _ in range(max(warmup, 1)):
+        for _ in range(warmup):
             results[name] = cases[name]()
     timings = {name: Timing() for name in names}
     clock = time.perf_counter
@@ -124,8 +125,9 @@ def interleaved(
             for name in order:
                 fn = cases[name]
                 t0 = clock()
-                fn()
+                out = fn()
                 timings[name].samples.append(clock() - t0)
+                results.setdefault(name, out)
             if gc_was_enabled:
                 gc.enable()  # collections happen between rounds, never inside a timed call
             spent = max(sum(t.samples) for t in timings.values())

@@ -302,13 +302,14 @@ def batch_sweep(quick: bool, max_seconds: float) -> Panel:
                 cases[key] = fn
         if not cases:
             continue
-        rounds = 3 if B >= 10_000 else (11 if B >= 1_000 else 41)
+        # the largest sizes run once, untimed warm-up included in the budget
+        rounds = 1 if B >= 100_000 else (3 if B >= 10_000 else (11 if B >= 1_000 else 41))
         timings, results = interleaved(
             cases,
             rounds=2 if quick else rounds,
-            min_rounds=2 if quick else 3,
+            min_rounds=2 if quick else min(rounds, 3),
             budget=0.05 if quick else max_seconds,
-            warmup=1,
+            warmup=0 if B >= 100_000 else 1,
         )
         # verdicts on the sample: Clarabel's (timed or not) against each of ours
         margins = results.get("clarabel") or run_clarabel()

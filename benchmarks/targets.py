@@ -444,12 +444,10 @@ def force_closure_rows(quick: bool = False) -> list[Row]:
 
 
 def analyse_rows(quick: bool = False) -> list[Row]:
-    """The full ``analyse`` of the Allegro grasp, and without the classic metrics.
+    """The full ``analyse`` of the Allegro grasp, alone and after ``hand.grasp``.
 
     Checked against the independent tools: its form-closure verdict against HiGHS, its
-    force-closure verdict against Clarabel's margin, and both certificates. With ``quick``
-    only the analysis without the classic metrics runs (their L∞ wrench space alone takes
-    seconds on this grasp; the breakdown of the full analysis is in the row's note).
+    force-closure verdict against Clarabel's margin, and both certificates.
     """
     from bench_form_closure import highs_textbook
 
@@ -459,31 +457,12 @@ def analyse_rows(quick: bool = False) -> list[Row]:
     g = hand.grasp(q, contacts)
     timings, results = interleaved(
         {
-            "lean": lambda: analyse(g, metrics=False),
-            "grasp+lean": lambda: analyse(hand.grasp(q, contacts), metrics=False),
+            "analyse": lambda: analyse(g),
+            "grasp+analyse": lambda: analyse(hand.grasp(q, contacts)),
         },
         **(_settings(quick) | {"rounds": 2 if quick else 21}),
     )
-    rows = []
-    if not quick:
-        full, full_results = interleaved(
-            {"full": lambda: analyse(g)}, rounds=2, min_rounds=2, budget=0.0
-        )
-        report = full_results["full"]
-        parts = ", ".join(
-            f"{k} {common.fmt_time(v)}" for k, v in report.seconds.items() if k != "total"
-        )
-        rows.append(
-            Row(
-                "analyse",
-                "Allegro, 4 contacts, everything",
-                full["full"].median,
-                relation="absolute",
-                compared=2,
-                note=f"one call: {parts}",
-            )
-        )
-    report = results["lean"]
+    report = results["analyse"]
     if not report.form_closure.check() or not report.force_closure.check():
         raise common.VerdictMismatch("analyse, Allegro: a certificate failed its check")
     A = ph.constraint_matrix(g)
@@ -508,23 +487,22 @@ def analyse_rows(quick: bool = False) -> list[Row]:
     )
     fc = report.force_closure
     verdict = "force closure" if fc.is_force_closure else "not force closure"
-    rows += [
+    return [
         Row(
             "analyse",
-            "Allegro, without classic metrics",
-            timings["lean"].median,
+            "Allegro, 4 contacts",
+            timings["analyse"].median,
             compared=2,
             relation="absolute",
             note=f"{verdict} (HiGHS and Clarabel agree); one call: {parts}",
         ),
         Row(
             "analyse",
-            "Allegro, hand.grasp + analyse without metrics",
-            timings["grasp+lean"].median,
+            "Allegro, hand.grasp + analyse",
+            timings["grasp+analyse"].median,
             relation="absolute",
         ),
     ]
-    return rows
 
 
 # ====================================================================== Example 6 sweep
