@@ -194,7 +194,9 @@ def controllable_internal_forces(
         # Internal-force directions the joints reach, ranked against J's own size.
         U, s, _ = np.linalg.svd(N.T @ J, full_matrices=False)
         h = int(np.sum(s > rank_rtol * max(_norm_f(J), np.finfo(float).tiny)))
-        if h:
+        if h == N.shape[1]:
+            E = N  # every internal force is controllable: F_hc = N(G), whatever K is
+        elif h:
             X = np.linalg.solve(N.T @ C @ N, U[:, :h])
             Q, _ = np.linalg.qr(X)
             E = N @ Q
