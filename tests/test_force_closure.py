@@ -400,17 +400,25 @@ def test_certificates_are_independent_evidence(rng):
             kinds["interior"] += 1
         elif r.dual is not None:
             lam = np.concatenate(r.dual)
-            # Farkas: λ_i in the dual cone (‖λ_t‖ ≤ λ_n / μ in cone coordinates), Eᵀλ ≈ 0
+            # Farkas with slack, re-derived here: write λ_i (cone coordinates) as
+            # λ_n n̄ + λ_t, δ_i = λ_n − μ‖λ_t‖ (‖λ_t‖ ≤ λ_n/μ is the dual cone). For any
+            # internal force with ‖f_t‖ ≤ μ f_n − t, t ≥ 0, Σ f_n = 1:
+            # λ_iᵀp_i ≥ t(δ_i⁺/μ + ‖λ_t‖) − δ_i⁻ and Σλ_iᵀp_i = (Eᵀλ)ᵀy ≤ ‖Eᵀλ‖ max ‖p‖.
+            resid = np.linalg.norm(g.E.T @ lam)
+            num, den, pmax = 0.0, 0.0, 1.0
             for c, sl in zip(g.contacts, g.slices):
                 li = lam[sl] / c.norm_weights
                 if c.model == "frictionless":
-                    assert li[0] >= 0
+                    den += max(li[0], 0.0)
+                    num += max(-li[0], 0.0)
                     continue
                 ln = c.cone_axis @ li
                 lt = np.linalg.norm(li - ln * c.cone_axis)
-                # (to rounding: the certificate is λ projected onto N(Eᵀ), see dual_bound)
-                assert c.friction * lt <= ln + 1e-9 * np.linalg.norm(lam)
-            assert np.linalg.norm(g.E.T @ lam) <= 1e-8 * np.linalg.norm(lam) * np.linalg.norm(g.E)
+                delta = ln - c.friction * lt
+                den += max(delta, 0.0) / c.friction + lt
+                num += max(-delta, 0.0)
+                pmax = max(pmax, np.hypot(1, c.friction) / min(1.0, c.norm_weights.min()))
+            assert (resid * pmax + num) / den <= 1e-9
             kinds["dual"] += 1
     assert kinds["interior"] > 5 and kinds["dual"] > 5
 

@@ -45,6 +45,7 @@ sector edges.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
@@ -103,6 +104,27 @@ FORCE_LIMIT = 1e9
 NORM_SMOOTHING = 1e-9
 #: Levenberg term appended to the Newton system, relative to the Hessian factor's norm.
 REGULARISATION = 1e-9
+#: Expanded first trial step of the line search when the Newton direction is nearly radial
+#: (cosine with y above RADIAL_COS) and outward: in the stall of Theorem 1, and on the way
+#: of a prehensile grasp to its interior, V is nearly homogeneous of degree −2 along y, so
+#: the Newton step is ≈ y/3 and ζ = 1 only grows y by 4/3 per step; ζ = EXPANSION grows it
+#: by 1 + EXPANSION/3 (the Armijo test still guards every step).
+EXPANSION = 6.0
+RADIAL_COS = 0.99
+#: When no trial step passes the Armijo test and the decrement is below FLAT_RTOL · V, V is
+#: flat to rounding (the stall): the plain Newton step is taken anyway, since it still
+#: re-balances the iterate towards a provable certificate (the iteration cap bounds this).
+FLAT_RTOL = 1e-9
+#: Grasps still undecided after this many Newton steps get the single-contact test: a
+#: contact whose loadable forces range(M_i) miss the interior of its cone (‖P_i n̄_i‖ ≤ α_i)
+#: alone proves t* ≤ 0 with λ_i = n̄_i − P_i n̄_i (the stall of Theorem 1 for three point
+#: contacts whose plane misses one cone). Static per grasp, so computed at most once.
+SINGLE_CONTACT_AFTER = 3
+#: Singular values of M_i below this fraction of the largest of M count as zero there.
+SUBSPACE_RTOL = 1e-10
+#: Batches hand their last few undecided grasps to the single-grasp path (cheaper than the
+#: fixed cost of a batched iteration).
+LEAN_SWITCH = 4
 #: The default start y0 ∝ Eᵀ(stacked cone axes) is scaled so that its largest normal force
 #: is INITIAL_FORCE · f_min.
 INITIAL_FORCE = 3.0
@@ -340,6 +362,20 @@ class ForceClosureProblem:
         return cls(cones, E, G, full_rank, models, labels, tuple(slices), dim)
 
     # ------------------------------------------------------------------ views
+    def single(self, b: int) -> ForceClosureProblem:
+        """The one-grasp problem of grasp b of this batch."""
+        index = np.array([b])
+        return ForceClosureProblem(
+            self.cones.take(index),
+            self.E[index],
+            None if self.G is None else self.G[index],
+            self.full_rank[index],
+            self.models,
+            self.labels,
+            self.slices,
+            self.dim,
+        )
+
     @cached_property
     def lean(self) -> _Lean:
         """2-D arrays of grasp 0 for the single-grasp path (built once per problem)."""
@@ -404,8 +440,18 @@ class _Lean:
     friction_mask: FloatArray  # (n,) 0 for frictionless contacts, 1 otherwise
     frictionless: NDArray[np.bool_]
     Y: float  # ‖p‖ bound of the strict dual bound (see dual_bound)
+    factor: float  # ‖p‖ bound of the general dual bound, max_i 1/(α_i min D_i)
     zero_mu: bool
     cones: ConeArrays
+
+    @cached_property
+    def single_contact(self) -> tuple[FloatArray, float] | None:
+        """A dual certificate supported on one contact, with its bound, or None."""
+        lam = _single_contact_duals(self.cones)[0]
+        if lam is None:
+            return None
+        bound = _lean_bound(self, lam, float(np.linalg.norm(self.MT @ lam.ravel())))
+        return lam, bound
 
     @classmethod
     def build(cls, c: ConeArrays) -> _Lean:
@@ -433,9 +479,42 @@ class _Lean:
             np.where(c.frictionless, 0.0, 1.0),
             c.frictionless,
             Y,
+            float(c.norm_factor[0].max()),
             zero_mu,
             c,
         )
+
+
+def _single_contact_duals(c: ConeArrays) -> list[FloatArray | None]:
+    """Per grasp, a dual certificate supported on one contact, or None.
+
+    In cone coordinates contact i can carry the forces range(M_i). The largest n̄ᵀu − α‖u‖
+    over unit u in that subspace is at u ∝ P_i n̄ (P_i its orthogonal projector), so the
+    subspace meets the open cone iff ‖P_i n̄‖ > α_i. Otherwise λ_i = n̄ − P_i n̄ has
+    M_iᵀλ_i = 0 and n̄ᵀλ_i = ‖λ_i‖² = ‖λ_i‖ √(1 − ‖P_i n̄‖²) ≥ ‖λ_i‖ √(1 − α_i²): it lies
+    in the dual cone (half-angle 90° − φ, cos φ = α). Frictionless contacts qualify only
+    when M_i = 0 (λ_i = 1).
+    """
+    B, n, k, _ = c.M.shape
+    U, sv, _ = np.linalg.svd(c.M, full_matrices=False)  # (B, n, k, r)
+    top = sv.max(axis=(1, 2), initial=0.0)
+    keep = sv > SUBSPACE_RTOL * np.maximum(top, np.finfo(float).tiny)[:, None, None]
+    proj = np.einsum("bnkr,bnk->bnr", U, c.axis) * keep  # coordinates of P n̄ in U
+    Pn = np.einsum("bnkr,bnr->bnk", U, proj)
+    norm = np.sqrt((proj * proj).sum(axis=2))
+    fails = norm <= c.alpha * (1 - 1e-12)
+    fails = np.where(c.frictionless, norm <= 0, fails)
+    out: list[FloatArray | None] = []
+    for b in range(B):
+        idx = np.flatnonzero(fails[b])
+        if idx.size == 0:
+            out.append(None)
+            continue
+        i = int(idx[np.argmin(norm[b, idx] / np.maximum(c.alpha[b, idx], 1e-300))])
+        lam = np.zeros((n, k))
+        lam[i] = c.axis[b, i] - Pn[b, i]
+        out.append(lam)
+    return out
 
 
 @dataclass(frozen=True, eq=False)
@@ -866,6 +945,23 @@ def _solve_one(
     decrement_rtol: float,
     margin_tol: float,
 ) -> ForceClosureResult:
+    """Algorithm 2 for one grasp (see :func:`_solve_raw`), as a :class:`ForceClosureResult`."""
+    raw = _solve_raw(problem, y0, f_min, kappa, max_iterations, step, decrement_rtol, margin_tol)
+    return _lean_result(problem, *raw)
+
+
+def _solve_raw(
+    problem: ForceClosureProblem,
+    y0: FloatArray | None,
+    f_min: float | ArrayLike,
+    kappa: float,
+    max_iterations: int,
+    step: float,
+    decrement_rtol: float,
+    margin_tol: float,
+) -> tuple[
+    FloatArray, FloatArray, FloatArray, FloatArray, float, int, int, float, float, FloatArray | None
+]:
     """Algorithm 2 for one grasp: the formulas of :func:`_run` on 2-D arrays.
 
     The same iteration as the batch path (tests check they agree), written for the per-call
@@ -907,6 +1003,7 @@ def _solve_one(
     upper = np.inf
     lam_best: FloatArray | None = None
     it = 0
+    expanded = False
     for it in range(max_iterations + 1):
         if sig[:n].max() < 0.0:
             lower = _lean_margin(L, u, un)
@@ -919,16 +1016,18 @@ def _solve_one(
         A = np.einsum("nkh,nk->nh", L.M3, uh)
         F = L.alpha[:, None] * A - L.N
         grad = sf @ F - sm @ L.N
-        if sig[:n].max() > 0.0:
-            # Farkas: λ_i = V'_f (n̄ − αû) + V'_m n̄ projected onto N(Eᵀ) may already prove
-            # t* < −margin_tol (dual_bound's strict bound) long before V's minimiser.
-            lam = (sf + sm)[:, None] * L.axis - (sf * L.alpha)[:, None] * uh
-            lam2 = lam + (L.E2 @ grad).reshape(n, k) / L.weights
-            strict = _lean_strict(L, lam2, float(np.linalg.norm(L.MT @ lam2.ravel())))
-            if strict < -margin_tol:
-                code, upper, lam_best = 2, strict, lam2
-                lower = _lean_margin(L, u, un)
-                break
+        # Farkas: λ_i = V'_f (n̄ − αû) + V'_m n̄, projected onto N(Eᵀ), may prove
+        # t* ≤ margin_tol (dual_bound) long before V's minimiser is reached.
+        lam = (sf + sm)[:, None] * L.axis - (sf * L.alpha)[:, None] * uh
+        lam2 = lam + (L.E2 @ grad).reshape(n, k) / L.weights
+        bound = _lean_bound(L, lam2, float(np.linalg.norm(L.MT @ lam2.ravel())))
+        if bound > margin_tol and it == SINGLE_CONTACT_AFTER and L.single_contact is not None:
+            lam2, bound = L.single_contact
+        if bound <= margin_tol:
+            lower = _lean_margin(L, u, un)
+            code = 3 if lower >= -margin_tol and bound >= -margin_tol else 2
+            upper, lam_best = bound, lam2
+            break
         if it == max_iterations:
             break
         root = np.sqrt(curv)
@@ -946,28 +1045,41 @@ def _solve_one(
         rhs = np.zeros(rows + h)
         rhs[:n] = sf / root[:n]
         rhs[n : 2 * n] = -sm / root[n:]
-        if not (np.isfinite(V) and np.isfinite(rhs).all() and np.isfinite(R).all()):
-            break
         _, x, info = lapack.dgels(R, rhs, overwrite_a=True, overwrite_b=True)
         direction = -x[:h]
         decrement = -float(grad @ direction)
-        if info != 0 or not np.isfinite(decrement):
+        if info != 0 or not math.isfinite(decrement) or not math.isfinite(V):
             break
         if decrement <= decrement_rtol * V or float(np.max(un / fmin)) > FORCE_LIMIT:
             code, lower, upper, lam_best = _lean_final(L, u, un, sv, slope, grad, margin_tol)
             if code or float(np.max(un / fmin)) > FORCE_LIMIT:
                 break
-        # Armijo backtracking from ζ = step, with the rounding slack of VALUE_RTOL
+        # Armijo backtracking from ζ = step (first ζ·EXPANSION along a radial direction),
+        # with the rounding slack of VALUE_RTOL
         bound = V + VALUE_RTOL * abs(V)
         t = step
+        dy = float(direction @ y)
+        if not expanded and dy > RADIAL_COS * float(np.linalg.norm(direction) * np.linalg.norm(y)):
+            t_big = EXPANSION * step
+            trial = point(y + t_big * direction)
+            if trial[5] <= bound - ARMIJO * t_big * decrement:
+                y = y + t_big * direction
+                u, un, q, sv, sig, V = trial
+                expanded = True  # the next step re-balances the non-radial part
+                continue
+        expanded = False
         for _ in range(MAX_BACKTRACKS + 1):
             trial = point(y + t * direction)
             if trial[5] <= bound - ARMIJO * t * decrement:
                 break
             t *= BACKTRACK
         else:
-            code, lower, upper, lam_best = _lean_final(L, u, un, sv, slope, grad, margin_tol)
-            break
+            if decrement <= FLAT_RTOL * abs(V):
+                t = step
+                trial = point(y + t * direction)
+            else:
+                code, lower, upper, lam_best = _lean_final(L, u, un, sv, slope, grad, margin_tol)
+                break
         y = y + t * direction
         u, un, q, sv, sig, V = trial
     else:  # pragma: no cover - the loop always breaks
@@ -979,7 +1091,7 @@ def _solve_one(
         A = np.einsum("nkh,nk->nh", L.M3, uh)
         grad = slope[:n] @ (L.alpha[:, None] * A - L.N) - slope[n:] @ L.N
         code, lower, upper, lam_best = _lean_final(L, u, un, sv, slope, grad, margin_tol)
-    return _lean_result(problem, y, u, un, q, V, code, it, lower, upper, lam_best)
+    return y, u, un, q, V, code, it, lower, upper, lam_best
 
 
 def _lean_margin(L: _Lean, u: FloatArray, un: FloatArray) -> float:
@@ -990,20 +1102,23 @@ def _lean_margin(L: _Lean, u: FloatArray, un: FloatArray) -> float:
     return float(margin.min()) / total if total > 0 else -np.inf
 
 
-def _lean_strict(L: _Lean, lam: FloatArray, r: float) -> float:
-    """The strict bound of :func:`dual_bound` for cone-coordinate λ with ‖Eᵀλ‖ = r."""
+def _lean_bound(L: _Lean, lam: FloatArray, r: float) -> float:
+    """The smaller of :func:`dual_bound`'s bounds for cone-coordinate λ, ‖Eᵀλ‖ = r."""
     if L.zero_mu:
-        return np.inf
+        return 0.0
     ln = np.einsum("ij,ij->i", lam, L.axis)
     lt_vec = lam - ln[:, None] * L.axis
     lt = np.sqrt(np.einsum("ij,ij->i", lt_vec, lt_vec)) * L.friction_mask
     delta = ln - L.mu_eff * lt
+    denom = float((np.maximum(delta, 0.0) / L.mu_eff + lt).sum())
     dmin = float(delta.min())
+    neg = float(np.maximum(-delta, 0.0).sum())
+    general = (r * L.factor + neg) / denom if denom > 0 else np.inf
     lead = dmin - r * L.Y
     if dmin < 0 or lead <= 0:
-        return np.inf
+        return general
     spread = float(((delta - dmin) / L.mu_eff + lt).sum())
-    return -lead / spread if spread > 0 else -np.inf
+    return min(general, -lead / spread if spread > 0 else -np.inf)
 
 
 def _lean_final(
@@ -1129,12 +1244,33 @@ def _run(
         state.V[:] = 0.0
         return _finish(problem, state)
     idx = np.arange(B)  # grasps still running
+    expanded = np.zeros(B, dtype=bool)  # last step was an expanded one
     sub, f_sub, e_sub = c, fmin, eps2
     pt = _barrier.evaluate(sub, y, f_sub, kappa, e_sub)
     for it in range(max_iterations + 1):
         state.iterations[idx] = it
         state.y[idx] = pt.y
         state.V[idx] = pt.V
+        if 0 < idx.size <= LEAN_SWITCH < B and it < max_iterations:
+            # the last few grasps: the single-grasp path costs less than a batched step
+            for j, b in enumerate(idx):
+                one = problem.single(int(b))
+                y_b, *_, V_b, code_b, its_b, low_b, up_b, lam_b = _solve_raw(
+                    one,
+                    pt.y[j],
+                    fmin[b],
+                    kappa,
+                    max_iterations - it,
+                    step,
+                    decrement_rtol,
+                    margin_tol,
+                )
+                state.y[b], state.V[b], state.code[b] = y_b, V_b, code_b
+                state.iterations[b] = it + its_b
+                state.lower[b], state.upper[b] = low_b, up_b
+                if lam_b is not None:
+                    state.dual[b] = lam_b
+            break
         # Stop as soon as every friction constraint holds (screened on the smoothed σ_f,
         # which is never below the true one, then confirmed on the exact margins).
         done = np.all(pt.sigma[:, :n] < 0.0, axis=1)
@@ -1162,6 +1298,8 @@ def _run(
             # grasp whose bound is not yet small enough takes further Newton steps.
             stop |= _classify(state, idx, sub, pt, der, ask, margin_tol, final=True)
         stop |= ~done & runaway
+        if it == SINGLE_CONTACT_AFTER and np.any(~done & ~stop):
+            stop |= _single_contact_classify(state, idx, sub, pt, ~done & ~stop, margin_tol)
         keep = ~done & ~stop
         if not np.any(keep):
             break
@@ -1172,7 +1310,12 @@ def _run(
         fk, ek = (f_sub, e_sub) if whole else (f_sub[kidx], e_sub[kidx])
         yk, dk = pt.y[kidx], direction[kidx]
         Vk, deck = pt.V[kidx], decrement[kidx]
-        t = np.full(kidx.size, step)
+        # a nearly radial, outward direction first tries the expanded step (see EXPANSION)
+        radial = (dk * yk).sum(axis=1) > RADIAL_COS * np.sqrt(
+            (dk * dk).sum(axis=1) * (yk * yk).sum(axis=1)
+        )
+        radial &= ~expanded[idx[kidx]]
+        t = np.where(radial, EXPANSION * step, step)
         # slack: near the minimiser a Newton step's decrease is below the rounding of V
         bound = Vk + VALUE_RTOL * np.abs(Vk)
         trial = _barrier.evaluate(sub_k, yk + t[:, None] * dk, fk, kappa, ek)
@@ -1183,7 +1326,7 @@ def _run(
             fields = [np.array(f, copy=True) if f is not None else None for f in trial]
             pending = np.flatnonzero(~accept)
             for _ in range(MAX_BACKTRACKS):
-                t[pending] *= BACKTRACK
+                t[pending] = np.where(t[pending] > step, step, t[pending] * BACKTRACK)
                 sub_p = sub_k.take(pending)
                 tr = _barrier.evaluate(
                     sub_p,
@@ -1200,6 +1343,18 @@ def _run(
                 pending = pending[~good]
                 if pending.size == 0:
                     break
+            flat = pending[deck[pending] <= FLAT_RTOL * np.abs(Vk[pending])]
+            if flat.size:
+                # V flat to rounding: take the plain Newton step anyway (see FLAT_RTOL)
+                t[flat] = step
+                tr = _barrier.evaluate(
+                    sub_k.take(flat), yk[flat] + step * dk[flat], fk[flat], kappa, ek[flat]
+                )
+                for f, value in enumerate(tr):
+                    if value is not None:
+                        fields[f][flat] = value  # type: ignore[index]
+                accept[flat] = True
+                pending = np.setdiff1d(pending, flat)
             if pending.size:
                 # No decrease possible: precision reached; decide from the certificates.
                 fmask = np.zeros(idx.size, dtype=bool)
@@ -1213,6 +1368,8 @@ def _run(
                 fk, ek = fk[accept], ek[accept]
         if kidx.size == 0:
             break
+        expanded[idx] = False
+        expanded[idx[kidx]] = t > step
         pt = new
         idx = idx[kidx]
         sub, f_sub, e_sub = sub_k, fk, ek
@@ -1303,14 +1460,14 @@ def _classify(
     """Decide the grasps in ``mask`` from the dual certificate at their current point.
 
     The unprojected λ has Eᵀλ = −∇V; its projection onto N(Eᵀ) usually proves a far smaller
-    bound; the better of the two is kept. With ``final`` (at V's minimiser, in the stall or
-    at the iteration cap) a bound t* ≤ margin_tol decides: marginal when both that bound and
-    the current y's t_lower are within ±margin_tol, else not prehensile. Otherwise only a
-    strict bound t* < −margin_tol decides (not prehensile).
+    bound; the better of the two is kept. A proven t* ≤ margin_tol decides: marginal when
+    the current y also proves t* ≥ −margin_tol, otherwise not prehensile. (In the stall of
+    Theorem 1 with h ≥ 2 the iterates approach the cones' boundary too slowly for that, and
+    such grasps end "not_prehensile", which they are.) With ``final`` (at V's minimiser,
+    in the stall or at the cap) the certificate data are stored even when undecided.
 
     Returns:
-        Mask (over the current grasps) of those now decided; the others keep running, or
-        end undecided if this was the final call for them.
+        Mask (over the current grasps) of those now decided.
     """
     rows = np.flatnonzero(mask)
     out = np.zeros(mask.size, dtype=bool)
@@ -1327,25 +1484,56 @@ def _classify(
     better = upper2 < upper
     lam = np.where(better[:, None, None], lam2, lam)
     upper = np.minimum(upper, upper2)
-    if final:
-        decided = upper <= margin_tol
-        lower = _primal_margin(c, p, np.ones(rows.size, dtype=bool))
-        code = np.where(decided, np.where((lower >= -margin_tol) & (upper >= -margin_tol), 3, 2), 0)
-    else:
-        decided = upper < -margin_tol
-        if not np.any(decided):
-            return out
-        lower = np.full(rows.size, -np.inf)
-        lower[decided] = _primal_margin(c, p, decided)
-        code = np.where(decided, 2, 0)
+    decided = upper <= margin_tol
+    if not final and not np.any(decided):
+        return out
+    lower = np.full(rows.size, -np.inf)
+    lower[decided] = _primal_margin(c, p, decided)
+    marginal = (lower >= -margin_tol) & (upper >= -margin_tol)
+    code = np.where(decided, np.where(marginal, 3, 2), 0)
     sel = rows if final else rows[decided]
-    pick = slice(None) if final else decided
+    pick: NDArray[np.bool_] | slice = slice(None) if final else decided
     g = idx[sel]
     state.upper[g] = upper[pick]
     state.lower[g] = lower[pick]
     state.dual[g] = lam[pick]
     state.code[g] = code[pick]
     out[rows] = decided
+    return out
+
+
+def _single_contact_classify(
+    state: _State,
+    idx: NDArray[np.intp],
+    sub: ConeArrays,
+    pt: _barrier.Point,
+    mask: NDArray[np.bool_],
+    margin_tol: float,
+) -> NDArray[np.bool_]:
+    """Decide grasps in ``mask`` that have a single-contact dual certificate."""
+    rows = np.flatnonzero(mask)
+    out = np.zeros(mask.size, dtype=bool)
+    c = sub.take(rows)
+    duals = _single_contact_duals(c)
+    have = np.array([lam is not None for lam in duals])
+    if not np.any(have):
+        return out
+    B, n, k, h = c.M.shape
+    lam = np.stack([np.zeros((n, k)) if d is None else d for d in duals])
+    r = np.matmul(c.M.reshape(B, n * k, h).transpose(0, 2, 1), lam.reshape(B, n * k, 1))
+    upper = _bound_terms(c, lam, np.sqrt((r * r).sum(axis=(1, 2))))
+    decided = have & (upper <= margin_tol)
+    if not np.any(decided):
+        return out
+    p = _barrier.Point(*[None if f is None else f[rows] for f in pt])  # type: ignore[arg-type]
+    lower = _primal_margin(c, p, decided)
+    marginal = (lower >= -margin_tol) & (upper[decided] >= -margin_tol)
+    g = idx[rows[decided]]
+    state.upper[g] = upper[decided]
+    state.lower[g] = lower
+    state.dual[g] = lam[decided]
+    state.code[g] = np.where(marginal, 3, 2)
+    out[rows[decided]] = True
     return out
 
 
@@ -1886,6 +2074,11 @@ def _warm_start(problem: ForceClosureProblem, y0: Any) -> FloatArray:
 
 
 def _per_contact(value: float | ArrayLike, B: int, n: int, name: str) -> FloatArray:
+    if isinstance(value, (int, float)) and not isinstance(value, bool):
+        v = float(value)
+        if not (math.isfinite(v) and v > 0):
+            raise InvalidInputError(f"{name} must be finite and > 0, got {v}")
+        return np.full((B, n), v)
     arr = np.array(value, dtype=float)
     try:
         out = np.broadcast_to(arr, (B, n)).copy()
@@ -1903,9 +2096,9 @@ def _check_params(
     kappa: float, max_iterations: int, step: float, decrement_rtol: float, margin_tol: float
 ) -> None:
     for name, value in (("kappa", kappa), ("step", step), ("decrement_rtol", decrement_rtol)):
-        if not (np.isfinite(value) and value > 0):
+        if not (math.isfinite(value) and value > 0):
             raise InvalidInputError(f"{name} = {value} must be finite and > 0")
-    if not (np.isfinite(margin_tol) and margin_tol >= 0):
+    if not (math.isfinite(margin_tol) and margin_tol >= 0):
         raise InvalidInputError(f"margin_tol = {margin_tol} must be finite and >= 0")
     if int(max_iterations) != max_iterations or max_iterations < 0:
         raise InvalidInputError(f"max_iterations = {max_iterations} must be an integer >= 0")
