@@ -132,6 +132,34 @@ def module_benchmarks(quick: bool) -> tuple[list[tuple[str, str]], list[str]]:
     return outputs, failures
 
 
+def largest_batch_row(panels: Sequence[scaling.Panel]) -> Row | None:
+    """The batch path per grasp at the largest measured B against Clarabel per grasp.
+
+    Both from the batch-size sweep of the same run: Clarabel's per-grasp cost is that of
+    its loop over the first 100 grasps of a batch (the same random family).
+    """
+    panel = next((p for p in panels if p.title.startswith("cost vs batch size")), None)
+    if panel is None:
+        return None
+    batch, _, clarabel = panel.series
+    if not batch.x or not clarabel.x:
+        return None
+    B, big = batch.x[-1], batch.seconds[-1]
+    per_clarabel = clarabel.seconds[-1] / clarabel.x[-1]
+    row = Row(
+        "force closure",
+        f"batched, per grasp, B = {B:g} (scaling sweep)",
+        big / B,
+        "Clarabel direct",
+        per_clarabel,
+        inputs=int(B),
+        compared=batch.compared.get(B, 0),
+        note=f"Clarabel per grasp from its loop over {clarabel.x[-1]:g} grasps of the same "
+        f"family; verdicts compared on the batch's first {min(B, 100):g}",
+    )
+    return common.speedup_target(row, 50)
+
+
 def targets_summary(rows: Sequence[Row]) -> str:
     """One line per target row: met or not, with its numbers."""
     lines = []
@@ -158,7 +186,8 @@ def markdown_report(
     """The performance section: how to reproduce, machine, tables, targets, figure."""
     flags = " ".join(a for a in argv if a in ("--quick", "--check-only"))
     parts = [
-        "Install the comparison tools (Clarabel, cvxpy, matplotlib) and run every benchmark:",
+        "Install the comparison tools (Clarabel, cvxpy, matplotlib, pycddlib) and run every "
+        "benchmark (about four minutes on two cores):",
         "",
         "```bash",
         'pip install -e ".[bench]"',
@@ -267,6 +296,10 @@ def main(argv: Sequence[str] | None = None) -> int:
                 raise
             notes.append(f"scaling: skipped, {exc}")
 
+    derived = largest_batch_row(panels)
+    if derived is not None:  # after the other force-closure rows
+        at = max((i + 1 for i, r in enumerate(rows) if r.benchmark == "force closure"), default=0)
+        rows.insert(at, derived)
     modules: list[tuple[str, str]] = []
     if args.check_only or args.only:
         notes.append("module benchmark scripts not run (--check-only / --only)")

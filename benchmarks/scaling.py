@@ -63,6 +63,7 @@ class Series:
     fit_from: float = 0.0
     skipped: list[float] = field(default_factory=list)
     errors: dict[float, str] = field(default_factory=dict)
+    compared: dict[float, int] = field(default_factory=dict)
 
     def add(self, x: float, seconds: float) -> None:
         """Record one point."""
@@ -88,6 +89,7 @@ class Panel:
     xlabel: str
     ylabel: str
     series: list[Series]
+    note: str = ""
 
 
 # ====================================================================== contacts
@@ -123,7 +125,14 @@ def contact_sweep(quick: bool) -> Panel:
         exact.add(n, per["ours"])
         clar.add(n, per["clarabel"])
     return Panel(
-        "cost vs contacts (3-D)", "contacts n", "seconds per grasp", [fc, highs, exact, clar]
+        "cost vs contacts (3-D)",
+        "contacts n",
+        "seconds per grasp",
+        [fc, highs, exact, clar],
+        "Below d + 1 = 7 contacts form closure is decided by Proposition 1 without an LP. "
+        "Exact force closure stops at the first interior point of a prehensile grasp; the more "
+        "contacts, the more of these grasps are prehensile (all of them from 10 on), so its "
+        "cost stays flat while the SOCP's grows.",
     )
 
 
@@ -208,7 +217,14 @@ def dof_sweep(quick: bool) -> Panel:
                 continue
             ours.add(dof, row.ours)
             floor.add(dof, row.theirs)
-    return Panel("cost vs hand DoF (4 contacts)", "actuated DoF", "seconds per call", [ours, floor])
+    return Panel(
+        "cost vs hand DoF (4 contacts)",
+        "actuated DoF",
+        "seconds per call",
+        [ours, floor],
+        "Generated URDF hands of four serial fingers. hand.grasp's cost is that of G, K and "
+        "E (Eq. 10) on the 12 force components, nearly independent of the DoF.",
+    )
 
 
 # ====================================================================== batch size
@@ -322,7 +338,7 @@ def batch_sweep(quick: bool, max_seconds: float) -> Panel:
                     E[:sample], normals[:sample], mu[:sample], full_rank=True
                 )
             ).is_prehensile
-        check_verdicts(
+        batch.compared[B] = check_verdicts(
             f"batch of {B}", list(verdicts[:sample]), ref, other="Clarabel", decisive=decisive
         )
         if "loop" in results:
@@ -334,7 +350,12 @@ def batch_sweep(quick: bool, max_seconds: float) -> Panel:
                 series.add(B, timings[key].median)
                 per_grasp[key] = timings[key].median / B
     return Panel(
-        "cost vs batch size (3 contacts)", "grasps B", "seconds per batch", [batch, loop, clar]
+        "cost vs batch size (3 contacts)",
+        "grasps B",
+        "seconds per batch",
+        [batch, loop, clar],
+        "The loops run on the first 100 grasps of a batch only (larger sizes: skipped); the "
+        "batch path's cost per grasp falls until numpy's per-call overhead is amortised.",
     )
 
 
@@ -377,12 +398,14 @@ def panel_table(panel: Panel, markdown: bool = False) -> str:
         lines.append("|" + "---|" * len(header))
         lines += ["| " + " | ".join(c) + " |" for c in body]
         lines += ["", *(f"- error: {e}" for e in errors)] if errors else []
+        lines += ["", panel.note] if panel.note else []
         return "\n".join(lines)
     widths = [max(len(r[i]) for r in [header, *body]) for i in range(len(header))]
     lines = [f"{panel.title} ({panel.ylabel})"]
     lines.append("  ".join(h.rjust(w) for h, w in zip(header, widths)))
     lines += ["  ".join(c.rjust(w) for c, w in zip(cells, widths)) for cells in body]
     lines += [f"  ERROR {e}" for e in errors]
+    lines += [f"  ({panel.note})"] if panel.note else []
     return "\n".join(lines)
 
 
