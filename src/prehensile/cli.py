@@ -27,6 +27,8 @@ from .spec import GraspSpec, build_grasp, load_spec
 EXIT_OK = 0
 EXIT_INTERNAL = 1
 EXIT_BAD_INPUT = 2
+#: Force components below this fraction of the contact's largest are printed as 0.
+PRINT_ZERO = 1e-12
 
 
 class _ArgumentParser(argparse.ArgumentParser):
@@ -276,7 +278,8 @@ def format_report(report: GraspReport, spec: GraspSpec | None = None, seconds: f
     else:
         w("best internal forces found p = E y (N); σ_f > 0: outside the cone\n")
     for i, c in enumerate(g.contacts):
-        p = np.asarray(fc.contact_forces[i])
+        p = np.asarray(fc.contact_forces[i], dtype=float)
+        p = np.where(np.abs(p) > PRINT_ZERO * max(float(np.abs(p).max()), 1e-300), p, 0.0)
         force = ", ".join(f"{x:+.4g}" for x in p)
         w(f"  [{i}] {c.label:28s} [{force}]  σ_f {fc.friction_margins[i]:+.3g}\n")
     w(f"time        {seconds * 1e3:.1f} ms (analysis {report.seconds['total'] * 1e3:.2f} ms)\n")
