@@ -532,3 +532,10 @@ def test_bad_coupling_and_base() -> None:
         ph.load_hand("star_gripper", base=np.eye(3))
     with pytest.raises(InvalidInputError, match='no admissible value of "left_jaw_joint"'):
         ph.load_hand("parallel_jaw", offset=[0.0, 0.2])  # right jaw pushed past its range
+
+
+def test_one_joint_hand():
+    # a single prismatic joint along x: the tip's point moves with velocity (q̇, 0, 0)
+    hand = ph.load_hand(Path(__file__).parent / "data" / "one_joint.urdf")
+    g = hand.grasp([0.2], [ph.Contact([0.2, 0.0, 0.1], [1, 0, 0], link="tip")])
+    np.testing.assert_allclose(g.J, [[1.0], [0.0], [0.0]], atol=1e-15)

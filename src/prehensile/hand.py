@@ -765,7 +765,10 @@ class Hand:
         # [Jv; Jω] of each contact's link in the WORLD frame: Jv is the velocity of the link's
         # point passing through the world origin, so that of its point at c is
         # Jv + ω × c = (Jv − S(c) Jω) q̇ (J_c = Jv − S(c − o_L) Jω in LOCAL_WORLD_ALIGNED).
-        frames = np.array([_frame_jacobian(model, data, f, _WORLD) for f in fids])
+        # (nc, 6, nv); reshape because a one-joint model gets 6-vectors back, not 6 x 1
+        frames = np.array([_frame_jacobian(model, data, f, _WORLD) for f in fids]).reshape(
+            len(fids), 6, model.nv
+        )
         c3 = P if not planar else np.hstack([P, np.zeros((nc, 1))])  # planar: the z = 0 plane
         # Row blocks [I, −S(c_i)] for all contacts at once, then one batched product.
         Jc = ((c3 @ _SHIFT).reshape(nc, 3, 6) + _SHIFT_I) @ frames
