@@ -16,7 +16,8 @@ compares every verdict with Clarabel's (grasps with |t*| ≤ 1e-6 are within the
 tolerances and not compared) and exits with status 1 on any disagreement. Medians per
 grasp and ratios are printed, split by verdict, with the Newton iteration counts.
 
-Run: ``python benchmarks/bench_force_closure.py [--quick] [--count N] [--contacts n]``.
+Run: ``python benchmarks/bench_force_closure.py [--quick] [--count N] [--contacts n]
+[--large N]`` (about a minute).
 """
 
 from __future__ import annotations
@@ -46,15 +47,17 @@ def grasps_3d(rng: np.random.Generator, count: int, n: int) -> list[ph.Grasp]:
     ]
 
 
-def run(count: int, n: int, rounds: int, budget: float, cvxpy_count: int) -> int:
+def run(count: int, n: int, rounds: int, budget: float, cvxpy_count: int, large: int) -> int:
     rng = np.random.default_rng(4)
     grasps = grasps_3d(rng, count, n)
     problems = [ph.ForceClosureProblem.from_grasp(g) for g in grasps]
 
+    batch_problem = ph.ForceClosureProblem.from_grasps(grasps)
     cases = {
         "force_closure(grasp)": lambda: [ph.force_closure(g) for g in grasps],
         "force_closure(problem)": lambda: [ph.force_closure(p) for p in problems],
         "force_closure_batch": lambda: ph.force_closure_batch(grasps),
+        "force_closure_batch(problem)": lambda: ph.force_closure_batch(batch_problem),
         "Clarabel direct": lambda: [margin(g.E, g.contacts).t for g in grasps],
     }
     timings, results = interleaved(cases, rounds=rounds, budget=budget)
@@ -66,6 +69,7 @@ def run(count: int, n: int, rounds: int, budget: float, cvxpy_count: int) -> int
         "force_closure(grasp)": [r.is_prehensile for r in single],
         "force_closure(problem)": [r.is_prehensile for r in results["force_closure(problem)"]],
         "force_closure_batch": list(results["force_closure_batch"].is_prehensile),
+        "force_closure_batch(problem)": list(results["force_closure_batch(problem)"].is_prehensile),
     }
     failures = 0
     for name, v in verdicts.items():
@@ -123,6 +127,41 @@ def run(count: int, n: int, rounds: int, budget: float, cvxpy_count: int) -> int
             f"Clarabel {fmt_time(theirs)}, ratio {fmt_ratio(theirs / ours)}"
         )
 
+    # a large batch, where the fixed cost of a batched Newton step is shared by many grasps
+    big = grasps_3d(np.random.default_rng(5), large, n)
+    big_problem = ph.ForceClosureProblem.from_grasps(big)
+    sample = big[:200]
+    tm, res = interleaved(
+        {
+            "batch": lambda: ph.force_closure_batch(big),
+            "batch(problem)": lambda: ph.force_closure_batch(big_problem),
+            "clarabel": lambda: [margin(g.E, g.contacts).t for g in sample],
+        },
+        rounds=max(3, rounds // 4),
+        budget=budget,
+    )
+    t_big = [margin(g.E, g.contacts).t for g in big]
+    try:
+        check_verdicts(
+            f"batch of {large}",
+            list(res["batch"].is_prehensile),
+            [t > 0 for t in t_big],
+            other="Clarabel",
+            decisive=[math.isfinite(t) and abs(t) > DECISIVE for t in t_big],
+        )
+    except VerdictMismatch as exc:
+        print(f"VERDICT MISMATCH: {exc}")
+        failures += 1
+    per_cl = tm["clarabel"].median / len(sample)
+    for name in ("batch", "batch(problem)"):
+        per_b = tm[name].median / large
+        print(
+            f"\nforce_closure_{name} of {large}: {fmt_time(per_b)} per grasp, "
+            f"{fmt_ratio(per_cl / per_b)} vs Clarabel ({fmt_time(per_cl)})",
+            end="",
+        )
+    print()
+
     few = grasps[:cvxpy_count]
     try:
         common.need("cvxpy")
@@ -162,11 +201,14 @@ def main() -> int:
     parser.add_argument("--quick", action="store_true", help="few grasps and rounds")
     parser.add_argument("--count", type=int, default=300, help="number of grasps")
     parser.add_argument("--contacts", type=int, default=3, help="contacts per grasp")
+    parser.add_argument("--large", type=int, default=4000, help="size of the large batch")
     args = parser.parse_args()
     if args.quick:
-        failures = run(30, args.contacts, rounds=3, budget=0.5, cvxpy_count=5)
+        failures = run(30, args.contacts, rounds=3, budget=0.5, cvxpy_count=5, large=200)
     else:
-        failures = run(args.count, args.contacts, rounds=21, budget=3.0, cvxpy_count=40)
+        failures = run(
+            args.count, args.contacts, rounds=21, budget=3.0, cvxpy_count=40, large=args.large
+        )
     if failures:
         print(f"\n{failures} check(s) FAILED")
     return 1 if failures else 0

@@ -353,6 +353,29 @@ def test_a_contact_the_hand_cannot_load_makes_the_grasp_marginal():
     assert grasp_margin(g).t == pytest.approx(0.0, abs=1e-7)
 
 
+@pytest.mark.parametrize("elevation_deg, misses", [(45.0, True), (15.0, False)])
+def test_a_cone_the_contact_plane_misses_is_a_single_contact_certificate(elevation_deg, misses):
+    # Three point contacts squeeze only in their own plane (z = 0). The third cone's axis
+    # rises `elevation` above that plane; with μ = 0.5 (half-angle 26.6°) the plane misses
+    # its interior at 45°, so that contact alone blocks: t* = 0 (the other two can squeeze).
+    b = np.radians(elevation_deg)
+    contacts = [
+        ph.Contact([-1, 0, 0], [1, 0.2, 0], friction=0.5, name="left"),
+        ph.Contact([1, 0, 0], [-1, 0.2, 0], friction=0.5, name="right"),
+        ph.Contact([0, 1, 0], [0, -np.cos(b), np.sin(b)], friction=0.5, name="top"),
+    ]
+    g = ph.Grasp.from_matrices(contacts)
+    r = force_closure(g)
+    t = grasp_margin(g).t
+    assert r.check()
+    if misses:
+        assert abs(t) < 1e-7 and not r.is_prehensile
+        assert r.blocking_contacts == ("top",) and r.iterations == 0
+        assert np.allclose(r.dual[0], 0) and np.allclose(r.dual[1], 0)
+    else:
+        assert r.is_prehensile == (t > 0) and abs(t) > 1e-6
+
+
 def test_V_is_eq16_written_out(rng):
     kappa, fmin = 0.1, 0.7
     a, b, c = 3 / (2 * kappa**4), 4 / kappa**3, 3 / kappa**2

@@ -97,6 +97,11 @@ class ConeArrays:
             None when no contact is a soft finger.
         norm_factor: (B, n) bound on ‖p_i‖ / n̄ᵀp_i over the cone: 1/(α_i min D_i), 1 for
             frictionless contacts (used by the dual bound).
+        mu_eff: (B, n) μ_i, 1 for frictionless contacts (their constraint f_n ≥ t), 1 where
+            μ_i = 0 (see ``zero_mu``).
+        zero_mu: (B,) True when a contact with friction has μ = 0 (empty cone interior).
+        factor: (B,) max_i norm_factor, the ‖p‖ bound of the general dual bound.
+        Y: (B,) the ‖p‖ bound of the strict dual bound (``force_closure.dual_bound``).
     """
 
     E: FloatArray
@@ -110,6 +115,10 @@ class ConeArrays:
     frictionless: NDArray[np.bool_]
     force_mask: NDArray[np.bool_] | None
     norm_factor: FloatArray
+    mu_eff: FloatArray
+    zero_mu: NDArray[np.bool_]
+    factor: FloatArray
+    Y: FloatArray
 
     @classmethod
     def build(
@@ -124,11 +133,33 @@ class ConeArrays:
         force_mask: NDArray[np.bool_] | None,
         norm_factor: FloatArray,
     ) -> ConeArrays:
-        """Assemble the arrays, deriving N and MN from M and the axes."""
+        """Assemble the arrays, deriving N, MN and the bound constants."""
         B, n, k, h = M.shape
         N = np.matmul(axis[:, :, None, :], M)[:, :, 0, :]
         MN = np.concatenate([M, N[:, :, None, :]], axis=2).reshape(B, n * (k + 1), h)
-        return cls(E, M, N, MN, axis, weights, alpha, mu, frictionless, force_mask, norm_factor)
+        mu_eff = np.where(frictionless, 1.0, mu)
+        zero_mu = np.any(mu_eff <= 0, axis=1)
+        mu_eff = np.where(mu_eff > 0, mu_eff, 1.0)
+        inv_d = norm_factor * np.where(frictionless, 1.0, alpha)  # 1 / min D_i
+        Y = np.max((1 + mu_eff) * inv_d, axis=1) * (1 + 2 * (1 / mu_eff).sum(axis=1))
+        Y = Y + n * inv_d.max(axis=1)
+        return cls(
+            E,
+            M,
+            N,
+            MN,
+            axis,
+            weights,
+            alpha,
+            mu,
+            frictionless,
+            force_mask,
+            norm_factor,
+            mu_eff,
+            zero_mu,
+            norm_factor.max(axis=1),
+            Y,
+        )
 
     @property
     def shape(self) -> tuple[int, int, int, int]:
@@ -150,6 +181,10 @@ class ConeArrays:
             self.frictionless,
             self.force_mask,
             self.norm_factor[index],
+            self.mu_eff[index],
+            self.zero_mu[index],
+            self.factor[index],
+            self.Y[index],
         )
 
 

@@ -9,15 +9,25 @@ can actually squeeze.
 :func:`force_closure` decides prehensility with Algorithm 2: Newton steps on the strictly
 convex V(0, y) of Eqs. (13)–(19), friction and minimum-normal-force constraints behind the
 barrier 1/(2σ²) and its quadratic continuation (Lemma 3), as the damped difference equation
-of the ODE (22) with a backtracking line search. It stops
+of the ODE (22) with a backtracking line search. At each iterate it checks both ways:
 
-* as soon as every friction constraint holds: **prehensile**; the certificate is y itself;
-* at the unique minimiser of V (Theorem 1): **not prehensile**; the certificate is the dual
-  vector λ_i = V'_f (n̄_i − α_i û_i) + V'_m n̄_i built from the gradient at the minimiser. Each
-  λ_i lies in the dual cone of contact i and Eᵀλ = −∂V/∂y = 0, so Σ λ_iᵀp_i = 0 for every
-  internal force p = E y: no such p can have every p_i strictly inside its cone (Farkas);
-* in the stall of Theorem 1, V → 3m/κ² while y grows without bound: **marginal**, the
-  internal forces can reach the boundary of some cones but not their interior.
+* every friction constraint holds: **prehensile**; the certificate is y itself;
+* the dual vector of the current iterate, λ_i = V'_f (n̄_i − α_i û_i) + V'_m n̄_i (minus
+  the i-th term of ∂V/∂y, Eq. 17), projected onto N(Eᵀ), proves t* ≤ margin_tol (below):
+  **not prehensile**. Each unprojected λ_i lies in the dual cone of contact i; at V's
+  minimiser Eᵀλ = −∂V/∂y = 0, so Σ λ_iᵀp_i = 0 for every internal force p = E y and no such
+  p has every p_i strictly inside its cone (Farkas). The certificate is usually complete
+  long before the minimiser (after 0–2 steps on random grasps), so the iteration stops
+  there. Grasps not decided at the start also get the single-contact test: a contact
+  whose loadable forces range(E_i) miss its open cone proves t* ≤ 0 on its own;
+* the stall of Theorem 1 (no minimiser, V → 3m/κ², y → ∞ along a ray): both bounds close
+  on 0 and a grasp whose t* is proven within ±margin_tol of 0 is **marginal**, its internal
+  forces reaching the boundary of some cones but not their interior. Newton's step in the
+  stall is ≈ y/3, so a nearly radial step first tries ζ = :data:`EXPANSION`.
+
+A proven t* ≤ margin_tol with no primal point within margin_tol of the boundary is
+reported "not_prehensile" (true within the tolerance, whether t* is 0 or slightly below);
+"undecided" is reported, never a guess, if neither certificate can be completed.
 
 Every verdict carries its certificate, which :meth:`ForceClosureResult.check` verifies from
 E, G and the contacts alone. Both certificates are also *quantitative*: with the normalised
@@ -48,7 +58,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from functools import cached_property
+from functools import cached_property, lru_cache
 from typing import Any, Literal, cast
 
 import numpy as np
@@ -115,13 +125,16 @@ RADIAL_COS = 0.99
 #: flat to rounding (the stall): the plain Newton step is taken anyway, since it still
 #: re-balances the iterate towards a provable certificate (the iteration cap bounds this).
 FLAT_RTOL = 1e-9
-#: Grasps still undecided after this many Newton steps get the single-contact test: a
-#: contact whose loadable forces range(M_i) miss the interior of its cone (‖P_i n̄_i‖ ≤ α_i)
-#: alone proves t* ≤ 0 with λ_i = n̄_i − P_i n̄_i (the stall of Theorem 1 for three point
-#: contacts whose plane misses one cone). Static per grasp, so computed at most once.
-SINGLE_CONTACT_AFTER = 3
-#: Singular values of M_i below this fraction of the largest of M count as zero there.
-SUBSPACE_RTOL = 1e-10
+#: Grasps not decided at the start point get, after this many Newton steps, the
+#: single-contact test: a contact whose loadable forces range(M_i) miss the interior of its
+#: cone (‖P_i n̄_i‖ ≤ α_i) alone proves t* ≤ 0 with λ_i = n̄_i − P_i n̄_i. It is common:
+#: three point contacts can only squeeze in their own plane, and a cone that plane misses
+#: puts the grasp in the stall of Theorem 1. Static per grasp, so computed at most once.
+SINGLE_CONTACT_AFTER = 0
+#: Eigenvalues of M_i M_iᵀ below this fraction of the grasp's largest count as zero
+#: (singular values below 1e-6 of the largest): the candidate certificate is then checked
+#: with its true residual ‖Eᵀλ‖, so this only decides which candidates are tried.
+SUBSPACE_RTOL = 1e-12
 #: Batches hand their last few undecided grasps to the single-grasp path (cheaper than the
 #: fixed cost of a batched iteration).
 LEAN_SWITCH = 4
@@ -201,18 +214,17 @@ class ForceClosureProblem:
                     f"{list(models)}; a batch needs one contact layout"
                 )
         h = max(g.h for g in grasps)
-        B, n = len(grasps), len(models)
-        E = np.zeros((B, first.m, h))
-        G = np.stack([g.G for g in grasps])
-        normals = np.empty((B, n, dim))
-        friction = np.empty((B, n))
-        torsion = np.empty((B, n))
-        for b, g in enumerate(grasps):
-            E[b, :, : g.h] = g.E
-            for i, c in enumerate(g.contacts):
-                normals[b, i] = c.normal
-                friction[b, i] = c.friction
-                torsion[b, i] = c.torsional_friction
+        B = len(grasps)
+        if B == 1:
+            E = first.E[None]
+        else:
+            E = np.zeros((B, first.m, h))
+            for b, g in enumerate(grasps):
+                E[b, :, : g.h] = g.E
+        G = np.stack([g.G for g in grasps]) if B > 1 else first.G[None]
+        normals = np.array([[c.normal for c in g.contacts] for g in grasps])
+        friction = np.array([[c.friction for c in g.contacts] for g in grasps])
+        torsion = np.array([[c.torsional_friction for c in g.contacts] for g in grasps])
         full = np.array([g.rank_G == g.d for g in grasps])
         labels = tuple(_label(c, i) for i, c in enumerate(first.contacts))
         return cls._build(E, G, full, normals, friction, torsion, models, labels)
@@ -312,42 +324,25 @@ class ForceClosureProblem:
         models: tuple[str, ...],
         labels: tuple[str, ...],
     ) -> ForceClosureProblem:
-        B, m, h = E.shape
-        n, dim = normals.shape[1], normals.shape[2]
-        sizes = [
-            1 if mdl == "frictionless" else (4 if mdl == "soft_finger" else dim) for mdl in models
-        ]
-        k = max(sizes)
-        # rows[i, j]: row of E holding component j of contact i (m: a zero row, padding)
-        rows = np.full((n, k), m)
-        slices = []
-        start = 0
-        for i, size in enumerate(sizes):
-            rows[i, :size] = np.arange(start, start + size)
-            slices.append(slice(start, start + size))
-            start += size
+        B, _, h = E.shape
+        dim = normals.shape[2]
+        lay = _layout(models, dim)
+        n, k = lay.rows.shape
         E_ext = np.concatenate([E, np.zeros((B, 1, h))], axis=1)
-        Ep = E_ext[:, rows]  # (B, n, k, h)
-        frictionless = np.array([mdl == "frictionless" for mdl in models])
-        soft = np.array([mdl == "soft_finger" for mdl in models])
+        Ep = E_ext[:, lay.rows]  # (B, n, k, h)
         axis = np.zeros((B, n, k))
+        if lay.frictional.size:
+            axis[:, lay.frictional, :dim] = normals[:, lay.frictional]
+        axis[:, lay.frictionless_idx, 0] = 1.0
         weights = np.ones((B, n, k))
-        for i, mdl in enumerate(models):
-            if mdl == "frictionless":
-                axis[:, i, 0] = 1.0
-            else:
-                axis[:, i, :dim] = normals[:, i]
-            if mdl == "soft_finger":
-                weights[:, i, 3] = friction[:, i] / torsion[:, i]
-        alpha = np.where(frictionless, 0.0, 1.0 / np.hypot(1.0, friction))
-        M = weights[..., None] * Ep
-        force_mask = None
-        if np.any(soft):
-            force_mask = np.zeros((n, k), dtype=bool)
-            for i, size in enumerate(sizes):
-                force_mask[i, : min(size, 3)] = True
-        dmin = np.where(soft, np.minimum(1.0, weights[:, :, min(3, k - 1)]), 1.0)
-        norm_factor = np.where(frictionless, 1.0, 1.0 / (np.maximum(alpha, 1e-300) * dmin))
+        if lay.soft.size:
+            weights[:, lay.soft, 3] = friction[:, lay.soft] / torsion[:, lay.soft]
+        alpha = np.where(lay.frictionless, 0.0, 1.0 / np.hypot(1.0, friction))
+        M = weights[..., None] * Ep if lay.soft.size else Ep
+        dmin = np.ones((B, n))
+        if lay.soft.size:
+            dmin[:, lay.soft] = np.minimum(1.0, weights[:, lay.soft, 3])
+        norm_factor = np.where(lay.frictionless, 1.0, 1.0 / (np.maximum(alpha, 1e-300) * dmin))
         cones = ConeArrays.build(
             Ep,
             M,
@@ -355,11 +350,12 @@ class ForceClosureProblem:
             weights,
             alpha,
             np.array(friction, dtype=float),
-            frictionless,
-            force_mask,
+            lay.frictionless,
+            lay.force_mask,
             norm_factor,
         )
-        return cls(cones, E, G, full_rank, models, labels, tuple(slices), dim)
+        slices = lay.slices
+        return cls(cones, E, G, full_rank, models, labels, slices, dim)
 
     # ------------------------------------------------------------------ views
     def single(self, b: int) -> ForceClosureProblem:
@@ -421,6 +417,52 @@ class ForceClosureProblem:
 
 
 @dataclass(frozen=True, eq=False)
+class _Layout:
+    """Index structure of a contact layout (models and dimension), shared by its grasps."""
+
+    rows: NDArray[np.intp]  # (n, k): row of E of component j of contact i (m: padding)
+    slices: tuple[slice, ...]
+    frictionless: NDArray[np.bool_]
+    frictionless_idx: NDArray[np.intp]
+    frictional: NDArray[np.intp]
+    soft: NDArray[np.intp]
+    force_mask: NDArray[np.bool_] | None
+
+
+@lru_cache(maxsize=256)
+def _layout(models: tuple[str, ...], dim: int) -> _Layout:
+    """The :class:`_Layout` of a contact layout (a pure function of it, hence memoised)."""
+    sizes = [1 if mdl == "frictionless" else (4 if mdl == "soft_finger" else dim) for mdl in models]
+    n, k, m = len(sizes), max(sizes), sum(sizes)
+    rows = np.full((n, k), m)
+    slices = []
+    start = 0
+    for i, size in enumerate(sizes):
+        rows[i, :size] = np.arange(start, start + size)
+        slices.append(slice(start, start + size))
+        start += size
+    frictionless = np.array([mdl == "frictionless" for mdl in models])
+    soft = np.flatnonzero([mdl == "soft_finger" for mdl in models])
+    force_mask = None
+    if soft.size:
+        force_mask = np.zeros((n, k), dtype=bool)
+        for i, size in enumerate(sizes):
+            force_mask[i, : min(size, 3)] = True
+        force_mask.setflags(write=False)
+    for arr in (rows, frictionless, soft):
+        arr.setflags(write=False)
+    return _Layout(
+        rows,
+        tuple(slices),
+        frictionless,
+        np.flatnonzero(frictionless),
+        np.flatnonzero(~frictionless),
+        soft,
+        force_mask,
+    )
+
+
+@dataclass(frozen=True, eq=False)
 class _Lean:
     """Grasp 0 of a problem as contiguous 2-D arrays, plus the constants of the bounds."""
 
@@ -443,6 +485,10 @@ class _Lean:
     factor: float  # ‖p‖ bound of the general dual bound, max_i 1/(α_i min D_i)
     zero_mu: bool
     cones: ConeArrays
+    inv_mu: FloatArray  # 1/μ_eff
+    sum_inv_mu: float
+    y_dir: FloatArray  # the default start direction Σ_i N_i (Eᵀ of the stacked axes)
+    un_dir: FloatArray  # its normal forces
 
     @cached_property
     def single_contact(self) -> tuple[FloatArray, float] | None:
@@ -455,33 +501,37 @@ class _Lean:
 
     @classmethod
     def build(cls, c: ConeArrays) -> _Lean:
+        """Views of grasp 0 of ``c`` (its arrays are contiguous, so nothing is copied)."""
         _, n, k, h = c.shape
-        mu_eff = np.where(c.frictionless, 1.0, c.mu[0])
-        zero_mu = bool(np.any(mu_eff <= 0))
-        mu_safe = np.where(mu_eff > 0, mu_eff, 1.0)
-        inv_d = c.norm_factor[0] * np.where(c.frictionless, 1.0, c.alpha[0])
-        Y = float(np.max((1 + mu_safe) * inv_d) * (1 + 2 * np.sum(1 / mu_safe)) + n * inv_d.max())
-        M3 = np.ascontiguousarray(c.M[0])
+        M3 = c.M[0]
+        inv_mu = 1.0 / c.mu_eff[0]
+        y_dir = c.N[0].sum(axis=0)
+        if not np.linalg.norm(y_dir) > 1e-12 * np.linalg.norm(c.N[0]):
+            y_dir = _default_start(c, np.ones((1, n)))[0]
         return cls(
             n,
             k,
             h,
-            np.ascontiguousarray(c.MN[0]),
+            c.MN[0],
             M3,
-            np.ascontiguousarray(M3.reshape(n * k, h).T),
-            np.ascontiguousarray(c.N[0]),
-            np.ascontiguousarray(c.E[0].reshape(n * k, h)),
+            M3.reshape(n * k, h).T,
+            c.N[0],
+            c.E[0].reshape(n * k, h),
             c.axis[0],
             c.weights[0],
             c.alpha[0],
             c.mu[0],
-            mu_safe,
-            np.where(c.frictionless, 0.0, 1.0),
+            c.mu_eff[0],
+            (~c.frictionless).astype(float),
             c.frictionless,
-            Y,
-            float(c.norm_factor[0].max()),
-            zero_mu,
+            float(c.Y[0]),
+            float(c.factor[0]),
+            bool(c.zero_mu[0]),
             c,
+            inv_mu,
+            float(inv_mu.sum()),
+            y_dir,
+            c.N[0] @ y_dir,
         )
 
 
@@ -496,25 +546,24 @@ def _single_contact_duals(c: ConeArrays) -> list[FloatArray | None]:
     when M_i = 0 (λ_i = 1).
     """
     B, n, k, _ = c.M.shape
-    U, sv, _ = np.linalg.svd(c.M, full_matrices=False)  # (B, n, k, r)
-    top = sv.max(axis=(1, 2), initial=0.0)
-    keep = sv > SUBSPACE_RTOL * np.maximum(top, np.finfo(float).tiny)[:, None, None]
+    # range(M_i) from the eigenvectors of the k x k Gram matrix (cheaper than an SVD); a
+    # candidate is only a proposal: the caller verifies it with its residual ‖Eᵀλ‖
+    w, U = np.linalg.eigh(np.matmul(c.M, c.M.transpose(0, 1, 3, 2)))
+    top = w.max(axis=(1, 2), initial=0.0)
+    keep = w > SUBSPACE_RTOL * np.maximum(top, np.finfo(float).tiny)[:, None, None]
     proj = np.einsum("bnkr,bnk->bnr", U, c.axis) * keep  # coordinates of P n̄ in U
     Pn = np.einsum("bnkr,bnr->bnk", U, proj)
     norm = np.sqrt((proj * proj).sum(axis=2))
     fails = norm <= c.alpha * (1 - 1e-12)
     fails = np.where(c.frictionless, norm <= 0, fails)
-    out: list[FloatArray | None] = []
-    for b in range(B):
-        idx = np.flatnonzero(fails[b])
-        if idx.size == 0:
-            out.append(None)
-            continue
-        i = int(idx[np.argmin(norm[b, idx] / np.maximum(c.alpha[b, idx], 1e-300))])
-        lam = np.zeros((n, k))
-        lam[i] = c.axis[b, i] - Pn[b, i]
-        out.append(lam)
-    return out
+    # per grasp, the failing contact closest to the axis relative to its α (any one works)
+    score = np.where(fails, norm / np.maximum(c.alpha, 1e-300), np.inf)
+    best = np.argmin(score, axis=1)
+    found = np.any(fails, axis=1)
+    lam = np.zeros((B, n, k))
+    rows = np.flatnonzero(found)
+    lam[rows, best[rows]] = c.axis[rows, best[rows]] - Pn[rows, best[rows]]
+    return [lam[b] if found[b] else None for b in range(B)]
 
 
 @dataclass(frozen=True, eq=False)
@@ -975,11 +1024,8 @@ def _solve_raw(
     _check_params(kappa, max_iterations, step, decrement_rtol, margin_tol)
     eps2 = (NORM_SMOOTHING * fmin) ** 2
     if y0 is None:
-        y = L.N.sum(axis=0)
-        if not np.linalg.norm(y) > 1e-12 * np.linalg.norm(L.N):
-            y = _default_start(L.cones, fmin[None])[0]
-        top = float(np.max(np.abs(L.N @ y) / fmin))
-        y = y * (INITIAL_FORCE / top if top > 0 else 1.0)
+        top = float(np.max(np.abs(L.un_dir) / fmin))
+        y = L.y_dir * (INITIAL_FORCE / top if top > 0 else 1.0)
     else:
         y = np.array(y0, dtype=float)
     k1 = k + 1
@@ -1013,7 +1059,7 @@ def _solve_raw(
         _, slope, curv = barrier(sig, kappa)
         sf, sm = slope[:n], slope[n:]
         uh = u / sv[:, None]
-        A = np.einsum("nkh,nk->nh", L.M3, uh)
+        A = np.matmul(uh[:, None, :], L.M3)[:, 0, :]  # M_iᵀ û_i, Eq. (18)
         F = L.alpha[:, None] * A - L.N
         grad = sf @ F - sm @ L.N
         # Farkas: λ_i = V'_f (n̄ − αû) + V'_m n̄, projected onto N(Eᵀ), may prove
@@ -1037,9 +1083,9 @@ def _solve_raw(
         qh = q / (sv * sv)
         beta = 1.0 / (1.0 + np.sqrt(np.maximum(1.0 - qh, 0.0)))
         c2 = np.sqrt(sf * L.alpha / sv)
-        R[2 * n : rows] = (
-            c2[:, None, None] * L.M3 - (c2 * beta)[:, None, None] * (uh[:, :, None] * A[:, None, :])
-        ).reshape(n * k, h)
+        # √c2 (I − βûûᵀ) M_i: the square root of the curvature term of Eq. (19)
+        bent = L.M3 - (beta[:, None] * uh)[:, :, None] * A[:, None, :]
+        R[2 * n : rows] = (c2[:, None, None] * bent).reshape(n * k, h)
         reg = REGULARISATION * float(np.sqrt(np.einsum("ij,ij->", R[:rows], R[:rows])))
         R[rows:] = reg * eye
         rhs = np.zeros(rows + h)
@@ -1110,15 +1156,17 @@ def _lean_bound(L: _Lean, lam: FloatArray, r: float) -> float:
     lt_vec = lam - ln[:, None] * L.axis
     lt = np.sqrt(np.einsum("ij,ij->i", lt_vec, lt_vec)) * L.friction_mask
     delta = ln - L.mu_eff * lt
-    denom = float((np.maximum(delta, 0.0) / L.mu_eff + lt).sum())
+    dpos = np.maximum(delta, 0.0)
+    sum_lt = float(lt.sum())
+    denom = float(dpos @ L.inv_mu) + sum_lt  # Σ δ⁺/μ + Σ‖λ_t‖
+    neg = float(dpos.sum() - delta.sum())  # Σ δ⁻
+    general = (r * L.factor + neg) / denom if denom > 0 else math.inf
     dmin = float(delta.min())
-    neg = float(np.maximum(-delta, 0.0).sum())
-    general = (r * L.factor + neg) / denom if denom > 0 else np.inf
     lead = dmin - r * L.Y
     if dmin < 0 or lead <= 0:
         return general
-    spread = float(((delta - dmin) / L.mu_eff + lt).sum())
-    return min(general, -lead / spread if spread > 0 else -np.inf)
+    spread = float(delta @ L.inv_mu) - dmin * L.sum_inv_mu + sum_lt
+    return min(general, -lead / spread if spread > 0 else -math.inf)
 
 
 def _lean_final(
@@ -1173,7 +1221,12 @@ def _lean_result(
     if not prehensile and lam is not None:
         lam_p = lam * L.weights
         dual = tuple(lam_p[i, : s.stop - s.start].copy() for i, s in enumerate(problem.slices))
-        blocking = _blocking(problem, 0, np.concatenate(dual))
+        share = np.maximum(np.einsum("ij,ij->i", lam, L.axis), 0.0)
+        total = float(share.sum())
+        if total > 0:
+            blocking = tuple(
+                problem.labels[i] for i in np.flatnonzero(share > BLOCKING_SHARE * total)
+            )
     reason = _reason_text(status, full, problem, sigma_f, blocking, lower, upper)
     return ForceClosureResult(
         status=status,
@@ -1404,31 +1457,23 @@ def _dual_vectors(c: ConeArrays, pt: _barrier.Point, slope: FloatArray) -> Float
 
 def _bound_terms(c: ConeArrays, lam: FloatArray, r: FloatArray) -> FloatArray:
     """The smaller of the bounds of :func:`dual_bound`, vectorised, given ‖Eᵀλ‖ = r."""
-    n = c.alpha.shape[1]
     ln = (lam * c.axis).sum(axis=2)
     lt_vec = lam - ln[:, :, None] * c.axis
     lt = np.sqrt((lt_vec * lt_vec).sum(axis=2))
     lt = np.where(c.frictionless, 0.0, lt)
-    mu = np.where(c.frictionless, 1.0, c.mu)
-    zero_mu = np.any(mu <= 0, axis=1)
-    mu = np.where(mu > 0, mu, 1.0)
+    mu = c.mu_eff
     delta = ln - mu * lt
     denom = (np.maximum(delta, 0.0) / mu + lt).sum(axis=1)
     neg = np.maximum(-delta, 0.0).sum(axis=1)
-    factor = c.norm_factor.max(axis=1)
     with np.errstate(divide="ignore", invalid="ignore"):
-        general = (r * factor + neg) / denom
-        general = np.where(denom > 0, general, np.inf)
+        general = np.where(denom > 0, (r * c.factor + neg) / denom, np.inf)
         # strict bound (all δ_i ≥ 0, t ∈ [−1, 0])
-        inv_d = c.norm_factor * np.where(c.frictionless, 1.0, c.alpha)  # 1 / min D_i
-        Y = np.max((1 + mu) * inv_d, axis=1) * (1 + 2 * (1 / mu).sum(axis=1))
-        Y = Y + n * inv_d.max(axis=1)
         dmin = delta.min(axis=1)
-        lead = dmin - r * Y
+        lead = dmin - r * c.Y
         spread = ((delta - dmin[:, None]) / mu + lt).sum(axis=1)
         strict = np.where(spread > 0, -lead / spread, -np.inf)
         strict = np.where((dmin >= 0) & (lead > 0), strict, np.inf)
-    out = np.where(zero_mu, 0.0, np.minimum(general, strict))
+    out = np.where(c.zero_mu, 0.0, np.minimum(general, strict))
     return np.where(np.isnan(out), np.inf, out)
 
 
