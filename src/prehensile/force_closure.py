@@ -373,6 +373,23 @@ class ForceClosureProblem:
         )
 
     @cached_property
+    def single_contact(self) -> tuple[FloatArray, FloatArray]:
+        """Per grasp, a dual certificate supported on one contact, and its bound.
+
+        The certificates are in cone coordinates (zeros where there is none), the bounds
+        t* ≤ bound (inf where there is none). Static per grasp (see
+        :func:`_single_contact_duals`), so computed once per problem.
+        """
+        c = self.cones
+        B, n, k, h = c.shape
+        duals = _single_contact_duals(c)
+        lam = np.stack([np.zeros((n, k)) if d is None else d for d in duals])
+        r = np.matmul(c.M.reshape(B, n * k, h).transpose(0, 2, 1), lam.reshape(B, n * k, 1))
+        bound = _bound_terms(c, lam, np.sqrt((r * r).sum(axis=(1, 2))))
+        have = np.array([d is not None for d in duals])
+        return lam, np.where(have, bound, np.inf)
+
+    @cached_property
     def lean(self) -> _Lean:
         """2-D arrays of grasp 0 for the single-grasp path (built once per problem)."""
         return _Lean.build(self.cones)
@@ -1352,7 +1369,9 @@ def _run(
             stop |= _classify(state, idx, sub, pt, der, ask, margin_tol, final=True)
         stop |= ~done & runaway
         if it == SINGLE_CONTACT_AFTER and np.any(~done & ~stop):
-            stop |= _single_contact_classify(state, idx, sub, pt, ~done & ~stop, margin_tol)
+            stop |= _single_contact_classify(
+                state, idx, problem, sub, pt, ~done & ~stop, margin_tol
+            )
         keep = ~done & ~stop
         if not np.any(keep):
             break
@@ -1550,35 +1569,31 @@ def _classify(
 def _single_contact_classify(
     state: _State,
     idx: NDArray[np.intp],
+    problem: ForceClosureProblem,
     sub: ConeArrays,
     pt: _barrier.Point,
     mask: NDArray[np.bool_],
     margin_tol: float,
 ) -> NDArray[np.bool_]:
     """Decide grasps in ``mask`` that have a single-contact dual certificate."""
+    lam_all, bound_all = problem.single_contact
     rows = np.flatnonzero(mask)
     out = np.zeros(mask.size, dtype=bool)
-    c = sub.take(rows)
-    duals = _single_contact_duals(c)
-    have = np.array([lam is not None for lam in duals])
-    if not np.any(have):
-        return out
-    B, n, k, h = c.M.shape
-    lam = np.stack([np.zeros((n, k)) if d is None else d for d in duals])
-    r = np.matmul(c.M.reshape(B, n * k, h).transpose(0, 2, 1), lam.reshape(B, n * k, 1))
-    upper = _bound_terms(c, lam, np.sqrt((r * r).sum(axis=(1, 2))))
-    decided = have & (upper <= margin_tol)
+    upper = bound_all[idx[rows]]
+    decided = upper <= margin_tol
     if not np.any(decided):
         return out
+    rows = rows[decided]
+    c = sub.take(rows)
     p = _barrier.Point(*[None if f is None else f[rows] for f in pt])  # type: ignore[arg-type]
-    lower = _primal_margin(c, p, decided)
-    marginal = (lower >= -margin_tol) & (upper[decided] >= -margin_tol)
-    g = idx[rows[decided]]
-    state.upper[g] = upper[decided]
+    lower = _primal_margin(c, p, np.ones(rows.size, dtype=bool))
+    g = idx[rows]
+    marginal = (lower >= -margin_tol) & (bound_all[g] >= -margin_tol)
+    state.upper[g] = bound_all[g]
     state.lower[g] = lower
-    state.dual[g] = lam[decided]
+    state.dual[g] = lam_all[g]
     state.code[g] = np.where(marginal, 3, 2)
-    out[rows[decided]] = True
+    out[rows] = True
     return out
 
 
