@@ -484,17 +484,7 @@ def build_grasp(spec: GraspSpec, hand: Any = None) -> Grasp:
             contacts.append(_found_contact(v, spec, hand, q, cs, path))
             continue
         try:
-            contacts.append(
-                Contact(
-                    cs.position,
-                    cs.normal,
-                    friction=cs.friction,
-                    model=cs.model,
-                    link=cs.link,
-                    torsional_friction=cs.torsional_friction,
-                    name=cs.name or (f"{path}:{cs.link}" if cs.link else path),
-                )
-            )
+            contacts.append(_contact(cs, cs.position, cs.normal, path))
         except ContactError as exc:
             raise v.error(path, str(exc)) from exc
     stiffness = None
@@ -584,15 +574,19 @@ def _found_contact(
             f'"{cs.link}" does not touch the object at this q; close the hand further or '
             "give position and normal",
         )
-    c = found[0]
+    return _contact(cs, found[0].position, found[0].normal, path)
+
+
+def _contact(cs: ContactSpec, position: Any, normal: Any, path: str) -> Contact:
+    """The Contact of a contact spec at a point and normal, named after its place in the file."""
     return Contact(
-        c.position,
-        c.normal,
+        position,
+        normal,
         friction=cs.friction,
         model=cs.model,
         link=cs.link,
         torsional_friction=cs.torsional_friction,
-        name=cs.name or f"{path}:{cs.link}",
+        name=cs.name or (f"{path}:{cs.link}" if cs.link else path),
     )
 
 
