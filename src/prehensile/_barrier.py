@@ -141,7 +141,7 @@ class ConeArrays:
         zero_mu = np.any(mu_eff <= 0, axis=1)
         mu_eff = np.where(mu_eff > 0, mu_eff, 1.0)
         inv_d = norm_factor * np.where(frictionless, 1.0, alpha)  # 1 / min D_i
-        Y = np.max((1 + mu_eff) * inv_d, axis=1) * (1 + 2 * (1 / mu_eff).sum(axis=1))
+        Y = ((1 + mu_eff) * inv_d).max(axis=1) * (1 + 2 * (1 / mu_eff).sum(axis=1))
         Y = Y + n * inv_d.max(axis=1)
         return cls(
             E,

@@ -42,9 +42,11 @@ The scale of f_min and κ
     of comfortable constraints with 3/κ⁴ of those in the continuation, a condition number
     near (σ/κ)⁴. The paper's κ/f_min = 1e-4 (Example 6) gives 1e16–1e20 at the forces Newton
     visits, where Cholesky fails and steps go astray; the defaults f_min = 1, κ = 0.1 keep it
-    near 1e8, and the Newton system is solved by QR of a square-root factor (the square root
-    of that condition number). :func:`prehensile.quality_index` uses the paper's values,
-    where κ does change the index.
+    near 1e8. One grasp's Newton system is solved by QR of a square-root factor of the
+    Hessian (LAPACK dgels: the square root of that condition number); a batch uses the
+    normal equations and redoes by QR any grasp whose step is not a descent direction.
+    :func:`prehensile.quality_index` uses the paper's values, where κ does change the index
+    (and continues in κ for the numerics).
 
 A linearised alternative, ``method="pyramid"``, replaces each cone by an inscribed k-edge
 pyramid and solves one LP with ProxSuite, as GraspIt! and Dex-Net do; it can only err on the
@@ -1041,7 +1043,7 @@ def _solve_raw(
     _check_params(kappa, max_iterations, step, decrement_rtol, margin_tol)
     eps2 = (NORM_SMOOTHING * fmin) ** 2
     if y0 is None:
-        top = float(np.max(np.abs(L.un_dir) / fmin))
+        top = float((np.abs(L.un_dir) / fmin).max())
         y = L.y_dir * (INITIAL_FORCE / top if top > 0 else 1.0)
     else:
         y = np.array(y0, dtype=float)
@@ -1055,7 +1057,7 @@ def _solve_raw(
         uu = (L.MN @ z).reshape(n, k1)
         u = uu[:, :k]
         un = uu[:, k]
-        q = np.einsum("ij,ij->i", u, u)
+        q = (u * u).sum(axis=1)
         sv = np.sqrt(q + eps2)
         sig = np.concatenate((L.alpha * sv - un, fmin - un))
         return u, un, q, sv, sig, float(barrier_value(sig, kappa).sum())
@@ -1113,9 +1115,10 @@ def _solve_raw(
         decrement = -float(grad @ direction)
         if info != 0 or not math.isfinite(decrement) or not math.isfinite(V):
             break
-        if decrement <= decrement_rtol * V or float(np.max(un / fmin)) > FORCE_LIMIT:
+        runaway = float((un / fmin).max()) > FORCE_LIMIT
+        if decrement <= decrement_rtol * V or runaway:
             code, lower, upper, lam_best = _lean_final(L, u, un, sv, slope, grad, margin_tol)
-            if code or float(np.max(un / fmin)) > FORCE_LIMIT:
+            if code or runaway:
                 break
         # Armijo backtracking from ζ = step (first ζ·EXPANSION along a radial direction),
         # with the rounding slack of VALUE_RTOL
@@ -1160,7 +1163,7 @@ def _solve_raw(
 def _lean_margin(L: _Lean, u: FloatArray, un: FloatArray) -> float:
     """t_lower(y): min_i (μ_i f_n,i − ‖f_t,i‖) / Σ f_n (f_n,i for frictionless contacts)."""
     ut = u - un[:, None] * L.axis
-    margin = np.where(L.frictionless, un, L.mu * un - np.sqrt(np.einsum("ij,ij->i", ut, ut)))
+    margin = np.where(L.frictionless, un, L.mu * un - np.sqrt((ut * ut).sum(axis=1)))
     total = float(un.sum())
     return float(margin.min()) / total if total > 0 else -np.inf
 
@@ -1169,9 +1172,9 @@ def _lean_bound(L: _Lean, lam: FloatArray, r: float) -> float:
     """The smaller of :func:`dual_bound`'s bounds for cone-coordinate λ, ‖Eᵀλ‖ = r."""
     if L.zero_mu:
         return 0.0
-    ln = np.einsum("ij,ij->i", lam, L.axis)
+    ln = (lam * L.axis).sum(axis=1)
     lt_vec = lam - ln[:, None] * L.axis
-    lt = np.sqrt(np.einsum("ij,ij->i", lt_vec, lt_vec)) * L.friction_mask
+    lt = np.sqrt((lt_vec * lt_vec).sum(axis=1)) * L.friction_mask
     delta = ln - L.mu_eff * lt
     dpos = np.maximum(delta, 0.0)
     sum_lt = float(lt.sum())
@@ -1361,7 +1364,7 @@ def _run(
         direction, decrement, ok = _barrier.newton_step(der, REGULARISATION)
         finite = np.isfinite(pt.V) & ok
         converged = decrement <= decrement_rtol * pt.V
-        runaway = (np.max(pt.un / f_sub, axis=1) > FORCE_LIMIT) | ~finite
+        runaway = ((pt.un / f_sub).max(axis=1) > FORCE_LIMIT) | ~finite
         ask = ~done & ~stop & (converged | runaway)
         if np.any(ask):
             # At the minimiser (or in the stall) the dual certificate decides; a converged
@@ -1611,7 +1614,7 @@ def _default_start(c: ConeArrays, fmin: FloatArray) -> FloatArray:
             sub = np.flatnonzero(weak)[still]
             y[sub] = 1.0
     un = np.einsum("bnh,bh->bn", c.N, y) / fmin
-    top = np.max(np.abs(un), axis=1)
+    top = np.abs(un).max(axis=1)
     scale = np.where(top > 0, INITIAL_FORCE / np.where(top > 0, top, 1.0), 1.0)
     return np.asarray(y * scale[:, None], dtype=float)
 
@@ -1731,8 +1734,10 @@ def _reason_text(
             "undecided: Algorithm 2 stopped without a certificate either way "
             f"(t* in [{lower:.3g}, {upper:.3g}])." + rank_note
         )
-    outside = [problem.labels[i] for i, v in enumerate(sigma_f) if v > 0]
-    names = ", ".join(blocking) if blocking else ", ".join(outside)
+    if blocking:
+        names = ", ".join(blocking)
+    else:
+        names = ", ".join(problem.labels[i] for i in np.flatnonzero(sigma_f > 0))
     if status == "marginal":
         return (
             f"marginal: internal forces reach the boundary of the friction cones of {names} "
