@@ -236,3 +236,21 @@ def test_snapshot_and_html_outputs(tmp_path):
         assert html.lstrip().lower().startswith("<!doctype html") or "<html" in html[:200]
         assert "star_gripper" in html
     assert sorted(p.name for p in tmp_path.iterdir()) == ["a.html", "s.html"]  # no leftovers
+
+
+def test_batch_shows_progress_on_a_terminal(tmp_path):
+    pty = pytest.importorskip("pty")
+    np.save(tmp_path / "q.npy", np.array([[0.50], [0.51], [0.52]]))
+    args = [sys.executable, "-m", "prehensile", "batch", str(STAR), "--configs",
+            str(tmp_path / "q.npy"), "--out", str(tmp_path / "r.csv")]  # fmt: skip
+    chunks: list[bytes] = []
+
+    def read(fd: int) -> bytes:
+        data = os.read(fd, 1024)
+        chunks.append(data)
+        return data
+
+    status = pty.spawn(args, read)
+    output = b"".join(chunks).decode(errors="replace")
+    assert os.waitstatus_to_exitcode(status) == 0, output
+    assert "[" in output and "3/3" in output  # the bar, drawn on the terminal
