@@ -16,7 +16,11 @@ Cross checks (the script exits non-zero if one fails):
 - force closure exactly for 15° < θ < 105° (paper text), by Algorithm 2;
 - the optimum at θ = 60° (fingers mid-face), and the curve symmetric about 60°;
 - the URDF sweep equals the sweep built from the paper's printed c_i, n_i, J(θ) alone, to
-  1e-9 (1e-8 at the two marginal configurations θ = 15° and 105°).
+  1e-9 (1e-8 at the two marginal configurations θ = 15° and 105°);
+- closing the URDF's fingers onto the prism with coal (``Hand.close``) at θ = 60°, where the
+  flat fingertips meet the faces squarely, stops at the travel 0.8 − a(60°). (At other θ a
+  flat fingertip's corner touches first; the paper's fingers are points, hence the contacts
+  on the finger axes above.)
 
 Run: ``python examples/star_gripper_sweep.py [--csv out.csv] [--plot out.png]``.
 """
@@ -36,6 +40,7 @@ MU = 1.0
 F_MIN, F_MAX, KAPPA = 0.1, 100.0, 1e-5
 THETAS = np.arange(0, 121)
 MARGINAL_THETAS = (15, 105)  # every cone marginal: the boundaries of the force-closure range
+CLOSE_TOL = 1e-7  # closing stops within this distance (m) of the faces
 OPEN_RADIUS = 0.8  # the URDF's fingertips start 0.8 m from the centre; q is the travel
 FINGER_ANGLES = np.radians([90.0, 210.0, 330.0])  # finger i's direction in the gripper frame
 FACE_NORMALS = np.array([[np.sqrt(3) / 2, -0.5, 0], [0, 1, 0], [-np.sqrt(3) / 2, -0.5, 0]])
@@ -65,6 +70,13 @@ def urdf_grasp(hand: ph.Hand, theta_deg: float) -> ph.Grasp:
         for i, phi in enumerate(FINGER_ANGLES)
     ]
     return hand.grasp([OPEN_RADIUS - a], contacts)
+
+
+def prism(theta_deg: float, half_length: float = 0.04) -> ph.ConvexHull:
+    """The unit-side prism turned by −θ; its vertices lie along the face normals, 1/√3 out."""
+    R = rot_z(-np.radians(theta_deg))
+    ring = FACE_NORMALS / np.sqrt(3)
+    return ph.ConvexHull([R @ v + [0.0, 0.0, z] for z in (-half_length, half_length) for v in ring])
 
 
 def paper_grasp(theta_deg: float) -> ph.Grasp:
@@ -129,6 +141,15 @@ def main() -> int:
     checks.append(("URDF sweep = matrices-only sweep (1e-9)", bool(rel[~marginal].max() < 1e-9)))
     checks.append(("... and at the marginal θ (1e-8)", bool(rel[marginal].max() < 1e-8)))
     checks.append(("same verdicts from the matrices", bool(np.all(paper_closure == closure))))
+    # Closing the URDF's fingers onto the prism (coal distances, bisection) at θ = 60°, where
+    # its flat fingertips meet the faces squarely, stops at the travel the geometry predicts.
+    closed = hand.close([0.0], prism(60.0), tolerance=CLOSE_TOL)
+    travel = OPEN_RADIUS - contact_distance(60.0)
+    print(f"closing at θ = 60°: q = {closed.q[0]:.9f}, expected 0.8 − a = {travel:.9f}")
+    checks.append(
+        ("the fingers close onto the faces at 0.8 − a(60°)",
+         len(closed.touched) == 3 and 0 <= travel - closed.q[0] <= CLOSE_TOL + 1e-12)
+    )  # fmt: skip
 
     if args.csv:
         lines = ["theta_deg,force_closure,quality"]
