@@ -18,9 +18,10 @@ from .internal_forces import (
     InternalForces,
     Stiffness,
     _canonical_signs,
+    _internal_forces,
     _nullspace,
     _range,
-    controllable_internal_forces,
+    _spd_inverse,
 )
 
 #: The stiffness used when none is given: isotropic contacts and joints.
@@ -112,9 +113,29 @@ class Grasp:
                 if hand is None and q is None and obj is None
                 else replace(g, hand=hand, q=q, obj=obj)
             )
-        K_arr, C = _stiffness(K, contacts, J_arr, m)
-        internal = controllable_internal_forces(G_arr, J_arr, rank_rtol=rank_rtol, compliance=C)
-        return cls(contacts, G_arr, J_arr, K_arr, internal, origin, hand, q, obj)
+        return cls._checked(contacts, G_arr, J_arr, K, origin, rank_rtol, hand, q, obj)
+
+    @classmethod
+    def _checked(
+        cls,
+        contacts: tuple[Contact, ...],
+        G: NDArray[np.float64],
+        J: NDArray[np.float64] | None,
+        K: ArrayLike | Stiffness | None,
+        origin: NDArray[np.float64],
+        rank_rtol: float,
+        hand: Any = None,
+        q: NDArray[np.float64] | None = None,
+        obj: Any = None,
+    ) -> Grasp:
+        """The grasp of G (d x m) and J (m x q, or None) already checked: shaped and finite.
+
+        :meth:`from_matrices` after its checks, and :meth:`prehensile.Hand.grasp` (whose G
+        and J are shaped and finite by construction): K (Eq. 10's stiffness) and E.
+        """
+        K_arr, C = _stiffness(K, contacts, J, G.shape[1])
+        internal = _internal_forces(G, J, C, rank_rtol)
+        return cls(contacts, G, J, K_arr, internal, origin, hand, q, obj)
 
     @classmethod
     def _with_E(
@@ -220,7 +241,7 @@ def _stiffness(
         K = DEFAULT_STIFFNESS
     if isinstance(K, Stiffness):
         C = K.compliance(contacts, J)
-        return np.asarray(np.linalg.inv(C), dtype=np.float64), C
+        return _spd_inverse(C), C
     K_arr = _matrix(K, "K", (m, m))
     if not np.allclose(K_arr, K_arr.T, rtol=1e-9, atol=1e-12):
         raise InvalidInputError("K must be symmetric")

@@ -47,7 +47,7 @@ from .errors import (
 )
 from .grasp import Grasp
 from .grasp_matrix import as_origin, contact_dimension, grasp_matrix
-from .internal_forces import Stiffness
+from .internal_forces import RANK_RTOL, Stiffness
 from .robots import HANDS, HandSpec, package_dirs, spec_urdf_path
 
 #: Joint values may pass their limits by this much (rad or m) and still count as inside.
@@ -734,9 +734,8 @@ class Hand:
         contacts = tuple(contacts)
         J, G, z, origin = self._matrices(q, contacts, check_limits, object_origin, with_G=True)
         z.setflags(write=False)
-        return Grasp.from_matrices(
-            contacts, G=G, J=J, K=stiffness, object_origin=origin, hand=self, q=z, obj=obj
-        )
+        # G and J are d x m and m x nq and finite here (a checked q, checked contacts).
+        return Grasp._checked(contacts, G, J, stiffness, origin, RANK_RTOL, self, z, obj)
 
     def _matrices(
         self,

@@ -14,12 +14,20 @@ from functools import cached_property
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+from scipy.linalg import lapack as _lapack
 
 from .contact import Contact
 from .errors import InvalidInputError
 
 #: Singular values below ``RANK_RTOL`` times the largest one count as zero.
 RANK_RTOL = 1e-9
+
+# LAPACK called directly: numpy.linalg's wrappers cost more than the work on these small
+# matrices. A nonzero ``info`` (no convergence, not positive definite) falls back to numpy.
+_dgesdd = _lapack.dgesdd
+_dposv = _lapack.dposv
+_TINY = float(np.finfo(float).tiny)
+_EYES: dict[int, NDArray[np.float64]] = {}  # identity matrices by size, for _spd_inverse
 
 
 @dataclass(frozen=True)
@@ -73,18 +81,26 @@ class Stiffness:
         self, contacts: Sequence[Contact], J: NDArray[np.float64] | None
     ) -> NDArray[np.float64]:
         """The grasp stiffness K = (Ks⁻¹ + J Kq⁻¹ Jᵀ)⁻¹ (m x m, symmetric positive definite)."""
-        return np.asarray(np.linalg.inv(self.compliance(contacts, J)), dtype=np.float64)
+        return _spd_inverse(self.compliance(contacts, J))
 
     def compliance(
         self, contacts: Sequence[Contact], J: NDArray[np.float64] | None
     ) -> NDArray[np.float64]:
         """The grasp compliance K⁻¹ = Ks⁻¹ + J Kq⁻¹ Jᵀ (contact and joint springs in series)."""
+        joints = J is not None and J.shape[1] > 0
         if self.normal == self.tangential == self.torsional:
+            if joints and isinstance(self.joint, (int, float)):
+                # The default model: C = J Jᵀ / kq + I / k, in place (kq = inf: rigid joints).
+                assert J is not None
+                C = J @ J.T
+                C *= 1.0 / self.joint
+                C.flat[:: C.shape[0] + 1] += 1.0 / self.normal
+                return C
             m = sum(c.n_components for c in contacts)
             C = np.eye(m) / self.normal  # isotropic: Ks⁻¹ is a multiple of I
         else:
             C = self.contact_compliance(contacts)
-        if J is not None and J.shape[1] > 0:
+        if J is not None and joints:
             kq = np.broadcast_to(np.asarray(self.joint, dtype=float), (J.shape[1],))
             C = C + (J / kq) @ J.T
         return C
@@ -174,9 +190,8 @@ def controllable_internal_forces(
     """
     G = np.asarray(G, dtype=float)
     m = G.shape[1]
-    nullspace, rank_G = _nullspace(G, rank_rtol)
     if J is None:
-        return InternalForces(nullspace, nullspace, rank_G, None, rank_rtol)
+        return _internal_forces(G, None, None, rank_rtol)
     J = np.asarray(J, dtype=float)
     if J.ndim != 2 or J.shape[0] != m:
         raise InvalidInputError(f"J must have {m} rows (the columns of G), got shape {J.shape}")
@@ -188,16 +203,42 @@ def controllable_internal_forces(
         C = np.eye(m)
     if C.shape != (m, m):
         raise InvalidInputError(f"K must be {m} x {m}, got {C.shape}")
+    return _internal_forces(G, J, C, rank_rtol)
+
+
+def _internal_forces(
+    G: NDArray[np.float64],
+    J: NDArray[np.float64] | None,
+    C: NDArray[np.float64] | None,
+    rank_rtol: float = RANK_RTOL,
+) -> InternalForces:
+    """:func:`controllable_internal_forces` on inputs already checked (no validation).
+
+    Args:
+        G: d x m float grasp matrix.
+        J: m x q float hand Jacobian, or None (non-defective hand).
+        C: m x m compliance K⁻¹ (used only when the hand is defective; identity if None).
+        rank_rtol: Relative singular-value threshold for ranks and bases.
+
+    Returns:
+        The same :class:`InternalForces` as :func:`controllable_internal_forces`.
+    """
+    nullspace, rank_G = _nullspace(G, rank_rtol)
+    if J is None:
+        return InternalForces(nullspace, nullspace, rank_G, None, rank_rtol)
     N = nullspace
+    m = G.shape[1]
     E = np.zeros((m, 0))
     if N.shape[1] and J.shape[1]:
         # Internal-force directions the joints reach, ranked against J's own size.
-        U, s, _ = np.linalg.svd(N.T @ J, full_matrices=False)
-        h = int(np.sum(s > rank_rtol * max(_norm_f(J), np.finfo(float).tiny)))
+        U, s = _svd_u(N.T @ J)
+        h = int(np.count_nonzero(s > rank_rtol * max(_norm_f(J), _TINY)))
         if h == N.shape[1]:
             E = N  # every internal force is controllable: F_hc = N(G), whatever K is
         elif h:
-            X = np.linalg.solve(N.T @ C @ N, U[:, :h])
+            # F_hc = N (NᵀCN)⁻¹ R(NᵀJ) (Eq. 10), then an orthonormal basis of it.
+            NtCN = N.T @ (N if C is None else C @ N)
+            X = _spd_solve(NtCN, U[:, :h])
             Q, _ = np.linalg.qr(X)
             E = N @ Q
     return InternalForces(_canonical_signs(E), nullspace, rank_G, J, rank_rtol)
@@ -219,21 +260,60 @@ def _norm_f(M: NDArray[np.float64]) -> float:
     return float(np.sqrt(np.einsum("ij,ij->", M, M))) if M.size else 0.0
 
 
+def _svd(
+    M: NDArray[np.float64], full: bool
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """U, s, Vᵀ of M by LAPACK's gesdd (numpy.linalg.svd's algorithm, without its wrapper)."""
+    u, s, vt, info = _dgesdd(M, compute_uv=1, full_matrices=int(full))
+    if info:
+        u, s, vt = np.linalg.svd(M, full_matrices=full)  # raises LinAlgError
+    return u, s, vt
+
+
+def _svd_u(M: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Thin U and the singular values of M."""
+    u, s, _ = _svd(M, False)
+    return u, s
+
+
+def _spd_solve(A: NDArray[np.float64], B: NDArray[np.float64]) -> NDArray[np.float64]:
+    """A⁻¹ B for a symmetric positive-definite A (Cholesky; LU if that fails)."""
+    _, x, info = _dposv(A, B)
+    if info:
+        return np.asarray(np.linalg.solve(A, B), dtype=np.float64)
+    return np.asarray(x, dtype=np.float64)
+
+
+def _spd_inverse(A: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Inverse of a symmetric positive-definite matrix: A X = I solved by Cholesky.
+
+    Falls back to a general inverse (numpy.linalg.inv) if the factorisation fails.
+    """
+    n = A.shape[0]
+    eye = _EYES.get(n)
+    if eye is None:
+        eye = _EYES.setdefault(n, np.eye(n))
+    _, x, info = _dposv(A, eye)
+    if info:
+        return np.asarray(np.linalg.inv(A), dtype=np.float64)
+    return np.ascontiguousarray(x)
+
+
 def _rank(M: NDArray[np.float64], rtol: float) -> int:
     if M.size == 0:
         return 0
-    s = np.linalg.svd(M, compute_uv=False)
-    return int(np.sum(s > rtol * max(s[0], np.finfo(float).tiny)))
+    _, s, _ = _svd(M, False)
+    return int(np.sum(s > rtol * max(s[0], _TINY)))
 
 
 def _range(M: NDArray[np.float64], rtol: float, scale: float | None = None) -> NDArray[np.float64]:
     """Orthonormal basis of R(M); singular values below rtol·scale (default σ_max) drop."""
     if M.size == 0:
         return np.zeros((M.shape[0], 0))
-    U, s, _ = np.linalg.svd(M, full_matrices=False)
+    U, s = _svd_u(M)
     ref = s[0] if scale is None else max(scale, s[0] if s.size else 0.0)
-    keep = s > rtol * max(ref, np.finfo(float).tiny)
-    return U[:, keep]
+    keep = s > rtol * max(ref, _TINY)
+    return np.ascontiguousarray(U[:, keep])
 
 
 def _nullspace(
@@ -243,19 +323,20 @@ def _nullspace(
     n = M.shape[1]
     if M.size == 0:
         return np.eye(n), 0
-    _, s, Vt = np.linalg.svd(M)
+    _, s, Vt = _svd(M, True)
     ref = s[0] if scale is None else max(scale, s[0])
-    rank = int(np.sum(s > rtol * max(ref, np.finfo(float).tiny)))
-    return Vt[rank:].T.copy(), rank
+    rank = int(np.count_nonzero(s > rtol * max(ref, _TINY)))
+    return np.ascontiguousarray(Vt[rank:].T), rank
 
 
 def _canonical_signs(E: NDArray[np.float64]) -> NDArray[np.float64]:
-    if E.shape[1] == 0:
+    """E with each column signed so that its largest-magnitude entry is positive."""
+    h = E.shape[1]
+    if h == 0:
         return E
-    idx = np.argmax(np.abs(E), axis=0)
-    signs = np.sign(E[idx, np.arange(E.shape[1])])
-    signs[signs == 0] = 1.0
-    return E * signs
+    idx = np.abs(E).argmax(axis=0)
+    # copysign: a column's largest entry is nonzero, its sign is all that matters
+    return E * np.copysign(1.0, E[idx, np.arange(h)])
 
 
 def _block_diag(blocks: list[NDArray[np.float64]]) -> NDArray[np.float64]:
