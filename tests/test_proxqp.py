@@ -5,7 +5,14 @@ import pytest
 from scipy.optimize import linprog
 
 from prehensile import InvalidInputError
-from prehensile._proxqp import DenseSolver, LPStatus, SolverSettings, solve_lp, solve_qp
+from prehensile._proxqp import (
+    DenseSolver,
+    LPStatus,
+    RowLP,
+    SolverSettings,
+    solve_lp,
+    solve_qp,
+)
 
 
 def kkt_residual(c, C, lo, up, x, z, lb=None, ub=None, zb=None):
@@ -155,3 +162,42 @@ def test_bad_input_is_refused():
         solve_lp([1.0], b_eq=[1.0])
     with pytest.raises(InvalidInputError, match="eps"):
         SolverSettings(eps=0.0)
+
+
+def test_row_lp_reused_across_problems_matches_highs_and_rechecks(rng):
+    # one RowLP, C overwritten in place problem after problem: every answer is HiGHS's,
+    # and the recheck (no duality-gap stop) refuses the non-optimal points as solve_lp does
+    lp = None
+    for _ in range(40):
+        (c, C, lo, up, _), ref = closure_lp(rng, 10)
+        # the t ≥ 0 bound as a row, as RowLP has rows only
+        C_rows = np.vstack([C, np.append(np.zeros(C.shape[1] - 1), 1.0)])
+        lo_rows, up_rows = np.append(lo, 0.0), np.append(up, np.inf)
+        if lp is None:
+            lp = RowLP(c, C_rows, lo_rows, up_rows)
+        else:
+            lp.C[...] = C_rows
+        res = lp.solve()
+        assert res.success and res.objective == pytest.approx(ref, abs=1e-7)
+        assert kkt_residual(c, C_rows, lo_rows, up_rows, res.x, res.z) < 1e-6
+        assert res.primal_residual <= 1e-7
+    loose = RowLP(c, C_rows, lo_rows, up_rows, SolverSettings(check_duality_gap=False))
+    strict = solve_lp(c, C=C_rows, l=lo_rows, u=up_rows, settings=loose.settings)
+    res = loose.solve()
+    assert res.status is strict.status
+    if res.success:
+        assert res.objective == pytest.approx(ref, abs=1e-6)
+
+
+def test_row_lp_status_mapping_and_bad_input():
+    # x ≥ 1 and x ≤ 0 as rows: infeasible, must not come back SOLVED
+    bad = RowLP(
+        np.array([1.0]),
+        np.array([[1.0], [1.0]]),
+        np.array([1.0, -np.inf]),
+        np.array([np.inf, 0.0]),
+        SolverSettings(max_iter=200),
+    ).solve()
+    assert not bad.success and bad.primal_residual > 0.1
+    with pytest.raises(InvalidInputError, match="RowLP"):
+        RowLP(np.array([1.0]), np.array([[1.0]]), np.array([1.0]), np.array([0.0]))

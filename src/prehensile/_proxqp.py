@@ -40,6 +40,7 @@ solution for sweeps over similar problems.
 from __future__ import annotations
 
 import enum
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -354,6 +355,135 @@ class DenseSolver:
         result = _solve(self._qp, problem, s, x0, z0, z_full=True)
         self._last = result
         return result
+
+
+class RowLP:
+    """A fixed-shape LP ``min cᵀx  s.t.  l ≤ C x ≤ u`` whose ProxQP object is reused.
+
+    For callers that solve many LPs of one shape in a row, each from scratch (no warm
+    start): the arrays are allocated once, the caller overwrites :attr:`C` in place (its
+    shape, ``c``, ``l`` and ``u`` stay fixed) and calls :meth:`solve`, which hands ProxQP
+    only the new C (``update`` instead of a new object and ``init``) and rechecks the
+    answer with the same primal residual, dual residual, multiplier-sign and duality-gap
+    tests as :func:`solve_lp`, on precomputed bound masks. Results are those of
+    :func:`solve_lp` on the same data (ProxQP starts each solve from zero either way).
+    Not thread-safe: keep one per thread.
+
+    Args:
+        c: Cost vector (length n), fixed.
+        C: Initial constraint matrix (p x n); copied into :attr:`C`.
+        l: Lower bounds of C x (length p, ``-inf`` allowed), fixed.
+        u: Upper bounds of C x (length p, ``inf`` allowed), fixed.
+        settings: Solver settings; :class:`SolverSettings` defaults if None.
+
+    Attributes:
+        C: The constraint matrix, C-contiguous; write the next problem's rows here.
+    """
+
+    def __init__(
+        self,
+        c: NDArray[np.float64],
+        C: NDArray[np.float64],
+        l: NDArray[np.float64],  # noqa: E741 - ProxQP's name
+        u: NDArray[np.float64],
+        settings: SolverSettings | None = None,
+    ) -> None:
+        self.settings = s = settings or _DEFAULT_SETTINGS
+        self.C = np.array(C, dtype=float, order="C")
+        p, n = self.C.shape
+        self._c = np.array(c, dtype=float)
+        lo = np.array(l, dtype=float)
+        up = np.array(u, dtype=float)
+        if self._c.shape != (n,) or lo.shape != (p,) or up.shape != (p,) or np.any(lo > up):
+            raise InvalidInputError(f"RowLP: c, l, u do not fit a {p} x {n} C, or l > u")
+        problem = _problem(None, self._c, None, None, self.C, lo, up, None, None, 0.0)
+        self._qp = _new_qp(problem, s)
+        self._qp.settings.initial_guess = proxqp.InitialGuess.NO_INITIAL_GUESS  # type: ignore[attr-defined]
+        self._initialised = False
+        self._lo_q = problem.lo_q
+        self._up_q = problem.up_q
+        # bound masks for the recheck: finite sides as 1.0/0.0, infinite ones as 0.0/1.0
+        # (ProxQP reads |bound| ≥ PROXQP_INFINITY as infinite, and so does the recheck)
+        has_u = up < PROXQP_INFINITY
+        has_l = lo > -PROXQP_INFINITY
+        self._fin_u = has_u.astype(float)
+        self._fin_l = has_l.astype(float)
+        self._inf_u = 1.0 - self._fin_u
+        self._inf_l = 1.0 - self._fin_l
+        self._up0 = np.where(has_u, up, 0.0)
+        self._lo0 = np.where(has_l, lo, 0.0)
+        self._data_scale = max(
+            float(np.abs(self._c).max()),
+            float(np.abs(self._up0).max(initial=0.0)),
+            float(np.abs(self._lo0).max(initial=0.0)),
+        )
+        self._tol = s.residual_factor * s.eps
+
+    def solve(self) -> LPResult:
+        """Solve the LP with the current :attr:`C`; the status says whether x is usable."""
+        qp = self._qp
+        C = self.C
+        if self._initialised:
+            qp.update(C=C, update_preconditioner=False)  # type: ignore[attr-defined]
+        else:
+            qp.init(  # type: ignore[attr-defined]
+                None,
+                self._c,
+                None,
+                None,
+                C,
+                self._lo_q,
+                self._up_q,
+                compute_preconditioner=self.settings.preconditioner,
+            )
+            self._initialised = True
+        qp.solve()  # type: ignore[attr-defined]
+        res = qp.results  # type: ignore[attr-defined]
+        x = np.array(res.x, dtype=float)
+        z = np.array(res.z, dtype=float)
+        info = res.info
+        status = _STATUS.get(info.status, LPStatus.NOT_RUN)
+        # the recheck of _residuals, for rows only: primal violation of either side,
+        # stationarity c + Cᵀz = 0, no multiplier against an infinite side, complementarity
+        Cx = C @ x
+        slack_u = self._up0 - Cx
+        slack_l = Cx - self._lo0
+        zp = np.maximum(z, 0.0)
+        zm = np.maximum(-z, 0.0)
+        primal = max(
+            0.0, -float((slack_u * self._fin_u).min()), -float((slack_l * self._fin_l).min())
+        )
+        dual = max(
+            float(np.abs(self._c + C.T @ z).max()),
+            float((zp * self._inf_u).max()),
+            float((zm * self._inf_l).max()),
+        )
+        gap = float((zp * self._fin_u) @ np.abs(slack_u) + (zm * self._fin_l) @ np.abs(slack_l))
+        objective = float(self._c @ x)
+        scale = max(self._data_scale, float(np.abs(C).max()))
+        tol = self._tol * (1.0 + scale)
+        # written so that a NaN anywhere fails too
+        if status is LPStatus.SOLVED and not (
+            primal <= tol and dual <= tol and gap <= tol and math.isfinite(objective)
+        ):
+            status = LPStatus.INACCURATE
+        return LPResult(
+            x=x,
+            status=status,
+            objective=objective,
+            primal_residual=primal,
+            dual_residual=dual,
+            duality_gap=gap,
+            iterations=int(info.iter),
+            y=_EMPTY,
+            z=z,
+            z_bounds=_EMPTY,
+            solver_status=_NAMES.get(info.status, str(info.status)),
+        )
+
+
+_EMPTY = np.zeros(0)
+_EMPTY.flags.writeable = False
 
 
 # ------------------------------------------------------------------------------ internals

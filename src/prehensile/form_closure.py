@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import itertools
 import math
+import threading
 from collections.abc import Iterator
 from dataclasses import dataclass, field
 
@@ -32,7 +33,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.linalg import lapack
 
-from ._proxqp import LPResult, SolverSettings, solve_lp
+from ._proxqp import LPResult, RowLP, SolverSettings, solve_lp
 from .errors import InvalidInputError, SolverError
 from .grasp import Grasp
 from .grasp_matrix import constraint_matrix
@@ -641,23 +642,20 @@ def _closure(
 def _margin_lp(Z: NDArray[np.float64]) -> LPResult:
     """Solve max t s.t. Z y ≥ t·1, 1ᵀZ y ≤ 1, t ≥ 0: feasible at 0, bounded (t ≤ 1/n)."""
     n, k = Z.shape
-    # rows: Z y − t ≥ 0 (n), 1ᵀZ y ≤ 1, t ≥ 0 (as a row: cheaper than a bound here)
-    C = np.zeros((n + 2, k + 1))
+    lp = _margin_rows(n, k)
+    # rows: Z y − t ≥ 0 (n), 1ᵀZ y ≤ 1, t ≥ 0 (as a row: cheaper than a bound here); only
+    # the Z blocks change from one problem of this shape to the next
+    C = lp.C
     C[:n, :k] = Z
-    C[:n, k] = -1.0
     C[n, :k] = Z.sum(axis=0)
-    C[n + 1, k] = 1.0
-    lo = np.zeros(n + 2)
-    lo[n] = -np.inf
-    up = np.full(n + 2, np.inf)
-    up[n] = 1.0
-    c = np.zeros(k + 1)
-    c[k] = -1.0
-    result = solve_lp(c, C=C, l=lo, u=up, settings=_LP_SETTINGS, validate=False)
+    result = lp.solve()
+    if result.success:
+        return result
+    c, lo, up = _margin_data(n, k)
     for retry in _LP_RETRIES:
+        result = solve_lp(c, C=C, l=lo, u=up, settings=retry, validate=False)
         if result.success:
             break
-        result = solve_lp(c, C=C, l=lo, u=up, settings=retry, validate=False)
     if not result.success:
         raise SolverError(
             f"the form-closure LP did not solve (ProxQP {result.solver_status}, status "
@@ -666,6 +664,46 @@ def _margin_lp(Z: NDArray[np.float64]) -> LPResult:
             "is undecided"
         )
     return result
+
+
+def _margin_data(
+    n: int, k: int
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """Cost and row bounds of the margin LP in k + 1 variables (y, t) with n + 2 rows."""
+    lo = np.zeros(n + 2)
+    lo[n] = -np.inf
+    up = np.full(n + 2, np.inf)
+    up[n] = 1.0
+    c = np.zeros(k + 1)
+    c[k] = -1.0
+    return c, lo, up
+
+
+class _MarginLPs(threading.local):
+    """Per-thread :class:`RowLP` objects of the margin LP, one per shape (n, k)."""
+
+    def __init__(self) -> None:
+        self.by_shape: dict[tuple[int, int], RowLP] = {}
+
+
+_MARGIN_LPS = _MarginLPs()
+# shapes kept per thread (each holds a ProxQP object and a few small arrays)
+_MARGIN_LP_CACHE = 64
+
+
+def _margin_rows(n: int, k: int) -> RowLP:
+    """The margin LP of shape (n, k), its constant rows (−t and the t ≥ 0 row) in place."""
+    cache = _MARGIN_LPS.by_shape
+    lp = cache.get((n, k))
+    if lp is None:
+        if len(cache) >= _MARGIN_LP_CACHE:
+            cache.clear()
+        c, lo, up = _margin_data(n, k)
+        C = np.zeros((n + 2, k + 1))
+        C[:n, k] = -1.0
+        C[n + 1, k] = 1.0
+        lp = cache[(n, k)] = RowLP(c, C, lo, up, _LP_SETTINGS)
+    return lp
 
 
 def _free_motion_lp(
