@@ -193,8 +193,52 @@ class ForceClosureProblem:
     # ------------------------------------------------------------------ construction
     @classmethod
     def from_grasp(cls, grasp: Grasp) -> ForceClosureProblem:
-        """The data of one grasp (a batch of one)."""
-        return cls.from_grasps([grasp])
+        """The data of one grasp (a batch of one).
+
+        Point contacts with friction only (the common case) take a short path: E's rows
+        already are the per-contact blocks, the cone axes are the normals and the bound
+        constants are a few scalars, so the arrays come from a handful of numpy calls.
+        """
+        contacts = grasp.contacts
+        models = tuple(c.model for c in contacts)
+        dim = contacts[0].dim
+        lay = _layout(models, dim)
+        if not lay.plain:
+            return cls.from_grasps([grasp])
+        n, k = lay.rows.shape
+        E = grasp.E
+        h = E.shape[1]
+        Ep = np.ascontiguousarray(E).reshape(1, n, k, h)
+        axis = np.array([c.normal for c in contacts], dtype=float)[None]
+        mu = [float(c.friction) for c in contacts]
+        # the constants of ConeArrays.build for D_i = I, no frictionless contact
+        alpha = [1.0 / math.hypot(1.0, m) for m in mu]
+        mu_eff = [m if m > 0 else 1.0 for m in mu]
+        inv_sum = sum(1.0 / m for m in mu_eff)
+        Y = max(1.0 + m for m in mu_eff) * (1.0 + 2.0 * inv_sum) + n
+        factor = [1.0 / max(a, 1e-300) for a in alpha]
+        N = np.matmul(axis[0][:, None, :], Ep[0])  # (n, 1, h): n̄_iᵀ M_i
+        MN = np.concatenate((Ep[0], N), axis=1).reshape(1, n * (k + 1), h)
+        cones = ConeArrays(
+            Ep,
+            Ep,
+            N.reshape(1, n, h),
+            MN,
+            axis,
+            lay.ones,
+            np.array([alpha]),
+            np.array([mu]),
+            lay.frictionless,
+            None,
+            np.array([factor]),
+            np.array([mu_eff]),
+            np.array([min(mu) <= 0]),
+            np.array([max(factor)]),
+            np.array([Y]),
+        )
+        labels = tuple(_label(c, i) for i, c in enumerate(contacts))
+        full = np.array([grasp.rank_G == grasp.d])
+        return cls(cones, E[None], grasp.G[None], full, models, labels, lay.slices, dim)
 
     @classmethod
     def from_grasps(cls, grasps: Sequence[Grasp]) -> ForceClosureProblem:
@@ -446,6 +490,8 @@ class _Layout:
     frictional: NDArray[np.intp]
     soft: NDArray[np.intp]
     force_mask: NDArray[np.bool_] | None
+    plain: bool  # only point contacts with friction: E's rows are the blocks, D_i = I
+    ones: FloatArray  # (1, n, k) read-only weights of a plain layout
 
 
 @lru_cache(maxsize=256)
@@ -468,7 +514,8 @@ def _layout(models: tuple[str, ...], dim: int) -> _Layout:
         for i, size in enumerate(sizes):
             force_mask[i, : min(size, 3)] = True
         force_mask.setflags(write=False)
-    for arr in (rows, frictionless, soft):
+    ones = np.ones((1, n, k))
+    for arr in (rows, frictionless, soft, ones):
         arr.setflags(write=False)
     return _Layout(
         rows,
@@ -478,6 +525,8 @@ def _layout(models: tuple[str, ...], dim: int) -> _Layout:
         np.flatnonzero(~frictionless),
         soft,
         force_mask,
+        all(mdl == "point_with_friction" for mdl in models),
+        ones,
     )
 
 
@@ -508,11 +557,17 @@ class _Lean:
     sum_inv_mu: float
     y_dir: FloatArray  # the default start direction Σ_i N_i (Eᵀ of the stacked axes)
     un_dir: FloatArray  # its normal forces
+    mu_list: list[float]  # μ, μ_eff, 1/μ_eff and the frictionless flags as Python scalars
+    mu_eff_list: list[float]
+    inv_mu_list: list[float]
+    free_list: list[bool]
+    any_frictionless: bool
+    plain_weights: bool  # D_i = I for every contact (no soft finger)
 
     @cached_property
     def single_contact(self) -> tuple[FloatArray, float] | None:
         """A dual certificate supported on one contact, with its bound, or None."""
-        lam = _single_contact_duals(self.cones)[0]
+        lam = _single_contact_dual_one(self)
         if lam is None:
             return None
         bound = _lean_bound(self, lam, float(np.linalg.norm(self.MT @ lam.ravel())))
@@ -523,9 +578,12 @@ class _Lean:
         """Views of grasp 0 of ``c`` (its arrays are contiguous, so nothing is copied)."""
         _, n, k, h = c.shape
         M3 = c.M[0]
-        inv_mu = 1.0 / c.mu_eff[0]
-        y_dir = c.N[0].sum(axis=0)
-        if not np.linalg.norm(y_dir) > 1e-12 * np.linalg.norm(c.N[0]):
+        N = c.N[0]
+        mu_eff = c.mu_eff[0]
+        inv_mu = 1.0 / mu_eff
+        y_dir = N.sum(axis=0)
+        # Σ N_i vanishing (normal forces cancel in E-space) needs the least-squares start
+        if not float(y_dir @ y_dir) > 1e-24 * float(np.vdot(N, N)):
             y_dir = _default_start(c, np.ones((1, n)))[0]
         return cls(
             n,
@@ -534,14 +592,14 @@ class _Lean:
             c.MN[0],
             M3,
             M3.reshape(n * k, h).T,
-            c.N[0],
+            N,
             c.E[0].reshape(n * k, h),
             c.axis[0],
             c.weights[0],
             c.alpha[0],
             c.mu[0],
-            c.mu_eff[0],
-            (~c.frictionless).astype(float),
+            mu_eff,
+            np.where(c.frictionless, 0.0, 1.0),
             c.frictionless,
             float(c.Y[0]),
             float(c.factor[0]),
@@ -550,8 +608,35 @@ class _Lean:
             inv_mu,
             float(inv_mu.sum()),
             y_dir,
-            c.N[0] @ y_dir,
+            N @ y_dir,
+            c.mu[0].tolist(),
+            mu_eff.tolist(),
+            inv_mu.tolist(),
+            c.frictionless.tolist(),
+            bool(c.frictionless.any()),
+            c.force_mask is None,
         )
+
+
+def _single_contact_dual_one(L: _Lean) -> FloatArray | None:
+    """:func:`_single_contact_duals` for the one grasp of ``L``, on its 2-D arrays."""
+    M3 = L.M3
+    w, U = np.linalg.eigh(np.matmul(M3, M3.transpose(0, 2, 1)))
+    top = max(float(w.max(initial=0.0)), np.finfo(float).tiny)
+    proj = (U * L.axis[:, :, None]).sum(axis=1) * (w > SUBSPACE_RTOL * top)
+    norms = np.sqrt((proj * proj).sum(axis=1)).tolist()
+    best, score = -1, math.inf
+    alphas = L.alpha.tolist()
+    for i, (norm, a, free) in enumerate(zip(norms, alphas, L.free_list, strict=True)):
+        fails = norm <= 0 if free else norm <= a * (1 - 1e-12)
+        value = norm / max(a, 1e-300)
+        if fails and value < score:
+            best, score = i, value
+    if best < 0:
+        return None
+    lam = np.zeros((L.n, L.k))
+    lam[best] = L.axis[best] - U[best] @ proj[best]
+    return lam
 
 
 def _single_contact_duals(c: ConeArrays) -> list[FloatArray | None]:
@@ -1039,7 +1124,11 @@ def _solve_raw(
     """
     L = problem.lean
     n, k, h = L.n, L.k, L.h
-    fmin = _per_contact(f_min, 1, n, "f_min")[0]
+    fmin: float | FloatArray
+    if isinstance(f_min, (int, float)) and not isinstance(f_min, bool):
+        fmin = _per_contact(f_min, 1, 1, "f_min")[0, 0]  # checked; broadcasts as a scalar
+    else:
+        fmin = _per_contact(f_min, 1, n, "f_min")[0]
     _check_params(kappa, max_iterations, step, decrement_rtol, margin_tol)
     eps2 = (NORM_SMOOTHING * fmin) ** 2
     if y0 is None:
@@ -1060,6 +1149,9 @@ def _solve_raw(
         q = (u * u).sum(axis=1)
         sv = np.sqrt(q + eps2)
         sig = np.concatenate((L.alpha * sv - un, fmin - un))
+        if sig.max() < -kappa:  # all inside Ω^κ: V = Σ 1/(2σ²) exactly (Eq. 15)
+            inv = 1.0 / sig
+            return u, un, q, sv, sig, 0.5 * float(inv @ inv)
         return u, un, q, sv, sig, float(barrier_value(sig, kappa).sum())
 
     u, un, q, sv, sig, V = point(y)
@@ -1079,13 +1171,16 @@ def _solve_raw(
         sf, sm = slope[:n], slope[n:]
         uh = u / sv[:, None]
         A = np.matmul(uh[:, None, :], L.M3)[:, 0, :]  # M_iᵀ û_i, Eq. (18)
-        F = L.alpha[:, None] * A - L.N
-        grad = sf @ F - sm @ L.N
+        sfa = sf * L.alpha
+        ssum = sf + sm
+        grad = sfa @ A - ssum @ L.N  # Σ V'_f (α A_i − N_i) − V'_m N_i, Eq. (17)
         # Farkas: λ_i = V'_f (n̄ − αû) + V'_m n̄, projected onto N(Eᵀ), may prove
         # t* ≤ margin_tol (dual_bound) long before V's minimiser is reached.
-        lam = (sf + sm)[:, None] * L.axis - (sf * L.alpha)[:, None] * uh
-        lam2 = lam + (L.E2 @ grad).reshape(n, k) / L.weights
-        bound = _lean_bound(L, lam2, float(np.linalg.norm(L.MT @ lam2.ravel())))
+        shift = (L.E2 @ grad).reshape(n, k)
+        lam2 = ssum[:, None] * L.axis - sfa[:, None] * uh
+        lam2 += shift if L.plain_weights else shift / L.weights
+        res = L.MT @ lam2.ravel()
+        bound = _lean_bound(L, lam2, math.sqrt(float(res @ res)))
         if bound > margin_tol and it == SINGLE_CONTACT_AFTER and L.single_contact is not None:
             lam2, bound = L.single_contact
         if bound <= margin_tol:
@@ -1097,7 +1192,7 @@ def _solve_raw(
             break
         root = np.sqrt(curv)
         R = np.empty((rows + h, h), order="F")
-        R[:n] = root[:n, None] * F
+        R[:n] = root[:n, None] * (L.alpha[:, None] * A - L.N)
         R[n : 2 * n] = root[n:, None] * L.N
         qh = q / (sv * sv)
         beta = 1.0 / (1.0 + np.sqrt(np.maximum(1.0 - qh, 0.0)))
@@ -1163,29 +1258,46 @@ def _solve_raw(
 def _lean_margin(L: _Lean, u: FloatArray, un: FloatArray) -> float:
     """t_lower(y): min_i (μ_i f_n,i − ‖f_t,i‖) / Σ f_n (f_n,i for frictionless contacts)."""
     ut = u - un[:, None] * L.axis
-    margin = np.where(L.frictionless, un, L.mu * un - np.sqrt((ut * ut).sum(axis=1)))
-    total = float(un.sum())
-    return float(margin.min()) / total if total > 0 else -np.inf
+    tangential = np.sqrt((ut * ut).sum(axis=1)).tolist()
+    normal = un.tolist()
+    total = sum(normal)
+    if not total > 0:
+        return -math.inf
+    margin = min(
+        f if free else m * f - t
+        for f, t, m, free in zip(normal, tangential, L.mu_list, L.free_list, strict=True)
+    )
+    return margin / total
 
 
 def _lean_bound(L: _Lean, lam: FloatArray, r: float) -> float:
-    """The smaller of :func:`dual_bound`'s bounds for cone-coordinate λ, ‖Eᵀλ‖ = r."""
+    """The smaller of :func:`dual_bound`'s bounds for cone-coordinate λ, ‖Eᵀλ‖ = r.
+
+    The per-contact norms are vectorised; the sums over the few contacts run on floats.
+    """
     if L.zero_mu:
         return 0.0
     ln = (lam * L.axis).sum(axis=1)
     lt_vec = lam - ln[:, None] * L.axis
-    lt = np.sqrt((lt_vec * lt_vec).sum(axis=1)) * L.friction_mask
-    delta = ln - L.mu_eff * lt
-    dpos = np.maximum(delta, 0.0)
-    sum_lt = float(lt.sum())
-    denom = float(dpos @ L.inv_mu) + sum_lt  # Σ δ⁺/μ + Σ‖λ_t‖
-    neg = float(dpos.sum() - delta.sum())  # Σ δ⁻
+    lt = np.sqrt((lt_vec * lt_vec).sum(axis=1)).tolist()
+    if L.any_frictionless:
+        lt = [0.0 if free else v for v, free in zip(lt, L.free_list, strict=True)]
+    delta = [a - m * t for a, m, t in zip(ln.tolist(), L.mu_eff_list, lt, strict=True)]
+    sum_lt = sum(lt)
+    denom = sum_lt  # Σ δ⁺/μ + Σ‖λ_t‖
+    neg = 0.0  # Σ δ⁻
+    for d, im in zip(delta, L.inv_mu_list, strict=True):
+        if d > 0:
+            denom += d * im
+        else:
+            neg -= d
     general = (r * L.factor + neg) / denom if denom > 0 else math.inf
-    dmin = float(delta.min())
+    dmin = min(delta)
     lead = dmin - r * L.Y
     if dmin < 0 or lead <= 0:
         return general
-    spread = float(delta @ L.inv_mu) - dmin * L.sum_inv_mu + sum_lt
+    spread = sum(d * im for d, im in zip(delta, L.inv_mu_list, strict=True))
+    spread += sum_lt - dmin * L.sum_inv_mu
     return min(general, -lead / spread if spread > 0 else -math.inf)
 
 
@@ -1239,13 +1351,18 @@ def _lean_result(
     dual = None
     blocking: tuple[str, ...] = ()
     if not prehensile and lam is not None:
-        lam_p = lam * L.weights
-        dual = tuple(lam_p[i, : s.stop - s.start].copy() for i, s in enumerate(problem.slices))
-        share = np.maximum(np.einsum("ij,ij->i", lam, L.axis), 0.0)
-        total = float(share.sum())
+        lam_p = lam.copy() if L.plain_weights else lam * L.weights
+        if L.k * L.n == p.size:  # every contact has k components: rows of a fresh array
+            dual = tuple(lam_p)
+        else:
+            dual = tuple(lam_p[i, : s.stop - s.start] for i, s in enumerate(problem.slices))
+        share = [max(v, 0.0) for v in (lam * L.axis).sum(axis=1).tolist()]
+        total = sum(share)
         if total > 0:
             blocking = tuple(
-                problem.labels[i] for i in np.flatnonzero(share > BLOCKING_SHARE * total)
+                label
+                for label, v in zip(problem.labels, share, strict=True)
+                if v > BLOCKING_SHARE * total
             )
     reason = _reason_text(status, full, problem, sigma_f, blocking, lower, upper)
     return ForceClosureResult(
