@@ -178,3 +178,24 @@ def test_stiffness_rejects_nonpositive_values():
 def test_no_contacts_is_refused():
     with pytest.raises(ph.ContactError, match="at least one contact"):
         ph.Grasp.from_matrices([])
+
+
+@pytest.mark.parametrize("sigma_min", [1e-12, 1e-9, 1.2e-9, 1e-6, 1e-4, 1e-2, 1.0])
+def test_full_rank_screen_never_contradicts_the_singular_values(sigma_min):
+    """The Cholesky shortcut for rank(NᵀJ) only ever says "full" when every σ > threshold."""
+    from prehensile.internal_forces import RANK_RTOL, _full_row_rank
+
+    rng = np.random.default_rng(7)
+    U = sla.qr(rng.normal(size=(6, 6)))[0]
+    V = sla.qr(rng.normal(size=(16, 16)))[0][:, :6]
+    s = np.array([1.0, 0.7, 0.3, 0.1, 0.05, sigma_min])
+    A = U @ np.diag(s) @ V.T
+    scale = float(np.linalg.norm(A))
+    threshold = RANK_RTOL * scale
+    certified = _full_row_rank(A, threshold, scale)
+    # Oracle: the singular values as constructed (exact up to the orthogonal factors' rounding).
+    if certified:
+        assert s.min() > threshold
+    if s.min() >= 1e-3 * scale:
+        assert certified  # far from the threshold the shortcut applies
+    assert not _full_row_rank(A.T, threshold, scale)  # more rows than columns: never claimed

@@ -41,18 +41,55 @@ def grasp_matrix(
     d = contact_dimension(contacts)
     o = as_origin(origin, 3 if d == 6 else 2)
     if d == 6 and all(c.model == "point_with_friction" for c in contacts):
-        # The common case in one shot: [I ... I; S(r_1) ... S(r_n)], r_i = c_i − o.
-        r = np.array([c.position for c in contacts]) - o
-        n = len(contacts)
-        G = np.zeros((6, 3 * n))
-        G[:3] = np.tile(np.eye(3), n)
-        x, y, z = r[:, 0], r[:, 1], r[:, 2]
-        moments = G[3:].reshape(3, n, 3)
-        moments[0, :, 1], moments[0, :, 2] = -z, y
-        moments[1, :, 0], moments[1, :, 2] = z, -x
-        moments[2, :, 0], moments[2, :, 1] = -y, x
-        return G
+        return point_grasp_matrix(np.array([c.position for c in contacts]) - o)
     return np.hstack([c.wrench_basis(o) for c in contacts])
+
+
+# Where the entries of G = [I ... I; S(r_1) ... S(r_n)] go in G.flat, by number of contacts:
+# the ones of the I blocks, and the moment entries in the order of r[:, _S_COMPONENTS].
+_G_LAYOUTS: dict[int, tuple[NDArray[np.intp], NDArray[np.intp]]] = {}
+# S(r)[a, b] = sign · r[component] for the six off-diagonal entries (a, b, component, sign).
+_S_ENTRIES = (
+    (0, 1, 2, -1.0),
+    (0, 2, 1, 1.0),
+    (1, 0, 2, 1.0),
+    (1, 2, 0, -1.0),
+    (2, 0, 1, -1.0),
+    (2, 1, 0, 1.0),
+)
+_S_COMPONENTS = np.array([e[2] for e in _S_ENTRIES])
+_S_SIGNS = np.array([e[3] for e in _S_ENTRIES])
+
+
+def _g_layout(n: int) -> tuple[NDArray[np.intp], NDArray[np.intp]]:
+    layout = _G_LAYOUTS.get(n)
+    if layout is None:
+        cols = 3 * n
+        i = np.arange(n)[:, None]
+        ones = (np.arange(3)[None, :] * cols + 3 * i + np.arange(3)[None, :]).ravel()
+        moments = np.array([(3 + a) * cols + b for a, b, _, _ in _S_ENTRIES])[None, :] + 3 * i
+        layout = _G_LAYOUTS.setdefault(n, (ones, moments.ravel()))
+    return layout
+
+
+def point_grasp_matrix(r: NDArray[np.float64]) -> NDArray[np.float64]:
+    """G of Eq. (7) for 3-D point contacts with friction at r (n x 3, from the origin).
+
+    The common case, [I ... I; S(r_1) ... S(r_n)], filled in through cached flat indices.
+
+    Args:
+        r: n x 3 contact points relative to the origin of the wrenches.
+
+    Returns:
+        6 x 3n grasp matrix.
+    """
+    n = r.shape[0]
+    ones, moments = _g_layout(n)
+    G = np.zeros((6, 3 * n))
+    flat = G.reshape(-1)
+    flat[ones] = 1.0
+    flat[moments] = (r[:, _S_COMPONENTS] * _S_SIGNS).ravel()
+    return G
 
 
 def constraint_matrix(

@@ -46,7 +46,7 @@ from .errors import (
     URDFError,
 )
 from .grasp import Grasp
-from .grasp_matrix import as_origin, contact_dimension, grasp_matrix
+from .grasp_matrix import as_origin, contact_dimension, grasp_matrix, point_grasp_matrix
 from .internal_forces import RANK_RTOL, Stiffness
 from .robots import HANDS, HandSpec, package_dirs, spec_urdf_path
 
@@ -57,7 +57,6 @@ LIMIT_TOL = 1e-9
 ROTATION_TOL = 1e-6
 
 _WORLD = pin.ReferenceFrame.WORLD
-_frame_jacobian = pin.getFrameJacobian
 _EMPTY = np.zeros((0, 0))
 
 # (v @ _CROSS).reshape(3, 3) is S(v), the cross-product matrix (S(v) x = v × x), so stacked
@@ -66,10 +65,10 @@ _CROSS = np.zeros((3, 9))
 for _i, _j, _k in ((0, 1, 2), (1, 2, 0), (2, 0, 1)):
     _CROSS[_i, 3 * _k + _j] = 1.0  # S(v)[k, j] = v_i for the cyclic (i, j, k)
     _CROSS[_i, 3 * _j + _k] = -1.0
-# (c @ _SHIFT).reshape(3, 6) + _SHIFT_I is [I, −S(c)]: it moves a WORLD-frame twist to point c.
+# (c @ _SHIFT).reshape(3, 6) + [I, 0] is [I, −S(c)]: it moves a WORLD-frame twist to point c.
 _SHIFT = np.zeros((3, 18))
 _SHIFT.reshape(3, 3, 6)[:, :, 3:] = -_CROSS.reshape(3, 3, 3)
-_SHIFT_I = np.hstack([np.eye(3), np.zeros((3, 3))])
+_EYE3 = np.eye(3)
 
 _MOVABLE = ("revolute", "prismatic", "continuous")
 _JOINT_TYPES = (*_MOVABLE, "fixed", "floating", "planar")
@@ -523,6 +522,7 @@ class Hand:
         )
         self._q0 = pin.neutral(model)
         self._neutral = self._find_neutral()
+        self._support = _support_masks(model)
 
     # ----------------------------------------------------------------- configuration
     @property
@@ -761,21 +761,32 @@ class Hand:
         pin.computeJointJacobians(model, data, self._q_full(z))
         nc, dim = P.shape
         planar = dim == 2
-        # [Jv; Jω] of each contact's link in the WORLD frame: Jv is the velocity of the link's
-        # point passing through the world origin, so that of its point at c is
-        # Jv + ω × c = (Jv − S(c) Jω) q̇ (J_c = Jv − S(c − o_L) Jω in LOCAL_WORLD_ALIGNED).
-        # (nc, 6, nv); reshape because a one-joint model gets 6-vectors back, not 6 x 1
-        frames = np.array([_frame_jacobian(model, data, f, _WORLD) for f in fids]).reshape(
-            len(fids), 6, model.nv
-        )
+        nv = model.nv
+        # data.J is the WORLD-frame Jacobian of every joint at once: column k is joint k's twist
+        # taken at the world origin. That of a link is the same columns, restricted to the
+        # joints that move it (its frame's support mask), the WORLD-frame Jacobian [Jv; Jω]
+        # getFrameJacobian would return. Jv is the velocity of the link's point passing through
+        # the world origin, so that of its point at c is Jv + ω × c = (Jv − S(c) Jω) q̇
+        # (J_c = Jv − S(c − o_L) Jω in LOCAL_WORLD_ALIGNED). reshape: a one-joint model's
+        # data.J may come back as a 6-vector.
+        Jw = np.reshape(data.J, (6, nv))
+        mask = self._support[fids]  # nc x nv
         c3 = P if not planar else np.hstack([P, np.zeros((nc, 1))])  # planar: the z = 0 plane
-        # Row blocks [I, −S(c_i)] for all contacts at once, then one batched product.
-        Jc = ((c3 @ _SHIFT).reshape(nc, 3, 6) + _SHIFT_I) @ frames
+        # Row blocks [I, −S(c_i)] for all contacts, stacked, then one matrix product.
+        shift = (c3 @ _SHIFT).reshape(nc, 3, 6)
+        shift[:, :, :3] += _EYE3
+        Jc = (shift.reshape(3 * nc, 6) @ Jw).reshape(nc, 3, nv)
+        Jc *= mask[:, None, :]
         origin = as_origin(object_origin, dim)
+        G = _EMPTY
         if not planar and all(c.model == "point_with_friction" for c in contacts):
-            J = Jc.reshape(3 * nc, model.nv)
+            J = Jc.reshape(3 * nc, nv)
+            if with_G:
+                G = point_grasp_matrix(P - origin)
         else:
-            J = np.empty((sum(c.n_components for c in contacts), model.nv))
+            if with_G:
+                G = grasp_matrix(contacts, origin)
+            J = np.empty((sum(c.n_components for c in contacts), nv))
             row = 0
             for i, c in enumerate(contacts):
                 if c.model == "frictionless":
@@ -783,9 +794,8 @@ class Hand:
                 else:
                     J[row : row + dim] = Jc[i, :dim]
                     if c.model == "soft_finger":
-                        J[row + 3] = c.normal @ frames[i, 3:]
+                        J[row + 3] = (c.normal @ Jw[3:]) * mask[i]
                 row += c.n_components
-        G = grasp_matrix(contacts, origin) if with_G else _EMPTY
         if not self._identity:
             J = J @ self.coupling
         return J, G, z, origin
@@ -833,6 +843,18 @@ class Hand:
             f"Hand({self.name!r}, nq={self.nq}, joints={len(self.full_joint_names)}, "
             f"fingertips={list(self.fingertips)})"
         )
+
+
+def _support_masks(model: pin.Model) -> NDArray[np.float64]:
+    """One row per frame: 1.0 in the velocity columns of the joints that move the frame."""
+    joints = np.zeros((model.njoints, model.nv))
+    for j in range(1, model.njoints):
+        for k in model.supports[j]:
+            if k > 0:
+                joints[j, model.idx_vs[k] : model.idx_vs[k] + model.nvs[k]] = 1.0
+    masks = joints[[f.parentJoint for f in model.frames]]
+    masks.setflags(write=False)
+    return masks
 
 
 def _frozen(a: ArrayLike) -> NDArray[np.float64]:

@@ -27,6 +27,10 @@ RANK_RTOL = 1e-9
 _dgesdd = _lapack.dgesdd
 _dposv = _lapack.dposv
 _TINY = float(np.finfo(float).tiny)
+_dpotrf = _lapack.dpotrf
+#: Full rank of NᵀJ is taken without an SVD when σ_min² ≥ this times ‖J‖_F² (a Cholesky
+#: certificate, :func:`_full_row_rank`); closer calls go to the SVD. It changes no decision.
+FULL_RANK_SCREEN = 1e-8
 _EYES: dict[int, NDArray[np.float64]] = {}  # identity matrices by size, for _spd_inverse
 
 
@@ -231,11 +235,16 @@ def _internal_forces(
     E = np.zeros((m, 0))
     if N.shape[1] and J.shape[1]:
         # Internal-force directions the joints reach, ranked against J's own size.
-        U, s = _svd_u(N.T @ J)
-        h = int(np.count_nonzero(s > rank_rtol * max(_norm_f(J), _TINY)))
+        A = N.T @ J
+        scale = max(_norm_f(J), _TINY)
+        if _full_row_rank(A, rank_rtol * scale, scale):
+            h, U = N.shape[1], None  # the joints reach every internal force (no SVD needed)
+        else:
+            U, s = _svd_u(A)
+            h = int(np.count_nonzero(s > rank_rtol * scale))
         if h == N.shape[1]:
             E = N  # every internal force is controllable: F_hc = N(G), whatever K is
-        elif h:
+        elif h and U is not None:
             # F_hc = N (NᵀCN)⁻¹ R(NᵀJ) (Eq. 10), then an orthonormal basis of it.
             NtCN = N.T @ (N if C is None else C @ N)
             X = _spd_solve(NtCN, U[:, :h])
@@ -253,6 +262,30 @@ def passive_internal_forces(
         return np.zeros((m, 0))
     rest = nullspace - E @ (E.T @ nullspace)
     return _range(rest, rank_rtol, scale=1.0)
+
+
+def _full_row_rank(A: NDArray[np.float64], threshold: float, scale: float) -> bool:
+    """True only if every singular value of A (k x n) is above threshold; proven by Cholesky.
+
+    A cheap certificate in place of an SVD: if A Aᵀ − μ I (μ = max(FULL_RANK_SCREEN · scale²,
+    4 threshold²)) has a Cholesky factor, then λ_min(A Aᵀ) > μ minus the rounding errors of
+    forming A Aᵀ and factoring it (a few k·ε·‖A‖_F², ‖A‖_F ≤ scale), far below μ, so
+    σ_min(A) > threshold. False means "not proven": the caller decides with an SVD, so the
+    rank decision is the same as the SVD's.
+
+    Args:
+        A: k x n matrix.
+        threshold: Singular values must exceed this.
+        scale: An upper bound on ‖A‖_F (the scale rounding errors are relative to).
+    """
+    k, n = A.shape
+    if k > n:
+        return False
+    mu = max(FULL_RANK_SCREEN * scale * scale, 4.0 * threshold * threshold)
+    M = A @ A.T
+    M.flat[:: k + 1] -= mu
+    _, info = _dpotrf(M)
+    return not info
 
 
 def _norm_f(M: NDArray[np.float64]) -> float:
