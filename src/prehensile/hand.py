@@ -69,6 +69,7 @@ for _i, _j, _k in ((0, 1, 2), (1, 2, 0), (2, 0, 1)):
 _SHIFT = np.zeros((3, 18))
 _SHIFT.reshape(3, 3, 6)[:, :, 3:] = -_CROSS.reshape(3, 3, 3)
 _EYE3 = np.eye(3)
+_MASK_CACHE = 256  # contact-link combinations whose support masks a Hand keeps
 
 _MOVABLE = ("revolute", "prismatic", "continuous")
 _JOINT_TYPES = (*_MOVABLE, "fixed", "floating", "planar")
@@ -523,6 +524,8 @@ class Hand:
         self._q0 = pin.neutral(model)
         self._neutral = self._find_neutral()
         self._support = _support_masks(model)
+        # Support masks of the contact sets seen, by their links' frame ids.
+        self._masks: dict[tuple[int, ...], NDArray[np.float64]] = {}
 
     # ----------------------------------------------------------------- configuration
     @property
@@ -770,13 +773,18 @@ class Hand:
         # (J_c = Jv − S(c − o_L) Jω in LOCAL_WORLD_ALIGNED). reshape: a one-joint model's
         # data.J may come back as a 6-vector.
         Jw = np.reshape(data.J, (6, nv))
-        mask = self._support[fids]  # nc x nv
+        key = tuple(fids)
+        mask = self._masks.get(key)  # nc x 1 x nv
+        if mask is None:
+            if len(self._masks) >= _MASK_CACHE:
+                self._masks.clear()
+            mask = self._masks.setdefault(key, self._support[fids][:, None, :])
         c3 = P if not planar else np.hstack([P, np.zeros((nc, 1))])  # planar: the z = 0 plane
         # Row blocks [I, −S(c_i)] for all contacts, stacked, then one matrix product.
         shift = (c3 @ _SHIFT).reshape(nc, 3, 6)
         shift[:, :, :3] += _EYE3
         Jc = (shift.reshape(3 * nc, 6) @ Jw).reshape(nc, 3, nv)
-        Jc *= mask[:, None, :]
+        Jc *= mask
         origin = as_origin(object_origin, dim)
         G = _EMPTY
         if not planar and all(c.model == "point_with_friction" for c in contacts):
@@ -794,7 +802,7 @@ class Hand:
                 else:
                     J[row : row + dim] = Jc[i, :dim]
                     if c.model == "soft_finger":
-                        J[row + 3] = (c.normal @ Jw[3:]) * mask[i]
+                        J[row + 3] = (c.normal @ Jw[3:]) * mask[i, 0]
                 row += c.n_components
         if not self._identity:
             J = J @ self.coupling

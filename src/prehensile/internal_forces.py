@@ -8,6 +8,7 @@ defective* when h = dim F_hc < h0 = dim N(G).
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import cached_property
@@ -290,7 +291,10 @@ def _full_row_rank(A: NDArray[np.float64], threshold: float, scale: float) -> bo
 
 def _norm_f(M: NDArray[np.float64]) -> float:
     """Frobenius norm: a cheap scale (within √rank of the spectral norm) for rank decisions."""
-    return float(np.sqrt(np.einsum("ij,ij->", M, M))) if M.size else 0.0
+    if not M.size:
+        return 0.0
+    v = M.reshape(-1)
+    return math.sqrt(float(v @ v))
 
 
 def _svd(
