@@ -68,7 +68,7 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.linalg import lapack
 
 from . import _barrier
-from ._barrier import ConeArrays, barrier, barrier_value
+from ._barrier import ConeArrays
 from ._proxqp import SolverSettings, solve_lp
 from .contact import CONTACT_MODELS, Contact, normal_frame
 from .errors import InvalidInputError, SolverError
@@ -1126,9 +1126,13 @@ def _solve_raw(
     n, k, h = L.n, L.k, L.h
     fmin: float | FloatArray
     if isinstance(f_min, (int, float)) and not isinstance(f_min, bool):
-        fmin = _per_contact(f_min, 1, 1, "f_min")[0, 0]  # checked; broadcasts as a scalar
+        fmin = float(f_min)
+        if not (math.isfinite(fmin) and fmin > 0):
+            raise InvalidInputError(f"f_min must be finite and > 0, got {fmin}")
+        fmin_list = [fmin] * n
     else:
-        fmin = _per_contact(f_min, 1, n, "f_min")[0]
+        fmin_arr = _per_contact(f_min, 1, n, "f_min")[0]
+        fmin, fmin_list = fmin_arr, fmin_arr.tolist()
     _check_params(kappa, max_iterations, step, decrement_rtol, margin_tol)
     eps2 = (NORM_SMOOTHING * fmin) ** 2
     if y0 is None:
@@ -1138,21 +1142,42 @@ def _solve_raw(
         y = np.array(y0, dtype=float)
     k1 = k + 1
     rows = 2 * n + n * k
-    eye = np.eye(h)
+    alphas = L.alpha.tolist()
+    # V, V' and V'' of Eq. (15) on Python floats: the 2n constraint values are too few for
+    # numpy's per-call overhead (same formulas as _barrier.barrier, element by element)
+    neg_kappa = -kappa
 
     def point(
         z: FloatArray,
-    ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray, float]:
+    ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, list[float], float]:
         uu = (L.MN @ z).reshape(n, k1)
         u = uu[:, :k]
         un = uu[:, k]
         q = (u * u).sum(axis=1)
         sv = np.sqrt(q + eps2)
-        sig = np.concatenate((L.alpha * sv - un, fmin - un))
-        if sig.max() < -kappa:  # all inside Ω^κ: V = Σ 1/(2σ²) exactly (Eq. 15)
-            inv = 1.0 / sig
-            return u, un, q, sv, sig, 0.5 * float(inv @ inv)
-        return u, un, q, sv, sig, float(barrier_value(sig, kappa).sum())
+        un_l = un.tolist()
+        sig = [a * s_ - f for a, s_, f in zip(alphas, sv.tolist(), un_l, strict=True)]
+        sig += [m - f for m, f in zip(fmin_list, un_l, strict=True)]
+        value = 0.0
+        for x in sig:
+            if x < neg_kappa:
+                value += 0.5 / (x * x)
+            else:
+                inv = 1.0 / neg_kappa
+                w = (x - neg_kappa) * inv
+                value += inv * inv * (0.5 + w * (1.5 * w - 1.0))
+        return u, un, q, sv, sig, value
+
+    def slopes(sig: list[float]) -> tuple[list[float], list[float]]:
+        slope, curv = [], []
+        for x in sig:
+            z = x if x < neg_kappa else neg_kappa
+            inv = 1.0 / z
+            w = (x - z) * inv
+            i2 = inv * inv
+            slope.append(i2 * inv * (3.0 * w - 1.0))
+            curv.append(3.0 * i2 * i2)
+        return slope, curv
 
     u, un, q, sv, sig, V = point(y)
     code = 0
@@ -1162,17 +1187,17 @@ def _solve_raw(
     it = 0
     expanded = False
     for it in range(max_iterations + 1):
-        if sig[:n].max() < 0.0:
+        if max(sig[:n]) < 0.0:
             lower = _lean_margin(L, u, un)
             if lower > CERTIFICATE_TOL:
                 code = 1
                 break
-        _, slope, curv = barrier(sig, kappa)
-        sf, sm = slope[:n], slope[n:]
+        slope_l, curv_l = slopes(sig)
+        sf_l = slope_l[:n]
+        sfa = np.array([a * v for a, v in zip(alphas, sf_l, strict=True)])
+        ssum = np.array([v + w for v, w in zip(sf_l, slope_l[n:], strict=True)])
         uh = u / sv[:, None]
         A = np.matmul(uh[:, None, :], L.M3)[:, 0, :]  # M_iᵀ û_i, Eq. (18)
-        sfa = sf * L.alpha
-        ssum = sf + sm
         grad = sfa @ A - ssum @ L.N  # Σ V'_f (α A_i − N_i) − V'_m N_i, Eq. (17)
         # Farkas: λ_i = V'_f (n̄ − αû) + V'_m n̄, projected onto N(Eᵀ), may prove
         # t* ≤ margin_tol (dual_bound) long before V's minimiser is reached.
@@ -1190,18 +1215,21 @@ def _solve_raw(
             break
         if it == max_iterations:
             break
-        root = np.sqrt(curv)
+        slope = np.array(slope_l)
+        sf, sm = slope[:n], slope[n:]
+        root = np.sqrt(curv_l)
         R = np.empty((rows + h, h), order="F")
         R[:n] = root[:n, None] * (L.alpha[:, None] * A - L.N)
         R[n : 2 * n] = root[n:, None] * L.N
         qh = q / (sv * sv)
         beta = 1.0 / (1.0 + np.sqrt(np.maximum(1.0 - qh, 0.0)))
-        c2 = np.sqrt(sf * L.alpha / sv)
+        c2 = np.sqrt(sfa / sv)
         # √c2 (I − βûûᵀ) M_i: the square root of the curvature term of Eq. (19)
         bent = L.M3 - (beta[:, None] * uh)[:, :, None] * A[:, None, :]
         R[2 * n : rows] = (c2[:, None, None] * bent).reshape(n * k, h)
         reg = REGULARISATION * float(np.sqrt(np.einsum("ij,ij->", R[:rows], R[:rows])))
-        R[rows:] = reg * eye
+        R[rows:] = 0.0
+        R[rows + np.arange(h), np.arange(h)] = reg
         rhs = np.zeros(rows + h)
         rhs[:n] = sf / root[:n]
         rhs[n : 2 * n] = -sm / root[n:]
@@ -1220,7 +1248,9 @@ def _solve_raw(
         bound = V + VALUE_RTOL * abs(V)
         t = step
         dy = float(direction @ y)
-        if not expanded and dy > RADIAL_COS * float(np.linalg.norm(direction) * np.linalg.norm(y)):
+        if not expanded and dy > RADIAL_COS * math.sqrt(
+            float(direction @ direction) * float(y @ y)
+        ):
             t_big = EXPANSION * step
             trial = point(y + t_big * direction)
             if trial[5] <= bound - ARMIJO * t_big * decrement:
@@ -1247,7 +1277,7 @@ def _solve_raw(
         pass
     if code == 0 and lam_best is None:
         # iteration cap, or a non-finite step: the certificates at the last point decide
-        _, slope, _ = barrier(sig, kappa)
+        slope = np.array(slopes(sig)[0])
         uh = u / sv[:, None]
         A = np.einsum("nkh,nk->nh", L.M3, uh)
         grad = slope[:n] @ (L.alpha[:, None] * A - L.N) - slope[n:] @ L.N
