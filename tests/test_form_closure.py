@@ -475,3 +475,32 @@ def test_purify_makes_near_active_constraints_exact():
     clean = fc._purify(A, u, np.linalg.norm(A, 2))
     assert clean is not None and (A.T @ clean).min() >= -1e-15
     assert np.linalg.norm(clean - u / np.linalg.norm(u)) < 1e-8
+
+
+def test_margin_lp_answer_is_accepted_only_with_a_weak_duality_bound(monkeypatch):
+    fc = form_closure_module()
+    rng = np.random.default_rng(11)
+    while True:  # a decisive form closure with a 4-D nullspace
+        A = gn_matrix(*random_contacts(rng, 10, False, 1.0))
+        verdict, t = highs_verdict(A)
+        if verdict and t > 0.05:
+            break
+    Z = np.linalg.svd(A)[2][6:].T
+    result, x = fc._margin_lp(Z)
+    assert result.success and 10 * x.min() / x.sum() == pytest.approx(t, abs=1e-6)
+    # multipliers thrown away: no dual bound, refused
+    raw = fc.RawSolution(LPStatus.SOLVED, result.x, np.zeros_like(result.z), 1, "test")
+    assert fc._certify_margin(Z, raw) is None
+    # a feasible but non-optimal point (the projection of 1 onto N(A)) with the optimal
+    # multipliers: its margin is below the bound by more than the tolerance, refused
+    y = Z.T @ np.ones(10)
+    y /= (Z @ y).sum()
+    x_ls = Z @ y
+    assert 10 * x_ls.min() < t - 1e-3  # HiGHS's optimum is strictly better
+    raw = fc.RawSolution(LPStatus.SOLVED, np.append(y, x_ls.min()), result.z, 1, "test")
+    assert fc._certify_margin(Z, raw) is None
+    # whenever the bound refuses, the full residual recheck decides, with the same answer
+    monkeypatch.setattr(fc, "_certify_margin", lambda Z, raw: None)
+    res = ph.form_closure(A)
+    assert res.is_form_closure and res.check() and res.margin == pytest.approx(t, abs=1e-6)
+    assert res.lp is not None and res.lp.success

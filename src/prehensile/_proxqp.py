@@ -357,6 +357,26 @@ class DenseSolver:
         return result
 
 
+@dataclass(frozen=True)
+class RawSolution:
+    """ProxQP's answer as returned, status mapped but residuals not rechecked.
+
+    Attributes:
+        status: ProxQP's status mapped to :class:`LPStatus` (never ``INACCURATE``: that
+            verdict is the recheck's).
+        x: Primal solution.
+        z: Multipliers of the rows of C (ProxQP signs).
+        iterations: ProxQP's iterations.
+        solver_status: ProxQP's own status name.
+    """
+
+    status: LPStatus
+    x: NDArray[np.float64]
+    z: NDArray[np.float64]
+    iterations: int
+    solver_status: str
+
+
 class RowLP:
     """A fixed-shape LP ``min cᵀx  s.t.  l ≤ C x ≤ u`` whose ProxQP object is reused.
 
@@ -419,19 +439,23 @@ class RowLP:
         )
         self._tol = s.residual_factor * s.eps
 
-    def solve(self) -> LPResult:
-        """Solve the LP with the current :attr:`C`; the status says whether x is usable."""
+    def solve_unchecked(self) -> RawSolution:
+        """Run ProxQP on the current :attr:`C` and map its status, without the recheck.
+
+        For callers that verify a certificate of their own on ``x`` and ``z`` (a checked
+        null vector and a weak-duality bound, say) before using them; :meth:`solve` is the
+        checked version.
+        """
         qp = self._qp
-        C = self.C
         if self._initialised:
-            qp.update(C=C, update_preconditioner=False)  # type: ignore[attr-defined]
+            qp.update(C=self.C, update_preconditioner=False)  # type: ignore[attr-defined]
         else:
             qp.init(  # type: ignore[attr-defined]
                 None,
                 self._c,
                 None,
                 None,
-                C,
+                self.C,
                 self._lo_q,
                 self._up_q,
                 compute_preconditioner=self.settings.preconditioner,
@@ -439,10 +463,20 @@ class RowLP:
             self._initialised = True
         qp.solve()  # type: ignore[attr-defined]
         res = qp.results  # type: ignore[attr-defined]
-        x = np.array(res.x, dtype=float)
-        z = np.array(res.z, dtype=float)
         info = res.info
-        status = _STATUS.get(info.status, LPStatus.NOT_RUN)
+        return RawSolution(
+            _STATUS.get(info.status, LPStatus.NOT_RUN),
+            np.array(res.x, dtype=float),
+            np.array(res.z, dtype=float),
+            int(info.iter),
+            _NAMES.get(info.status, str(info.status)),
+        )
+
+    def solve(self) -> LPResult:
+        """Solve the LP with the current :attr:`C`; the status says whether x is usable."""
+        raw = self.solve_unchecked()
+        C = self.C
+        x, z, status = raw.x, raw.z, raw.status
         # the recheck of _residuals, for rows only: primal violation of either side,
         # stationarity c + Cᵀz = 0, no multiplier against an infinite side, complementarity
         Cx = C @ x
@@ -474,11 +508,11 @@ class RowLP:
             primal_residual=primal,
             dual_residual=dual,
             duality_gap=gap,
-            iterations=int(info.iter),
+            iterations=raw.iterations,
             y=_EMPTY,
             z=z,
             z_bounds=_EMPTY,
-            solver_status=_NAMES.get(info.status, str(info.status)),
+            solver_status=raw.solver_status,
         )
 
 

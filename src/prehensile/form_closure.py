@@ -33,7 +33,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.linalg import lapack
 
-from ._proxqp import LPResult, RowLP, SolverSettings, solve_lp
+from ._proxqp import LPResult, LPStatus, RawSolution, RowLP, SolverSettings, solve_lp
 from .errors import InvalidInputError, SolverError
 from .grasp import Grasp
 from .grasp_matrix import constraint_matrix
@@ -46,6 +46,10 @@ MARGIN_TOL = 1e-9
 #: Aᵀu ≥ −tol‖A‖‖u‖ for a free motion (‖·‖ the 2-norm). Ten times ``RANK_RTOL``, so that a
 #: singular vector of a singular value counted as zero passes as a free motion.
 CERTIFICATE_TOL = 1e-8
+#: The margin LP's answer is accepted when the weak-duality bound from its multipliers
+#: exceeds the margin achieved by its x by at most this (both in margin units, n·t): the
+#: reported margin is then within this of the LP optimum.
+MARGIN_GAP_TOL = 1e-6
 #: In Algorithm 1, |a_iᵀw| ≤ CONE_TOL‖a_i‖ (w a unit vector) counts as "constraint i active".
 CONE_TOL = 1e-9
 #: Algorithm 1 refuses to enumerate more than this many (d−h−1)-subsets of contacts.
@@ -271,13 +275,15 @@ def form_closure(
     x > 0. With Z an orthonormal basis of N(A) (from the SVD that also gives the rank), the
     LP is::
 
-        maximise t  over (y, t)   subject to   Z y ≥ t·1,   1ᵀZ y ≤ 1,   t ≥ 0
+        maximise t  over (y, t)   subject to   Z y ≥ t·1,   1ᵀZ y ≤ 1
 
-    always feasible (y = 0, t = 0) and bounded (t ≤ 1/n), so no infeasibility detection is
-    needed: the optimum t* > 0 iff a positive null vector x = Z y exists, and margin = n t*. When
-    t* = 0 the LP multipliers of Z y ≥ t·1 are Aᵀu for a free motion u (LP duality), which is
-    the certificate. Fewer than d + 1 contacts (Proposition 1, Reuleaux–Somov) or a rank-
-    deficient A decide the answer without an LP.
+    always feasible (y = 0, t = 0, so t* ≥ 0) and bounded (t ≤ 1ᵀZy/n ≤ 1/n), so no
+    infeasibility detection is needed: the optimum t* > 0 iff a positive null vector x = Z y
+    exists, and margin = n t*. ProxQP's optimum is accepted once a weak-duality bound from its
+    own multipliers confirms it (:data:`MARGIN_GAP_TOL`), else re-solved with the full
+    residual recheck. When t* = 0 the LP multipliers of Z y ≥ t·1 are Aᵀu for a free motion u
+    (LP duality), which is the certificate. Fewer than d + 1 contacts (Proposition 1,
+    Reuleaux–Somov) or a rank-deficient A decide the answer without an LP.
 
     Args:
         A_or_grasp: The d x n constraint matrix GN (d = 6, or 3 for planar contacts), or a
@@ -595,9 +601,7 @@ def _closure(
         return not_closed(v0, r, f"{note}; the motion u = {inverse}·1 violates no constraint")
 
     Z = Vt[r:].T  # orthonormal basis of N(B)
-    lp = _margin_lp(Z)
-    k = Z.shape[1]
-    x = Z @ lp.x[:k]
+    lp, x = _margin_lp(Z)
     total = float(x.sum())
     margin = n * float(x.min()) / total if total > 0 else 0.0
     if margin > margin_tol:
@@ -639,18 +643,26 @@ def _closure(
     return not_closed(v, r, reason, lp=lp)
 
 
-def _margin_lp(Z: NDArray[np.float64]) -> LPResult:
-    """Solve max t s.t. Z y ≥ t·1, 1ᵀZ y ≤ 1, t ≥ 0: feasible at 0, bounded (t ≤ 1/n)."""
+def _margin_lp(Z: NDArray[np.float64]) -> tuple[LPResult, NDArray[np.float64]]:
+    """Solve max t s.t. Z y ≥ t·1, 1ᵀZ y ≤ 1: feasible at 0, bounded (t ≤ 1ᵀZy/n ≤ 1/n).
+
+    t ≥ 0 need not be imposed: (y, t) = (0, 0) is feasible, so t* ≥ 0 anyway. Returns the
+    result and x = Z y. ProxQP's answer is accepted when it passes :func:`_certify_margin`
+    (a weak-duality bound on its own multipliers); otherwise the LP is solved again through
+    :func:`solve_lp` with its full residual recheck, at tighter settings.
+    """
     n, k = Z.shape
     lp = _margin_rows(n, k)
-    # rows: Z y − t ≥ 0 (n), 1ᵀZ y ≤ 1, t ≥ 0 (as a row: cheaper than a bound here); only
-    # the Z blocks change from one problem of this shape to the next
+    # rows: Z y − t ≥ 0 (n), 1ᵀZ y ≤ 1; only the Z blocks change from one problem of this
+    # shape to the next
     C = lp.C
     C[:n, :k] = Z
-    C[n, :k] = Z.sum(axis=0)
-    result = lp.solve()
-    if result.success:
-        return result
+    np.sum(Z, axis=0, out=C[n, :k])
+    raw = lp.solve_unchecked()
+    if raw.status is LPStatus.SOLVED:
+        checked = _certify_margin(Z, raw)
+        if checked is not None:
+            return checked
     c, lo, up = _margin_data(n, k)
     for retry in _LP_RETRIES:
         result = solve_lp(c, C=C, l=lo, u=up, settings=retry, validate=False)
@@ -663,16 +675,65 @@ def _margin_lp(Z: NDArray[np.float64]) -> LPResult:
             f"residual {result.dual_residual:.2g}, gap {result.duality_gap:.2g}); the verdict "
             "is undecided"
         )
-    return result
+    return result, Z @ result.x[:k]
+
+
+def _certify_margin(
+    Z: NDArray[np.float64], raw: RawSolution
+) -> tuple[LPResult, NDArray[np.float64]] | None:
+    """Check ProxQP's margin-LP answer by weak duality; the checked result, or None.
+
+    The primal side is x = Z y itself: x/Σx is feasible with t = min x/Σx (when Σx > 0),
+    so n·min x/Σx is an achieved margin. The dual side: with λ = max(−z_rows, 0) ≥ 0 and
+    ρ = max(z_Σ, 0) ≥ 0, any feasible (y', t') with t' ≥ 0 (where the optimum lies) has
+    x' = Z y' ≥ 0, Σx' ≤ 1, hence ‖y'‖ = ‖x'‖ ≤ 1 and
+
+        t'·1ᵀλ ≤ λᵀZ y' = ρ·1ᵀZ y' + (Zᵀ(λ − ρ1))ᵀy' ≤ ρ + ‖Zᵀ(λ − ρ1)‖,
+
+    an upper bound on t* whatever the accuracy of z. The answer is accepted when the
+    margin bound n·t_up exceeds the achieved margin by at most :data:`MARGIN_GAP_TOL`.
+    """
+    n, k = Z.shape
+    x = Z @ raw.x[:k]
+    total = float(x.sum())
+    xmin = float(x.min())
+    achieved = xmin / total if total > 0 and xmin > 0 else 0.0
+    z = raw.z
+    lam = np.maximum(-z[:n], 0.0)
+    rho = max(float(z[n]), 0.0)
+    r = Z.T @ (lam - rho)
+    stationarity = math.sqrt(float(r @ r))
+    weight = float(lam.sum())
+    if not (weight > 0 and math.isfinite(stationarity) and math.isfinite(total)):
+        return None
+    bound = (rho + stationarity) / weight
+    gap = n * (bound - achieved)
+    if not gap <= MARGIN_GAP_TOL:  # written so that NaN fails too
+        return None
+    t = float(raw.x[k])
+    result = LPResult(
+        x=raw.x,
+        status=LPStatus.SOLVED,
+        objective=-t,
+        primal_residual=max(0.0, t - xmin, total - 1.0),
+        dual_residual=max(stationarity, abs(weight - 1.0)),
+        duality_gap=max(gap, 0.0) / n,
+        iterations=raw.iterations,
+        y=np.zeros(0),
+        z=z,
+        z_bounds=np.zeros(k + 1),
+        solver_status=raw.solver_status,
+    )
+    return result, x
 
 
 def _margin_data(
     n: int, k: int
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
-    """Cost and row bounds of the margin LP in k + 1 variables (y, t) with n + 2 rows."""
-    lo = np.zeros(n + 2)
+    """Cost and row bounds of the margin LP in k + 1 variables (y, t) with n + 1 rows."""
+    lo = np.zeros(n + 1)
     lo[n] = -np.inf
-    up = np.full(n + 2, np.inf)
+    up = np.full(n + 1, np.inf)
     up[n] = 1.0
     c = np.zeros(k + 1)
     c[k] = -1.0
@@ -692,16 +753,15 @@ _MARGIN_LP_CACHE = 64
 
 
 def _margin_rows(n: int, k: int) -> RowLP:
-    """The margin LP of shape (n, k), its constant rows (−t and the t ≥ 0 row) in place."""
+    """The margin LP of shape (n, k), its constant column (−t) in place."""
     cache = _MARGIN_LPS.by_shape
     lp = cache.get((n, k))
     if lp is None:
         if len(cache) >= _MARGIN_LP_CACHE:
             cache.clear()
         c, lo, up = _margin_data(n, k)
-        C = np.zeros((n + 2, k + 1))
+        C = np.zeros((n + 1, k + 1))
         C[:n, k] = -1.0
-        C[n + 1, k] = 1.0
         lp = cache[(n, k)] = RowLP(c, C, lo, up, _LP_SETTINGS)
     return lp
 
