@@ -33,6 +33,7 @@ _dpotrf = _lapack.dpotrf
 #: certificate, :func:`_full_row_rank`); closer calls go to the SVD. It changes no decision.
 FULL_RANK_SCREEN = 1e-8
 _EYES: dict[int, NDArray[np.float64]] = {}  # identity matrices by size, for _spd_inverse
+_ARANGES: dict[int, NDArray[np.intp]] = {}  # column indices by count, for _canonical_signs
 
 
 @dataclass(frozen=True)
@@ -98,7 +99,8 @@ class Stiffness:
                 # The default model: C = J Jᵀ / kq + I / k, in place (kq = inf: rigid joints).
                 assert J is not None
                 C = J @ J.T
-                C *= 1.0 / self.joint
+                if self.joint != 1.0:
+                    C *= 1.0 / self.joint
                 C.flat[:: C.shape[0] + 1] += 1.0 / self.normal
                 return C
             m = sum(c.n_components for c in contacts)
@@ -333,7 +335,9 @@ def _spd_inverse(A: NDArray[np.float64]) -> NDArray[np.float64]:
     _, x, info = _dposv(A, eye)
     if info:
         return np.asarray(np.linalg.inv(A), dtype=np.float64)
-    return np.ascontiguousarray(x)
+    # LAPACK's x is column-major; A⁻¹ is symmetric, so its transpose is the same matrix,
+    # row-major, without a copy.
+    return np.asarray(x.T)
 
 
 def _rank(M: NDArray[np.float64], rtol: float) -> int:
@@ -371,9 +375,12 @@ def _canonical_signs(E: NDArray[np.float64]) -> NDArray[np.float64]:
     h = E.shape[1]
     if h == 0:
         return E
-    idx = np.abs(E).argmax(axis=0)
+    cols = _ARANGES.get(h)
+    if cols is None:
+        cols = _ARANGES.setdefault(h, np.arange(h))
+    largest = E[np.abs(E).argmax(axis=0), cols]
     # copysign: a column's largest entry is nonzero, its sign is all that matters
-    return E * np.copysign(1.0, E[idx, np.arange(h)])
+    return E * np.copysign(1.0, largest, out=largest)
 
 
 def _block_diag(blocks: list[NDArray[np.float64]]) -> NDArray[np.float64]:
