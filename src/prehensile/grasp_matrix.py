@@ -45,9 +45,10 @@ def grasp_matrix(
     return np.hstack([c.wrench_basis(o) for c in contacts])
 
 
-# Where the entries of G = [I ... I; S(r_1) ... S(r_n)] go in G.flat, by number of contacts:
-# the ones of the I blocks, and the moment entries in the order of r[:, _S_COMPONENTS].
-_G_LAYOUTS: dict[int, tuple[NDArray[np.intp], NDArray[np.intp]]] = {}
+# G = [I ... I; S(r_1) ... S(r_n)] is affine in the stacked points: G.flat = r.flat @ A + B.
+# The (A, B) pair by number of contacts, up to _G_MAPS_UP_TO contacts (A is 3n x 18n).
+_G_MAPS: dict[int, tuple[NDArray[np.float64], NDArray[np.float64]]] = {}
+_G_MAPS_UP_TO = 16
 # S(r)[a, b] = sign · r[component] for the six off-diagonal entries (a, b, component, sign).
 _S_ENTRIES = (
     (0, 1, 2, -1.0),
@@ -57,25 +58,27 @@ _S_ENTRIES = (
     (2, 0, 1, -1.0),
     (2, 1, 0, 1.0),
 )
-_S_COMPONENTS = np.array([e[2] for e in _S_ENTRIES])
-_S_SIGNS = np.array([e[3] for e in _S_ENTRIES])
 
 
-def _g_layout(n: int) -> tuple[NDArray[np.intp], NDArray[np.intp]]:
-    layout = _G_LAYOUTS.get(n)
-    if layout is None:
-        cols = 3 * n
-        i = np.arange(n)[:, None]
-        ones = (np.arange(3)[None, :] * cols + 3 * i + np.arange(3)[None, :]).ravel()
-        moments = np.array([(3 + a) * cols + b for a, b, _, _ in _S_ENTRIES])[None, :] + 3 * i
-        layout = _G_LAYOUTS.setdefault(n, (ones, moments.ravel()))
-    return layout
+def _g_map(n: int) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    cols = 3 * n
+    A = np.zeros((cols, 6 * cols))
+    B = np.zeros((6, cols))
+    for i in range(n):
+        B[:3, 3 * i : 3 * i + 3] = np.eye(3)
+        for a, b, comp, sign in _S_ENTRIES:
+            A[3 * i + comp, (3 + a) * cols + 3 * i + b] = sign
+    A.setflags(write=False)
+    B = B.reshape(-1)
+    B.setflags(write=False)
+    return A, B
 
 
 def point_grasp_matrix(r: NDArray[np.float64]) -> NDArray[np.float64]:
     """G of Eq. (7) for 3-D point contacts with friction at r (n x 3, from the origin).
 
-    The common case, [I ... I; S(r_1) ... S(r_n)], filled in through cached flat indices.
+    The common case, [I ... I; S(r_1) ... S(r_n)], as one product with a cached linear map
+    (a loop over the contacts beyond a few).
 
     Args:
         r: n x 3 contact points relative to the origin of the wrenches.
@@ -84,12 +87,21 @@ def point_grasp_matrix(r: NDArray[np.float64]) -> NDArray[np.float64]:
         6 x 3n grasp matrix.
     """
     n = r.shape[0]
-    ones, moments = _g_layout(n)
-    G = np.zeros((6, 3 * n))
-    flat = G.reshape(-1)
-    flat[ones] = 1.0
-    flat[moments] = (r[:, _S_COMPONENTS] * _S_SIGNS).ravel()
-    return G
+    if n > _G_MAPS_UP_TO:
+        return np.hstack([np.vstack([np.eye(3), _cross(v)]) for v in r])
+    maps = _G_MAPS.get(n)
+    if maps is None:
+        maps = _G_MAPS.setdefault(n, _g_map(n))
+    A, B = maps
+    G = r.reshape(-1) @ A
+    G += B
+    return G.reshape(6, 3 * n)
+
+
+def _cross(v: NDArray[np.float64]) -> NDArray[np.float64]:
+    """S(v), the cross-product matrix: S(v) x = v × x."""
+    x, y, z = v
+    return np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
 
 
 def constraint_matrix(

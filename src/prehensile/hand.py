@@ -56,19 +56,8 @@ LIMIT_TOL = 1e-9
 #: A ``base`` rotation must be orthonormal to this tolerance.
 ROTATION_TOL = 1e-6
 
-_WORLD = pin.ReferenceFrame.WORLD
 _EMPTY = np.zeros((0, 0))
 
-# (v @ _CROSS).reshape(3, 3) is S(v), the cross-product matrix (S(v) x = v × x), so stacked
-# vectors give stacked S(v) with one matrix product.
-_CROSS = np.zeros((3, 9))
-for _i, _j, _k in ((0, 1, 2), (1, 2, 0), (2, 0, 1)):
-    _CROSS[_i, 3 * _k + _j] = 1.0  # S(v)[k, j] = v_i for the cyclic (i, j, k)
-    _CROSS[_i, 3 * _j + _k] = -1.0
-# (c @ _SHIFT).reshape(3, 6) + [I, 0] is [I, −S(c)]: it moves a WORLD-frame twist to point c.
-_SHIFT = np.zeros((3, 18))
-_SHIFT.reshape(3, 3, 6)[:, :, 3:] = -_CROSS.reshape(3, 3, 3)
-_EYE3 = np.eye(3)
 _MASK_CACHE = 256  # contact-link combinations whose support masks a Hand keeps
 
 _MOVABLE = ("revolute", "prismatic", "continuous")
@@ -780,17 +769,17 @@ class Hand:
                 self._masks.clear()
             mask = self._masks.setdefault(key, self._support[fids][:, None, :])
         c3 = P if not planar else np.hstack([P, np.zeros((nc, 1))])  # planar: the z = 0 plane
-        # Row blocks [I, −S(c_i)] for all contacts, stacked, then one matrix product.
-        shift = (c3 @ _SHIFT).reshape(nc, 3, 6)
-        shift[:, :, :3] += _EYE3
-        Jc = (shift.reshape(3 * nc, 6) @ Jw).reshape(nc, 3, nv)
+        # Row blocks [I, −S(c_i)] for all contacts, stacked: the transpose of the grasp matrix
+        # of point contacts at c_i about the world origin (S(c)ᵀ = −S(c)), then one product.
+        G0 = point_grasp_matrix(c3)
+        Jc = (G0.T @ Jw).reshape(nc, 3, nv)
         Jc *= mask
         origin = as_origin(object_origin, dim)
         G = _EMPTY
         if not planar and all(c.model == "point_with_friction" for c in contacts):
             J = Jc.reshape(3 * nc, nv)
             if with_G:
-                G = point_grasp_matrix(P - origin)
+                G = G0 if object_origin is None else point_grasp_matrix(P - origin)
         else:
             if with_G:
                 G = grasp_matrix(contacts, origin)
