@@ -68,10 +68,10 @@ def _g_map(n: int) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         B[:3, 3 * i : 3 * i + 3] = np.eye(3)
         for a, b, comp, sign in _S_ENTRIES:
             A[3 * i + comp, (3 + a) * cols + 3 * i + b] = sign
+    flat = B.reshape(-1)
     A.setflags(write=False)
-    B = B.reshape(-1)
-    B.setflags(write=False)
-    return A, B
+    flat.setflags(write=False)
+    return A, flat
 
 
 def point_grasp_matrix(r: NDArray[np.float64]) -> NDArray[np.float64]:
