@@ -238,7 +238,13 @@ class ForceClosureProblem:
         )
         labels = tuple(_label(c, i) for i, c in enumerate(contacts))
         full = np.array([grasp.rank_G == grasp.d])
-        return cls(cones, E[None], grasp.G[None], full, models, labels, lay.slices, dim)
+        problem = cls(cones, E[None], grasp.G[None], full, models, labels, lay.slices, dim)
+        # the single-grasp view from the scalars at hand (what the ``lean`` property builds)
+        inv_mu = [1.0 / m for m in mu_eff]
+        problem.__dict__["lean"] = _Lean.assemble(
+            cones, mu, mu_eff, inv_mu, alpha, [False] * n, Y, max(factor), min(mu) <= 0
+        )
+        return problem
 
     @classmethod
     def from_grasps(cls, grasps: Sequence[Grasp]) -> ForceClosureProblem:
@@ -563,6 +569,8 @@ class _Lean:
     free_list: list[bool]
     any_frictionless: bool
     plain_weights: bool  # D_i = I for every contact (no soft finger)
+    axis_list: list[list[float]]  # the cone axes as Python floats
+    inv_weights_list: list[float] | None  # 1/D (flat, n k), None when D_i = I
 
     @cached_property
     def single_contact(self) -> tuple[FloatArray, float] | None:
@@ -576,15 +584,41 @@ class _Lean:
     @classmethod
     def build(cls, c: ConeArrays) -> _Lean:
         """Views of grasp 0 of ``c`` (its arrays are contiguous, so nothing is copied)."""
+        mu_eff = c.mu_eff[0].tolist()
+        return cls.assemble(
+            c,
+            c.mu[0].tolist(),
+            mu_eff,
+            [1.0 / m for m in mu_eff],
+            c.alpha[0].tolist(),
+            c.frictionless.tolist(),
+            float(c.Y[0]),
+            float(c.factor[0]),
+            bool(c.zero_mu[0]),
+        )
+
+    @classmethod
+    def assemble(
+        cls,
+        c: ConeArrays,
+        mu: list[float],
+        mu_eff: list[float],
+        inv_mu: list[float],
+        alpha: list[float],
+        free: list[bool],
+        Y: float,
+        factor: float,
+        zero_mu: bool,
+    ) -> _Lean:
+        """The views of grasp 0 of ``c``, given its per-contact constants as scalars."""
         _, n, k, h = c.shape
         M3 = c.M[0]
         N = c.N[0]
-        mu_eff = c.mu_eff[0]
-        inv_mu = 1.0 / mu_eff
         y_dir = N.sum(axis=0)
         # Σ N_i vanishing (normal forces cancel in E-space) needs the least-squares start
         if not float(y_dir @ y_dir) > 1e-24 * float(np.vdot(N, N)):
             y_dir = _default_start(c, np.ones((1, n)))[0]
+        plain = c.force_mask is None
         return cls(
             n,
             k,
@@ -598,23 +632,25 @@ class _Lean:
             c.weights[0],
             c.alpha[0],
             c.mu[0],
-            mu_eff,
+            c.mu_eff[0],
             np.where(c.frictionless, 0.0, 1.0),
             c.frictionless,
-            float(c.Y[0]),
-            float(c.factor[0]),
-            bool(c.zero_mu[0]),
+            Y,
+            factor,
+            zero_mu,
             c,
-            inv_mu,
-            float(inv_mu.sum()),
+            np.array(inv_mu),
+            sum(inv_mu),
             y_dir,
             N @ y_dir,
-            c.mu[0].tolist(),
-            mu_eff.tolist(),
-            inv_mu.tolist(),
-            c.frictionless.tolist(),
-            bool(c.frictionless.any()),
-            c.force_mask is None,
+            mu,
+            mu_eff,
+            inv_mu,
+            free,
+            any(free),
+            plain,
+            c.axis[0].tolist(),
+            None if plain else (1.0 / c.weights[0]).ravel().tolist(),
         )
 
 
@@ -1134,7 +1170,7 @@ def _solve_raw(
         fmin_arr = _per_contact(f_min, 1, n, "f_min")[0]
         fmin, fmin_list = fmin_arr, fmin_arr.tolist()
     _check_params(kappa, max_iterations, step, decrement_rtol, margin_tol)
-    eps2 = (NORM_SMOOTHING * fmin) ** 2
+    eps2_list = [(NORM_SMOOTHING * f) ** 2 for f in fmin_list]
     if y0 is None:
         top = float((np.abs(L.un_dir) / fmin).max())
         y = L.y_dir * (INITIAL_FORCE / top if top > 0 else 1.0)
@@ -1143,30 +1179,34 @@ def _solve_raw(
     k1 = k + 1
     rows = 2 * n + n * k
     alphas = L.alpha.tolist()
-    # V, V' and V'' of Eq. (15) on Python floats: the 2n constraint values are too few for
-    # numpy's per-call overhead (same formulas as _barrier.barrier, element by element)
+    axes = L.axis_list
+    inv_w = L.inv_weights_list
+    # The tests of each iterate run on Python floats: n contacts of k components are too
+    # few numbers for numpy's per-call overhead. Same formulas as _barrier (Eq. 15), element
+    # by element; the Newton step below works on arrays.
     neg_kappa = -kappa
+    inv_k = 1.0 / neg_kappa
 
-    def point(
-        z: FloatArray,
-    ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, list[float], float]:
-        uu = (L.MN @ z).reshape(n, k1)
-        u = uu[:, :k]
-        un = uu[:, k]
-        q = (u * u).sum(axis=1)
-        sv = np.sqrt(q + eps2)
-        un_l = un.tolist()
-        sig = [a * s_ - f for a, s_, f in zip(alphas, sv.tolist(), un_l, strict=True)]
-        sig += [m - f for m, f in zip(fmin_list, un_l, strict=True)]
+    def point(z: FloatArray) -> tuple[FloatArray, list[float], list[float], list[float], float]:
+        uu = L.MN @ z
+        flat = uu.tolist()
+        q_l, sig = [], []
+        for i in range(n):
+            block = flat[i * k1 : i * k1 + k]
+            qi = 0.0
+            for v in block:
+                qi += v * v
+            q_l.append(qi)
+            sig.append(alphas[i] * math.sqrt(qi + eps2_list[i]) - flat[i * k1 + k])
+        sig += [m - flat[i * k1 + k] for i, m in enumerate(fmin_list)]
         value = 0.0
         for x in sig:
             if x < neg_kappa:
                 value += 0.5 / (x * x)
             else:
-                inv = 1.0 / neg_kappa
-                w = (x - neg_kappa) * inv
-                value += inv * inv * (0.5 + w * (1.5 * w - 1.0))
-        return u, un, q, sv, sig, value
+                w = (x - neg_kappa) * inv_k
+                value += inv_k * inv_k * (0.5 + w * (1.5 * w - 1.0))
+        return uu, flat, q_l, sig, value
 
     def slopes(sig: list[float]) -> tuple[list[float], list[float]]:
         slope, curv = [], []
@@ -1179,7 +1219,14 @@ def _solve_raw(
             curv.append(3.0 * i2 * i2)
         return slope, curv
 
-    u, un, q, sv, sig, V = point(y)
+    def arrays(
+        uu: FloatArray, q_l: list[float]
+    ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+        uu2 = uu.reshape(n, k1)
+        q = np.array(q_l)
+        return uu2[:, :k], uu2[:, k], q, np.sqrt(q + np.array(eps2_list))
+
+    uu, flat, q_l, sig, V = point(y)
     code = 0
     lower = -np.inf
     upper = np.inf
@@ -1188,42 +1235,51 @@ def _solve_raw(
     expanded = False
     for it in range(max_iterations + 1):
         if max(sig[:n]) < 0.0:
-            lower = _lean_margin(L, u, un)
+            lower = _scalar_margin(L, flat)
             if lower > CERTIFICATE_TOL:
                 code = 1
                 break
         slope_l, curv_l = slopes(sig)
-        sf_l = slope_l[:n]
-        sfa = np.array([a * v for a, v in zip(alphas, sf_l, strict=True)])
-        ssum = np.array([v + w for v, w in zip(sf_l, slope_l[n:], strict=True)])
-        uh = u / sv[:, None]
-        A = np.matmul(uh[:, None, :], L.M3)[:, 0, :]  # M_iᵀ û_i, Eq. (18)
-        grad = sfa @ A - ssum @ L.N  # Σ V'_f (α A_i − N_i) − V'_m N_i, Eq. (17)
-        # Farkas: λ_i = V'_f (n̄ − αû) + V'_m n̄, projected onto N(Eᵀ), may prove
-        # t* ≤ margin_tol (dual_bound) long before V's minimiser is reached.
-        shift = (L.E2 @ grad).reshape(n, k)
-        lam2 = ssum[:, None] * L.axis - sfa[:, None] * uh
-        lam2 += shift if L.plain_weights else shift / L.weights
-        res = L.MT @ lam2.ravel()
-        bound = _lean_bound(L, lam2, math.sqrt(float(res @ res)))
+        # Farkas: λ_i = V'_f (n̄ − αû) + V'_m n̄ (cone coordinates) has Eᵀλ = −∇V (Eq. 17);
+        # projected onto N(Eᵀ) it may prove t* ≤ margin_tol (dual_bound) long before V's
+        # minimiser is reached.
+        lam: list[float] = []
+        for i in range(n):
+            sf = slope_l[i]
+            ss = sf + slope_l[n + i]
+            cu = sf * alphas[i] / math.sqrt(q_l[i] + eps2_list[i])
+            base = i * k1
+            lam += [ss * a - cu * flat[base + j] for j, a in enumerate(axes[i])]
+        grad = -(L.MT @ np.array(lam))
+        shift = (L.E2 @ grad).tolist()
+        if inv_w is None:
+            lam2 = [a + b for a, b in zip(lam, shift, strict=True)]
+        else:
+            lam2 = [a + b * w for a, b, w in zip(lam, shift, inv_w, strict=True)]
+        lam2_arr = np.array(lam2)
+        res = L.MT @ lam2_arr
+        bound = _scalar_bound(L, lam2, math.sqrt(float(res @ res)))
+        lam_arr = lam2_arr.reshape(n, k)
         if bound > margin_tol and it == SINGLE_CONTACT_AFTER and L.single_contact is not None:
-            lam2, bound = L.single_contact
+            lam_arr, bound = L.single_contact
         if bound <= margin_tol:
-            lower = _lean_margin(L, u, un)
+            lower = _scalar_margin(L, flat)
             code = 3 if lower >= -margin_tol and bound >= -margin_tol else 2
-            upper, lam_best = bound, lam2
+            upper, lam_best = bound, lam_arr
             break
         if it == max_iterations:
             break
+        u, un, q, sv = arrays(uu, q_l)
         slope = np.array(slope_l)
-        sf, sm = slope[:n], slope[n:]
+        sf_a, sm_a = slope[:n], slope[n:]
+        uh = u / sv[:, None]
+        A = np.matmul(uh[:, None, :], L.M3)[:, 0, :]  # M_iᵀ û_i, Eq. (18)
         root = np.sqrt(curv_l)
         R = np.empty((rows + h, h), order="F")
         R[:n] = root[:n, None] * (L.alpha[:, None] * A - L.N)
         R[n : 2 * n] = root[n:, None] * L.N
-        qh = q / (sv * sv)
-        beta = 1.0 / (1.0 + np.sqrt(np.maximum(1.0 - qh, 0.0)))
-        c2 = np.sqrt(sfa / sv)
+        beta = 1.0 / (1.0 + np.sqrt(np.maximum(1.0 - q / (sv * sv), 0.0)))
+        c2 = np.sqrt(sf_a * L.alpha / sv)
         # √c2 (I − βûûᵀ) M_i: the square root of the curvature term of Eq. (19)
         bent = L.M3 - (beta[:, None] * uh)[:, :, None] * A[:, None, :]
         R[2 * n : rows] = (c2[:, None, None] * bent).reshape(n * k, h)
@@ -1231,8 +1287,8 @@ def _solve_raw(
         R[rows:] = 0.0
         R[rows + np.arange(h), np.arange(h)] = reg
         rhs = np.zeros(rows + h)
-        rhs[:n] = sf / root[:n]
-        rhs[n : 2 * n] = -sm / root[n:]
+        rhs[:n] = sf_a / root[:n]
+        rhs[n : 2 * n] = -sm_a / root[n:]
         _, x, info = lapack.dgels(R, rhs, overwrite_a=True, overwrite_b=True)
         direction = -x[:h]
         decrement = -float(grad @ direction)
@@ -1253,15 +1309,15 @@ def _solve_raw(
         ):
             t_big = EXPANSION * step
             trial = point(y + t_big * direction)
-            if trial[5] <= bound - ARMIJO * t_big * decrement:
+            if trial[4] <= bound - ARMIJO * t_big * decrement:
                 y = y + t_big * direction
-                u, un, q, sv, sig, V = trial
+                uu, flat, q_l, sig, V = trial
                 expanded = True  # the next step re-balances the non-radial part
                 continue
         expanded = False
         for _ in range(MAX_BACKTRACKS + 1):
             trial = point(y + t * direction)
-            if trial[5] <= bound - ARMIJO * t * decrement:
+            if trial[4] <= bound - ARMIJO * t * decrement:
                 break
             t *= BACKTRACK
         else:
@@ -1272,9 +1328,10 @@ def _solve_raw(
                 code, lower, upper, lam_best = _lean_final(L, u, un, sv, slope, grad, margin_tol)
                 break
         y = y + t * direction
-        u, un, q, sv, sig, V = trial
+        uu, flat, q_l, sig, V = trial
     else:  # pragma: no cover - the loop always breaks
         pass
+    u, un, q, sv = arrays(uu, q_l)
     if code == 0 and lam_best is None:
         # iteration cap, or a non-finite step: the certificates at the last point decide
         slope = np.array(slopes(sig)[0])
@@ -1283,6 +1340,50 @@ def _solve_raw(
         grad = slope[:n] @ (L.alpha[:, None] * A - L.N) - slope[n:] @ L.N
         code, lower, upper, lam_best = _lean_final(L, u, un, sv, slope, grad, margin_tol)
     return y, u, un, q, V, code, it, lower, upper, lam_best
+
+
+def _scalar_margin(L: _Lean, flat: list[float]) -> float:
+    """t_lower(y) of :func:`_lean_margin` from the stacked (u_i, u_n,i) of ``MN y``."""
+    k1 = L.k + 1
+    total = 0.0
+    margin = math.inf
+    for i, (axis, mu, free) in enumerate(zip(L.axis_list, L.mu_list, L.free_list, strict=True)):
+        base = i * k1
+        fn = flat[base + L.k]
+        total += fn
+        if free:
+            value = fn
+        else:
+            t2 = 0.0
+            for j, a in enumerate(axis):
+                d = flat[base + j] - fn * a
+                t2 += d * d
+            value = mu * fn - math.sqrt(t2)
+        margin = min(margin, value)
+    if not total > 0 or not math.isfinite(margin):
+        return -math.inf
+    return margin / total
+
+
+def _scalar_bound(L: _Lean, lam: list[float], r: float) -> float:
+    """:func:`_lean_bound` for the flat cone-coordinate λ (n k floats), ‖Eᵀλ‖ = r."""
+    if L.zero_mu:
+        return 0.0
+    k = L.k
+    ln_l, lt_l = [], []
+    for i, (axis, free) in enumerate(zip(L.axis_list, L.free_list, strict=True)):
+        block = lam[i * k : (i + 1) * k]
+        ln = 0.0
+        for v, a in zip(block, axis, strict=True):
+            ln += v * a
+        t2 = 0.0
+        if not free:
+            for v, a in zip(block, axis, strict=True):
+                d = v - ln * a
+                t2 += d * d
+        ln_l.append(ln)
+        lt_l.append(math.sqrt(t2))
+    return _bound_from_terms(L, ln_l, lt_l, r)
 
 
 def _lean_margin(L: _Lean, u: FloatArray, un: FloatArray) -> float:
@@ -1312,7 +1413,12 @@ def _lean_bound(L: _Lean, lam: FloatArray, r: float) -> float:
     lt = np.sqrt((lt_vec * lt_vec).sum(axis=1)).tolist()
     if L.any_frictionless:
         lt = [0.0 if free else v for v, free in zip(lt, L.free_list, strict=True)]
-    delta = [a - m * t for a, m, t in zip(ln.tolist(), L.mu_eff_list, lt, strict=True)]
+    return _bound_from_terms(L, ln.tolist(), lt, r)
+
+
+def _bound_from_terms(L: _Lean, ln: list[float], lt: list[float], r: float) -> float:
+    """:func:`dual_bound`'s bounds from the normal parts λ_n and tangential norms ‖λ_t‖."""
+    delta = [a - m * t for a, m, t in zip(ln, L.mu_eff_list, lt, strict=True)]
     sum_lt = sum(lt)
     denom = sum_lt  # Σ δ⁺/μ + Σ‖λ_t‖
     neg = 0.0  # Σ δ⁻
