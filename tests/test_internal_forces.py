@@ -199,3 +199,16 @@ def test_full_rank_screen_never_contradicts_the_singular_values(sigma_min):
     if s.min() >= 1e-3 * scale:
         assert certified  # far from the threshold the shortcut applies
     assert not _full_row_rank(A.T, threshold, scale)  # more rows than columns: never claimed
+
+
+def test_stiffness_K_is_the_inverse_of_the_series_compliance():
+    """K = (I/k + J Jᵀ/kq)⁻¹ for isotropic springs (closed form), read once and kept."""
+    rng = np.random.default_rng(3)
+    contacts = random_contacts(rng, 3)
+    J = rng.normal(size=(9, 4))
+    g = ph.Grasp.from_matrices(
+        contacts, J=J, K=ph.Stiffness(normal=2.0, tangential=2.0, torsional=2.0, joint=3.0)
+    )
+    C = np.eye(9) / 2.0 + J @ J.T / 3.0
+    np.testing.assert_allclose(g.K @ C, np.eye(9), atol=1e-12)
+    assert g.K is g.K

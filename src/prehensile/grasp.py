@@ -30,6 +30,34 @@ DEFAULT_STIFFNESS = Stiffness()
 E_IN_NULLSPACE_TOL = 1e-7
 
 
+class _Compliance:
+    """A K not computed yet: the compliance C it is the inverse of."""
+
+    __slots__ = ("C",)
+
+    def __init__(self, C: NDArray[np.float64]) -> None:
+        self.C = C
+
+
+class _StiffnessField:
+    """Grasp.K: kept as given, or K = C⁻¹ computed from a :class:`_Compliance` on first read.
+
+    E (Eq. 10) needs only the compliance C, and on a small grasp inverting C costs about as
+    much as E's rank test: a planner that reads only E does not pay for K.
+    """
+
+    def __get__(self, obj: Any, owner: Any = None) -> NDArray[np.float64] | None:
+        if obj is None:
+            raise AttributeError("K")  # no class-level default: the dataclass field is required
+        value = obj.__dict__["_K"]
+        if isinstance(value, _Compliance):
+            value = obj.__dict__["_K"] = _spd_inverse(value.C)
+        return value
+
+    def __set__(self, obj: Any, value: NDArray[np.float64] | _Compliance | None) -> None:
+        obj.__dict__["_K"] = value
+
+
 @dataclass(frozen=True, eq=False)
 class Grasp:
     """A grasp: contacts on an object and, optionally, the hand that applies them.
@@ -135,7 +163,7 @@ class Grasp:
         """
         K_arr, C = _stiffness(K, contacts, J, G.shape[1])
         internal = _internal_forces(G, J, C, rank_rtol)
-        return cls(contacts, G, J, K_arr, internal, origin, hand, q, obj)
+        return cls(contacts, G, J, K_arr, internal, origin, hand, q, obj)  # type: ignore[arg-type]
 
     @classmethod
     def _with_E(
@@ -230,18 +258,23 @@ class Grasp:
         )
 
 
+# Installed after the dataclass is made, so that K stays a required field of the dataclass
+# (its __init__ stores K through the descriptor).
+Grasp.K = _StiffnessField()  # type: ignore[assignment]
+
+
 def _stiffness(
     K: ArrayLike | Stiffness | None,
     contacts: Sequence[Contact],
     J: NDArray[np.float64] | None,
     m: int,
-) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """K and the compliance C = K⁻¹."""
+) -> tuple[NDArray[np.float64] | _Compliance, NDArray[np.float64]]:
+    """K (or, for a Stiffness model, the compliance to invert on first use) and C = K⁻¹."""
     if K is None:
         K = DEFAULT_STIFFNESS
     if isinstance(K, Stiffness):
         C = K.compliance(contacts, J)
-        return _spd_inverse(C), C
+        return _Compliance(C), C
     K_arr = _matrix(K, "K", (m, m))
     if not np.allclose(K_arr, K_arr.T, rtol=1e-9, atol=1e-12):
         raise InvalidInputError("K must be symmetric")
