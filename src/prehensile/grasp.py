@@ -31,12 +31,25 @@ E_IN_NULLSPACE_TOL = 1e-7
 
 
 class _Compliance:
-    """A K not computed yet: the compliance C it is the inverse of."""
+    """A K not computed yet: the compliance C = K⁻¹ of a Stiffness model, itself on first use."""
 
-    __slots__ = ("C",)
+    __slots__ = ("J", "_C", "contacts", "model")
 
-    def __init__(self, C: NDArray[np.float64]) -> None:
-        self.C = C
+    def __init__(
+        self, model: Stiffness, contacts: Sequence[Contact], J: NDArray[np.float64] | None
+    ) -> None:
+        self.model, self.contacts, self.J = model, contacts, J
+        self._C: NDArray[np.float64] | None = None
+
+    @property
+    def C(self) -> NDArray[np.float64]:
+        """The compliance K⁻¹ = Ks⁻¹ + J Kq⁻¹ Jᵀ."""
+        if self._C is None:
+            self._C = self.model.compliance(self.contacts, self.J)
+        return self._C
+
+    def __call__(self) -> NDArray[np.float64]:
+        return self.C
 
 
 class _StiffnessField:
@@ -162,6 +175,7 @@ class Grasp:
         and J are shaped and finite by construction): K (Eq. 10's stiffness) and E.
         """
         K_arr, C = _stiffness(K, contacts, J, G.shape[1])
+        # Eq. (10) reads C only for a defective hand; a Stiffness model's C waits until then.
         internal = _internal_forces(G, J, C, rank_rtol)
         return cls(contacts, G, J, K_arr, internal, origin, hand, q, obj)  # type: ignore[arg-type]
 
@@ -268,13 +282,13 @@ def _stiffness(
     contacts: Sequence[Contact],
     J: NDArray[np.float64] | None,
     m: int,
-) -> tuple[NDArray[np.float64] | _Compliance, NDArray[np.float64]]:
-    """K (or, for a Stiffness model, the compliance to invert on first use) and C = K⁻¹."""
+) -> tuple[NDArray[np.float64] | _Compliance, NDArray[np.float64] | _Compliance]:
+    """K and C = K⁻¹; for a Stiffness model both are a :class:`_Compliance`, made on use."""
     if K is None:
         K = DEFAULT_STIFFNESS
     if isinstance(K, Stiffness):
-        C = K.compliance(contacts, J)
-        return _Compliance(C), C
+        lazy = _Compliance(K, contacts, J)
+        return lazy, lazy
     K_arr = _matrix(K, "K", (m, m))
     if not np.allclose(K_arr, K_arr.T, rtol=1e-9, atol=1e-12):
         raise InvalidInputError("K must be symmetric")
