@@ -208,7 +208,7 @@ class ForceClosureProblem:
         n, k = lay.rows.shape
         E = grasp.E
         h = E.shape[1]
-        Ep = np.ascontiguousarray(E).reshape(1, n, k, h)
+        Ep = (E if E.flags.c_contiguous else np.ascontiguousarray(E)).reshape(1, n, k, h)
         axis = np.array([c.normal for c in contacts], dtype=float)[None]
         mu = [float(c.friction) for c in contacts]
         # the constants of ConeArrays.build for D_i = I, no frictionless contact
@@ -217,6 +217,8 @@ class ForceClosureProblem:
         inv_sum = sum(1.0 / m for m in mu_eff)
         Y = max(1.0 + m for m in mu_eff) * (1.0 + 2.0 * inv_sum) + n
         factor = [1.0 / max(a, 1e-300) for a in alpha]
+        rows = np.array([alpha, mu, factor, mu_eff])  # one array, viewed row by row
+        scalars = np.array([max(factor), Y])
         N = np.matmul(axis[0][:, None, :], Ep[0])  # (n, 1, h): n̄_iᵀ M_i
         MN = np.concatenate((Ep[0], N), axis=1).reshape(1, n * (k + 1), h)
         cones = ConeArrays(
@@ -226,15 +228,15 @@ class ForceClosureProblem:
             MN,
             axis,
             lay.ones,
-            np.array([alpha]),
-            np.array([mu]),
+            rows[0:1],
+            rows[1:2],
             lay.frictionless,
             None,
-            np.array([factor]),
-            np.array([mu_eff]),
+            rows[2:3],
+            rows[3:4],
             np.array([min(mu) <= 0]),
-            np.array([max(factor)]),
-            np.array([Y]),
+            scalars[0:1],
+            scalars[1:2],
         )
         labels = tuple(_label(c, i) for i, c in enumerate(contacts))
         full = np.array([grasp.rank_G == grasp.d])
@@ -265,18 +267,23 @@ class ForceClosureProblem:
                     f"grasp {b} has contacts {[c.model for c in g.contacts]} but grasp 0 has "
                     f"{list(models)}; a batch needs one contact layout"
                 )
-        h = max(g.h for g in grasps)
+        hs = [g.h for g in grasps]
+        h = max(hs)
         B = len(grasps)
+        n = len(models)
         if B == 1:
             E = first.E[None]
+        elif min(hs) == h:
+            E = np.stack([g.E for g in grasps])
         else:
             E = np.zeros((B, first.m, h))
             for b, g in enumerate(grasps):
                 E[b, :, : g.h] = g.E
         G = np.stack([g.G for g in grasps]) if B > 1 else first.G[None]
-        normals = np.array([[c.normal for c in g.contacts] for g in grasps])
-        friction = np.array([[c.friction for c in g.contacts] for g in grasps])
-        torsion = np.array([[c.torsional_friction for c in g.contacts] for g in grasps])
+        every = [c for g in grasps for c in g.contacts]
+        normals = np.concatenate([c.normal for c in every]).reshape(B, n, dim)
+        friction = np.array([c.friction for c in every], dtype=float).reshape(B, n)
+        torsion = np.array([c.torsional_friction for c in every], dtype=float).reshape(B, n)
         full = np.array([g.rank_G == g.d for g in grasps])
         labels = tuple(_label(c, i) for i, c in enumerate(first.contacts))
         return cls._build(E, G, full, normals, friction, torsion, models, labels)
@@ -1271,30 +1278,39 @@ def _solve_raw(
             break
         u, un, q, sv = arrays(uu, q_l)
         slope = np.array(slope_l)
-        sf_a, sm_a = slope[:n], slope[n:]
+        # per-contact coefficients on floats: √V'', and for the curvature rows of Eq. (19)
+        # √c (c = V'_f α/‖u‖_ε) and √c β/‖u‖_ε, β = 1/(1 + √(1 − ‖û‖²))
+        roots = [math.sqrt(v) for v in curv_l]
+        c_root, c_beta = [], []
+        for i in range(n):
+            s_i = math.sqrt(q_l[i] + eps2_list[i])
+            c_i = math.sqrt(max(slope_l[i] * alphas[i] / s_i, 0.0))
+            b_i = 1.0 / (1.0 + math.sqrt(max(1.0 - q_l[i] / (s_i * s_i), 0.0)))
+            c_root.append(c_i)
+            c_beta.append(c_i * b_i / s_i)
         uh = u / sv[:, None]
         A = np.matmul(uh[:, None, :], L.M3)[:, 0, :]  # M_iᵀ û_i, Eq. (18)
-        root = np.sqrt(curv_l)
+        root = np.array(roots)
         R = np.empty((rows + h, h), order="F")
         R[:n] = root[:n, None] * (L.alpha[:, None] * A - L.N)
         R[n : 2 * n] = root[n:, None] * L.N
-        beta = 1.0 / (1.0 + np.sqrt(np.maximum(1.0 - q / (sv * sv), 0.0)))
-        c2 = np.sqrt(sf_a * L.alpha / sv)
-        # √c2 (I − βûûᵀ) M_i: the square root of the curvature term of Eq. (19)
-        bent = L.M3 - (beta[:, None] * uh)[:, :, None] * A[:, None, :]
-        R[2 * n : rows] = (c2[:, None, None] * bent).reshape(n * k, h)
+        # √c (I − βûûᵀ) M_i: the square root of the curvature term of Eq. (19)
+        cb = np.array(c_beta)[:, None] * u
+        bent = np.array(c_root)[:, None, None] * L.M3 - cb[:, :, None] * A[:, None, :]
+        R[2 * n : rows] = bent.reshape(n * k, h)
         reg = REGULARISATION * float(np.sqrt(np.einsum("ij,ij->", R[:rows], R[:rows])))
         R[rows:] = 0.0
         R[rows + np.arange(h), np.arange(h)] = reg
         rhs = np.zeros(rows + h)
-        rhs[:n] = sf_a / root[:n]
-        rhs[n : 2 * n] = -sm_a / root[n:]
+        rhs[: 2 * n] = [v / r for v, r in zip(slope_l[:n], roots[:n], strict=True)] + [
+            -v / r for v, r in zip(slope_l[n:], roots[n:], strict=True)
+        ]
         _, x, info = lapack.dgels(R, rhs, overwrite_a=True, overwrite_b=True)
         direction = -x[:h]
         decrement = -float(grad @ direction)
         if info != 0 or not math.isfinite(decrement) or not math.isfinite(V):
             break
-        runaway = float((un / fmin).max()) > FORCE_LIMIT
+        runaway = max(flat[i * k1 + k] / m for i, m in enumerate(fmin_list)) > FORCE_LIMIT
         if decrement <= decrement_rtol * V or runaway:
             code, lower, upper, lam_best = _lean_final(L, u, un, sv, slope, grad, margin_tol)
             if code or runaway:
