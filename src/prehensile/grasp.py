@@ -85,7 +85,8 @@ class Grasp:
         contacts: The contacts, in the order of G's column blocks.
         G: d x m grasp matrix (Eq. 7), d = 6 (or 3 for a planar grasp).
         J: m x q contact Jacobian w.r.t. the hand's actuated DoF, or None (no hand model).
-        K: m x m grasp stiffness, or None when E was given directly.
+        K: m x m grasp stiffness, or None when E was given directly (from a
+            :class:`Stiffness` model it is computed on first read).
         internal: The internal-force subspaces of Eq. (10).
         object_origin: The point wrenches are taken about (world frame).
         hand: The hand that made this grasp, if any (used by snapshots and reports).
