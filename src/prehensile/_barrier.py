@@ -78,7 +78,9 @@ def barrier_value(sigma: FloatArray, kappa: float) -> FloatArray:
     return value
 
 
-@dataclass(frozen=True, eq=False)
+# not frozen: a frozen dataclass's __init__ sets each field through object.__setattr__
+# (~0.4 µs each), and one is built per force_closure call; treat instances as read-only
+@dataclass(eq=False)
 class ConeArrays:
     """Per-contact cone data and force maps of B grasps with the same contact layout.
 

@@ -543,7 +543,9 @@ def _layout(models: tuple[str, ...], dim: int) -> _Layout:
     )
 
 
-@dataclass(frozen=True, eq=False)
+# not frozen: a frozen dataclass's __init__ sets each of these fields through
+# object.__setattr__ (~0.4 µs each), and one is built per force_closure call
+@dataclass(eq=False)
 class _Lean:
     """Grasp 0 of a problem as contiguous 2-D arrays, plus the constants of the bounds."""
 
