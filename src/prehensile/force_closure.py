@@ -562,7 +562,6 @@ class _Lean:
     alpha: FloatArray  # (n,)
     mu: FloatArray  # (n,)
     mu_eff: FloatArray  # (n,) μ, 1 for frictionless contacts (f_n ≥ t)
-    friction_mask: FloatArray  # (n,) 0 for frictionless contacts, 1 otherwise
     frictionless: NDArray[np.bool_]
     Y: float  # ‖p‖ bound of the strict dual bound (see dual_bound)
     factor: float  # ‖p‖ bound of the general dual bound, max_i 1/(α_i min D_i)
@@ -587,7 +586,8 @@ class _Lean:
         lam = _single_contact_dual_one(self)
         if lam is None:
             return None
-        bound = _lean_bound(self, lam, float(np.linalg.norm(self.MT @ lam.ravel())))
+        res = self.MT @ lam.ravel()
+        bound = _scalar_bound(self, lam.ravel().tolist(), math.sqrt(float(res @ res)))
         return lam, bound
 
     @classmethod
@@ -642,7 +642,6 @@ class _Lean:
             c.alpha[0],
             c.mu[0],
             c.mu_eff[0],
-            np.where(c.frictionless, 0.0, 1.0),
             c.frictionless,
             Y,
             factor,
