@@ -116,6 +116,9 @@ class SolverSettings:
             switches its infeasibility tests off: at ProxQP's own default (1e-4) they
             declared about one in ten random feasible, bounded LPs PRIMAL_INFEASIBLE (and
             still 1 % at 1e-12). Infeasible problems then run to ``max_iter``.
+        initial_mu_in: ProxQP's starting inequality penalty ``default_mu_in`` (None keeps
+            ProxQP's 0.1). Smaller starts need fewer outer (μ-update) iterations on
+            well-scaled LPs: 1e-3 saves about 40 % of them on the form-closure LPs.
     """
 
     eps: float = DEFAULT_EPS
@@ -126,8 +129,15 @@ class SolverSettings:
     primal_dual_backend: bool = True
     regularization: float = 0.0
     infeasibility_tol: float = 0.0
+    initial_mu_in: float | None = None
 
     def __post_init__(self) -> None:
+        if self.initial_mu_in is not None and not (
+            np.isfinite(self.initial_mu_in) and self.initial_mu_in > 0
+        ):
+            raise InvalidInputError(
+                f"SolverSettings.initial_mu_in = {self.initial_mu_in} must be finite and > 0"
+            )
         if not (np.isfinite(self.eps) and self.eps > 0):
             raise InvalidInputError(f"SolverSettings.eps = {self.eps} must be finite and > 0")
         if self.max_iter < 1:
@@ -681,6 +691,8 @@ def _new_qp(problem: _Problem, s: SolverSettings) -> object:
     if s.infeasibility_tol == 0:
         st.frequence_infeasibility_check = s.max_iter + 1  # tests off: skip computing them
     st.verbose = False
+    if s.initial_mu_in is not None:
+        st.default_mu_in = s.initial_mu_in
     return qp
 
 

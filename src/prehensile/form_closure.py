@@ -61,9 +61,13 @@ PURIFY_RTOL = 1e-6
 # subsets per vectorised batch in Algorithm 1 (bounds memory to a few tens of MB)
 _CHUNK = 16_384
 
-_LP_SETTINGS = SolverSettings()
-# if ProxQP's answer fails the recheck: tighter, then tighter and preconditioned
+# a small starting penalty: 10 % fewer inner, 40 % fewer outer ProxQP iterations on these
+# LPs (400 random contact sets, 7–30 contacts, all solved either way)
+_LP_SETTINGS = SolverSettings(initial_mu_in=1e-3)
+# if ProxQP's answer fails the recheck: the defaults, tighter, then tighter and
+# preconditioned
 _LP_RETRIES = (
+    SolverSettings(),
     SolverSettings(eps=_LP_SETTINGS.eps / 10, residual_factor=1000.0),
     SolverSettings(eps=_LP_SETTINGS.eps / 100, residual_factor=10_000.0, preconditioner=True),
 )
