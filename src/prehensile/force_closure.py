@@ -439,14 +439,7 @@ class ForceClosureProblem:
         t* ≤ bound (inf where there is none). Static per grasp (see
         :func:`_single_contact_duals`), so computed once per problem.
         """
-        c = self.cones
-        B, n, k, h = c.shape
-        duals = _single_contact_duals(c)
-        lam = np.stack([np.zeros((n, k)) if d is None else d for d in duals])
-        r = np.matmul(c.M.reshape(B, n * k, h).transpose(0, 2, 1), lam.reshape(B, n * k, 1))
-        bound = _bound_terms(c, lam, np.sqrt((r * r).sum(axis=(1, 2))))
-        have = np.array([d is not None for d in duals])
-        return lam, np.where(have, bound, np.inf)
+        return _single_contact_bounds(self.cones)
 
     @cached_property
     def lean(self) -> _Lean:
@@ -681,6 +674,17 @@ def _single_contact_dual_one(L: _Lean) -> FloatArray | None:
     lam = np.zeros((L.n, L.k))
     lam[best] = L.axis[best] - U[best] @ proj[best]
     return lam
+
+
+def _single_contact_bounds(c: ConeArrays) -> tuple[FloatArray, FloatArray]:
+    """:attr:`ForceClosureProblem.single_contact` of the grasps of ``c``."""
+    B, n, k, h = c.shape
+    duals = _single_contact_duals(c)
+    lam = np.stack([np.zeros((n, k)) if d is None else d for d in duals])
+    r = np.matmul(c.M.reshape(B, n * k, h).transpose(0, 2, 1), lam.reshape(B, n * k, 1))
+    bound = _bound_terms(c, lam, np.sqrt((r * r).sum(axis=(1, 2))))
+    have = np.array([d is not None for d in duals])
+    return lam, np.where(have, bound, np.inf)
 
 
 def _single_contact_duals(c: ConeArrays) -> list[FloatArray | None]:
@@ -1848,23 +1852,31 @@ def _single_contact_classify(
     mask: NDArray[np.bool_],
     margin_tol: float,
 ) -> NDArray[np.bool_]:
-    """Decide grasps in ``mask`` that have a single-contact dual certificate."""
-    lam_all, bound_all = problem.single_contact
+    """Decide grasps in ``mask`` that have a single-contact dual certificate.
+
+    Only the grasps in ``mask`` are tested (the eigen-decompositions cost ~4 µs per
+    contact), unless the problem already holds the certificates of all its grasps.
+    """
     rows = np.flatnonzero(mask)
     out = np.zeros(mask.size, dtype=bool)
-    upper = bound_all[idx[rows]]
+    if "single_contact" in problem.__dict__:
+        lam_all, bound_all = problem.single_contact
+        lam_r, upper = lam_all[idx[rows]], bound_all[idx[rows]]
+    else:
+        lam_r, upper = _single_contact_bounds(sub.take(rows))
     decided = upper <= margin_tol
     if not np.any(decided):
         return out
+    lam_r, upper = lam_r[decided], upper[decided]
     rows = rows[decided]
     c = sub.take(rows)
     p = _barrier.Point(*[None if f is None else f[rows] for f in pt])  # type: ignore[arg-type]
     lower = _primal_margin(c, p, np.ones(rows.size, dtype=bool))
     g = idx[rows]
-    marginal = (lower >= -margin_tol) & (bound_all[g] >= -margin_tol)
-    state.upper[g] = bound_all[g]
+    marginal = (lower >= -margin_tol) & (upper >= -margin_tol)
+    state.upper[g] = upper
     state.lower[g] = lower
-    state.dual[g] = lam_all[g]
+    state.dual[g] = lam_r
     state.code[g] = np.where(marginal, 3, 2)
     out[rows] = True
     return out
