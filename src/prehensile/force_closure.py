@@ -1801,7 +1801,8 @@ def _classify(
     """Decide the grasps in ``mask`` from the dual certificate at their current point.
 
     The unprojected λ has Eᵀλ = −∇V; its projection onto N(Eᵀ) usually proves a far smaller
-    bound; the better of the two is kept. A proven t* ≤ margin_tol decides: marginal when
+    bound; with ``final`` the better of the two is kept, between steps the projection alone
+    is tested (as :func:`_solve_raw` does). A proven t* ≤ margin_tol decides: marginal when
     the current y also proves t* ≥ −margin_tol, otherwise not prehensile. (In the stall of
     Theorem 1 with h ≥ 2 the iterates approach the cones' boundary too slowly for that, and
     such grasps end "not_prehensile", which they are.) With ``final`` (at V's minimiser,
@@ -1820,11 +1821,15 @@ def _classify(
     slope = der.slope if whole else der.slope[rows]
     grad = der.grad if whole else der.grad[rows]
     lam = _dual_vectors(c, p, slope)
-    upper = _bound_terms(c, lam, np.sqrt((grad * grad).sum(axis=1)))
     lam2, upper2 = _projected_dual(c, lam, grad)
-    better = upper2 < upper
-    lam = np.where(better[:, None, None], lam2, lam)
-    upper = np.minimum(upper, upper2)
+    if final:
+        upper = _bound_terms(c, lam, np.sqrt((grad * grad).sum(axis=1)))
+        better = upper2 < upper
+        lam = np.where(better[:, None, None], lam2, lam)
+        upper = np.minimum(upper, upper2)
+    else:
+        # between steps only the projected certificate, as on the single-grasp path
+        lam, upper = lam2, upper2
     decided = upper <= margin_tol
     if not final and not np.any(decided):
         return out
