@@ -487,10 +487,11 @@ def test_margin_lp_answer_is_accepted_only_with_a_weak_duality_bound(monkeypatch
             break
     Z = np.linalg.svd(A)[2][6:].T
     result, x = fc._margin_lp(Z)
+    C = np.vstack([np.hstack([Z, -np.ones((10, 1))]), np.append(Z.sum(axis=0), 0.0)])
     assert result.success and 10 * x.min() / x.sum() == pytest.approx(t, abs=1e-6)
     # multipliers thrown away: no dual bound, refused
     raw = fc.RawSolution(LPStatus.SOLVED, result.x, np.zeros_like(result.z), 1, "test")
-    assert fc._certify_margin(Z, raw) is None
+    assert fc._certify_margin(Z, C, raw) is None
     # a feasible but non-optimal point (the projection of 1 onto N(A)) with the optimal
     # multipliers: its margin is below the bound by more than the tolerance, refused
     y = Z.T @ np.ones(10)
@@ -498,9 +499,9 @@ def test_margin_lp_answer_is_accepted_only_with_a_weak_duality_bound(monkeypatch
     x_ls = Z @ y
     assert 10 * x_ls.min() < t - 1e-3  # HiGHS's optimum is strictly better
     raw = fc.RawSolution(LPStatus.SOLVED, np.append(y, x_ls.min()), result.z, 1, "test")
-    assert fc._certify_margin(Z, raw) is None
+    assert fc._certify_margin(Z, C, raw) is None
     # whenever the bound refuses, the full residual recheck decides, with the same answer
-    monkeypatch.setattr(fc, "_certify_margin", lambda Z, raw: None)
+    monkeypatch.setattr(fc, "_certify_margin", lambda Z, C, raw: None)
     res = ph.form_closure(A)
     assert res.is_form_closure and res.check() and res.margin == pytest.approx(t, abs=1e-6)
     assert res.lp is not None and res.lp.success

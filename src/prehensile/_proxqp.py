@@ -396,8 +396,9 @@ class RowLP:
     only the new C (``update`` instead of a new object and ``init``) and rechecks the
     answer with the same primal residual, dual residual, multiplier-sign and duality-gap
     tests as :func:`solve_lp`, on precomputed bound masks. Results are those of
-    :func:`solve_lp` on the same data (ProxQP starts each solve from zero either way).
-    Not thread-safe: keep one per thread.
+    :func:`solve_lp` on the same data (ProxQP starts each solve from zero either way);
+    the result's ``y`` and ``z_bounds`` are empty (there are no equalities or bounds), ``z``
+    holds the row multipliers. Not thread-safe: keep one per thread.
 
     Args:
         c: Cost vector (length n), fixed.

@@ -664,7 +664,7 @@ def _margin_lp(Z: NDArray[np.float64]) -> tuple[LPResult, NDArray[np.float64]]:
     np.sum(Z, axis=0, out=C[n, :k])
     raw = lp.solve_unchecked()
     if raw.status is LPStatus.SOLVED:
-        checked = _certify_margin(Z, raw)
+        checked = _certify_margin(Z, C, raw)
         if checked is not None:
             return checked
     c, lo, up = _margin_data(n, k)
@@ -683,7 +683,7 @@ def _margin_lp(Z: NDArray[np.float64]) -> tuple[LPResult, NDArray[np.float64]]:
 
 
 def _certify_margin(
-    Z: NDArray[np.float64], raw: RawSolution
+    Z: NDArray[np.float64], C: NDArray[np.float64], raw: RawSolution
 ) -> tuple[LPResult, NDArray[np.float64]] | None:
     """Check ProxQP's margin-LP answer by weak duality; the checked result, or None.
 
@@ -703,11 +703,14 @@ def _certify_margin(
     xmin = float(x.min())
     achieved = xmin / total if total > 0 and xmin > 0 else 0.0
     z = raw.z
-    lam = np.maximum(-z[:n], 0.0)
+    lam = np.negative(z[:n])
+    np.maximum(lam, 0.0, out=lam)
     rho = max(float(z[n]), 0.0)
-    r = Z.T @ (lam - rho)
+    # one product gives Zᵀλ and −1ᵀλ: the rows of C are (Z, −1), then (1ᵀZ, 0)
+    g = lam @ C[:n]
+    r = g[:k] - rho * C[n, :k] if rho > 0 else g[:k]
     stationarity = math.sqrt(float(r @ r))
-    weight = float(lam.sum())
+    weight = -float(g[k])
     if not (weight > 0 and math.isfinite(stationarity) and math.isfinite(total)):
         return None
     bound = (rho + stationarity) / weight
@@ -723,12 +726,16 @@ def _certify_margin(
         dual_residual=max(stationarity, abs(weight - 1.0)),
         duality_gap=max(gap, 0.0) / n,
         iterations=raw.iterations,
-        y=np.zeros(0),
+        y=_EMPTY,
         z=z,
-        z_bounds=np.zeros(k + 1),
+        z_bounds=_EMPTY,
         solver_status=raw.solver_status,
     )
     return result, x
+
+
+_EMPTY = np.zeros(0)
+_EMPTY.flags.writeable = False
 
 
 def _margin_data(
