@@ -34,7 +34,10 @@ than box rows in C; a small proximal term on H (ρ_H = 1e-8 … 1e-6) changes ne
 iteration count nor the time, so LPs are solved with H = 0 (``HessianType.Zero``).
 Creating and initialising a ProxQP object costs a few µs only, so :func:`solve_qp` builds a
 fresh one per call; :class:`DenseSolver` keeps one and warm-starts it from the previous
-solution for sweeps over similar problems.
+solution for sweeps over similar problems; :class:`RowLP` keeps one per fixed shape for
+many cold solves in a row (``update`` of C only, no re-validation, the recheck on
+precomputed bound masks), and its :meth:`RowLP.solve_unchecked` leaves the check to callers
+that verify a certificate of their own.
 """
 
 from __future__ import annotations
