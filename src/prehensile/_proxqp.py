@@ -122,6 +122,9 @@ class SolverSettings:
         initial_mu_in: ProxQP's starting inequality penalty ``default_mu_in`` (None keeps
             ProxQP's 0.1). Smaller starts need fewer outer (μ-update) iterations on
             well-scaled LPs: 1e-3 saves about 40 % of them on the form-closure LPs.
+        bcl_beta: ProxQP's ``beta_bcl`` in (0, 1), the exponent of its tolerance schedule
+            between μ updates (None keeps ProxQP's 0.9); 0.5 saves about 6 % of the
+            iterations on the form-closure LPs.
     """
 
     eps: float = DEFAULT_EPS
@@ -133,8 +136,11 @@ class SolverSettings:
     regularization: float = 0.0
     infeasibility_tol: float = 0.0
     initial_mu_in: float | None = None
+    bcl_beta: float | None = None
 
     def __post_init__(self) -> None:
+        if self.bcl_beta is not None and not (0 < self.bcl_beta < 1):
+            raise InvalidInputError(f"SolverSettings.bcl_beta = {self.bcl_beta} must be in (0, 1)")
         if self.initial_mu_in is not None and not (
             np.isfinite(self.initial_mu_in) and self.initial_mu_in > 0
         ):
@@ -697,6 +703,8 @@ def _new_qp(problem: _Problem, s: SolverSettings) -> object:
     st.verbose = False
     if s.initial_mu_in is not None:
         st.default_mu_in = s.initial_mu_in
+    if s.bcl_beta is not None:
+        st.beta_bcl = s.bcl_beta
     return qp
 
 

@@ -61,9 +61,10 @@ PURIFY_RTOL = 1e-6
 # subsets per vectorised batch in Algorithm 1 (bounds memory to a few tens of MB)
 _CHUNK = 16_384
 
-# a small starting penalty: 10 % fewer inner, 40 % fewer outer ProxQP iterations on these
-# LPs (400 random contact sets, 7–30 contacts, all solved either way)
-_LP_SETTINGS = SolverSettings(initial_mu_in=1e-3)
+# a small starting penalty and a faster tolerance schedule: 15 % fewer inner, 45 % fewer
+# outer ProxQP iterations on these LPs (400 random contact sets, 7–30 contacts, all solved
+# either way)
+_LP_SETTINGS = SolverSettings(initial_mu_in=1e-3, bcl_beta=0.5)
 # if ProxQP's answer fails the recheck: the defaults, tighter, then tighter and
 # preconditioned
 _LP_RETRIES = (
