@@ -201,3 +201,15 @@ def test_row_lp_status_mapping_and_bad_input():
     assert not bad.success and bad.primal_residual > 0.1
     with pytest.raises(InvalidInputError, match="RowLP"):
         RowLP(np.array([1.0]), np.array([[1.0]]), np.array([1.0]), np.array([0.0]))
+
+
+def test_penalty_settings_are_validated_and_keep_the_optimum(rng):
+    with pytest.raises(InvalidInputError, match="initial_mu_in"):
+        SolverSettings(initial_mu_in=0.0)
+    with pytest.raises(InvalidInputError, match="bcl_beta"):
+        SolverSettings(bcl_beta=1.5)
+    (c, C, lo, up, lb), ref = closure_lp(rng, 12)
+    res = solve_lp(
+        c, C=C, l=lo, u=up, lb=lb, settings=SolverSettings(initial_mu_in=1e-3, bcl_beta=0.5)
+    )
+    assert res.success and res.objective == pytest.approx(ref, abs=1e-7)
