@@ -261,16 +261,22 @@ class ForceClosureProblem:
         first = grasps[0]
         models = tuple(c.model for c in first.contacts)
         dim = first.contacts[0].dim
-        for b, g in enumerate(grasps[1:], start=1):
-            if tuple(c.model for c in g.contacts) != models or g.contacts[0].dim != dim:
-                raise InvalidInputError(
-                    f"grasp {b} has contacts {[c.model for c in g.contacts]} but grasp 0 has "
-                    f"{list(models)}; a batch needs one contact layout"
-                )
-        hs = [g.h for g in grasps]
-        h = max(hs)
         B = len(grasps)
         n = len(models)
+        # one flat pass over all contacts; the per-grasp loop only to name a culprit
+        every = [c for g in grasps for c in g.contacts]
+        stacked = np.concatenate([c.normal for c in every])
+        if stacked.size != B * n * dim or [c.model for c in every] != list(models) * B:
+            for b, g in enumerate(grasps[1:], start=1):
+                if tuple(c.model for c in g.contacts) != models or g.contacts[0].dim != dim:
+                    raise InvalidInputError(
+                        f"grasp {b} has {g.contacts[0].dim}-D contacts "
+                        f"{[c.model for c in g.contacts]} but grasp 0 has {dim}-D contacts "
+                        f"{list(models)}; a batch needs one contact layout"
+                    )
+            raise InvalidInputError("the grasps do not share one contact layout")
+        hs = [g.h for g in grasps]
+        h = max(hs)
         if B == 1:
             E = first.E[None]
         elif min(hs) == h:
@@ -280,8 +286,7 @@ class ForceClosureProblem:
             for b, g in enumerate(grasps):
                 E[b, :, : g.h] = g.E
         G = np.stack([g.G for g in grasps]) if B > 1 else first.G[None]
-        every = [c for g in grasps for c in g.contacts]
-        normals = np.concatenate([c.normal for c in every]).reshape(B, n, dim)
+        normals = stacked.reshape(B, n, dim)
         friction = np.array([c.friction for c in every], dtype=float).reshape(B, n)
         torsion = np.array([c.torsional_friction for c in every], dtype=float).reshape(B, n)
         full = np.array([g.rank_G == g.d for g in grasps])
