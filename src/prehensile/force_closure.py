@@ -1171,9 +1171,11 @@ def _solve_raw(
     """Algorithm 2 for one grasp: the formulas of :func:`_run` on 2-D arrays.
 
     The same iteration as the batch path (tests check they agree), written for the per-call
-    overhead of numpy: no masks or index bookkeeping, a value-only barrier in the line
-    search, the Newton system by one LAPACK ``dgels`` call, and the strict dual test on
-    the projected certificate only while some friction constraint is violated.
+    overhead of numpy (1–3 µs a call, more than the arithmetic of a few contacts): the
+    constraint values, V and its slopes, the dual vector, both certificate tests and the
+    per-contact Newton coefficients run on Python floats; numpy does only the products with
+    E (u = M y, ∇V = −Mᵀλ, the projection E Eᵀ) and the Newton rows, solved by one LAPACK
+    ``dgels`` call. No masks or index bookkeeping, a value-only barrier in the line search.
     """
     L = problem.lean
     n, k, h = L.n, L.k, L.h
