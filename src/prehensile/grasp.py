@@ -30,47 +30,6 @@ DEFAULT_STIFFNESS = Stiffness()
 E_IN_NULLSPACE_TOL = 1e-7
 
 
-class _Compliance:
-    """A K not computed yet: the compliance C = K⁻¹ of a Stiffness model, itself on first use."""
-
-    __slots__ = ("J", "_C", "contacts", "model")
-
-    def __init__(
-        self, model: Stiffness, contacts: Sequence[Contact], J: NDArray[np.float64] | None
-    ) -> None:
-        self.model, self.contacts, self.J = model, contacts, J
-        self._C: NDArray[np.float64] | None = None
-
-    @property
-    def C(self) -> NDArray[np.float64]:
-        """The compliance K⁻¹ = Ks⁻¹ + J Kq⁻¹ Jᵀ."""
-        if self._C is None:
-            self._C = self.model.compliance(self.contacts, self.J)
-        return self._C
-
-    def __call__(self) -> NDArray[np.float64]:
-        return self.C
-
-
-class _StiffnessField:
-    """Grasp.K: kept as given, or K = C⁻¹ computed from a :class:`_Compliance` on first read.
-
-    E (Eq. 10) needs only the compliance C, and on a small grasp inverting C costs about as
-    much as E's rank test: a planner that reads only E does not pay for K.
-    """
-
-    def __get__(self, obj: Any, owner: Any = None) -> NDArray[np.float64] | None:
-        if obj is None:
-            raise AttributeError("K")  # no class-level default: the dataclass field is required
-        value = obj.__dict__["_K"]
-        if isinstance(value, _Compliance):
-            value = obj.__dict__["_K"] = _spd_inverse(value.C)
-        return value
-
-    def __set__(self, obj: Any, value: NDArray[np.float64] | _Compliance | None) -> None:
-        obj.__dict__["_K"] = value
-
-
 @dataclass(frozen=True, eq=False)
 class Grasp:
     """A grasp: contacts on an object and, optionally, the hand that applies them.
@@ -85,8 +44,7 @@ class Grasp:
         contacts: The contacts, in the order of G's column blocks.
         G: d x m grasp matrix (Eq. 7), d = 6 (or 3 for a planar grasp).
         J: m x q contact Jacobian w.r.t. the hand's actuated DoF, or None (no hand model).
-        K: m x m grasp stiffness, or None when E was given directly (from a
-            :class:`Stiffness` model it is computed on first read).
+        K: m x m grasp stiffness, or None when E was given directly.
         internal: The internal-force subspaces of Eq. (10).
         object_origin: The point wrenches are taken about (world frame).
         hand: The hand that made this grasp, if any (used by snapshots and reports).
@@ -176,9 +134,8 @@ class Grasp:
         and J are shaped and finite by construction): K (Eq. 10's stiffness) and E.
         """
         K_arr, C = _stiffness(K, contacts, J, G.shape[1])
-        # Eq. (10) reads C only for a defective hand; a Stiffness model's C waits until then.
         internal = _internal_forces(G, J, C, rank_rtol)
-        return cls(contacts, G, J, K_arr, internal, origin, hand, q, obj)  # type: ignore[arg-type]
+        return cls(contacts, G, J, K_arr, internal, origin, hand, q, obj)
 
     @classmethod
     def _with_E(
@@ -273,23 +230,18 @@ class Grasp:
         )
 
 
-# Installed after the dataclass is made, so that K stays a required field of the dataclass
-# (its __init__ stores K through the descriptor).
-Grasp.K = _StiffnessField()  # type: ignore[assignment]
-
-
 def _stiffness(
     K: ArrayLike | Stiffness | None,
     contacts: Sequence[Contact],
     J: NDArray[np.float64] | None,
     m: int,
-) -> tuple[NDArray[np.float64] | _Compliance, NDArray[np.float64] | _Compliance]:
-    """K and C = K⁻¹; for a Stiffness model both are a :class:`_Compliance`, made on use."""
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """K and the compliance C = K⁻¹ (a Stiffness model gives C, then K by a Cholesky solve)."""
     if K is None:
         K = DEFAULT_STIFFNESS
     if isinstance(K, Stiffness):
-        lazy = _Compliance(K, contacts, J)
-        return lazy, lazy
+        C = K.compliance(contacts, J)
+        return _spd_inverse(C), C
     K_arr = _matrix(K, "K", (m, m))
     if not np.allclose(K_arr, K_arr.T, rtol=1e-9, atol=1e-12):
         raise InvalidInputError("K must be symmetric")

@@ -9,7 +9,7 @@ defective* when h = dim F_hc < h0 = dim N(G).
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import cached_property
 
@@ -216,7 +216,7 @@ def controllable_internal_forces(
 def _internal_forces(
     G: NDArray[np.float64],
     J: NDArray[np.float64] | None,
-    C: NDArray[np.float64] | Callable[[], NDArray[np.float64]] | None,
+    C: NDArray[np.float64] | None,
     rank_rtol: float = RANK_RTOL,
 ) -> InternalForces:
     """:func:`controllable_internal_forces` on inputs already checked (no validation).
@@ -224,8 +224,7 @@ def _internal_forces(
     Args:
         G: d x m float grasp matrix.
         J: m x q float hand Jacobian, or None (non-defective hand).
-        C: m x m compliance K⁻¹, or a function that makes it; used (called) only when the
-            hand is defective; identity if None.
+        C: m x m compliance K⁻¹ (used only when the hand is defective); identity if None.
         rank_rtol: Relative singular-value threshold for ranks and bases.
 
     Returns:
@@ -250,8 +249,6 @@ def _internal_forces(
             E = N  # every internal force is controllable: F_hc = N(G), whatever K is
         elif h and U is not None:
             # F_hc = N (NᵀCN)⁻¹ R(NᵀJ) (Eq. 10), then an orthonormal basis of it.
-            if callable(C):
-                C = C()
             NtCN = N.T @ (N if C is None else C @ N)
             X = _spd_solve(NtCN, U[:, :h])
             Q, _ = np.linalg.qr(X)
