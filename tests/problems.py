@@ -176,6 +176,32 @@ def paper_example(name: str) -> tuple[np.ndarray, np.ndarray]:
     return builders[name]()
 
 
+# ------------------------------------------------------------------ Section 4, Example 6
+
+
+def example6(theta_deg: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
+    """Example 6 exactly as printed: contacts c_i, normals n_i (rows), J(θ) (9 x 1) and a(θ).
+
+    The star gripper turned by θ on the unit-side prism, a = 1/(2√3 sin(30° + θ)).
+    """
+    th = np.radians(theta_deg)
+    d30 = np.radians(30.0)
+    a = 1 / (2 * S3 * np.sin(d30 + th))
+    points = np.array(
+        [
+            [-a * np.sin(th), a * np.cos(th), 0],
+            [-a * np.cos(d30 + th), -a * np.sin(d30 + th), 0],
+            [a * np.cos(d30 - th), -a * np.sin(d30 - th), 0],
+        ]
+    )
+    normals = np.array([[S3 / 2, -0.5, 0], [0, 1, 0], [-S3 / 2, -0.5, 0]])
+    J = np.array(
+        [np.sin(th), -np.cos(th), 0, np.cos(d30 + th), np.sin(d30 + th), 0,
+         -np.cos(d30 - th), np.sin(d30 - th), 0]
+    )[:, None]  # fmt: skip
+    return points, normals, J, float(a)
+
+
 # ------------------------------------------------------------------ random contact sets
 
 

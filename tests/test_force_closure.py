@@ -4,6 +4,7 @@ import collections
 import json
 
 import numpy as np
+import problems
 import pytest
 import scipy.linalg as sla
 from socp_oracle import grasp_margin, oracle_margin, random_grasp
@@ -49,31 +50,10 @@ def one_dof_prehensile(grasp: ph.Grasp) -> bool:
 
 def example6(theta_deg: float):
     """Example 6: contacts, normals and J(θ) exactly as printed in the paper."""
-    th = np.radians(theta_deg)
-    d30 = np.radians(30.0)
-    a = 1 / (2 * S3 * np.sin(d30 + th))
-    c = [
-        [-a * np.sin(th), a * np.cos(th), 0],
-        [-a * np.cos(d30 + th), -a * np.sin(d30 + th), 0],
-        [a * np.cos(d30 - th), -a * np.sin(d30 - th), 0],
-    ]
-    n = [[S3 / 2, -0.5, 0], [0, 1, 0], [-S3 / 2, -0.5, 0]]
-    J = np.array(
-        [
-            np.sin(th),
-            -np.cos(th),
-            0,
-            np.cos(d30 + th),
-            np.sin(d30 + th),
-            0,
-            -np.cos(d30 - th),
-            np.sin(d30 - th),
-            0,
-        ]
-    )[:, None]
+    points, normals, J, _ = problems.example6(theta_deg)
     contacts = [
         ph.Contact(ci, ni, friction=1.0, name=f"finger {i + 1}")
-        for i, (ci, ni) in enumerate(zip(c, n))
+        for i, (ci, ni) in enumerate(zip(points, normals))
     ]
     return contacts, J
 

@@ -14,6 +14,7 @@ from typing import Any
 
 import numpy as np
 import pinocchio as pin
+import problems
 import pytest
 import yourdfpy
 from scipy.spatial.transform import Rotation
@@ -299,27 +300,12 @@ def test_closing_direction_brings_the_fingertips_together(hands, name) -> None:
 
 def example6(theta_deg: float) -> tuple[list[ph.Contact], np.ndarray, float]:
     """Example 6 of the paper: contacts, normals and J for gripper angle θ."""
-    t = math.radians(theta_deg)
-    s30 = math.radians(30)
-    a = 1 / (2 * math.sqrt(3) * math.sin(s30 + t))
-    points = [
-        [-a * math.sin(t), a * math.cos(t), 0],
-        [-a * math.cos(s30 + t), -a * math.sin(s30 + t), 0],
-        [a * math.cos(s30 - t), -a * math.sin(s30 - t), 0],
-    ]
-    normals = [[math.sqrt(3) / 2, -0.5, 0], [0, 1, 0], [-math.sqrt(3) / 2, -0.5, 0]]
-    J = np.array(
-        [
-            math.sin(t), -math.cos(t), 0,
-            math.cos(s30 + t), math.sin(s30 + t), 0,
-            -math.cos(s30 - t), math.sin(s30 - t), 0,
-        ]
-    )  # fmt: skip
+    points, normals, J, a = problems.example6(theta_deg)
     contacts = [
         ph.Contact(p, n, friction=1.0, link=f"finger_{i}_tip")
         for i, (p, n) in enumerate(zip(points, normals, strict=True), start=1)
     ]
-    return contacts, J, a
+    return contacts, J[:, 0], a
 
 
 @pytest.mark.parametrize("theta", [20.0, 60.0, 100.0])

@@ -1,6 +1,7 @@
 """Stiffness and the controllable internal forces of Eq. (10), against direct subspace algebra."""
 
 import numpy as np
+import problems
 import pytest
 import scipy.linalg as sla
 
@@ -28,30 +29,9 @@ def random_contacts(rng, n, planar=False):
 
 
 def example6(theta_deg: float):
-    """Example 6 of the paper: contacts, normals and J(θ) exactly as printed."""
-    th = np.radians(theta_deg)
-    d30 = np.radians(30)
-    a = 1 / (2 * np.sqrt(3) * np.sin(d30 + th))
-    c = [
-        [-a * np.sin(th), a * np.cos(th), 0],
-        [-a * np.cos(d30 + th), -a * np.sin(d30 + th), 0],
-        [a * np.cos(d30 - th), -a * np.sin(d30 - th), 0],
-    ]
-    n = [[np.sqrt(3) / 2, -0.5, 0], [0, 1, 0], [-np.sqrt(3) / 2, -0.5, 0]]
-    J = np.array(
-        [
-            np.sin(th),
-            -np.cos(th),
-            0,
-            np.cos(d30 + th),
-            np.sin(d30 + th),
-            0,
-            -np.cos(d30 - th),
-            np.sin(d30 - th),
-            0,
-        ]
-    )[:, None]
-    return [ph.Contact(ci, ni, friction=1.0) for ci, ni in zip(c, n)], J
+    """Example 6 of the paper: contacts and J(θ) exactly as printed (tests/problems.py)."""
+    points, normals, J, _ = problems.example6(theta_deg)
+    return [ph.Contact(ci, ni, friction=1.0) for ci, ni in zip(points, normals)], J
 
 
 @pytest.mark.parametrize("theta", [10.0, 40.0, 60.0, 100.0])

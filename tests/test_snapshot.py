@@ -23,6 +23,7 @@ from types import SimpleNamespace
 from typing import Any
 
 import numpy as np
+import problems
 import pytest
 import umsgpack
 from PIL import Image
@@ -57,17 +58,10 @@ PIXEL_TOL = 24
 def example6(theta_deg: float, mu: float = 1.0) -> ph.Grasp:
     """Example 6: the star gripper turned by θ on the unit-side prism (paper's c_i, n_i)."""
     th = math.radians(theta_deg)
-    a = 1.0 / (2.0 * S3 * math.sin(math.radians(30.0) + th))
     base = np.eye(4)
     base[:2, :2] = [[math.cos(th), -math.sin(th)], [math.sin(th), math.cos(th)]]
     hand = ph.load_hand("star_gripper", base=base)
-    d30p, d30m = math.radians(30.0) + th, math.radians(30.0) - th
-    points = [
-        [-a * math.sin(th), a * math.cos(th), 0.0],
-        [-a * math.cos(d30p), -a * math.sin(d30p), 0.0],
-        [a * math.cos(d30m), -a * math.sin(d30m), 0.0],
-    ]
-    normals = [[S3 / 2, -0.5, 0.0], [0.0, 1.0, 0.0], [-S3 / 2, -0.5, 0.0]]
+    points, normals, _, a = problems.example6(theta_deg)
     contacts = [
         ph.Contact(p, n, friction=mu, link=f"finger_{k + 1}_tip")
         for k, (p, n) in enumerate(zip(points, normals))
