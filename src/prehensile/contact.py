@@ -36,6 +36,9 @@ CONTACT_MODELS: tuple[str, ...] = get_args(ContactModel)
 
 #: Normals shorter than this are refused rather than normalised.
 MIN_NORMAL_NORM = 1e-9
+#: A rotation matrix (a hand's base, an object's pose) must be orthonormal with determinant
+#: +1 to this tolerance.
+ROTATION_TOL = 1e-6
 
 
 @dataclass(frozen=True, eq=False)
@@ -189,6 +192,11 @@ class Contact:
 def skew(v: NDArray[np.float64]) -> NDArray[np.float64]:
     """Cross-product matrix S(v), S(v) x = v × x."""
     return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
+
+
+def is_rotation(R: NDArray[np.float64], tol: float = ROTATION_TOL) -> bool:
+    """True when the 3 x 3 matrix R is orthonormal with determinant +1, to ``tol``."""
+    return bool(np.abs(R.T @ R - np.eye(3)).max() <= tol and np.linalg.det(R) > 0)
 
 
 def normal_frame(n: NDArray[np.float64]) -> NDArray[np.float64]:

@@ -37,7 +37,7 @@ import yourdfpy
 from lxml import etree
 from numpy.typing import ArrayLike, NDArray
 
-from .contact import Contact
+from .contact import ROTATION_TOL, Contact, is_rotation
 from .errors import (
     ConfigurationError,
     HandNotFoundError,
@@ -53,8 +53,6 @@ from .robots import HANDS, HandSpec, package_dirs, spec_urdf_path
 #: Joint values may pass their limits by this much (rad or m) and still count as inside.
 LIMIT_TOL = 1e-9
 
-#: A ``base`` rotation must be orthonormal to this tolerance.
-ROTATION_TOL = 1e-6
 
 _EMPTY = np.zeros((0, 0))
 
@@ -975,11 +973,7 @@ def _placement(base: ArrayLike | pin.SE3 | None) -> NDArray[np.float64]:
     if T.shape != (4, 4) or not np.isfinite(T).all():
         raise InvalidInputError(f"base must be a finite 4 x 4 homogeneous matrix, got {T.shape}")
     R = T[:3, :3]
-    if (
-        np.abs(R.T @ R - np.eye(3)).max() > ROTATION_TOL
-        or np.linalg.det(R) < 0
-        or np.abs(T[3] - (0, 0, 0, 1)).max() > ROTATION_TOL
-    ):
+    if not is_rotation(R) or np.abs(T[3] - (0, 0, 0, 1)).max() > ROTATION_TOL:
         raise InvalidInputError("base must be a rigid placement (orthonormal R, last row 0 0 0 1)")
     return T
 

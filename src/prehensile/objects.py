@@ -37,10 +37,12 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.spatial import ConvexHull as _QHull
 from scipy.spatial import QhullError
 
+from .contact import ROTATION_TOL, is_rotation
 from .errors import InvalidInputError, MeshError
 
-#: A ``rotation`` must be orthonormal with determinant +1 to this tolerance.
-ROTATION_TOL = 1e-6
+#: A point counts as inside a convex hull when it is at most this far outside each face's
+#: plane, relative to the hull's size (m for a unit hull).
+INSIDE_TOL = 1e-6
 
 #: A point this close to a face's plane (m) lies on that face, for :meth:`surface_normal`.
 SURFACE_TOL = 1e-7
@@ -501,7 +503,7 @@ def _hull(
 
 def _inside_planes(planes: NDArray[np.float64], p: NDArray[np.float64]) -> NDArray[np.bool_]:
     scale = max(1.0, float(np.abs(planes[:, 3]).max()))
-    return np.asarray((p @ planes[:, :3].T + planes[:, 3] <= ROTATION_TOL * scale).all(axis=1))
+    return np.asarray((p @ planes[:, :3].T + planes[:, 3] <= INSIDE_TOL * scale).all(axis=1))
 
 
 def _face_normal(planes: NDArray[np.float64], p: NDArray[np.float64]) -> NDArray[np.float64] | None:
@@ -576,7 +578,7 @@ def _rotation(value: ArrayLike | None, label: str) -> NDArray[np.float64]:
             raise InvalidInputError(f"{label}: rotation is not a 3 x 3 matrix") from None
         if R.shape != (3, 3) or not np.isfinite(R).all():
             raise InvalidInputError(f"{label}: rotation must be a finite 3 x 3 matrix")
-        if np.abs(R.T @ R - np.eye(3)).max() > ROTATION_TOL or np.linalg.det(R) < 0:
+        if not is_rotation(R):
             raise InvalidInputError(
                 f"{label}: rotation is not a rotation matrix (orthonormal, det +1) to "
                 f"{ROTATION_TOL:g}"
