@@ -402,12 +402,13 @@ def _is_number(text: str) -> bool:
 def _carried_contacts(reference: Any) -> list[tuple[Any, np.ndarray, np.ndarray]]:
     """Each contact's point and normal in its link's frame at the file's configuration."""
     hand, q = reference.hand, reference.q
+    placements = _placements(hand, q, reference.contacts)
     out = []
     for c in reference.contacts:
         if c.link is None or c.dim != 3:
             out.append((c, c.position, c.normal))
             continue
-        T = hand.link_placement(q, c.link)
+        T = placements[c.link]
         R, t = T[:3, :3], T[:3, 3]
         out.append((c, R.T @ (c.position - t), R.T @ c.normal))
     return out
@@ -416,12 +417,13 @@ def _carried_contacts(reference: Any) -> list[tuple[Any, np.ndarray, np.ndarray]
 def _move_contacts(hand: Any, q: np.ndarray, carried: list[Any]) -> list[Any]:
     from .contact import Contact
 
+    placements = _placements(hand, q, [c for c, _, _ in carried])
     out = []
     for c, p_local, n_local in carried:
         if c.link is None or c.dim != 3:
             out.append(c)
             continue
-        T = hand.link_placement(q, c.link)
+        T = placements[c.link]
         out.append(
             Contact(
                 T[:3, :3] @ p_local + T[:3, 3],
@@ -434,6 +436,12 @@ def _move_contacts(hand: Any, q: np.ndarray, carried: list[Any]) -> list[Any]:
             )
         )
     return out
+
+
+def _placements(hand: Any, q: Any, contacts: Sequence[Any]) -> dict[str, np.ndarray]:
+    """The placements of the links carrying 3-D contacts, from one forward kinematics."""
+    links = {c.link for c in contacts if c.link is not None and c.dim == 3}
+    return hand.link_placements(q, sorted(links), check_limits=False) if links else {}
 
 
 def _same_h(y: Any, grasp: Any) -> bool:
