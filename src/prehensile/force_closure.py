@@ -133,9 +133,10 @@ FLAT_RTOL = 1e-9
 #: three point contacts can only squeeze in their own plane, and a cone that plane misses
 #: puts the grasp in the stall of Theorem 1. Static per grasp, so computed at most once.
 SINGLE_CONTACT_AFTER = 0
-#: Eigenvalues of M_i M_iᵀ below this fraction of the grasp's largest count as zero
-#: (singular values below 1e-6 of the largest): the candidate certificate is then checked
-#: with its true residual ‖Eᵀλ‖, so this only decides which candidates are tried.
+#: ε of the regularised projector onto range(M_i) (:func:`_outside_range`), relative to
+#: ‖M‖_F²: eigenvalues of M_i M_iᵀ far below it count as zero (singular values below ~1e-6
+#: of the largest). The candidate certificate is then checked with its true residual ‖Eᵀλ‖,
+#: so this only decides which candidates are tried.
 SUBSPACE_RTOL = 1e-12
 #: Batches hand their last few undecided grasps to the single-grasp path (cheaper than the
 #: fixed cost of a batched iteration).
@@ -661,56 +662,89 @@ class _Lean:
 
 
 def _single_contact_dual_one(L: _Lean) -> FloatArray | None:
-    """:func:`_single_contact_duals` for the one grasp of ``L``, on its 2-D arrays."""
-    M3 = L.M3
-    w, U = np.linalg.eigh(np.matmul(M3, M3.transpose(0, 2, 1)))
-    top = max(float(w.max(initial=0.0)), np.finfo(float).tiny)
-    proj = (U * L.axis[:, :, None]).sum(axis=1) * (w > SUBSPACE_RTOL * top)
-    norms = np.sqrt((proj * proj).sum(axis=1)).tolist()
+    """:func:`_single_contact_duals` for the one grasp of ``L``, on its 2-D arrays.
+
+    The n solves of :func:`_outside_range` as one Cholesky solve of the block-diagonal
+    (n k x n k) system: one LAPACK call instead of numpy's stacked solve.
+    """
+    n, k = L.n, L.k
+    M = L.M3.reshape(n * k, -1)
+    top = float(np.einsum("ij,ij->", M, M))
+    A = M @ M.T
+    A *= _block_mask(n, k) * (1.0 / (SUBSPACE_RTOL * top) if top > 0 else 0.0)
+    A.flat[:: n * k + 1] += 1.0
+    _, lam_flat, info = lapack.dposv(A, L.axis.reshape(-1))
+    if info:
+        return None  # a proposal only: no candidate
+    lam_all = lam_flat.reshape(n, k)
+    rest = L.axis - lam_all
+    norms = np.sqrt((rest * rest).sum(axis=1)).tolist()
     best, score = -1, math.inf
-    alphas = L.alpha.tolist()
-    for i, (norm, a, free) in enumerate(zip(norms, alphas, L.free_list, strict=True)):
+    for i, (norm, a, free) in enumerate(zip(norms, L.alpha.tolist(), L.free_list, strict=True)):
         fails = norm <= 0 if free else norm <= a * (1 - 1e-12)
         value = norm / max(a, 1e-300)
         if fails and value < score:
             best, score = i, value
     if best < 0:
         return None
-    lam = np.zeros((L.n, L.k))
-    lam[best] = L.axis[best] - U[best] @ proj[best]
+    lam = np.zeros((n, k))
+    lam[best] = lam_all[best]
     return lam
+
+
+@lru_cache(maxsize=64)
+def _block_mask(n: int, k: int) -> FloatArray:
+    """The (n k x n k) 0/1 mask of n diagonal k x k blocks."""
+    return np.kron(np.eye(n), np.ones((k, k)))
+
+
+def _outside_range(M: FloatArray, axis: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """Per contact, λ_i ≈ n̄_i − P_i n̄_i (P_i projects onto range(M_i)) and ‖P_i n̄_i‖.
+
+    P_i is replaced by the regularised Γ_i (Γ_i + ε I)⁻¹, Γ_i = M_i M_iᵀ, with ε =
+    :data:`SUBSPACE_RTOL` times Σ_i trace Γ_i = ‖M‖_F²: directions of Γ_i's
+    eigenvalues w ≫ ε count as range, those with w ≪ ε as its complement. Then
+    λ_i = ε (Γ_i + ε I)⁻¹ n̄_i = (Γ_i / ε + I)⁻¹ n̄_i, one small linear solve per contact
+    (an eigendecomposition costs eight times as much). λ_i is only a proposal: its bound
+    uses its true residual ‖Eᵀλ‖ (:func:`dual_bound`), so ε decides which candidates are
+    tried, never a verdict.
+
+    Args:
+        M: (B, n, k, h) per-contact force maps, cone coordinates.
+        axis: (B, n, k) cone axes n̄_i.
+    """
+    B, _, k, _ = M.shape
+    gram = np.matmul(M, M.transpose(0, 1, 3, 2))
+    top = np.einsum("bm,bm->b", M.reshape(B, -1), M.reshape(B, -1))
+    inv_eps = np.where(top > 0, 1.0 / (SUBSPACE_RTOL * np.where(top > 0, top, 1.0)), 0.0)
+    gram *= inv_eps[:, None, None, None]
+    gram += np.eye(k)
+    lam = np.linalg.solve(gram, axis[..., None])[..., 0]
+    rest = axis - lam
+    return lam, np.sqrt((rest * rest).sum(axis=-1))
 
 
 def _single_contact_bounds(c: ConeArrays) -> tuple[FloatArray, FloatArray]:
     """:attr:`ForceClosureProblem.single_contact` of the grasps of ``c``."""
     B, n, k, h = c.shape
-    duals = _single_contact_duals(c)
-    lam = np.stack([np.zeros((n, k)) if d is None else d for d in duals])
+    lam, found = _single_contact_duals(c)
     r = np.matmul(c.M.reshape(B, n * k, h).transpose(0, 2, 1), lam.reshape(B, n * k, 1))
     bound = _bound_terms(c, lam, np.sqrt((r * r).sum(axis=(1, 2))))
-    have = np.array([d is not None for d in duals])
-    return lam, np.where(have, bound, np.inf)
+    return lam, np.where(found, bound, np.inf)
 
 
-def _single_contact_duals(c: ConeArrays) -> list[FloatArray | None]:
-    """Per grasp, a dual certificate supported on one contact, or None.
+def _single_contact_duals(c: ConeArrays) -> tuple[FloatArray, NDArray[np.bool_]]:
+    """Per grasp, a dual certificate supported on one contact (zeros if none), and which have one.
 
     In cone coordinates contact i can carry the forces range(M_i). The largest n̄ᵀu − α‖u‖
     over unit u in that subspace is at u ∝ P_i n̄ (P_i its orthogonal projector), so the
     subspace meets the open cone iff ‖P_i n̄‖ > α_i. Otherwise λ_i = n̄ − P_i n̄ has
     M_iᵀλ_i = 0 and n̄ᵀλ_i = ‖λ_i‖² = ‖λ_i‖ √(1 − ‖P_i n̄‖²) ≥ ‖λ_i‖ √(1 − α_i²): it lies
     in the dual cone (half-angle 90° − φ, cos φ = α). Frictionless contacts qualify only
-    when M_i = 0 (λ_i = 1).
+    when M_i = 0 (λ_i = 1). P_i is regularised (:func:`_outside_range`).
     """
     B, n, k, _ = c.M.shape
-    # range(M_i) from the eigenvectors of the k x k Gram matrix (cheaper than an SVD); a
-    # candidate is only a proposal: the caller verifies it with its residual ‖Eᵀλ‖
-    w, U = np.linalg.eigh(np.matmul(c.M, c.M.transpose(0, 1, 3, 2)))
-    top = w.max(axis=(1, 2), initial=0.0)
-    keep = w > SUBSPACE_RTOL * np.maximum(top, np.finfo(float).tiny)[:, None, None]
-    proj = np.einsum("bnkr,bnk->bnr", U, c.axis) * keep  # coordinates of P n̄ in U
-    Pn = np.einsum("bnkr,bnr->bnk", U, proj)
-    norm = np.sqrt((proj * proj).sum(axis=2))
+    lam_all, norm = _outside_range(c.M, c.axis)
     fails = norm <= c.alpha * (1 - 1e-12)
     fails = np.where(c.frictionless, norm <= 0, fails)
     # per grasp, the failing contact closest to the axis relative to its α (any one works)
@@ -719,8 +753,8 @@ def _single_contact_duals(c: ConeArrays) -> list[FloatArray | None]:
     found = np.any(fails, axis=1)
     lam = np.zeros((B, n, k))
     rows = np.flatnonzero(found)
-    lam[rows, best[rows]] = c.axis[rows, best[rows]] - Pn[rows, best[rows]]
-    return [lam[b] if found[b] else None for b in range(B)]
+    lam[rows, best[rows]] = lam_all[rows, best[rows]]
+    return lam, found
 
 
 @dataclass(frozen=True, eq=False)
