@@ -695,7 +695,8 @@ def _single_contact_dual_one(L: _Lean) -> FloatArray | None:
 @lru_cache(maxsize=64)
 def _block_mask(n: int, k: int) -> FloatArray:
     """The (n k x n k) 0/1 mask of n diagonal k x k blocks."""
-    return np.kron(np.eye(n), np.ones((k, k)))
+    mask: FloatArray = np.kron(np.eye(n), np.ones((k, k)))
+    return mask
 
 
 def _outside_range(M: FloatArray, axis: FloatArray) -> tuple[FloatArray, FloatArray]:
@@ -719,7 +720,7 @@ def _outside_range(M: FloatArray, axis: FloatArray) -> tuple[FloatArray, FloatAr
     inv_eps = np.where(top > 0, 1.0 / (SUBSPACE_RTOL * np.where(top > 0, top, 1.0)), 0.0)
     gram *= inv_eps[:, None, None, None]
     gram += np.eye(k)
-    lam = np.linalg.solve(gram, axis[..., None])[..., 0]
+    lam: FloatArray = np.linalg.solve(gram, axis[..., None])[..., 0]
     rest = axis - lam
     return lam, np.sqrt((rest * rest).sum(axis=-1))
 
