@@ -695,8 +695,7 @@ def _single_contact_dual_one(L: _Lean) -> FloatArray | None:
 @lru_cache(maxsize=64)
 def _block_mask(n: int, k: int) -> FloatArray:
     """The (n k x n k) 0/1 mask of n diagonal k x k blocks."""
-    mask: FloatArray = np.kron(np.eye(n), np.ones((k, k)))
-    return mask
+    return np.asarray(np.kron(np.eye(n), np.ones((k, k))), dtype=np.float64)
 
 
 def _outside_range(M: FloatArray, axis: FloatArray) -> tuple[FloatArray, FloatArray]:
@@ -720,7 +719,7 @@ def _outside_range(M: FloatArray, axis: FloatArray) -> tuple[FloatArray, FloatAr
     inv_eps = np.where(top > 0, 1.0 / (SUBSPACE_RTOL * np.where(top > 0, top, 1.0)), 0.0)
     gram *= inv_eps[:, None, None, None]
     gram += np.eye(k)
-    lam: FloatArray = np.linalg.solve(gram, axis[..., None])[..., 0]
+    lam = np.asarray(np.linalg.solve(gram, axis[..., None])[..., 0], dtype=np.float64)
     rest = axis - lam
     return lam, np.sqrt((rest * rest).sum(axis=-1))
 
