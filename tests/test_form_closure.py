@@ -505,3 +505,53 @@ def test_margin_lp_answer_is_accepted_only_with_a_weak_duality_bound(monkeypatch
     res = ph.form_closure(A)
     assert res.is_form_closure and res.check() and res.margin == pytest.approx(t, abs=1e-6)
     assert res.lp is not None and res.lp.success
+
+
+def test_basis_path_and_proxqp_path_agree_with_highs(rng, monkeypatch):
+    fc = form_closure_module()
+    cases = []
+    for trial in range(90):
+        planar = trial % 3 == 0
+        n = int(rng.integers(4 if planar else 7, 12 if planar else 26))
+        A = gn_matrix(*random_contacts(rng, n, planar, [0.1, 0.3, 1.0][trial % 3]))
+        cases.append((A, highs_verdict(A), ph.form_closure(A)))
+    by_basis = sum(r.lp is not None and r.lp.solver_status.startswith("SIMPLEX") for *_, r in cases)
+    assert by_basis >= 80  # the exact basis solve decides almost all of them
+    monkeypatch.setattr(fc, "_basis_margin", lambda *args: None)
+    for A, (verdict, t), res in cases:
+        slow = ph.form_closure(A)  # ProxQP's interior-point LP alone
+        assert_certificate(A, res)
+        assert_certificate(A, slow)
+        if verdict is None:
+            continue
+        assert res.is_form_closure == slow.is_form_closure == verdict
+        assert res.margin == pytest.approx(t, abs=1e-6)
+        assert slow.margin == pytest.approx(t, abs=1e-6)
+
+
+def test_basis_margin_returns_the_optimum_with_its_multipliers(rng):
+    fc = form_closure_module()
+    found = {True: 0, False: 0}
+    while min(found.values()) < 3:
+        A = gn_matrix(*random_contacts(rng, 15, False, 0.3))
+        verdict, t = highs_verdict(A)
+        if verdict is None:
+            continue
+        _, s, Vt = np.linalg.svd(A)
+        Z = Vt[6:].T
+        got = fc._basis_margin(A, Z, fc.CERTIFICATE_TOL, s[0])
+        assert got is not None
+        lp, x = got
+        assert lp.success
+        lam, rho = -lp.z[:15], lp.z[15]
+        # dual feasibility of the margin LP, checked here: λ ≥ 0, Σλ = 1, Zᵀ(λ − ρ1) = 0
+        assert lam.min() >= 0 and lam.sum() == pytest.approx(1.0, abs=1e-12)
+        assert np.abs(Z.T @ (lam - rho)).max() <= 1e-10
+        if verdict:
+            assert_null_vector(A, x)
+            # the primal margin, the dual value n·ρ and HiGHS's optimum agree
+            assert 15 * x.min() / x.sum() == pytest.approx(t, abs=1e-7)
+            assert 15 * rho == pytest.approx(t, abs=1e-7)
+        else:
+            assert rho == 0.0 and not x.any()
+        found[verdict] += 1

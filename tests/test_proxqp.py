@@ -12,6 +12,7 @@ from prehensile._proxqp import (
     SolverSettings,
     solve_lp,
     solve_qp,
+    solve_standard_lp,
 )
 
 
@@ -213,3 +214,66 @@ def test_penalty_settings_are_validated_and_keep_the_optimum(rng):
         c, C=C, l=lo, u=up, lb=lb, settings=SolverSettings(initial_mu_in=1e-3, bcl_beta=0.5)
     )
     assert res.success and res.objective == pytest.approx(ref, abs=1e-7)
+
+
+# ------------------------------------------------------------------ basis (simplex) solver
+
+
+def random_standard_lp(rng, m, n):
+    """A feasible, bounded min cᵀx, A x = b, x ≥ 0 (b from a positive x, c > 0)."""
+    A = rng.normal(size=(m, n))
+    b = A @ rng.uniform(0.1, 1.0, size=n)
+    c = rng.uniform(0.5, 2.0, size=n)
+    return A, b, c
+
+
+def test_standard_lp_matches_highs_from_any_starting_basis():
+    rng = np.random.default_rng(5)
+    for _ in range(40):
+        m = int(rng.integers(2, 7))
+        n = int(rng.integers(m + 1, 30))
+        A, b, c = random_standard_lp(rng, m, n)
+        ref = linprog(c, A_eq=A, b_eq=b, bounds=(0, None), method="highs")
+        assert ref.status == 0
+        start = rng.choice(n, size=m, replace=False)
+        sol = solve_standard_lp(A, b, c, start)
+        assert sol.status is LPStatus.SOLVED, sol
+        # checked here: primal feasible, dual feasible, equal objectives (strong duality)
+        assert sol.x.min() >= -1e-9 and np.abs(A @ sol.x - b).max() <= 1e-8
+        assert (A.T @ sol.v - c).max() <= 1e-8
+        assert c @ sol.x == pytest.approx(b @ sol.v, abs=1e-8)
+        assert c @ sol.x == pytest.approx(ref.fun, abs=1e-7)
+
+
+def test_standard_lp_infeasible_gives_a_farkas_ray():
+    rng = np.random.default_rng(6)
+    for _ in range(20):
+        m, n = 4, 12
+        A = rng.normal(size=(m, n))
+        A[0] = np.abs(A[0]) + 0.1  # row 0 of A x is > 0 for any x ≥ 0, x ≠ 0 ...
+        b = A @ rng.uniform(0.1, 1.0, size=n)
+        b[0] = -1.0  # ... but must equal −1: infeasible
+        assert linprog(np.ones(n), A_eq=A, b_eq=b, method="highs").status == 2
+        sol = solve_standard_lp(A, b, np.ones(n), rng.choice(n, size=m, replace=False))
+        assert sol.status is LPStatus.PRIMAL_INFEASIBLE and sol.ray is not None
+        # Farkas: yᵀA ≥ 0 and yᵀb < 0 rule out every x ≥ 0 with A x = b
+        y = sol.ray
+        assert (y @ A).min() >= -1e-9 * np.linalg.norm(y) and y @ b < 0
+
+
+def test_standard_lp_unbounded_singular_start_and_pivot_cap():
+    # min −x₂ s.t. x₁ − x₂ = 1: x₂ → ∞ stays feasible
+    sol = solve_standard_lp(np.array([[1.0, -1.0]]), np.array([1.0]), np.array([0.0, -1.0]), [0])
+    assert sol.status is LPStatus.DUAL_INFEASIBLE
+    # a starting basis of two equal columns is singular: not run
+    A = np.array([[1.0, 1.0, 0.0], [1.0, 1.0, 1.0]])
+    sol = solve_standard_lp(A, np.array([1.0, 2.0]), np.ones(3), [0, 1])
+    assert sol.status is LPStatus.NOT_RUN
+    # min x₁ + 2x₂ + x₃ ... from a non-optimal basis with no pivots allowed
+    A = np.array([[1.0, 1.0, 0.0], [0.0, 1.0, 1.0]])
+    b = np.array([1.0, 1.0])
+    c = np.array([1.0, 3.0, 1.0])  # optimum x = (1, 0, 1), value 2; basis {1, 0} is not
+    assert solve_standard_lp(A, b, c, [1, 0], max_pivots=0).status is LPStatus.MAX_ITER_REACHED
+    sol = solve_standard_lp(A, b, c, [1, 0])
+    assert sol.status is LPStatus.SOLVED
+    np.testing.assert_allclose(sol.x, [1.0, 0.0, 1.0], atol=1e-12)

@@ -49,6 +49,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from proxsuite import proxqp
+from scipy.linalg import lapack
 
 from .errors import InvalidInputError
 
@@ -805,3 +806,163 @@ def _residuals(
         dual_sign = float((z2 * p.infinite2).max())
     dual = max(float(np.abs(grad).max()), dual_sign)
     return primal, dual, gap, objective
+
+
+# ------------------------------------------------------------------ basis (simplex) solver
+
+#: Tableau entries of magnitude at most ``PIVOT_TOL`` (relative to 1 + the data scale) are
+#: not used as pivots, and basic values or reduced costs above ``-PIVOT_TOL`` count as
+#: feasible, in :func:`solve_standard_lp`.
+PIVOT_TOL = 1e-11
+#: Pivot cap of :func:`solve_standard_lp` (then ``MAX_ITER_REACHED``; cycling on a
+#: degenerate problem ends there too).
+MAX_PIVOTS = 64
+
+
+@dataclass(frozen=True)
+class BasisSolution:
+    """Outcome of :func:`solve_standard_lp`: a basis and what it proves, not rechecked.
+
+    Attributes:
+        status: ``SOLVED`` (the basis looked optimal), ``PRIMAL_INFEASIBLE`` (see ``ray``),
+            ``DUAL_INFEASIBLE`` (unbounded below), ``MAX_ITER_REACHED``, or ``NOT_RUN``
+            (the starting basis was singular).
+        basis: The m column indices of the final basis.
+        x: For ``SOLVED``, the basic solution (length n) recomputed from the final basis
+            with a fresh factorisation (not read from the tableau); zeros otherwise.
+        v: For ``SOLVED``, the dual solution B⁻ᵀc_B (length m), recomputed likewise.
+        ray: For ``PRIMAL_INFEASIBLE``, a Farkas vector y (length m) with yᵀA ≥ 0 and
+            yᵀb < 0 as the tableau saw it (callers check it); None otherwise.
+        pivots: Number of pivots made.
+    """
+
+    status: LPStatus
+    basis: NDArray[np.intp]
+    x: NDArray[np.float64]
+    v: NDArray[np.float64]
+    ray: NDArray[np.float64] | None
+    pivots: int
+
+
+def solve_standard_lp(
+    A: NDArray[np.float64],
+    b: NDArray[np.float64],
+    c: NDArray[np.float64],
+    basis: ArrayLike,
+    *,
+    max_pivots: int = MAX_PIVOTS,
+    pivot_tol: float = PIVOT_TOL,
+) -> BasisSolution:
+    """Minimise cᵀx s.t. A x = b, x ≥ 0 by a dense simplex from a starting basis.
+
+    For LPs with few rows (m ≤ 6, say) and a good guess of the optimal basis, where a
+    handful of pivots on an m x (n + 2) tableau costs less than one interior-point solve.
+    The method is Dantzig's self-dual parametric simplex: b and the reduced costs are
+    perturbed by μ·1 on the starting basis, which is optimal for μ large enough; each
+    pivot (a primal one on a reduced cost, or a dual one on a basic value, whichever
+    limits μ) lowers the smallest μ at which the basis stays optimal, until μ ≤ 0. No
+    phase 1 is needed, from any non-singular starting basis.
+
+    Nothing here is rechecked: a ``SOLVED`` basis comes with x and v recomputed from a
+    fresh LU factorisation, for the caller to verify (x ≥ 0, Aᵀv ≤ c, cᵀx = bᵀv), and a
+    ``PRIMAL_INFEASIBLE`` one with a Farkas ray to check.
+
+    Args:
+        A: m x n constraint matrix (float, C-contiguous), n > m.
+        b: Right-hand side (length m).
+        c: Cost (length n).
+        basis: m distinct column indices whose columns of A are independent.
+        max_pivots: Pivot cap, see :data:`MAX_PIVOTS`.
+        pivot_tol: Pivot and feasibility tolerance, see :data:`PIVOT_TOL`.
+
+    Returns:
+        The :class:`BasisSolution`.
+    """
+    m, n = A.shape
+    S = np.array(basis, dtype=np.intp)
+    zeros = np.zeros(n)
+    tol = pivot_tol * (1.0 + max(float(np.abs(A).max()), float(np.abs(b).max(initial=0.0))))
+    # tableau rows 0..m−1: B⁻¹[A | b | B·1]; row m: reduced costs [c − c_Bᵀ B⁻¹A | −c_Bᵀ B⁻¹b
+    # | −c_Bᵀ1]; row m + 1: the cost perturbation, 1 on the starting non-basic columns
+    W = np.empty((m + 2, n + 2))
+    rhs = np.empty((m, n + 1))
+    rhs[:, :n] = A
+    rhs[:, n] = b
+    _, _, T, info = lapack.dgesv(A[:, S], rhs)
+    if info != 0 or not np.isfinite(T).all():
+        return BasisSolution(LPStatus.NOT_RUN, S, zeros, np.zeros(m), None, 0)
+    W[:m, : n + 1] = T
+    W[:m, n + 1] = 1.0
+    cS = c[S]
+    W[m, :n] = c
+    W[m, n:] = 0.0
+    W[m] -= cS @ W[:m]
+    W[m + 1, :n] = 1.0
+    W[m + 1, S] = 0.0
+    W[m + 1, n:] = 0.0
+    mb = np.empty(m)
+    mr = np.empty(n)
+    ratios_n = np.empty(n)
+    ratios_m = np.empty(m)
+    b_now, b_pert = W[:m, n], W[:m, n + 1]
+    r_now, r_pert = W[m, :n], W[m + 1, :n]
+    status = LPStatus.MAX_ITER_REACHED
+    ray = None
+    pivots = 0
+    while True:
+        # μ at which the basis stops being optimal: max of −b_i/β_i and −r_j/γ_j
+        mb.fill(np.inf)
+        np.divide(b_now, b_pert, out=mb, where=b_pert > tol)
+        mr.fill(np.inf)
+        np.divide(r_now, r_pert, out=mr, where=r_pert > tol)
+        p = int(mb.argmin())
+        q = int(mr.argmin())
+        mu_b = -float(mb[p])
+        mu_r = -float(mr[q])
+        if mu_b <= 0.0 and mu_r <= 0.0:
+            status = LPStatus.SOLVED
+            break
+        if pivots >= max_pivots:
+            break
+        if mu_b >= mu_r:
+            # dual pivot: basic variable p leaves; entering column by the dual ratio test
+            row = W[p, :n]
+            neg = row < -tol
+            if not neg.any():
+                # row p reads (B⁻¹A)_p ≥ 0 with (B⁻¹b)_p < 0: infeasible (Farkas)
+                status = LPStatus.PRIMAL_INFEASIBLE
+                e = np.zeros(m)
+                e[p] = 1.0
+                lu, piv, info = lapack.dgetrf(A[:, S])
+                if info == 0:
+                    ray, _ = lapack.dgetrs(lu, piv, e, trans=1)
+                break
+            ratios_n.fill(-np.inf)
+            np.divide(r_now + mu_b * r_pert, row, out=ratios_n, where=neg)
+            q = int(ratios_n.argmax())
+        else:
+            # primal pivot: column q enters; leaving row by the primal ratio test
+            col = W[:m, q]
+            pos = col > tol
+            if not pos.any():
+                status = LPStatus.DUAL_INFEASIBLE
+                break
+            ratios_m.fill(np.inf)
+            np.divide(b_now + mu_r * b_pert, col, out=ratios_m, where=pos)
+            p = int(ratios_m.argmin())
+        pivot = W[p] / W[p, q]
+        W -= np.outer(W[:, q], pivot)
+        W[p] = pivot
+        S[p] = q
+        pivots += 1
+    x = zeros
+    v = np.zeros(m)
+    if status is LPStatus.SOLVED:
+        lu, piv, info = lapack.dgetrf(A[:, S])
+        if info != 0:
+            return BasisSolution(LPStatus.NOT_RUN, S, zeros, v, None, pivots)
+        xS, _ = lapack.dgetrs(lu, piv, b)
+        v, _ = lapack.dgetrs(lu, piv, c[S], trans=1)
+        x = zeros.copy()
+        x[S] = xS
+    return BasisSolution(status, S, x, v, ray, pivots)

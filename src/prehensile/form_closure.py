@@ -33,7 +33,15 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.linalg import lapack
 
-from ._proxqp import LPResult, LPStatus, RawSolution, RowLP, SolverSettings, solve_lp
+from ._proxqp import (
+    LPResult,
+    LPStatus,
+    RawSolution,
+    RowLP,
+    SolverSettings,
+    solve_lp,
+    solve_standard_lp,
+)
 from .errors import InvalidInputError, SolverError
 from .grasp import Grasp
 from .grasp_matrix import constraint_matrix
@@ -606,7 +614,8 @@ def _closure(
         return not_closed(v0, r, f"{note}; the motion u = {inverse}·1 violates no constraint")
 
     Z = Vt[r:].T  # orthonormal basis of N(B)
-    lp, x = _margin_lp(Z)
+    found = _basis_margin(B, Z, certificate_tol, ref)
+    lp, x = found if found is not None else _margin_lp(Z)
     total = float(x.sum())
     margin = n * float(x.min()) / total if total > 0 else 0.0
     if margin > margin_tol:
@@ -646,6 +655,73 @@ def _closure(
         f"Aᵀu ≥ 0 (a feasible point of Eq. {'5' if basis is None else '6'}), not {what}"
     )
     return not_closed(v, r, reason, lp=lp)
+
+
+def _basis_margin(
+    B: NDArray[np.float64], Z: NDArray[np.float64], tol: float, scale: float
+) -> tuple[LPResult, NDArray[np.float64]] | None:
+    """The margin LP solved exactly on its optimal basis, or None (then ProxQP solves it).
+
+    With x = t(1 + s), s ≥ 0, the margin LP max t s.t. B x = 0, x ≥ t, Σx = 1 becomes the
+    standard-form LP with only m rows::
+
+        min 1ᵀs  s.t.  B s = −B·1,  s ≥ 0,      t* = 1 / (n + OPT),  margin = n t*,
+
+    infeasible exactly when no x > 0 has B x = 0. :func:`solve_standard_lp` pivots to its
+    optimal basis from a guess (the m largest entries of the projection Z Zᵀ1 of 1 onto
+    N(B), those most likely above t), a few pivots for 20 contacts. Its answer is accepted
+    only on an independent check, else None:
+
+    * optimal basis: s (recomputed from the basis) ≥ 0, and the reduced costs 1 − Bᵀv
+      give multipliers λ ≥ 0, ρ of the margin LP (λ = r/Σr, ρ = 1/Σr) which must pass
+      the weak-duality bound of :func:`_certify_margin`, as ProxQP's do;
+    * infeasible: the Farkas vector u must satisfy Bᵀu ≥ −tol·scale·‖u‖ (a free motion);
+      the margin LP's optimum is then (y, t) = 0 with multipliers λ = Bᵀu⁺/Σ, ρ = 0.
+
+    The result is in the margin LP's variables (y, t), like :func:`_margin_lp`'s.
+    """
+    m, n = B.shape
+    k = Z.shape[1]
+    x0 = Z @ Z.sum(axis=0)
+    guess = np.argpartition(x0, n - m)[n - m :]
+    w = B.sum(axis=1)
+    sol = solve_standard_lp(B, -w, np.ones(n), guess)
+    lp = _margin_rows(n, k)
+    C = lp.C
+    if sol.status is LPStatus.SOLVED:
+        s = sol.x
+        if not float(s.min()) >= 0.0:  # written so that NaN fails too
+            return None
+        x = s + 1.0
+        x /= float(x.sum())
+        r = 1.0 - sol.v @ B  # reduced costs: ≥ 0 at the optimum, 0 on the basis
+        np.maximum(r, 0.0, out=r)
+        total_r = float(r.sum())
+        if not total_r > 0.0:
+            return None
+        z = np.empty(n + 1)
+        np.divide(r, -total_r, out=z[:n])
+        z[n] = 1.0 / total_r
+        primal = np.append(Z.T @ x, float(x.min()))
+    elif sol.status is LPStatus.PRIMAL_INFEASIBLE and sol.ray is not None:
+        u = sol.ray
+        norm = math.sqrt(float(u @ u))
+        g = u @ B
+        if not (norm > 0.0 and float(g.min()) >= -tol * scale * norm):
+            return None
+        np.maximum(g, 0.0, out=g)
+        total_g = float(g.sum())
+        if not total_g > 0.0:
+            return None
+        z = np.zeros(n + 1)
+        np.divide(g, -total_g, out=z[:n])
+        primal = np.zeros(k + 1)
+    else:
+        return None
+    C[:n, :k] = Z
+    np.sum(Z, axis=0, out=C[n, :k])
+    raw = RawSolution(LPStatus.SOLVED, primal, z, sol.pivots, "SIMPLEX_OPTIMAL_BASIS")
+    return _certify_margin(Z, C, raw)
 
 
 def _margin_lp(Z: NDArray[np.float64]) -> tuple[LPResult, NDArray[np.float64]]:
