@@ -173,6 +173,31 @@ def test_jacobian_matches_yourdfpy_finite_differences(hands, urdfs, rng, name) -
         np.testing.assert_allclose(T[link], T_oracle[link], atol=1e-12)
 
 
+def test_a_contact_set_seen_before_takes_its_new_points_and_dimensions(hands, urdfs, rng) -> None:
+    """The per-contact-set layout kept by the hand (links, models) never reuses old points."""
+    hand = hands["underactuated_gripper"]
+    urdf = urdfs[hand.urdf_path]
+    for _ in range(3):  # the same links and models, new q and points each time
+        q = random_q(hand, rng)
+        contacts = contacts_near_links(hand, q, rng)
+        np.testing.assert_allclose(
+            hand.contact_jacobian(q, contacts),
+            oracle_jacobian(urdf, hand, q, contacts),
+            atol=FD_TOL,
+        )
+    # The same links as planar contacts, then one of them 3-D: the dimensions are checked anew.
+    q = random_q(hand, rng)
+    planar = contacts_near_links(hand, q, rng, planar=True)
+    np.testing.assert_allclose(
+        hand.contact_jacobian(q, planar), oracle_jacobian(urdf, hand, q, planar), atol=FD_TOL
+    )
+    c0 = planar[0]
+    lifted = ph.Contact([*c0.position, 0.0], [*c0.normal, 0.0], model=c0.model, link=c0.link)
+    mixed = [lifted, *planar[1:]]
+    with pytest.raises(ContactError, match="mix planar"):
+        hand.grasp(q, mixed)
+
+
 @pytest.mark.parametrize("name", ["parallel_jaw", "planar_three_finger", "underactuated_gripper"])
 def test_planar_jacobian_rows_are_the_in_plane_velocities(hands, urdfs, rng, name) -> None:
     hand = hands[name]

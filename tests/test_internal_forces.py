@@ -192,3 +192,57 @@ def test_stiffness_K_is_the_inverse_of_the_series_compliance():
     C = np.eye(9) / 2.0 + J @ J.T / 3.0
     np.testing.assert_allclose(g.K @ C, np.eye(9), atol=1e-12)
     assert g.K is g.K
+
+
+@pytest.mark.parametrize("shape", [(6, 12), (6, 7), (3, 9), (6, 60)])
+def test_nullspace_of_a_full_row_rank_matrix_skips_the_svd(monkeypatch, shape):
+    """A wide, well-conditioned G: N(G) from a QR of Gᵀ, no SVD; it spans scipy's N(G)."""
+    from prehensile import internal_forces
+
+    def no_svd(*args, **kwargs):
+        raise AssertionError("the SVD was called")
+
+    monkeypatch.setattr(internal_forces, "_svd", no_svd)
+    rng = np.random.default_rng(11)
+    G = rng.normal(size=shape)
+    N, rank = internal_forces._nullspace(G, internal_forces.RANK_RTOL)
+    d, m = shape
+    oracle = sla.null_space(G)
+    assert rank == d and N.shape == (m, m - d) == oracle.shape
+    np.testing.assert_allclose(N.T @ N, np.eye(m - d), atol=1e-12)
+    np.testing.assert_allclose(G @ N, 0, atol=1e-12)
+    np.testing.assert_allclose(projector(N), projector(oracle), atol=1e-10)
+
+
+@pytest.mark.parametrize("sigma_min", [1e-13, 1e-11, 1e-8, 1e-6, 1e-3, 0.5])
+def test_nullspace_rank_is_the_svd_rank_near_and_far_from_the_threshold(sigma_min):
+    """Constructed singular values: the rank is the count above RANK_RTOL · σ_max, whichever
+    way (QR with its certificate, or the SVD) the null space is found."""
+    from prehensile.internal_forces import RANK_RTOL, _nullspace
+
+    rng = np.random.default_rng(5)
+    U = sla.qr(rng.normal(size=(6, 6)))[0]
+    V = sla.qr(rng.normal(size=(12, 12)))[0]
+    s = np.array([1.0, 0.8, 0.5, 0.2, 0.1, sigma_min])
+    G = U @ np.diag(s) @ V[:, :6].T
+    expected = int(np.count_nonzero(s > RANK_RTOL * s.max()))  # from the construction
+    N, rank = _nullspace(G, RANK_RTOL)
+    assert rank == expected and N.shape == (12, 12 - expected)
+    # N(G) as constructed: the last 6 columns of V, plus V[:, 5] if σ_min counts as zero.
+    oracle = V[:, 6:] if expected == 6 else np.hstack([V[:, 5:6], V[:, 6:]])
+    np.testing.assert_allclose(projector(N), projector(oracle), atol=1e-9)
+
+
+def test_collinear_point_contacts_are_rank_deficient_through_the_qr_screen(rng):
+    """Three collinear point contacts: G (6 x 9) has rank 5; the QR shortcut must not claim 6."""
+    direction = rng.normal(size=3)
+    contacts = [
+        ph.Contact(t * direction, rng.normal(size=3), friction=0.5) for t in (-1.0, 0.5, 2.0)
+    ]
+    G = ph.grasp_matrix(contacts)
+    g = ph.Grasp.from_matrices(contacts, J=rng.normal(size=(9, 9)))
+    assert g.rank_G == np.linalg.matrix_rank(G) == 5
+    assert g.h0 == 4 == sla.null_space(G).shape[1]
+    np.testing.assert_allclose(
+        projector(g.internal.nullspace), projector(sla.null_space(G)), atol=1e-9
+    )

@@ -81,19 +81,20 @@ def point_grasp_matrix(r: NDArray[np.float64]) -> NDArray[np.float64]:
     (a loop over the contacts beyond a few).
 
     Args:
-        r: n x 3 contact points relative to the origin of the wrenches.
+        r: n x 3 contact points relative to the origin of the wrenches (or the 3n stacked
+            coordinates).
 
     Returns:
         6 x 3n grasp matrix.
     """
-    n = r.shape[0]
+    n = r.size // 3
     if n > _G_MAPS_UP_TO:
-        return np.hstack([np.vstack([np.eye(3), _cross(v)]) for v in r])
+        return np.hstack([np.vstack([np.eye(3), _cross(v)]) for v in r.reshape(n, 3)])
     maps = _G_MAPS.get(n)
     if maps is None:
         maps = _G_MAPS.setdefault(n, _g_map(n))
     A, B = maps
-    G = r.reshape(-1) @ A
+    G = r.reshape(-1).dot(A)  # ndarray.dot: less call overhead than @ at this size
     G += B
     return G.reshape(6, 3 * n)
 

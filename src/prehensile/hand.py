@@ -56,7 +56,7 @@ LIMIT_TOL = 1e-9
 
 _EMPTY = np.zeros((0, 0))
 
-_MASK_CACHE = 256  # contact-link combinations whose support masks a Hand keeps
+_LAYOUT_CACHE = 256  # contact sets (links and models) whose layout a Hand keeps
 
 _MOVABLE = ("revolute", "prismatic", "continuous")
 _JOINT_TYPES = (*_MOVABLE, "fixed", "floating", "planar")
@@ -425,6 +425,22 @@ def _derived_limits(
 # ====================================================================== the hand
 
 
+@dataclasses.dataclass(frozen=True)
+class _Layout:
+    """What the Jacobian of a contact set needs that depends only on its links and models.
+
+    Attributes:
+        mask: 3 nc x nv, 1.0 where a joint moves the link of the contact of that row (each
+            contact's support mask, repeated for its three point-velocity rows).
+        points: Every contact is a point contact with friction.
+        m: Number of force components (rows of J).
+    """
+
+    mask: NDArray[np.float64]
+    points: bool
+    m: int
+
+
 class Hand:
     """A robot hand: a Pinocchio model, its coupling and its fingertip links.
 
@@ -511,8 +527,8 @@ class Hand:
         self._q0 = pin.neutral(model)
         self._neutral = self._find_neutral()
         self._support = _support_masks(model)
-        # Support masks of the contact sets seen, by their links' frame ids.
-        self._masks: dict[tuple[int, ...], NDArray[np.float64]] = {}
+        # Layouts of the contact sets seen, by their links and models.
+        self._layouts: dict[tuple[tuple[str | None, str], ...], _Layout] = {}
 
     # ----------------------------------------------------------------- configuration
     @property
@@ -736,64 +752,89 @@ class Hand:
         with_G: bool,
     ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
         """J w.r.t. the actuated DoF, G (Eq. 7, if with_G), the checked q and the origin."""
-        model, data = self.model, self.data
-        try:
-            P = np.array([c.position for c in contacts])  # contact points, nc x (3 or 2)
-            fids = [self._frame_ids[c.link] for c in contacts]  # type: ignore[index]
-        except (ValueError, KeyError):
-            contact_dimension(contacts)  # raises ContactError for a mixed set
-            for c in contacts:
-                self.frame_id(c.link)  # raises NameNotFoundError for the culprit
-            raise
-        if P.ndim != 2:
-            contact_dimension(contacts)  # raises ContactError for an empty set
+        key = tuple([(c.link, c.model) for c in contacts])
+        layout = self._layouts.get(key)
+        if layout is None:
+            layout = self._layout(key, contacts)  # checks the links and the dimensions
+        r = np.concatenate([c.position for c in contacts])  # the points, stacked
+        nc = len(contacts)
+        dim = 3 if r.size == 3 * nc else 2 if r.size == 2 * nc else contact_dimension(contacts)
         z = self.check_configuration(q, check_limits)
-        pin.computeJointJacobians(model, data, self._q_full(z))
-        nc, dim = P.shape
-        planar = dim == 2
-        nv = model.nv
+        pin.computeJointJacobians(self.model, self.data, self._q_full(z))
         # data.J is the WORLD-frame Jacobian of every joint at once: column k is joint k's twist
         # taken at the world origin. That of a link is the same columns, restricted to the
         # joints that move it (its frame's support mask), the WORLD-frame Jacobian [Jv; Jω]
         # getFrameJacobian would return. Jv is the velocity of the link's point passing through
         # the world origin, so that of its point at c is Jv + ω × c = (Jv − S(c) Jω) q̇
-        # (J_c = Jv − S(c − o_L) Jω in LOCAL_WORLD_ALIGNED). reshape: a one-joint model's
-        # data.J may come back as a 6-vector.
-        Jw = np.reshape(data.J, (6, nv))
-        key = tuple(fids)
-        mask = self._masks.get(key)  # nc x 1 x nv
-        if mask is None:
-            if len(self._masks) >= _MASK_CACHE:
-                self._masks.clear()
-            mask = self._masks.setdefault(key, self._support[fids][:, None, :])
-        c3 = P if not planar else np.hstack([P, np.zeros((nc, 1))])  # planar: the z = 0 plane
+        # (J_c = Jv − S(c − o_L) Jω in LOCAL_WORLD_ALIGNED).
+        Jw = self.data.J
+        if Jw.ndim != 2:
+            Jw = np.reshape(Jw, (6, self.model.nv))  # a one-joint model's data.J is a 6-vector
+        if dim == 2:  # planar contacts lie in the z = 0 plane
+            r = np.hstack([r.reshape(nc, 2), np.zeros((nc, 1))]).reshape(-1)
         # Row blocks [I, −S(c_i)] for all contacts, stacked: the transpose of the grasp matrix
-        # of point contacts at c_i about the world origin (S(c)ᵀ = −S(c)), then one product.
-        G0 = point_grasp_matrix(c3)
-        Jc = (G0.T @ Jw).reshape(nc, 3, nv)
-        Jc *= mask
-        origin = as_origin(object_origin, dim)
+        # of point contacts at c_i about the world origin (S(c)ᵀ = −S(c)), then one product
+        # (ndarray.dot: less call overhead than @ on these small matrices).
+        G0 = point_grasp_matrix(r)
+        Jc = G0.T.dot(Jw)  # 3 nc x nv, the point velocity rows of every contact
+        Jc *= layout.mask
         G = _EMPTY
-        if not planar and all(c.model == "point_with_friction" for c in contacts):
-            J = Jc.reshape(3 * nc, nv)
-            if with_G:
-                G = G0 if object_origin is None else point_grasp_matrix(P - origin)
+        if layout.points and dim == 3:
+            J = Jc
+            if object_origin is None:
+                origin = np.zeros(3)
+                G = G0
+            else:
+                origin = as_origin(object_origin, 3)
+                if with_G:
+                    G = point_grasp_matrix(r.reshape(nc, 3) - origin)
         else:
+            origin = as_origin(object_origin, dim)
             if with_G:
                 G = grasp_matrix(contacts, origin)
-            J = np.empty((sum(c.n_components for c in contacts), nv))
-            row = 0
-            for i, c in enumerate(contacts):
-                if c.model == "frictionless":
-                    J[row] = c.normal @ Jc[i, :dim]
-                else:
-                    J[row : row + dim] = Jc[i, :dim]
-                    if c.model == "soft_finger":
-                        J[row + 3] = (c.normal @ Jw[3:]) * mask[i, 0]
-                row += c.n_components
+            J = self._rows(contacts, Jc, Jw, layout, dim)
         if not self._identity:
             J = J @ self.coupling
         return J, G, z, origin
+
+    def _rows(
+        self,
+        contacts: tuple[Contact, ...],
+        Jc: NDArray[np.float64],
+        Jw: NDArray[np.float64],
+        layout: _Layout,
+        dim: int,
+    ) -> NDArray[np.float64]:
+        """J's rows of a contact set that is not all 3-D point contacts with friction."""
+        J = np.empty((layout.m, Jc.shape[1]))
+        row = 0
+        for i, c in enumerate(contacts):
+            rows = Jc[3 * i : 3 * i + dim]
+            if c.model == "frictionless":
+                J[row] = c.normal @ rows
+            else:
+                J[row : row + dim] = rows
+                if c.model == "soft_finger":
+                    J[row + 3] = (c.normal @ Jw[3:]) * layout.mask[3 * i]
+            row += c.n_components
+        return J
+
+    def _layout(
+        self, key: tuple[tuple[str | None, str], ...], contacts: tuple[Contact, ...]
+    ) -> _Layout:
+        """The contact set's :class:`_Layout`, made and kept (links checked here)."""
+        contact_dimension(contacts)  # ContactError for an empty or a mixed set
+        fids = [self.frame_id(c.link) for c in contacts]  # NameNotFoundError for the culprit
+        mask = np.repeat(self._support[fids], 3, axis=0)
+        mask.setflags(write=False)
+        layout = _Layout(
+            mask,
+            all(c.model == "point_with_friction" for c in contacts),
+            sum(c.n_components for c in contacts),
+        )
+        if len(self._layouts) >= _LAYOUT_CACHE:
+            self._layouts.clear()
+        return self._layouts.setdefault(key, layout)
 
     # ----------------------------------------------------------------- geometry
     @cached_property

@@ -15,6 +15,7 @@ from functools import cached_property
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+from scipy.linalg import blas as _blas
 from scipy.linalg import lapack as _lapack
 
 from .contact import Contact
@@ -27,12 +28,20 @@ RANK_RTOL = 1e-9
 # matrices. A nonzero ``info`` (no convergence, not positive definite) falls back to numpy.
 _dgesdd = _lapack.dgesdd
 _dposv = _lapack.dposv
+_dgeqrf = _lapack.dgeqrf
+_dormqr = _lapack.dormqr
+_dsyrk = _blas.dsyrk
 _TINY = float(np.finfo(float).tiny)
 _dpotrf = _lapack.dpotrf
-#: Full rank of NᵀJ is taken without an SVD when σ_min² ≥ this times ‖J‖_F² (a Cholesky
-#: certificate, :func:`_full_row_rank`); closer calls go to the SVD. It changes no decision.
+#: Full row rank (of G, of NᵀJ) is taken without an SVD when σ_min² ≥ this times the squared
+#: scale (a Cholesky certificate, :func:`_full_row_rank`); closer calls go to the SVD. It
+#: changes no decision.
 FULL_RANK_SCREEN = 1e-8
-_EYES: dict[int, NDArray[np.float64]] = {}  # identity matrices by size, for _spd_inverse
+# Column-major identities by size (LAPACK takes them without a copy of the layout), and
+# the last k columns of the n x n identity, for _spd_inverse, _full_row_rank and _nullspace.
+_EYES: dict[int, NDArray[np.float64]] = {}
+_IDENTITIES: dict[int, NDArray[np.float64]] = {}  # row-major identities, for compliance
+_TAILS: dict[tuple[int, int], NDArray[np.float64]] = {}
 _ARANGES: dict[int, NDArray[np.intp]] = {}  # column indices by count, for _canonical_signs
 
 
@@ -98,10 +107,13 @@ class Stiffness:
             if joints and isinstance(self.joint, (int, float)):
                 # The default model: C = J Jᵀ / kq + I / k, in place (kq = inf: rigid joints).
                 assert J is not None
-                C = J @ J.T
+                C = J.dot(J.T)  # ndarray.dot: less call overhead than @ at this size
                 if self.joint != 1.0:
                     C *= 1.0 / self.joint
-                C.flat[:: C.shape[0] + 1] += 1.0 / self.normal
+                if self.normal == 1.0:
+                    C += _identity(C.shape[0])  # one call, cheaper than a strided diagonal
+                else:
+                    C.flat[:: C.shape[0] + 1] += 1.0 / self.normal
                 return C
             m = sum(c.n_components for c in contacts)
             C = np.eye(m) / self.normal  # isotropic: Ks⁻¹ is a multiple of I
@@ -238,7 +250,7 @@ def _internal_forces(
     E = np.zeros((m, 0))
     if N.shape[1] and J.shape[1]:
         # Internal-force directions the joints reach, ranked against J's own size.
-        A = N.T @ J
+        A = N.T.dot(J)
         scale = max(_norm_f(J), _TINY)
         if _full_row_rank(A, rank_rtol * scale, scale):
             h, U = N.shape[1], None  # the joints reach every internal force (no SVD needed)
@@ -284,19 +296,39 @@ def _full_row_rank(A: NDArray[np.float64], threshold: float, scale: float) -> bo
     k, n = A.shape
     if k > n:
         return False
+    if k == 0:
+        return True  # no singular values
     mu = max(FULL_RANK_SCREEN * scale * scale, 4.0 * threshold * threshold)
-    M = A @ A.T
-    M.flat[:: k + 1] -= mu
-    _, info = _dpotrf(M)
-    return not info
+    # A Aᵀ − μ I in one BLAS call (upper triangle, which is all dpotrf reads).
+    M = _dsyrk(1.0, A.T, -mu, _eye(k), trans=1)
+    return not _dpotrf(M, clean=0)[1]
+
+
+def _identity(n: int) -> NDArray[np.float64]:
+    """The n x n identity, row-major, shared (read-only)."""
+    eye = _IDENTITIES.get(n)
+    if eye is None:
+        eye = np.eye(n)
+        eye.setflags(write=False)
+        eye = _IDENTITIES.setdefault(n, eye)
+    return eye
+
+
+def _eye(n: int) -> NDArray[np.float64]:
+    """The n x n identity, column-major, shared (read-only)."""
+    eye = _EYES.get(n)
+    if eye is None:
+        eye = np.asfortranarray(np.eye(n))
+        eye.setflags(write=False)
+        eye = _EYES.setdefault(n, eye)
+    return eye
 
 
 def _norm_f(M: NDArray[np.float64]) -> float:
     """Frobenius norm: a cheap scale (within √rank of the spectral norm) for rank decisions."""
     if not M.size:
         return 0.0
-    v = M.reshape(-1)
-    return math.sqrt(float(v @ v))
+    return math.sqrt(float(np.vdot(M, M)))  # vdot flattens: one call
 
 
 def _svd(
@@ -328,11 +360,7 @@ def _spd_inverse(A: NDArray[np.float64]) -> NDArray[np.float64]:
 
     Falls back to a general inverse (numpy.linalg.inv) if the factorisation fails.
     """
-    n = A.shape[0]
-    eye = _EYES.get(n)
-    if eye is None:
-        eye = _EYES.setdefault(n, np.eye(n))
-    _, x, info = _dposv(A, eye)
+    _, x, info = _dposv(A, _eye(A.shape[0]))
     if info:
         return np.asarray(np.linalg.inv(A), dtype=np.float64)
     # LAPACK's x is column-major; A⁻¹ is symmetric, so its transpose is the same matrix,
@@ -360,14 +388,46 @@ def _range(M: NDArray[np.float64], rtol: float, scale: float | None = None) -> N
 def _nullspace(
     M: NDArray[np.float64], rtol: float, scale: float | None = None
 ) -> tuple[NDArray[np.float64], int]:
-    """Orthonormal basis of N(M) and the rank of M."""
-    n = M.shape[1]
+    """Orthonormal basis of N(M) and the rank of M.
+
+    The rank is that of the SVD (singular values above rtol times σ_max, or times ``scale``
+    if larger). A wide M of full row rank, the usual grasp matrix, is proven so by
+    :func:`_full_row_rank` and its null space read off a Householder QR of Mᵀ = Q R (the
+    last columns of Q), at a fraction of a full SVD's cost; any other M takes the SVD.
+    """
+    d, n = M.shape
     if M.size == 0:
         return np.eye(n), 0
+    if d < n:
+        # ‖M‖_F ≥ σ_max bounds the SVD's threshold: a proof against it is one against the SVD's.
+        bound = max(_norm_f(M), scale or 0.0, _TINY)
+        if _full_row_rank(M, rtol * bound, bound):
+            basis = _qr_complement(M)
+            if basis is not None:
+                return basis, d
     _, s, Vt = _svd(M, True)
     ref = s[0] if scale is None else max(scale, s[0])
     rank = int(np.count_nonzero(s > rtol * max(ref, _TINY)))
     return np.ascontiguousarray(Vt[rank:].T), rank
+
+
+def _qr_complement(M: NDArray[np.float64]) -> NDArray[np.float64] | None:
+    """Orthonormal basis of R(Mᵀ)^⊥ = N(M) for M (d x n, d < n) of full row rank.
+
+    Mᵀ = Q R with Q = H_1 ⋯ H_d (Householder reflectors, LAPACK's dgeqrf): the last n − d
+    columns of Q, Q [0; I], applied by dormqr. None if LAPACK reports an error.
+    """
+    d, n = M.shape
+    tail = _TAILS.get((n, d))
+    if tail is None:
+        tail = np.asfortranarray(np.eye(n)[:, d:])
+        tail.setflags(write=False)
+        tail = _TAILS.setdefault((n, d), tail)
+    qr, tau, _, info = _dgeqrf(M.T)
+    if info:
+        return None
+    basis, _, info = _dormqr("L", "N", qr, tau, tail, max(n - d, 1) * 32)
+    return None if info else np.asarray(basis, dtype=np.float64)
 
 
 def _canonical_signs(E: NDArray[np.float64]) -> NDArray[np.float64]:
