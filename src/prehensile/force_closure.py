@@ -65,9 +65,7 @@ from typing import Any, Literal, cast
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.linalg import lapack
 
-from . import _barrier
 from ._barrier import ConeArrays
 from ._proxqp import SolverSettings, solve_lp
 from .contact import CONTACT_MODELS, Contact, normal_frame
@@ -138,9 +136,6 @@ SINGLE_CONTACT_AFTER = 0
 #: of the largest). The candidate certificate is then checked with its true residual ‖Eᵀλ‖,
 #: so this only decides which candidates are tried.
 SUBSPACE_RTOL = 1e-12
-#: Batches hand their last few undecided grasps to the single-grasp path (cheaper than the
-#: fixed cost of a batched iteration).
-LEAN_SWITCH = 4
 #: The default start y0 ∝ Eᵀ(stacked cone axes) is scaled so that its largest normal force
 #: is INITIAL_FORCE · f_min.
 INITIAL_FORCE = 3.0
@@ -241,13 +236,7 @@ class ForceClosureProblem:
         )
         labels = tuple(_label(c, i) for i, c in enumerate(contacts))
         full = np.array([grasp.rank_G == grasp.d])
-        problem = cls(cones, E[None], grasp.G[None], full, models, labels, lay.slices, dim)
-        # the single-grasp view from the scalars at hand (what the ``lean`` property builds)
-        inv_mu = [1.0 / m for m in mu_eff]
-        problem.__dict__["lean"] = _Lean.assemble(
-            cones, mu, mu_eff, inv_mu, alpha, [False] * n, Y, max(factor), min(mu) <= 0
-        )
-        return problem
+        return cls(cones, E[None], grasp.G[None], full, models, labels, lay.slices, dim)
 
     @classmethod
     def from_grasps(cls, grasps: Sequence[Grasp]) -> ForceClosureProblem:
@@ -438,19 +427,15 @@ class ForceClosureProblem:
         )
 
     @cached_property
-    def single_contact(self) -> tuple[FloatArray, FloatArray]:
-        """Per grasp, a dual certificate supported on one contact, and its bound.
+    def kernel_arrays(self) -> tuple[NDArray[Any], ...]:
+        """The cone arrays the compiled kernel takes, built once per problem.
 
-        The certificates are in cone coordinates (zeros where there is none), the bounds
-        t* ≤ bound (inf where there is none). Static per grasp (see
-        :func:`_single_contact_duals`), so computed once per problem.
+        C-contiguous and writeable (read-only arrays would compile a second kernel).
         """
-        return _single_contact_bounds(self.cones)
-
-    @cached_property
-    def lean(self) -> _Lean:
-        """2-D arrays of grasp 0 for the single-grasp path (built once per problem)."""
-        return _Lean.build(self.cones)
+        c = self.cones
+        arrays = (c.MN, c.E, c.weights, c.axis, c.alpha, c.mu, c.mu_eff, c.frictionless,
+                  c.factor, c.Y, c.zero_mu)  # fmt: skip
+        return tuple(np.require(a, requirements=["C", "W"]) for a in arrays)
 
     @property
     def batch_size(self) -> int:
@@ -540,221 +525,6 @@ def _layout(models: tuple[str, ...], dim: int) -> _Layout:
         all(mdl == "point_with_friction" for mdl in models),
         ones,
     )
-
-
-# not frozen: a frozen dataclass's __init__ sets each of these fields through
-# object.__setattr__ (~0.4 µs each), and one is built per force_closure call
-@dataclass(eq=False)
-class _Lean:
-    """Grasp 0 of a problem as contiguous 2-D arrays, plus the constants of the bounds."""
-
-    n: int
-    k: int
-    h: int
-    MN: FloatArray  # (n (k + 1), h): M_i with N_i appended
-    M3: FloatArray  # (n, k, h)
-    MT: FloatArray  # (h, n k) = Mᵀ
-    N: FloatArray  # (n, h)
-    E2: FloatArray  # (n k, h) p-space rows, padded
-    axis: FloatArray  # (n, k)
-    weights: FloatArray  # (n, k)
-    alpha: FloatArray  # (n,)
-    mu: FloatArray  # (n,)
-    mu_eff: FloatArray  # (n,) μ, 1 for frictionless contacts (f_n ≥ t)
-    frictionless: NDArray[np.bool_]
-    Y: float  # ‖p‖ bound of the strict dual bound (see dual_bound)
-    factor: float  # ‖p‖ bound of the general dual bound, max_i 1/(α_i min D_i)
-    zero_mu: bool
-    cones: ConeArrays
-    inv_mu: FloatArray  # 1/μ_eff
-    sum_inv_mu: float
-    y_dir: FloatArray  # the default start direction Σ_i N_i (Eᵀ of the stacked axes)
-    un_dir: FloatArray  # its normal forces
-    mu_list: list[float]  # μ, μ_eff, 1/μ_eff and the frictionless flags as Python scalars
-    mu_eff_list: list[float]
-    inv_mu_list: list[float]
-    free_list: list[bool]
-    any_frictionless: bool
-    plain_weights: bool  # D_i = I for every contact (no soft finger)
-    axis_list: list[list[float]]  # the cone axes as Python floats
-    inv_weights_list: list[float] | None  # 1/D (flat, n k), None when D_i = I
-
-    @cached_property
-    def single_contact(self) -> tuple[FloatArray, float] | None:
-        """A dual certificate supported on one contact, with its bound, or None."""
-        lam = _single_contact_dual_one(self)
-        if lam is None:
-            return None
-        res = self.MT @ lam.ravel()
-        bound = _scalar_bound(self, lam.ravel().tolist(), math.sqrt(float(res @ res)))
-        return lam, bound
-
-    @classmethod
-    def build(cls, c: ConeArrays) -> _Lean:
-        """Views of grasp 0 of ``c`` (its arrays are contiguous, so nothing is copied)."""
-        mu_eff = c.mu_eff[0].tolist()
-        return cls.assemble(
-            c,
-            c.mu[0].tolist(),
-            mu_eff,
-            [1.0 / m for m in mu_eff],
-            c.alpha[0].tolist(),
-            c.frictionless.tolist(),
-            float(c.Y[0]),
-            float(c.factor[0]),
-            bool(c.zero_mu[0]),
-        )
-
-    @classmethod
-    def assemble(
-        cls,
-        c: ConeArrays,
-        mu: list[float],
-        mu_eff: list[float],
-        inv_mu: list[float],
-        alpha: list[float],
-        free: list[bool],
-        Y: float,
-        factor: float,
-        zero_mu: bool,
-    ) -> _Lean:
-        """The views of grasp 0 of ``c``, given its per-contact constants as scalars."""
-        _, n, k, h = c.shape
-        M3 = c.M[0]
-        N = c.N[0]
-        y_dir = N.sum(axis=0)
-        # Σ N_i vanishing (normal forces cancel in E-space) needs the least-squares start
-        if not float(y_dir @ y_dir) > 1e-24 * float(np.vdot(N, N)):
-            y_dir = _default_start(c, np.ones((1, n)))[0]
-        plain = c.force_mask is None
-        return cls(
-            n,
-            k,
-            h,
-            c.MN[0],
-            M3,
-            M3.reshape(n * k, h).T,
-            N,
-            c.E[0].reshape(n * k, h),
-            c.axis[0],
-            c.weights[0],
-            c.alpha[0],
-            c.mu[0],
-            c.mu_eff[0],
-            c.frictionless,
-            Y,
-            factor,
-            zero_mu,
-            c,
-            np.array(inv_mu),
-            sum(inv_mu),
-            y_dir,
-            N @ y_dir,
-            mu,
-            mu_eff,
-            inv_mu,
-            free,
-            any(free),
-            plain,
-            c.axis[0].tolist(),
-            None if plain else (1.0 / c.weights[0]).ravel().tolist(),
-        )
-
-
-def _single_contact_dual_one(L: _Lean) -> FloatArray | None:
-    """:func:`_single_contact_duals` for the one grasp of ``L``, on its 2-D arrays.
-
-    The n solves of :func:`_outside_range` as one Cholesky solve of the block-diagonal
-    (n k x n k) system: one LAPACK call instead of numpy's stacked solve.
-    """
-    n, k = L.n, L.k
-    M = L.M3.reshape(n * k, -1)
-    top = float(np.einsum("ij,ij->", M, M))
-    A = M @ M.T
-    A *= _block_mask(n, k) * (1.0 / (SUBSPACE_RTOL * top) if top > 0 else 0.0)
-    A.flat[:: n * k + 1] += 1.0
-    _, lam_flat, info = lapack.dposv(A, L.axis.reshape(-1))
-    if info:
-        return None  # a proposal only: no candidate
-    lam_all = lam_flat.reshape(n, k)
-    rest = L.axis - lam_all
-    norms = np.sqrt((rest * rest).sum(axis=1)).tolist()
-    best, score = -1, math.inf
-    for i, (norm, a, free) in enumerate(zip(norms, L.alpha.tolist(), L.free_list, strict=True)):
-        fails = norm <= 0 if free else norm <= a * (1 - 1e-12)
-        value = norm / max(a, 1e-300)
-        if fails and value < score:
-            best, score = i, value
-    if best < 0:
-        return None
-    lam = np.zeros((n, k))
-    lam[best] = lam_all[best]
-    return lam
-
-
-@lru_cache(maxsize=64)
-def _block_mask(n: int, k: int) -> FloatArray:
-    """The (n k x n k) 0/1 mask of n diagonal k x k blocks."""
-    return np.asarray(np.kron(np.eye(n), np.ones((k, k))), dtype=np.float64)
-
-
-def _outside_range(M: FloatArray, axis: FloatArray) -> tuple[FloatArray, FloatArray]:
-    """Per contact, λ_i ≈ n̄_i − P_i n̄_i (P_i projects onto range(M_i)) and ‖P_i n̄_i‖.
-
-    P_i is replaced by the regularised Γ_i (Γ_i + ε I)⁻¹, Γ_i = M_i M_iᵀ, with ε =
-    :data:`SUBSPACE_RTOL` times Σ_i trace Γ_i = ‖M‖_F²: directions of Γ_i's
-    eigenvalues w ≫ ε count as range, those with w ≪ ε as its complement. Then
-    λ_i = ε (Γ_i + ε I)⁻¹ n̄_i = (Γ_i / ε + I)⁻¹ n̄_i, one small linear solve per contact
-    (an eigendecomposition costs eight times as much). λ_i is only a proposal: its bound
-    uses its true residual ‖Eᵀλ‖ (:func:`dual_bound`), so ε decides which candidates are
-    tried, never a verdict.
-
-    Args:
-        M: (B, n, k, h) per-contact force maps, cone coordinates.
-        axis: (B, n, k) cone axes n̄_i.
-    """
-    B, _, k, _ = M.shape
-    gram = np.matmul(M, M.transpose(0, 1, 3, 2))
-    top = np.einsum("bm,bm->b", M.reshape(B, -1), M.reshape(B, -1))
-    inv_eps = np.where(top > 0, 1.0 / (SUBSPACE_RTOL * np.where(top > 0, top, 1.0)), 0.0)
-    gram *= inv_eps[:, None, None, None]
-    gram += np.eye(k)
-    lam = np.asarray(np.linalg.solve(gram, axis[..., None])[..., 0], dtype=np.float64)
-    rest = axis - lam
-    return lam, np.sqrt((rest * rest).sum(axis=-1))
-
-
-def _single_contact_bounds(c: ConeArrays) -> tuple[FloatArray, FloatArray]:
-    """:attr:`ForceClosureProblem.single_contact` of the grasps of ``c``."""
-    B, n, k, h = c.shape
-    lam, found = _single_contact_duals(c)
-    r = np.matmul(c.M.reshape(B, n * k, h).transpose(0, 2, 1), lam.reshape(B, n * k, 1))
-    bound = _bound_terms(c, lam, np.sqrt((r * r).sum(axis=(1, 2))))
-    return lam, np.where(found, bound, np.inf)
-
-
-def _single_contact_duals(c: ConeArrays) -> tuple[FloatArray, NDArray[np.bool_]]:
-    """Per grasp, a dual certificate supported on one contact (zeros if none), and which have one.
-
-    In cone coordinates contact i can carry the forces range(M_i). The largest n̄ᵀu − α‖u‖
-    over unit u in that subspace is at u ∝ P_i n̄ (P_i its orthogonal projector), so the
-    subspace meets the open cone iff ‖P_i n̄‖ > α_i. Otherwise λ_i = n̄ − P_i n̄ has
-    M_iᵀλ_i = 0 and n̄ᵀλ_i = ‖λ_i‖² = ‖λ_i‖ √(1 − ‖P_i n̄‖²) ≥ ‖λ_i‖ √(1 − α_i²): it lies
-    in the dual cone (half-angle 90° − φ, cos φ = α). Frictionless contacts qualify only
-    when M_i = 0 (λ_i = 1). P_i is regularised (:func:`_outside_range`).
-    """
-    B, n, k, _ = c.M.shape
-    lam_all, norm = _outside_range(c.M, c.axis)
-    fails = norm <= c.alpha * (1 - 1e-12)
-    fails = np.where(c.frictionless, norm <= 0, fails)
-    # per grasp, the failing contact closest to the axis relative to its α (any one works)
-    score = np.where(fails, norm / np.maximum(c.alpha, 1e-300), np.inf)
-    best = np.argmin(score, axis=1)
-    found = np.any(fails, axis=1)
-    lam = np.zeros((B, n, k))
-    rows = np.flatnonzero(found)
-    lam[rows, best[rows]] = lam_all[rows, best[rows]]
-    return lam, found
 
 
 @dataclass(frozen=True, eq=False)
@@ -1202,328 +972,79 @@ def _solve_raw(
 ) -> tuple[
     FloatArray, FloatArray, FloatArray, FloatArray, float, int, int, float, float, FloatArray | None
 ]:
-    """Algorithm 2 for one grasp: the formulas of :func:`_run` on 2-D arrays.
+    """Algorithm 2 for one grasp (the compiled kernel on a batch of one).
 
-    The same iteration as the batch path (tests check they agree), written for the per-call
-    overhead of numpy (1–3 µs a call, more than the arithmetic of a few contacts): the
-    constraint values, V and its slopes, the dual vector, both certificate tests and the
-    per-contact Newton coefficients run on Python floats; numpy does only the products with
-    E (u = M y, ∇V = −Mᵀλ, the projection E Eᵀ) and the Newton rows, solved by one LAPACK
-    ``dgels`` call. No masks or index bookkeeping, a value-only barrier in the line search.
+    Returns y, u (n, k), u_n (n,), ‖u_i‖² (n,), V, the code, the iterations, the bounds on
+    t* and the dual certificate (None when the grasp is prehensile).
     """
-    L = problem.lean
-    n, k, h = L.n, L.k, L.h
-    fmin: float | FloatArray
-    if isinstance(f_min, (int, float)) and not isinstance(f_min, bool):
-        fmin = float(f_min)
-        if not (math.isfinite(fmin) and fmin > 0):
-            raise InvalidInputError(f"f_min must be finite and > 0, got {fmin}")
-        fmin_list = [fmin] * n
-    else:
-        fmin_arr = _per_contact(f_min, 1, n, "f_min")[0]
-        fmin, fmin_list = fmin_arr, fmin_arr.tolist()
-    _check_params(kappa, max_iterations, step, decrement_rtol, margin_tol)
-    eps2_list = [(NORM_SMOOTHING * f) ** 2 for f in fmin_list]
-    if y0 is None:
-        top = float((np.abs(L.un_dir) / fmin).max())
-        y = L.y_dir * (INITIAL_FORCE / top if top > 0 else 1.0)
-    else:
-        y = np.array(y0, dtype=float)
-    k1 = k + 1
-    rows = 2 * n + n * k
-    alphas = L.alpha.tolist()
-    axes = L.axis_list
-    inv_w = L.inv_weights_list
-    # The tests of each iterate run on Python floats: n contacts of k components are too
-    # few numbers for numpy's per-call overhead. Same formulas as _barrier (Eq. 15), element
-    # by element; the Newton step below works on arrays.
-    neg_kappa = -kappa
-    inv_k = 1.0 / neg_kappa
-
-    def point(z: FloatArray) -> tuple[FloatArray, list[float], list[float], list[float], float]:
-        uu = L.MN @ z
-        flat = uu.tolist()
-        q_l, sig = [], []
-        for i in range(n):
-            block = flat[i * k1 : i * k1 + k]
-            qi = 0.0
-            for v in block:
-                qi += v * v
-            q_l.append(qi)
-            sig.append(alphas[i] * math.sqrt(qi + eps2_list[i]) - flat[i * k1 + k])
-        sig += [m - flat[i * k1 + k] for i, m in enumerate(fmin_list)]
-        value = 0.0
-        for x in sig:
-            if x < neg_kappa:
-                value += 0.5 / (x * x)
-            else:
-                w = (x - neg_kappa) * inv_k
-                value += inv_k * inv_k * (0.5 + w * (1.5 * w - 1.0))
-        return uu, flat, q_l, sig, value
-
-    def slopes(sig: list[float]) -> tuple[list[float], list[float]]:
-        slope, curv = [], []
-        for x in sig:
-            z = x if x < neg_kappa else neg_kappa
-            inv = 1.0 / z
-            w = (x - z) * inv
-            i2 = inv * inv
-            slope.append(i2 * inv * (3.0 * w - 1.0))
-            curv.append(3.0 * i2 * i2)
-        return slope, curv
-
-    def arrays(
-        uu: FloatArray, q_l: list[float]
-    ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
-        uu2 = uu.reshape(n, k1)
-        q = np.array(q_l)
-        return uu2[:, :k], uu2[:, k], q, np.sqrt(q + np.array(eps2_list))
-
-    uu, flat, q_l, sig, V = point(y)
-    code = 0
-    lower = -np.inf
-    upper = np.inf
-    lam_best: FloatArray | None = None
-    it = 0
-    expanded = False
-    for it in range(max_iterations + 1):
-        if max(sig[:n]) < 0.0:
-            lower = _scalar_margin(L, flat)
-            if lower > CERTIFICATE_TOL:
-                code = 1
-                break
-        slope_l, curv_l = slopes(sig)
-        # Farkas: λ_i = V'_f (n̄ − αû) + V'_m n̄ (cone coordinates) has Eᵀλ = −∇V (Eq. 17);
-        # projected onto N(Eᵀ) it may prove t* ≤ margin_tol (dual_bound) long before V's
-        # minimiser is reached.
-        lam: list[float] = []
-        for i in range(n):
-            sf = slope_l[i]
-            ss = sf + slope_l[n + i]
-            cu = sf * alphas[i] / math.sqrt(q_l[i] + eps2_list[i])
-            base = i * k1
-            lam += [ss * a - cu * flat[base + j] for j, a in enumerate(axes[i])]
-        grad = -(L.MT @ np.array(lam))
-        shift = (L.E2 @ grad).tolist()
-        if inv_w is None:
-            lam2 = [a + b for a, b in zip(lam, shift, strict=True)]
-        else:
-            lam2 = [a + b * w for a, b, w in zip(lam, shift, inv_w, strict=True)]
-        lam2_arr = np.array(lam2)
-        res = L.MT @ lam2_arr
-        bound = _scalar_bound(L, lam2, math.sqrt(float(res @ res)))
-        lam_arr = lam2_arr.reshape(n, k)
-        if bound > margin_tol and it == SINGLE_CONTACT_AFTER and L.single_contact is not None:
-            lam_arr, bound = L.single_contact
-        if bound <= margin_tol:
-            lower = _scalar_margin(L, flat)
-            code = 3 if lower >= -margin_tol and bound >= -margin_tol else 2
-            upper, lam_best = bound, lam_arr
-            break
-        if it == max_iterations:
-            break
-        u, un, q, sv = arrays(uu, q_l)
-        slope = np.array(slope_l)
-        # per-contact coefficients on floats: √V'', and for the curvature rows of Eq. (19)
-        # √c (c = V'_f α/‖u‖_ε) and √c β/‖u‖_ε, β = 1/(1 + √(1 − ‖û‖²))
-        roots = [math.sqrt(v) for v in curv_l]
-        c_root, c_beta = [], []
-        for i in range(n):
-            s_i = math.sqrt(q_l[i] + eps2_list[i])
-            c_i = math.sqrt(max(slope_l[i] * alphas[i] / s_i, 0.0))
-            b_i = 1.0 / (1.0 + math.sqrt(max(1.0 - q_l[i] / (s_i * s_i), 0.0)))
-            c_root.append(c_i)
-            c_beta.append(c_i * b_i / s_i)
-        uh = u / sv[:, None]
-        A = np.matmul(uh[:, None, :], L.M3)[:, 0, :]  # M_iᵀ û_i, Eq. (18)
-        root = np.array(roots)
-        R = np.empty((rows + h, h), order="F")
-        R[:n] = root[:n, None] * (L.alpha[:, None] * A - L.N)
-        R[n : 2 * n] = root[n:, None] * L.N
-        # √c (I − βûûᵀ) M_i: the square root of the curvature term of Eq. (19)
-        cb = np.array(c_beta)[:, None] * u
-        bent = np.array(c_root)[:, None, None] * L.M3 - cb[:, :, None] * A[:, None, :]
-        R[2 * n : rows] = bent.reshape(n * k, h)
-        reg = REGULARISATION * float(np.sqrt(np.einsum("ij,ij->", R[:rows], R[:rows])))
-        R[rows:] = 0.0
-        R[rows + np.arange(h), np.arange(h)] = reg
-        rhs = np.zeros(rows + h)
-        rhs[: 2 * n] = [v / r for v, r in zip(slope_l[:n], roots[:n], strict=True)] + [
-            -v / r for v, r in zip(slope_l[n:], roots[n:], strict=True)
-        ]
-        _, x, info = lapack.dgels(R, rhs, overwrite_a=True, overwrite_b=True)
-        direction = -x[:h]
-        decrement = -float(grad @ direction)
-        if info != 0 or not math.isfinite(decrement) or not math.isfinite(V):
-            break
-        runaway = max(flat[i * k1 + k] / m for i, m in enumerate(fmin_list)) > FORCE_LIMIT
-        if decrement <= decrement_rtol * V or runaway:
-            code, lower, upper, lam_best = _lean_final(L, u, un, sv, slope, grad, margin_tol)
-            if code or runaway:
-                break
-        # Armijo backtracking from ζ = step (first ζ·EXPANSION along a radial direction),
-        # with the rounding slack of VALUE_RTOL
-        bound = V + VALUE_RTOL * abs(V)
-        t = step
-        dy = float(direction @ y)
-        if not expanded and dy > RADIAL_COS * math.sqrt(
-            float(direction @ direction) * float(y @ y)
-        ):
-            t_big = EXPANSION * step
-            trial = point(y + t_big * direction)
-            if trial[4] <= bound - ARMIJO * t_big * decrement:
-                y = y + t_big * direction
-                uu, flat, q_l, sig, V = trial
-                expanded = True  # the next step re-balances the non-radial part
-                continue
-        expanded = False
-        for _ in range(MAX_BACKTRACKS + 1):
-            trial = point(y + t * direction)
-            if trial[4] <= bound - ARMIJO * t * decrement:
-                break
-            t *= BACKTRACK
-        else:
-            if decrement <= FLAT_RTOL * abs(V):
-                t = step
-                trial = point(y + t * direction)
-            else:
-                code, lower, upper, lam_best = _lean_final(L, u, un, sv, slope, grad, margin_tol)
-                break
-        y = y + t * direction
-        uu, flat, q_l, sig, V = trial
-    else:  # pragma: no cover - the loop always breaks
-        pass
-    u, un, q, sv = arrays(uu, q_l)
-    if code == 0 and lam_best is None:
-        # iteration cap, or a non-finite step: the certificates at the last point decide
-        slope = np.array(slopes(sig)[0])
-        uh = u / sv[:, None]
-        A = np.einsum("nkh,nk->nh", L.M3, uh)
-        grad = slope[:n] @ (L.alpha[:, None] * A - L.N) - slope[n:] @ L.N
-        code, lower, upper, lam_best = _lean_final(L, u, un, sv, slope, grad, margin_tol)
-    return y, u, un, q, V, code, it, lower, upper, lam_best
+    out = _kernel_run(problem, None if y0 is None else y0[None], f_min, kappa, max_iterations,
+                      step, decrement_rtol, margin_tol)  # fmt: skip
+    y, code, its, lower, upper, dual, V, u, un, q = out
+    lam = None if np.isnan(dual[0, 0, 0]) else dual[0]
+    return (
+        y[0], u[0], un[0], q[0], float(V[0]), int(code[0]), int(its[0]), float(lower[0]),
+        float(upper[0]), lam,
+    )  # fmt: skip
 
 
-def _scalar_margin(L: _Lean, flat: list[float]) -> float:
-    """t_lower(y) of :func:`_lean_margin` from the stacked (u_i, u_n,i) of ``MN y``."""
-    k1 = L.k + 1
-    total = 0.0
-    margin = math.inf
-    for i, (axis, mu, free) in enumerate(zip(L.axis_list, L.mu_list, L.free_list, strict=True)):
-        base = i * k1
-        fn = flat[base + L.k]
-        total += fn
-        if free:
-            value = fn
-        else:
-            t2 = 0.0
-            for j, a in enumerate(axis):
-                d = flat[base + j] - fn * a
-                t2 += d * d
-            value = mu * fn - math.sqrt(t2)
-        margin = min(margin, value)
-    if not total > 0 or not math.isfinite(margin):
-        return -math.inf
-    return margin / total
-
-
-def _scalar_bound(L: _Lean, lam: list[float], r: float) -> float:
-    """:func:`_lean_bound` for the flat cone-coordinate λ (n k floats), ‖Eᵀλ‖ = r."""
-    if L.zero_mu:
-        return 0.0
-    k = L.k
-    ln_l, lt_l = [], []
-    for i, (axis, free) in enumerate(zip(L.axis_list, L.free_list, strict=True)):
-        block = lam[i * k : (i + 1) * k]
-        ln = 0.0
-        for v, a in zip(block, axis, strict=True):
-            ln += v * a
-        t2 = 0.0
-        if not free:
-            for v, a in zip(block, axis, strict=True):
-                d = v - ln * a
-                t2 += d * d
-        ln_l.append(ln)
-        lt_l.append(math.sqrt(t2))
-    return _bound_from_terms(L, ln_l, lt_l, r)
-
-
-def _lean_margin(L: _Lean, u: FloatArray, un: FloatArray) -> float:
-    """t_lower(y): min_i (μ_i f_n,i − ‖f_t,i‖) / Σ f_n (f_n,i for frictionless contacts)."""
-    ut = u - un[:, None] * L.axis
-    tangential = np.sqrt((ut * ut).sum(axis=1)).tolist()
-    normal = un.tolist()
-    total = sum(normal)
-    if not total > 0:
-        return -math.inf
-    margin = min(
-        f if free else m * f - t
-        for f, t, m, free in zip(normal, tangential, L.mu_list, L.free_list, strict=True)
-    )
-    return margin / total
-
-
-def _lean_bound(L: _Lean, lam: FloatArray, r: float) -> float:
-    """The smaller of :func:`dual_bound`'s bounds for cone-coordinate λ, ‖Eᵀλ‖ = r.
-
-    The per-contact norms are vectorised; the sums over the few contacts run on floats.
-    """
-    if L.zero_mu:
-        return 0.0
-    ln = (lam * L.axis).sum(axis=1)
-    lt_vec = lam - ln[:, None] * L.axis
-    lt = np.sqrt((lt_vec * lt_vec).sum(axis=1)).tolist()
-    if L.any_frictionless:
-        lt = [0.0 if free else v for v, free in zip(lt, L.free_list, strict=True)]
-    return _bound_from_terms(L, ln.tolist(), lt, r)
-
-
-def _bound_from_terms(L: _Lean, ln: list[float], lt: list[float], r: float) -> float:
-    """:func:`dual_bound`'s bounds from the normal parts λ_n and tangential norms ‖λ_t‖."""
-    delta = [a - m * t for a, m, t in zip(ln, L.mu_eff_list, lt, strict=True)]
-    sum_lt = sum(lt)
-    denom = sum_lt  # Σ δ⁺/μ + Σ‖λ_t‖
-    neg = 0.0  # Σ δ⁻
-    for d, im in zip(delta, L.inv_mu_list, strict=True):
-        if d > 0:
-            denom += d * im
-        else:
-            neg -= d
-    general = (r * L.factor + neg) / denom if denom > 0 else math.inf
-    dmin = min(delta)
-    lead = dmin - r * L.Y
-    if dmin < 0 or lead <= 0:
-        return general
-    spread = sum(d * im for d, im in zip(delta, L.inv_mu_list, strict=True))
-    spread += sum_lt - dmin * L.sum_inv_mu
-    return min(general, -lead / spread if spread > 0 else -math.inf)
-
-
-def _lean_final(
-    L: _Lean,
-    u: FloatArray,
-    un: FloatArray,
-    sv: FloatArray,
-    slope: FloatArray,
-    grad: FloatArray,
+def _kernel_run(
+    problem: ForceClosureProblem,
+    y0: FloatArray | None,
+    f_min: float | ArrayLike,
+    kappa: float,
+    max_iterations: int,
+    step: float,
+    decrement_rtol: float,
     margin_tol: float,
-) -> tuple[int, float, float, FloatArray | None]:
-    """Classify at V's minimiser, in the stall or at the cap (code 0 when still unproven)."""
-    c = L.cones
-    pt = _barrier.Point(
-        grad[None] * 0, u[None], un[None], sv[None], None, np.zeros((1, 1)), np.zeros(1)
-    )
-    lam = _dual_vectors(c, pt, slope[None])
-    upper = _bound_terms(c, lam, np.array([np.linalg.norm(grad)]))
-    lam2, upper2 = _projected_dual(c, lam, grad[None])
-    if upper2[0] < upper[0]:
-        lam, upper = lam2, upper2
-    up = float(upper[0])
-    lower = _lean_margin(L, u, un)
-    if up <= margin_tol:
-        marginal = lower >= -margin_tol and up >= -margin_tol
-        return (3 if marginal else 2), lower, up, lam[0]
-    return 0, lower, up, lam[0]
+) -> tuple[NDArray[Any], ...]:
+    """Algorithm 2 on every grasp of ``problem`` by the compiled kernel (:mod:`._newton`).
+
+    Returns y (B, h), codes, iterations, lower and upper bounds on t*, dual vectors
+    (B, n, k; NaN where there is none), V, and u (B, n, k), u_n and ‖u_i‖² (B, n) at y.
+    """
+    B, n, _, h = problem.cones.shape
+    fmin = _per_contact(f_min, B, n, "f_min")
+    params = _kernel_params(kappa, max_iterations, step, decrement_rtol, margin_tol, y0 is None)
+    y = np.zeros((B, h)) if y0 is None else np.array(y0, dtype=float, order="C")
+    out = _newton_module().run(*problem.kernel_arrays, fmin, y, params)
+    return (y, *out)
+
+
+@lru_cache(maxsize=1)
+def _newton_module() -> Any:
+    """The compiled kernel, imported on first use (numba's import is not free)."""
+    from . import _newton
+
+    return _newton
+
+
+@lru_cache(maxsize=16)
+def _kernel_params(
+    kappa: float,
+    max_iterations: int,
+    step: float,
+    decrement_rtol: float,
+    margin_tol: float,
+    default_start: bool,
+) -> FloatArray:
+    """The kernel's ``params`` (see :mod:`._newton`): the arguments and this module's constants."""
+    _check_params(kappa, max_iterations, step, decrement_rtol, margin_tol)
+    values = {
+        "KAPPA": kappa, "MAX_ITERATIONS": max_iterations, "STEP": step,
+        "DECREMENT_RTOL": decrement_rtol, "MARGIN_TOL": margin_tol,
+        "CERTIFICATE_TOL": CERTIFICATE_TOL, "ARMIJO": ARMIJO, "BACKTRACK": BACKTRACK,
+        "MAX_BACKTRACKS": MAX_BACKTRACKS, "VALUE_RTOL": VALUE_RTOL, "FORCE_LIMIT": FORCE_LIMIT,
+        "REGULARISATION": REGULARISATION, "EXPANSION": EXPANSION, "RADIAL_COS": RADIAL_COS,
+        "FLAT_RTOL": FLAT_RTOL, "SUBSPACE_RTOL": SUBSPACE_RTOL,
+        "SINGLE_CONTACT_AFTER": SINGLE_CONTACT_AFTER, "NORM_SMOOTHING": NORM_SMOOTHING,
+        "INITIAL_FORCE": INITIAL_FORCE, "DEFAULT_START": 1.0 if default_start else 0.0,
+    }  # fmt: skip
+    nb = _newton_module()
+    params = np.empty(nb.N_PARAMS)
+    for name, value in values.items():
+        params[getattr(nb, "P_" + name)] = value
+    params.setflags(write=False)
+    return params
 
 
 def _lean_result(
@@ -1539,22 +1060,22 @@ def _lean_result(
     upper: float,
     lam: FloatArray | None,
 ) -> ForceClosureResult:
-    L = problem.lean
+    c = problem.cones
     status = _CODES[code]
     prehensile = code == 1
     full = bool(problem.full_rank[0])
     p = problem.E[0] @ y
     forces = tuple(p[s] for s in problem.slices)
-    sigma_f = L.alpha * np.sqrt(q) - un
+    sigma_f = c.alpha[0] * np.sqrt(q) - un
     dual = None
     blocking: tuple[str, ...] = ()
     if not prehensile and lam is not None:
-        lam_p = lam.copy() if L.plain_weights else lam * L.weights
-        if L.k * L.n == p.size:  # every contact has k components: rows of a fresh array
+        lam_p = lam * c.weights[0]
+        if lam.size == p.size:  # every contact has k components: rows of a fresh array
             dual = tuple(lam_p)
         else:
             dual = tuple(lam_p[i, : s.stop - s.start] for i, s in enumerate(problem.slices))
-        share = [max(v, 0.0) for v in (lam * L.axis).sum(axis=1).tolist()]
+        share = [max(v, 0.0) for v in (lam * c.axis[0]).sum(axis=1).tolist()]
         total = sum(share)
         if total > 0:
             blocking = tuple(
@@ -1608,324 +1129,27 @@ def _run(
     decrement_rtol: float,
     margin_tol: float,
 ) -> BatchForceClosureResult:
-    """Algorithm 2 on a batch: damped Newton on V(0, y) until every grasp is decided."""
+    """Algorithm 2 on a batch: damped Newton on V(0, y) for each grasp until it is decided."""
     c = problem.cones
-    B, n, k, h = c.shape
-    fmin = _per_contact(f_min, B, n, "f_min")
-    _check_params(kappa, max_iterations, step, decrement_rtol, margin_tol)
-    eps2 = (NORM_SMOOTHING * fmin) ** 2
-    y = _default_start(c, fmin) if y0 is None else y0.copy()
-    state = _State(
-        code=np.zeros(B, dtype=int),
-        y=y,
-        V=np.full(B, np.nan),
-        iterations=np.zeros(B, dtype=int),
-        lower=np.full(B, -np.inf),
-        upper=np.full(B, np.inf),
-        dual=np.full((B, n, k), np.nan),
-    )
+    B, n, _, h = c.shape
     if h == 0:
         # No internal force at all: p = 0 is never strictly inside a cone; λ_i = n̄_i.
-        state.code[:] = 2
-        state.upper[:] = 0.0
-        state.dual[:] = c.axis
-        state.V[:] = 0.0
-        return _finish(problem, state)
-    idx = np.arange(B)  # grasps still running
-    expanded = np.zeros(B, dtype=bool)  # last step was an expanded one
-    sub, f_sub, e_sub = c, fmin, eps2
-    pt = _barrier.evaluate(sub, y, f_sub, kappa, e_sub)
-    for it in range(max_iterations + 1):
-        state.iterations[idx] = it
-        state.y[idx] = pt.y
-        state.V[idx] = pt.V
-        if 0 < idx.size <= LEAN_SWITCH < B and it < max_iterations:
-            # the last few grasps: the single-grasp path costs less than a batched step
-            for j, b in enumerate(idx):
-                one = problem.single(int(b))
-                y_b, *_, V_b, code_b, its_b, low_b, up_b, lam_b = _solve_raw(
-                    one,
-                    pt.y[j],
-                    fmin[b],
-                    kappa,
-                    max_iterations - it,
-                    step,
-                    decrement_rtol,
-                    margin_tol,
-                )
-                state.y[b], state.V[b], state.code[b] = y_b, V_b, code_b
-                state.iterations[b] = it + its_b
-                state.lower[b], state.upper[b] = low_b, up_b
-                if lam_b is not None:
-                    state.dual[b] = lam_b
-            break
-        # Stop as soon as every friction constraint holds (screened on the smoothed σ_f,
-        # which is never below the true one, then confirmed on the exact margins).
-        done = np.all(pt.sigma[:, :n] < 0.0, axis=1)
-        if np.any(done):
-            lower = _primal_margin(sub, pt, done)
-            state.lower[idx[done]] = lower
-            done[done] = lower > CERTIFICATE_TOL
-            state.code[idx[done]] = 1
-        if it == max_iterations:
-            if not np.all(done):
-                der = _barrier.derivatives(sub, pt, kappa)
-                _classify(state, idx, sub, pt, der, ~done, margin_tol, final=True)
-            break
-        der = _barrier.derivatives(sub, pt, kappa)
-        # A dual certificate proving t* < −margin_tol ends the iteration before V's minimiser
-        # is reached (Farkas needs no minimiser); marginal grasps can never pass this test.
-        stop = ~done & _classify(state, idx, sub, pt, der, ~done, margin_tol, final=False)
-        direction, decrement, ok = _barrier.newton_step(der, REGULARISATION)
-        finite = np.isfinite(pt.V) & ok
-        converged = decrement <= decrement_rtol * pt.V
-        runaway = ((pt.un / f_sub).max(axis=1) > FORCE_LIMIT) | ~finite
-        ask = ~done & ~stop & (converged | runaway)
-        if np.any(ask):
-            # At the minimiser (or in the stall) the dual certificate decides; a converged
-            # grasp whose bound is not yet small enough takes further Newton steps.
-            stop |= _classify(state, idx, sub, pt, der, ask, margin_tol, final=True)
-        stop |= ~done & runaway
-        if it == SINGLE_CONTACT_AFTER and np.any(~done & ~stop):
-            stop |= _single_contact_classify(
-                state, idx, problem, sub, pt, ~done & ~stop, margin_tol
-            )
-        keep = ~done & ~stop
-        if not np.any(keep):
-            break
-        # ---- line search on the grasps that go on (Armijo, backtracking from ζ = step)
-        kidx = np.flatnonzero(keep)
-        whole = kidx.size == idx.size
-        sub_k = sub if whole else sub.take(kidx)
-        fk, ek = (f_sub, e_sub) if whole else (f_sub[kidx], e_sub[kidx])
-        yk, dk = pt.y[kidx], direction[kidx]
-        Vk, deck = pt.V[kidx], decrement[kidx]
-        # a nearly radial, outward direction first tries the expanded step (see EXPANSION)
-        radial = (dk * yk).sum(axis=1) > RADIAL_COS * np.sqrt(
-            (dk * dk).sum(axis=1) * (yk * yk).sum(axis=1)
+        _per_contact(f_min, B, n, "f_min")
+        _check_params(kappa, max_iterations, step, decrement_rtol, margin_tol)
+        state = _State(
+            code=np.full(B, 2),
+            y=np.zeros((B, 0)),
+            V=np.zeros(B),
+            iterations=np.zeros(B, dtype=int),
+            lower=np.full(B, -np.inf),
+            upper=np.zeros(B),
+            dual=c.axis.copy(),
         )
-        radial &= ~expanded[idx[kidx]]
-        t = np.where(radial, EXPANSION * step, step)
-        # slack: near the minimiser a Newton step's decrease is below the rounding of V
-        bound = Vk + VALUE_RTOL * np.abs(Vk)
-        trial = _barrier.evaluate(sub_k, yk + t[:, None] * dk, fk, kappa, ek)
-        accept = trial.V <= bound - ARMIJO * t * deck
-        if np.all(accept):
-            new = trial
-        else:
-            fields = [np.array(f, copy=True) if f is not None else None for f in trial]
-            pending = np.flatnonzero(~accept)
-            for _ in range(MAX_BACKTRACKS):
-                t[pending] = np.where(t[pending] > step, step, t[pending] * BACKTRACK)
-                sub_p = sub_k.take(pending)
-                tr = _barrier.evaluate(
-                    sub_p,
-                    yk[pending] + t[pending, None] * dk[pending],
-                    fk[pending],
-                    kappa,
-                    ek[pending],
-                )
-                good = tr.V <= bound[pending] - ARMIJO * t[pending] * deck[pending]
-                for f, value in enumerate(tr):
-                    if value is not None:
-                        fields[f][pending[good]] = value[good]  # type: ignore[index]
-                accept[pending[good]] = True
-                pending = pending[~good]
-                if pending.size == 0:
-                    break
-            flat = pending[deck[pending] <= FLAT_RTOL * np.abs(Vk[pending])]
-            if flat.size:
-                # V flat to rounding: take the plain Newton step anyway (see FLAT_RTOL)
-                t[flat] = step
-                tr = _barrier.evaluate(
-                    sub_k.take(flat), yk[flat] + step * dk[flat], fk[flat], kappa, ek[flat]
-                )
-                for f, value in enumerate(tr):
-                    if value is not None:
-                        fields[f][flat] = value  # type: ignore[index]
-                accept[flat] = True
-                pending = np.setdiff1d(pending, flat)
-            if pending.size:
-                # No decrease possible: precision reached; decide from the certificates.
-                fmask = np.zeros(idx.size, dtype=bool)
-                fmask[kidx[pending]] = True
-                _classify(state, idx, sub, pt, der, fmask, margin_tol, final=True)
-            new = _barrier.Point(*fields)  # type: ignore[arg-type]
-            if not np.all(accept):
-                new = _barrier.Point(*[None if f is None else f[accept] for f in new])  # type: ignore[arg-type]
-                kidx = kidx[accept]
-                sub_k = sub_k.take(np.flatnonzero(accept))
-                fk, ek = fk[accept], ek[accept]
-        if kidx.size == 0:
-            break
-        expanded[idx] = False
-        expanded[idx[kidx]] = t > step
-        pt = new
-        idx = idx[kidx]
-        sub, f_sub, e_sub = sub_k, fk, ek
-    return _finish(problem, state)
-
-
-def _primal_margin(c: ConeArrays, pt: _barrier.Point, rows: NDArray[np.bool_]) -> FloatArray:
-    """t_lower(y) = min_i margin_i / Σ f_n for the grasps in ``rows`` (−inf if Σ f_n ≤ 0).
-
-    margin_i = μ_i f_n,i − ‖f_t,i‖ from the explicit tangential part (not ‖u‖² − f_n²,
-    which cancels to ~1e-8 relative when u is nearly normal).
-    """
-    u, un, axis = pt.u[rows], pt.un[rows], c.axis[rows]
-    ut = u - un[:, :, None] * axis
-    margin = c.mu[rows] * un - np.sqrt((ut * ut).sum(axis=2))
-    margin = np.where(c.frictionless, un, margin)
-    total = un.sum(axis=1)
-    positive = total > 0
-    out = np.full(total.shape, -np.inf)
-    out[positive] = margin[positive].min(axis=1) / total[positive]
-    return np.where(np.isfinite(out), out, -np.inf)
-
-
-def _dual_vectors(c: ConeArrays, pt: _barrier.Point, slope: FloatArray) -> FloatArray:
-    """λ_i = V'_f (n̄ − α û) + V'_m n̄ in cone coordinates: minus ℓ_i, ∇V = Σ M_iᵀ ℓ_i."""
-    n = c.alpha.shape[1]
-    uh = pt.u / pt.s[:, :, None]
-    sf, sm = slope[:, :n, None], slope[:, n : 2 * n, None]
-    lam: FloatArray = (sf + sm) * c.axis - (sf * c.alpha[:, :, None]) * uh
-    return lam
-
-
-def _bound_terms(c: ConeArrays, lam: FloatArray, r: FloatArray) -> FloatArray:
-    """The smaller of the bounds of :func:`dual_bound`, vectorised, given ‖Eᵀλ‖ = r."""
-    ln = (lam * c.axis).sum(axis=2)
-    lt_vec = lam - ln[:, :, None] * c.axis
-    lt = np.sqrt((lt_vec * lt_vec).sum(axis=2))
-    lt = np.where(c.frictionless, 0.0, lt)
-    mu = c.mu_eff
-    delta = ln - mu * lt
-    denom = (np.maximum(delta, 0.0) / mu + lt).sum(axis=1)
-    neg = np.maximum(-delta, 0.0).sum(axis=1)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        general = np.where(denom > 0, (r * c.factor + neg) / denom, np.inf)
-        # strict bound (all δ_i ≥ 0, t ∈ [−1, 0])
-        dmin = delta.min(axis=1)
-        lead = dmin - r * c.Y
-        spread = ((delta - dmin[:, None]) / mu + lt).sum(axis=1)
-        strict = np.where(spread > 0, -lead / spread, -np.inf)
-        strict = np.where((dmin >= 0) & (lead > 0), strict, np.inf)
-    out = np.where(c.zero_mu, 0.0, np.minimum(general, strict))
-    return np.where(np.isnan(out), np.inf, out)
-
-
-def _projected_dual(
-    c: ConeArrays, lam: FloatArray, grad: FloatArray
-) -> tuple[FloatArray, FloatArray]:
-    """λ projected onto N(Eᵀ) (p-space λ + E∇V), in cone coordinates, and its bound.
-
-    Near the minimiser ‖∇V‖ reaches a rounding floor of ~1e-16 of its largest terms; after
-    the projection Eᵀλ = 0 to rounding and the bound is limited by the dual margins instead.
-    """
-    B, n, k, h = c.M.shape
-    shift = np.matmul(c.E.reshape(B, n * k, h), grad[:, :, None]).reshape(B, n, k)
-    lam2 = lam + shift / c.weights
-    r = np.matmul(c.M.reshape(B, n * k, h).transpose(0, 2, 1), lam2.reshape(B, n * k, 1))
-    return lam2, _bound_terms(c, lam2, np.sqrt((r * r).sum(axis=(1, 2))))
-
-
-def _classify(
-    state: _State,
-    idx: NDArray[np.intp],
-    sub: ConeArrays,
-    pt: _barrier.Point,
-    der: _barrier.Derivatives,
-    mask: NDArray[np.bool_],
-    margin_tol: float,
-    final: bool,
-) -> NDArray[np.bool_]:
-    """Decide the grasps in ``mask`` from the dual certificate at their current point.
-
-    The unprojected λ has Eᵀλ = −∇V; its projection onto N(Eᵀ) usually proves a far smaller
-    bound; with ``final`` the better of the two is kept, between steps the projection alone
-    is tested (as :func:`_solve_raw` does). A proven t* ≤ margin_tol decides: marginal when
-    the current y also proves t* ≥ −margin_tol, otherwise not prehensile. (In the stall of
-    Theorem 1 with h ≥ 2 the iterates approach the cones' boundary too slowly for that, and
-    such grasps end "not_prehensile", which they are.) With ``final`` (at V's minimiser,
-    in the stall or at the cap) the certificate data are stored even when undecided.
-
-    Returns:
-        Mask (over the current grasps) of those now decided.
-    """
-    rows = np.flatnonzero(mask)
-    out = np.zeros(mask.size, dtype=bool)
-    if rows.size == 0:
-        return out
-    whole = rows.size == mask.size
-    c = sub if whole else sub.take(rows)
-    p = pt if whole else _barrier.Point(*[None if f is None else f[rows] for f in pt])  # type: ignore[arg-type]
-    slope = der.slope if whole else der.slope[rows]
-    grad = der.grad if whole else der.grad[rows]
-    lam = _dual_vectors(c, p, slope)
-    lam2, upper2 = _projected_dual(c, lam, grad)
-    if final:
-        upper = _bound_terms(c, lam, np.sqrt((grad * grad).sum(axis=1)))
-        better = upper2 < upper
-        lam = np.where(better[:, None, None], lam2, lam)
-        upper = np.minimum(upper, upper2)
-    else:
-        # between steps only the projected certificate, as on the single-grasp path
-        lam, upper = lam2, upper2
-    decided = upper <= margin_tol
-    if not final and not np.any(decided):
-        return out
-    lower = np.full(rows.size, -np.inf)
-    lower[decided] = _primal_margin(c, p, decided)
-    marginal = (lower >= -margin_tol) & (upper >= -margin_tol)
-    code = np.where(decided, np.where(marginal, 3, 2), 0)
-    sel = rows if final else rows[decided]
-    pick: NDArray[np.bool_] | slice = slice(None) if final else decided
-    g = idx[sel]
-    state.upper[g] = upper[pick]
-    state.lower[g] = lower[pick]
-    state.dual[g] = lam[pick]
-    state.code[g] = code[pick]
-    out[rows] = decided
-    return out
-
-
-def _single_contact_classify(
-    state: _State,
-    idx: NDArray[np.intp],
-    problem: ForceClosureProblem,
-    sub: ConeArrays,
-    pt: _barrier.Point,
-    mask: NDArray[np.bool_],
-    margin_tol: float,
-) -> NDArray[np.bool_]:
-    """Decide grasps in ``mask`` that have a single-contact dual certificate.
-
-    Only the grasps in ``mask`` are tested (the eigen-decompositions cost ~4 µs per
-    contact), unless the problem already holds the certificates of all its grasps.
-    """
-    rows = np.flatnonzero(mask)
-    out = np.zeros(mask.size, dtype=bool)
-    if "single_contact" in problem.__dict__:
-        lam_all, bound_all = problem.single_contact
-        lam_r, upper = lam_all[idx[rows]], bound_all[idx[rows]]
-    else:
-        lam_r, upper = _single_contact_bounds(sub.take(rows))
-    decided = upper <= margin_tol
-    if not np.any(decided):
-        return out
-    lam_r, upper = lam_r[decided], upper[decided]
-    rows = rows[decided]
-    c = sub.take(rows)
-    p = _barrier.Point(*[None if f is None else f[rows] for f in pt])  # type: ignore[arg-type]
-    lower = _primal_margin(c, p, np.ones(rows.size, dtype=bool))
-    g = idx[rows]
-    marginal = (lower >= -margin_tol) & (upper >= -margin_tol)
-    state.upper[g] = upper
-    state.lower[g] = lower
-    state.dual[g] = lam_r
-    state.code[g] = np.where(marginal, 3, 2)
-    out[rows] = True
-    return out
+        return _finish(problem, state)
+    y, code, its, lower, upper, dual, V, *_ = _kernel_run(
+        problem, y0, f_min, kappa, max_iterations, step, decrement_rtol, margin_tol
+    )
+    return _finish(problem, _State(code, y, V, its, lower, upper, dual))
 
 
 def _default_start(c: ConeArrays, fmin: FloatArray) -> FloatArray:

@@ -1,0 +1,693 @@
+"""Algorithm 2's damped Newton iteration, compiled with numba: one kernel for all grasps.
+
+:func:`run` decides a batch of B grasps of one contact layout, one grasp after the other;
+a single grasp is a batch of one, so :func:`prehensile.force_closure` and
+:func:`prehensile.force_closure_batch` run the same code. The formulas are those of
+:mod:`prehensile._barrier` (Eqs. 13–19) and of the certificates of
+:mod:`prehensile.force_closure` (its module docstring derives them), written element by
+element: a grasp of a few contacts is a few hundred floating-point operations, far less
+than the per-call overhead of numpy, so compiled loops are what makes a single test cost
+microseconds and a batch cost the same per grasp at any size.
+
+Arrays follow :class:`prehensile._barrier.ConeArrays` (cone coordinates u_i = M_i y, n
+contacts of k components, h internal-force coordinates). The tuning constants arrive in
+``params`` (indices ``P_*`` below) so that their names and defaults stay in
+:mod:`prehensile.force_closure`.
+
+Codes: 0 undecided, 1 prehensile, 2 not prehensile, 3 marginal.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+from numpy.typing import NDArray
+
+F = NDArray[np.float64]
+Bools = NDArray[np.bool_]
+Ints = NDArray[np.int64]
+
+# indices into ``params``
+P_KAPPA = 0
+P_MAX_ITERATIONS = 1
+P_STEP = 2
+P_DECREMENT_RTOL = 3
+P_MARGIN_TOL = 4
+P_CERTIFICATE_TOL = 5
+P_ARMIJO = 6
+P_BACKTRACK = 7
+P_MAX_BACKTRACKS = 8
+P_VALUE_RTOL = 9
+P_FORCE_LIMIT = 10
+P_REGULARISATION = 11
+P_EXPANSION = 12
+P_RADIAL_COS = 13
+P_FLAT_RTOL = 14
+P_SUBSPACE_RTOL = 15
+P_SINGLE_CONTACT_AFTER = 16
+P_NORM_SMOOTHING = 17
+P_INITIAL_FORCE = 18
+P_DEFAULT_START = 19  # 1: start from Eᵀ(stacked cone axes); 0: from y0
+N_PARAMS = 20
+
+
+@njit(cache=True)
+def _barrier_value(x: float, kappa: float) -> float:
+    # V(σ) of Eq. (15) as the Taylor expansion about z = min(σ, −κ) (_barrier.barrier)
+    z = min(x, -kappa)
+    inv = 1.0 / z
+    w = (x - z) * inv
+    return inv * inv * (0.5 + w * (1.5 * w - 1.0))
+
+
+@njit(cache=True)
+def _least_squares(A: F, b: F, x: F) -> None:
+    """Least squares: x = argmin ‖A x − b‖ by Householder QR (A: m x h, m ≥ h).
+
+    A and b are overwritten. A rank-deficient A gives a zero pivot and a non-finite x,
+    which the caller tests.
+    """
+    m, h = A.shape
+    for j in range(h):
+        norm2 = 0.0
+        for i in range(j, m):
+            norm2 += A[i, j] * A[i, j]
+        norm = math.sqrt(norm2)
+        if norm == 0.0:
+            continue
+        alpha = -norm if A[j, j] >= 0 else norm
+        v0 = A[j, j] - alpha  # v = A[j:, j] − α e_1, kept in place below the diagonal
+        vnorm2 = norm2 - A[j, j] * A[j, j] + v0 * v0
+        A[j, j] = v0
+        if vnorm2 == 0.0:
+            A[j, j] = alpha
+            continue
+        for c in range(j + 1, h):
+            acc = 0.0
+            for i in range(j, m):
+                acc += A[i, j] * A[i, c]
+            f = 2.0 * acc / vnorm2
+            for i in range(j, m):
+                A[i, c] -= f * A[i, j]
+        acc = 0.0
+        for i in range(j, m):
+            acc += A[i, j] * b[i]
+        f = 2.0 * acc / vnorm2
+        for i in range(j, m):
+            b[i] -= f * A[i, j]
+        A[j, j] = alpha  # R's diagonal
+    for j in range(h - 1, -1, -1):
+        acc = b[j]
+        for c in range(j + 1, h):
+            acc -= A[j, c] * x[c]
+        x[j] = acc / A[j, j]
+
+
+@njit(cache=True)
+def _spd_solve(A: F, b: F, x: F) -> bool:
+    """Solve x = A⁻¹ b by Cholesky for a small symmetric positive-definite A (overwritten).
+
+    Returns False (x unset) when A is not numerically positive definite.
+    """
+    k = A.shape[0]
+    for i in range(k):
+        for j in range(i + 1):
+            acc = A[i, j]
+            for c in range(j):
+                acc -= A[i, c] * A[j, c]
+            if i == j:
+                if not acc > 0.0:
+                    return False
+                A[i, i] = math.sqrt(acc)
+            else:
+                A[i, j] = acc / A[j, j]
+    for i in range(k):  # L z = b
+        acc = b[i]
+        for c in range(i):
+            acc -= A[i, c] * x[c]
+        x[i] = acc / A[i, i]
+    for i in range(k - 1, -1, -1):  # Lᵀ x = z
+        acc = x[i]
+        for c in range(i + 1, k):
+            acc -= A[c, i] * x[c]
+        x[i] = acc / A[i, i]
+    return True
+
+
+@njit(cache=True)
+def _evaluate(
+    MN: F, y: F, n: int, k: int, alpha: F, fmin: F, eps2: F, kappa: float, uu: F, q: F, sig: F
+) -> float:
+    """V at y; MN y into uu (u_i and u_n,i stacked), ‖u_i‖² into q, the 2n σ into sig."""
+    rows, h = MN.shape
+    for r in range(rows):
+        acc = 0.0
+        for c in range(h):
+            acc += MN[r, c] * y[c]
+        uu[r] = acc
+    k1 = k + 1
+    value = 0.0
+    for i in range(n):
+        qi = 0.0
+        for j in range(k):
+            v = uu[i * k1 + j]
+            qi += v * v
+        q[i] = qi
+        un = uu[i * k1 + k]
+        sig[i] = alpha[i] * math.sqrt(qi + eps2[i]) - un  # friction, Eq. (11)
+        sig[n + i] = fmin[i] - un  # minimum normal force, Eq. (13)
+        value += _barrier_value(sig[i], kappa) + _barrier_value(sig[n + i], kappa)
+    return value
+
+
+@njit(cache=True)
+def _margin(uu: F, n: int, k: int, axis: F, mu: F, free: Bools) -> float:
+    """t_lower(y) = min_i (μ_i f_n,i − ‖f_t,i‖) / Σ f_n (f_n,i if frictionless).
+
+    −inf when Σ f_n ≤ 0.
+    """
+    k1 = k + 1
+    total = 0.0
+    margin = math.inf
+    for i in range(n):
+        fn = uu[i * k1 + k]
+        total += fn
+        if free[i]:
+            value = fn
+        else:
+            t2 = 0.0
+            for j in range(k):
+                d = uu[i * k1 + j] - fn * axis[i, j]
+                t2 += d * d
+            value = mu[i] * fn - math.sqrt(t2)
+        margin = min(margin, value)
+    if not total > 0 or not math.isfinite(margin):
+        return -math.inf
+    return margin / total
+
+
+@njit(cache=True)
+def _bound(
+    lam: F, r: float, n: int, k: int, axis: F, mu_eff: F, free: Bools, factor: float, Y: float,
+    zero_mu: bool,
+) -> float:  # fmt: skip
+    """The smaller of force_closure.dual_bound's bounds on t* for cone-coordinate λ, ‖Eᵀλ‖ = r."""
+    if zero_mu:
+        return 0.0
+    sum_lt = 0.0
+    pos = 0.0  # Σ δ⁺/μ
+    neg = 0.0  # Σ δ⁻
+    spread_mu = 0.0  # Σ δ/μ
+    sum_inv_mu = 0.0
+    dmin = math.inf
+    for i in range(n):
+        ln = 0.0
+        for j in range(k):
+            ln += lam[i, j] * axis[i, j]
+        lt = 0.0
+        if not free[i]:
+            t2 = 0.0
+            for j in range(k):
+                d = lam[i, j] - ln * axis[i, j]
+                t2 += d * d
+            lt = math.sqrt(t2)
+        inv_mu = 1.0 / mu_eff[i]
+        delta = ln - mu_eff[i] * lt
+        sum_lt += lt
+        if delta > 0:
+            pos += delta * inv_mu
+        else:
+            neg -= delta
+        spread_mu += delta * inv_mu
+        sum_inv_mu += inv_mu
+        dmin = min(dmin, delta)
+    denom = sum_lt + pos
+    general = (r * factor + neg) / denom if denom > 0 else math.inf
+    out = general
+    lead = dmin - r * Y
+    if dmin >= 0 and lead > 0:
+        spread = spread_mu + sum_lt - dmin * sum_inv_mu
+        out = min(general, -lead / spread if spread > 0 else -math.inf)
+    if math.isnan(out):
+        return math.inf
+    return out
+
+
+@njit(cache=True)
+def _residual(MN: F, lam: F, n: int, k: int) -> float:
+    """‖Mᵀλ‖ (= ‖Eᵀλ_p‖, λ_p = D λ)."""
+    h = MN.shape[1]
+    k1 = k + 1
+    total = 0.0
+    for c in range(h):
+        acc = 0.0
+        for i in range(n):
+            for j in range(k):
+                acc += MN[i * k1 + j, c] * lam[i, j]
+        total += acc * acc
+    return math.sqrt(total)
+
+
+@njit(cache=True)
+def _project(E: F, weights: F, grad: F, lam: F, n: int, k: int, out: F) -> None:
+    """λ projected onto N(Eᵀ): p-space λ + E∇V, back in cone coordinates (÷ D)."""
+    h = grad.shape[0]
+    for i in range(n):
+        for j in range(k):
+            acc = 0.0
+            for c in range(h):
+                acc += E[i, j, c] * grad[c]
+            out[i, j] = lam[i, j] + acc / weights[i, j]
+
+
+@njit(cache=True)
+def _single_contact(
+    MN: F, n: int, k: int, axis: F, alpha: F, free: Bools, sub_rtol: float, lam: F
+) -> bool:
+    """A dual certificate supported on one contact (into ``lam``); False if none.
+
+    λ_i ≈ n̄_i − P_i n̄_i with P_i the regularised projector onto range(M_i):
+    (M_i M_iᵀ / ε + I) λ_i = n̄_i, ε = sub_rtol ‖M‖_F² (force_closure._outside_range);
+    contact i's loadable forces miss its open cone when ‖P_i n̄_i‖ ≤ α_i.
+    """
+    h = MN.shape[1]
+    k1 = k + 1
+    top = 0.0
+    for i in range(n):
+        for j in range(k):
+            for c in range(h):
+                top += MN[i * k1 + j, c] ** 2
+    inv_eps = 1.0 / (sub_rtol * top) if top > 0 else 0.0
+    A = np.empty((k, k))
+    x = np.empty(k)
+    best = -1
+    score = math.inf
+    cand = np.empty((n, k))
+    for i in range(n):
+        for a in range(k):
+            for b in range(k):
+                acc = 0.0
+                for c in range(h):
+                    acc += MN[i * k1 + a, c] * MN[i * k1 + b, c]
+                A[a, b] = acc * inv_eps
+            A[a, a] += 1.0
+        if not _spd_solve(A, axis[i], x):
+            continue  # a proposal only: no candidate from this contact
+        norm2 = 0.0
+        for j in range(k):
+            cand[i, j] = x[j]
+            d = axis[i, j] - x[j]
+            norm2 += d * d
+        norm = math.sqrt(norm2)
+        fails = norm <= 0 if free[i] else norm <= alpha[i] * (1 - 1e-12)
+        value = norm / max(alpha[i], 1e-300)
+        if fails and value < score:
+            best = i
+            score = value
+    lam[:] = 0.0
+    if best < 0:
+        return False
+    lam[best] = cand[best]
+    return True
+
+
+@njit(cache=True)
+def _final(
+    MN: F, E: F, weights: F, uu: F, q: F, slope: F, grad: F, n: int, k: int, axis: F, alpha: F,
+    mu: F, mu_eff: F, free: Bools, eps2: F, factor: float, Y: float, zero_mu: bool,
+    margin_tol: float, lam: F,
+) -> tuple[int, float, float]:  # fmt: skip
+    """Classify at V's minimiser, in the stall or at the cap; the dual vector into ``lam``.
+
+    λ_i = V'_f (n̄ − α û) + V'_m n̄ (Eᵀλ = −∇V, Eq. 17), bounded with r = ‖∇V‖, and its
+    projection onto N(Eᵀ); the better bound is kept. Returns (code, lower, upper).
+    """
+    k1 = k + 1
+    for i in range(n):
+        s = math.sqrt(q[i] + eps2[i])
+        sf = slope[i]
+        ss = sf + slope[n + i]
+        cu = sf * alpha[i] / s
+        for j in range(k):
+            lam[i, j] = ss * axis[i, j] - cu * uu[i * k1 + j]
+    g2 = 0.0
+    for c in range(grad.shape[0]):
+        g2 += grad[c] * grad[c]
+    upper = _bound(lam, math.sqrt(g2), n, k, axis, mu_eff, free, factor, Y, zero_mu)
+    lam2 = np.empty((n, k))
+    _project(E, weights, grad, lam, n, k, lam2)
+    upper2 = _bound(lam2, _residual(MN, lam2, n, k), n, k, axis, mu_eff, free, factor, Y, zero_mu)
+    if upper2 < upper:
+        lam[:] = lam2
+        upper = upper2
+    lower = _margin(uu, n, k, axis, mu, free)
+    code = 0
+    if upper <= margin_tol:
+        code = 3 if (lower >= -margin_tol and upper >= -margin_tol) else 2
+    return code, lower, upper
+
+
+@njit(cache=True)
+def _slopes(sig: F, kappa: float, slope: F, curv: F) -> None:
+    # V'(σ) and V''(σ) of Eq. (15)
+    for r in range(sig.shape[0]):
+        x = sig[r]
+        z = min(x, -kappa)
+        inv = 1.0 / z
+        w = (x - z) * inv
+        i2 = inv * inv
+        slope[r] = i2 * inv * (3.0 * w - 1.0)
+        curv[r] = 3.0 * i2 * i2
+
+
+@njit(cache=True)
+def _start(MN: F, n: int, k: int, fmin: F, initial_force: float, y: F) -> None:
+    """y0 ∝ Σ_i N_iᵀ = Eᵀ(stacked cone axes), scaled to normal forces ~ initial_force f_min.
+
+    When Σ N_i vanishes (normal forces cancel in E-space), the least-squares y with all
+    normal forces 1 instead.
+    """
+    h = MN.shape[1]
+    k1 = k + 1
+    nn = 0.0
+    for c in range(h):
+        acc = 0.0
+        for i in range(n):
+            v = MN[i * k1 + k, c]
+            acc += v
+            nn += v * v
+        y[c] = acc
+    norm = math.sqrt(np.sum(y * y))
+    if norm <= 1e-12 * math.sqrt(nn) + 2.2250738585072014e-308:
+        # y = Nᵀ (N Nᵀ + δ I)⁻¹ 1, δ = 1e-12 ‖N‖_F²: the least-norm y with all f_n = 1
+        A = np.empty((n, n))
+        for a in range(n):
+            for b in range(n):
+                acc = 0.0
+                for c in range(h):
+                    acc += MN[a * k1 + k, c] * MN[b * k1 + k, c]
+                A[a, b] = acc
+            A[a, a] += 1e-12 * nn
+        w = np.empty(n)
+        if nn > 0 and _spd_solve(A, np.ones(n), w):
+            for c in range(h):
+                acc = 0.0
+                for i in range(n):
+                    acc += MN[i * k1 + k, c] * w[i]
+                y[c] = acc
+        if not math.sqrt(np.sum(y * y)) > 2.2250738585072014e-308:
+            y[:] = 1.0
+    top = 0.0
+    for i in range(n):
+        acc = 0.0
+        for c in range(h):
+            acc += MN[i * k1 + k, c] * y[c]
+        top = max(top, abs(acc) / fmin[i])
+    if top > 0:
+        y *= initial_force / top
+
+
+@njit(cache=True)
+def _solve(
+    MN: F, E: F, weights: F, axis: F, alpha: F, mu: F, mu_eff: F, free: Bools, factor: float,
+    Y: float, zero_mu: bool, fmin: F, y: F, params: F, lam_out: F,
+) -> tuple[int, int, float, float, bool, float, F, F]:  # fmt: skip
+    """Algorithm 2 for one grasp from y (updated in place); the dual vector into lam_out.
+
+    Returns (code, iterations, lower, upper, has_dual, V, uu, q).
+    """
+    kappa = params[P_KAPPA]
+    max_iterations = int(params[P_MAX_ITERATIONS])
+    step = params[P_STEP]
+    decrement_rtol = params[P_DECREMENT_RTOL]
+    margin_tol = params[P_MARGIN_TOL]
+    certificate_tol = params[P_CERTIFICATE_TOL]
+    armijo = params[P_ARMIJO]
+    backtrack = params[P_BACKTRACK]
+    max_backtracks = int(params[P_MAX_BACKTRACKS])
+    value_rtol = params[P_VALUE_RTOL]
+    force_limit = params[P_FORCE_LIMIT]
+    regularisation = params[P_REGULARISATION]
+    expansion = params[P_EXPANSION]
+    radial_cos = params[P_RADIAL_COS]
+    flat_rtol = params[P_FLAT_RTOL]
+    single_after = int(params[P_SINGLE_CONTACT_AFTER])
+
+    rows_u, h = MN.shape
+    n = alpha.shape[0]
+    k = axis.shape[1]
+    k1 = k + 1
+    eps2 = np.empty(n)
+    for i in range(n):
+        eps2[i] = (params[P_NORM_SMOOTHING] * fmin[i]) ** 2
+    if params[P_DEFAULT_START] > 0:
+        _start(MN, n, k, fmin, params[P_INITIAL_FORCE], y)
+
+    uu = np.empty(rows_u)
+    q = np.empty(n)
+    sig = np.empty(2 * n)
+    uu_t = np.empty(rows_u)
+    q_t = np.empty(n)
+    sig_t = np.empty(2 * n)
+    slope = np.empty(2 * n)
+    curv = np.empty(2 * n)
+    lam = np.empty((n, k))
+    lam2 = np.empty((n, k))
+    single = np.empty((n, k))
+    grad = np.empty(h)
+    direction = np.empty(h)
+    y_t = np.empty(h)
+    rows = 2 * n + n * k
+    R = np.empty((rows + h, h))
+    rhs = np.empty(rows + h)
+    Ai = np.empty(h)
+
+    V = _evaluate(MN, y, n, k, alpha, fmin, eps2, kappa, uu, q, sig)
+    code = 0
+    lower = -math.inf
+    upper = math.inf
+    has_dual = False
+    expanded = False
+    it = 0
+    for it in range(max_iterations + 1):
+        # every friction constraint holds: prehensile, y is the certificate
+        worst = sig[0]
+        for i in range(1, n):
+            worst = max(worst, sig[i])
+        if worst < 0.0:
+            lower = _margin(uu, n, k, axis, mu, free)
+            if lower > certificate_tol:
+                code = 1
+                break
+        _slopes(sig, kappa, slope, curv)
+        # Farkas: λ_i = V'_f (n̄ − αû) + V'_m n̄ has Eᵀλ = −∇V (Eq. 17); projected onto
+        # N(Eᵀ) it may prove t* ≤ margin_tol long before V's minimiser is reached
+        for i in range(n):
+            sf = slope[i]
+            ss = sf + slope[n + i]
+            cu = sf * alpha[i] / math.sqrt(q[i] + eps2[i])
+            for j in range(k):
+                lam[i, j] = ss * axis[i, j] - cu * uu[i * k1 + j]
+        for c in range(h):
+            acc = 0.0
+            for i in range(n):
+                for j in range(k):
+                    acc += MN[i * k1 + j, c] * lam[i, j]
+            grad[c] = -acc
+        _project(E, weights, grad, lam, n, k, lam2)
+        bound = _bound(
+            lam2, _residual(MN, lam2, n, k), n, k, axis, mu_eff, free, factor, Y, zero_mu
+        )
+        use_single = False
+        if bound > margin_tol and it == single_after:
+            if _single_contact(MN, n, k, axis, alpha, free, params[P_SUBSPACE_RTOL], single):
+                bound = _bound(
+                    single,
+                    _residual(MN, single, n, k),
+                    n,
+                    k,
+                    axis,
+                    mu_eff,
+                    free,
+                    factor,
+                    Y,
+                    zero_mu,
+                )
+                use_single = True
+        if bound <= margin_tol:
+            lower = _margin(uu, n, k, axis, mu, free)
+            code = 3 if (lower >= -margin_tol and bound >= -margin_tol) else 2
+            upper = bound
+            lam_out[:] = single if use_single else lam2
+            has_dual = True
+            break
+        if it == max_iterations:
+            break
+        # Newton's step: least squares on a square-root factor R of the Hessian (Eq. 19),
+        # Rᵀ R = H and Rᵀ rhs = ∇V, plus a Levenberg term
+        R[:] = 0.0
+        rhs[:] = 0.0
+        for i in range(n):
+            s = math.sqrt(q[i] + eps2[i])
+            for c in range(h):
+                acc = 0.0
+                for j in range(k):
+                    acc += uu[i * k1 + j] * MN[i * k1 + j, c]
+                Ai[c] = acc / s  # M_iᵀ û_i, Eq. (18)
+            root_f = math.sqrt(curv[i])
+            root_m = math.sqrt(curv[n + i])
+            c_i = math.sqrt(max(slope[i] * alpha[i] / s, 0.0))
+            b_i = 1.0 / (1.0 + math.sqrt(max(1.0 - q[i] / (s * s), 0.0)))
+            cb = c_i * b_i / s
+            for c in range(h):
+                Nc = MN[i * k1 + k, c]
+                R[i, c] = root_f * (alpha[i] * Ai[c] - Nc)
+                R[n + i, c] = root_m * Nc
+                # √c (I − βûûᵀ) M_i: the square root of the curvature term of Eq. (19)
+                for j in range(k):
+                    R[2 * n + i * k + j, c] = c_i * MN[i * k1 + j, c] - cb * uu[i * k1 + j] * Ai[c]
+            rhs[i] = slope[i] / root_f
+            rhs[n + i] = -slope[n + i] / root_m
+        fro = 0.0
+        for r in range(rows):
+            for c in range(h):
+                fro += R[r, c] * R[r, c]
+        reg = regularisation * math.sqrt(fro)
+        for c in range(h):
+            R[rows + c, c] = reg
+        if not (math.isfinite(fro) and math.isfinite(V)):
+            break
+        _least_squares(R, rhs, direction)
+        decrement = 0.0
+        for c in range(h):
+            direction[c] = -direction[c]
+            decrement -= grad[c] * direction[c]
+        if not math.isfinite(decrement):
+            break
+        runaway = False
+        for i in range(n):
+            if uu[i * k1 + k] / fmin[i] > force_limit:
+                runaway = True
+        if decrement <= decrement_rtol * V or runaway:
+            code, lower, upper = _final(
+                MN, E, weights, uu, q, slope, grad, n, k, axis, alpha, mu, mu_eff, free, eps2,
+                factor, Y, zero_mu, margin_tol, lam_out,
+            )  # fmt: skip
+            has_dual = True
+            if code != 0 or runaway:
+                break
+        # Armijo backtracking from ζ = step (first ζ·expansion along a radial direction),
+        # with the rounding slack of value_rtol
+        limit = V + value_rtol * abs(V)
+        t = step
+        dy = 0.0
+        dd = 0.0
+        yy = 0.0
+        for c in range(h):
+            dy += direction[c] * y[c]
+            dd += direction[c] * direction[c]
+            yy += y[c] * y[c]
+        if not expanded and dy > radial_cos * math.sqrt(dd * yy):
+            t_big = expansion * step
+            for c in range(h):
+                y_t[c] = y[c] + t_big * direction[c]
+            V_t = _evaluate(MN, y_t, n, k, alpha, fmin, eps2, kappa, uu_t, q_t, sig_t)
+            if V_t <= limit - armijo * t_big * decrement:
+                y[:] = y_t
+                uu, uu_t = uu_t, uu
+                q, q_t = q_t, q
+                sig, sig_t = sig_t, sig
+                V = V_t
+                expanded = True  # the next step re-balances the non-radial part
+                continue
+        expanded = False
+        accepted = False
+        for _ in range(max_backtracks + 1):
+            for c in range(h):
+                y_t[c] = y[c] + t * direction[c]
+            V_t = _evaluate(MN, y_t, n, k, alpha, fmin, eps2, kappa, uu_t, q_t, sig_t)
+            if V_t <= limit - armijo * t * decrement:
+                accepted = True
+                break
+            t *= backtrack
+        if not accepted:
+            if decrement <= flat_rtol * abs(V):
+                # V flat to rounding (the stall): the plain Newton step anyway
+                for c in range(h):
+                    y_t[c] = y[c] + step * direction[c]
+                V_t = _evaluate(MN, y_t, n, k, alpha, fmin, eps2, kappa, uu_t, q_t, sig_t)
+            else:
+                code, lower, upper = _final(
+                    MN, E, weights, uu, q, slope, grad, n, k, axis, alpha, mu, mu_eff, free,
+                    eps2, factor, Y, zero_mu, margin_tol, lam_out,
+                )  # fmt: skip
+                has_dual = True
+                break
+        y[:] = y_t
+        uu, uu_t = uu_t, uu
+        q, q_t = q_t, q
+        sig, sig_t = sig_t, sig
+        V = V_t
+    if code == 0 and not has_dual:
+        # iteration cap, or a non-finite step: the certificates at the last point decide
+        _slopes(sig, kappa, slope, curv)
+        for c in range(h):
+            grad[c] = 0.0
+        for i in range(n):
+            s = math.sqrt(q[i] + eps2[i])
+            for c in range(h):
+                acc = 0.0
+                for j in range(k):
+                    acc += uu[i * k1 + j] * MN[i * k1 + j, c]
+                Nc = MN[i * k1 + k, c]
+                grad[c] += slope[i] * (alpha[i] * acc / s - Nc) - slope[n + i] * Nc
+        code, lower, upper = _final(
+            MN, E, weights, uu, q, slope, grad, n, k, axis, alpha, mu, mu_eff, free, eps2,
+            factor, Y, zero_mu, margin_tol, lam_out,
+        )  # fmt: skip
+        has_dual = True
+    return code, it, lower, upper, has_dual, V, uu, q
+
+
+@njit(cache=True)
+def run(
+    MN: F, E: F, weights: F, axis: F, alpha: F, mu: F, mu_eff: F, free: Bools, factor: F, Y: F,
+    zero_mu: Bools, fmin: F, y: F, params: F,
+) -> tuple[Ints, Ints, F, F, F, F, F, F, F]:  # fmt: skip
+    """Algorithm 2 for each grasp b of a batch (arrays with a leading B axis; y updated).
+
+    Returns (code, iterations, lower, upper, dual (B, n, k; NaN where none), V, u (B, n, k),
+    un (B, n), q (B, n)).
+    """
+    B, n, k, _ = E.shape
+    k1 = k + 1
+    code = np.zeros(B, np.int64)
+    iterations = np.zeros(B, np.int64)
+    lower = np.empty(B)
+    upper = np.empty(B)
+    dual = np.full((B, n, k), np.nan)
+    V = np.empty(B)
+    u = np.empty((B, n, k))
+    un = np.empty((B, n))
+    q = np.empty((B, n))
+    lam = np.empty((n, k))
+    for b in range(B):
+        c, it, lo, up, has, Vb, uu, qb = _solve(
+            MN[b], E[b], weights[b], axis[b], alpha[b], mu[b], mu_eff[b], free, factor[b],
+            Y[b], zero_mu[b], fmin[b], y[b], params, lam,
+        )  # fmt: skip
+        code[b] = c
+        iterations[b] = it
+        lower[b] = lo
+        upper[b] = up
+        V[b] = Vb
+        if has:
+            dual[b] = lam
+        for i in range(n):
+            for j in range(k):
+                u[b, i, j] = uu[i * k1 + j]
+            un[b, i] = uu[i * k1 + k]
+            q[b, i] = qb[i]
+    return code, iterations, lower, upper, dual, V, u, un, q
