@@ -539,7 +539,7 @@ def test_basis_margin_returns_the_optimum_with_its_multipliers(rng):
             continue
         _, s, Vt = np.linalg.svd(A)
         Z = Vt[6:].T
-        got = fc._basis_margin(A, Z, fc.CERTIFICATE_TOL, s[0])
+        got = fc._basis_margin(A, Z, s, fc.MARGIN_TOL, fc.CERTIFICATE_TOL, fc.RANK_RTOL, s[0])
         assert got is not None
         lp, x = got
         assert lp.success

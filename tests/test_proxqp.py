@@ -240,8 +240,10 @@ def test_standard_lp_matches_highs_from_any_starting_basis():
         assert sol.status is LPStatus.SOLVED, sol
         # checked here: primal feasible, dual feasible, equal objectives (strong duality)
         assert sol.x.min() >= -1e-9 and np.abs(A @ sol.x - b).max() <= 1e-8
-        assert (A.T @ sol.v - c).max() <= 1e-8
-        assert c @ sol.x == pytest.approx(b @ sol.v, abs=1e-8)
+        r = sol.reduced_costs
+        v, *_ = np.linalg.lstsq(A.T, c - r, rcond=None)
+        assert r.min() >= -1e-9 and np.abs(A.T @ v + r - c).max() <= 1e-8  # r = c − Aᵀv
+        assert c @ sol.x == pytest.approx(b @ v, abs=1e-8)
         assert c @ sol.x == pytest.approx(ref.fun, abs=1e-7)
 
 

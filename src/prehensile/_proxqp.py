@@ -810,9 +810,9 @@ def _residuals(
 
 # ------------------------------------------------------------------ basis (simplex) solver
 
-#: Tableau entries of magnitude at most ``PIVOT_TOL`` (relative to 1 + the data scale) are
-#: not used as pivots, and basic values or reduced costs above ``-PIVOT_TOL`` count as
-#: feasible, in :func:`solve_standard_lp`.
+#: Tableau entries of magnitude at most ``PIVOT_TOL`` are not used as pivots in
+#: :func:`solve_standard_lp`. Absolute: the tableau B⁻¹[A | b] does not change when the
+#: rows of A and b are scaled.
 PIVOT_TOL = 1e-11
 #: Pivot cap of :func:`solve_standard_lp` (then ``MAX_ITER_REACHED``; cycling on a
 #: degenerate problem ends there too).
@@ -828,18 +828,19 @@ class BasisSolution:
             ``DUAL_INFEASIBLE`` (unbounded below), ``MAX_ITER_REACHED``, or ``NOT_RUN``
             (the starting basis was singular).
         basis: The m column indices of the final basis.
-        x: For ``SOLVED``, the basic solution (length n) recomputed from the final basis
-            with a fresh factorisation (not read from the tableau); zeros otherwise.
-        v: For ``SOLVED``, the dual solution B⁻ᵀc_B (length m), recomputed likewise.
+        x: For ``SOLVED``, the basic solution (length n, read from the tableau); zeros
+            otherwise.
+        reduced_costs: For ``SOLVED``, c − Aᵀv with v = B⁻ᵀc_B the dual solution (length
+            n, read from the tableau: ≥ 0 at an optimum, 0 on the basis); zeros otherwise.
         ray: For ``PRIMAL_INFEASIBLE``, a Farkas vector y (length m) with yᵀA ≥ 0 and
-            yᵀb < 0 as the tableau saw it (callers check it); None otherwise.
+            yᵀb < 0 as the tableau saw it; None otherwise (or if it could not be formed).
         pivots: Number of pivots made.
     """
 
     status: LPStatus
     basis: NDArray[np.intp]
     x: NDArray[np.float64]
-    v: NDArray[np.float64]
+    reduced_costs: NDArray[np.float64]
     ray: NDArray[np.float64] | None
     pivots: int
 
@@ -856,19 +857,20 @@ def solve_standard_lp(
     """Minimise cᵀx s.t. A x = b, x ≥ 0 by a dense simplex from a starting basis.
 
     For LPs with few rows (m ≤ 6, say) and a good guess of the optimal basis, where a
-    handful of pivots on an m x (n + 2) tableau costs less than one interior-point solve.
-    The method is Dantzig's self-dual parametric simplex: b and the reduced costs are
-    perturbed by μ·1 on the starting basis, which is optimal for μ large enough; each
+    handful of pivots on an (m + 2) x (n + 2) tableau costs less than one interior-point
+    solve. The method is Dantzig's self-dual parametric simplex: b and the reduced costs
+    are perturbed by μ·1 on the starting basis, which is optimal for μ large enough; each
     pivot (a primal one on a reduced cost, or a dual one on a basic value, whichever
     limits μ) lowers the smallest μ at which the basis stays optimal, until μ ≤ 0. No
     phase 1 is needed, from any non-singular starting basis.
 
-    Nothing here is rechecked: a ``SOLVED`` basis comes with x and v recomputed from a
-    fresh LU factorisation, for the caller to verify (x ≥ 0, Aᵀv ≤ c, cᵀx = bᵀv), and a
-    ``PRIMAL_INFEASIBLE`` one with a Farkas ray to check.
+    Nothing here is rechecked: x and the reduced costs are the tableau's (round-off
+    accumulates over the pivots), for the caller to verify (x ≥ 0, A x = b, reduced costs
+    ≥ 0, or a bound of its own), and a ``PRIMAL_INFEASIBLE`` answer comes with a Farkas
+    ray to check.
 
     Args:
-        A: m x n constraint matrix (float, C-contiguous), n > m.
+        A: m x n constraint matrix (float), n > m.
         b: Right-hand side (length m).
         c: Cost (length n).
         basis: m distinct column indices whose columns of A are independent.
@@ -880,40 +882,34 @@ def solve_standard_lp(
     """
     m, n = A.shape
     S = np.array(basis, dtype=np.intp)
-    zeros = np.zeros(n)
-    tol = pivot_tol * (1.0 + max(float(np.abs(A).max()), float(np.abs(b).max(initial=0.0))))
     # tableau rows 0..m−1: B⁻¹[A | b | B·1]; row m: reduced costs [c − c_Bᵀ B⁻¹A | −c_Bᵀ B⁻¹b
-    # | −c_Bᵀ1]; row m + 1: the cost perturbation, 1 on the starting non-basic columns
-    W = np.empty((m + 2, n + 2))
-    rhs = np.empty((m, n + 1))
-    rhs[:, :n] = A
-    rhs[:, n] = b
-    _, _, T, info = lapack.dgesv(A[:, S], rhs)
-    if info != 0 or not np.isfinite(T).all():
-        return BasisSolution(LPStatus.NOT_RUN, S, zeros, np.zeros(m), None, 0)
+    # | ·]; row m + 1: the cost perturbation, 1 on the starting non-basic columns
+    W = np.zeros((m + 2, n + 2))
+    W[:m, :n] = A
+    W[:m, n] = b
+    tol = pivot_tol
+    _, _, T, info = lapack.dgesv(A[:, S], W[:m, : n + 1])
+    if info != 0:
+        return BasisSolution(LPStatus.NOT_RUN, S, np.zeros(n), np.zeros(n), None, 0)
     W[:m, : n + 1] = T
     W[:m, n + 1] = 1.0
-    cS = c[S]
     W[m, :n] = c
-    W[m, n:] = 0.0
-    W[m] -= cS @ W[:m]
+    W[m] -= c[S] @ W[:m]
     W[m + 1, :n] = 1.0
     W[m + 1, S] = 0.0
-    W[m + 1, n:] = 0.0
     mb = np.empty(m)
     mr = np.empty(n)
-    ratios_n = np.empty(n)
-    ratios_m = np.empty(m)
     b_now, b_pert = W[:m, n], W[:m, n + 1]
     r_now, r_pert = W[m, :n], W[m + 1, :n]
     status = LPStatus.MAX_ITER_REACHED
     ray = None
     pivots = 0
+    inf = math.inf
     while True:
         # μ at which the basis stops being optimal: max of −b_i/β_i and −r_j/γ_j
-        mb.fill(np.inf)
+        mb.fill(inf)
         np.divide(b_now, b_pert, out=mb, where=b_pert > tol)
-        mr.fill(np.inf)
+        mr.fill(inf)
         np.divide(r_now, r_pert, out=mr, where=r_pert > tol)
         p = int(mb.argmin())
         q = int(mr.argmin())
@@ -927,8 +923,10 @@ def solve_standard_lp(
         if mu_b >= mu_r:
             # dual pivot: basic variable p leaves; entering column by the dual ratio test
             row = W[p, :n]
-            neg = row < -tol
-            if not neg.any():
+            mr.fill(-inf)
+            np.divide(r_now + mu_b * r_pert, row, out=mr, where=row < -tol)
+            q = int(mr.argmax())
+            if mr[q] == -inf:
                 # row p reads (B⁻¹A)_p ≥ 0 with (B⁻¹b)_p < 0: infeasible (Farkas)
                 status = LPStatus.PRIMAL_INFEASIBLE
                 e = np.zeros(m)
@@ -937,32 +935,22 @@ def solve_standard_lp(
                 if info == 0:
                     ray, _ = lapack.dgetrs(lu, piv, e, trans=1)
                 break
-            ratios_n.fill(-np.inf)
-            np.divide(r_now + mu_b * r_pert, row, out=ratios_n, where=neg)
-            q = int(ratios_n.argmax())
         else:
             # primal pivot: column q enters; leaving row by the primal ratio test
             col = W[:m, q]
-            pos = col > tol
-            if not pos.any():
+            mb.fill(inf)
+            np.divide(b_now + mu_r * b_pert, col, out=mb, where=col > tol)
+            p = int(mb.argmin())
+            if mb[p] == inf:
                 status = LPStatus.DUAL_INFEASIBLE
                 break
-            ratios_m.fill(np.inf)
-            np.divide(b_now + mu_r * b_pert, col, out=ratios_m, where=pos)
-            p = int(ratios_m.argmin())
         pivot = W[p] / W[p, q]
-        W -= np.outer(W[:, q], pivot)
+        W -= W[:, q, None] * pivot
         W[p] = pivot
         S[p] = q
         pivots += 1
-    x = zeros
-    v = np.zeros(m)
+    x = np.zeros(n)
     if status is LPStatus.SOLVED:
-        lu, piv, info = lapack.dgetrf(A[:, S])
-        if info != 0:
-            return BasisSolution(LPStatus.NOT_RUN, S, zeros, v, None, pivots)
-        xS, _ = lapack.dgetrs(lu, piv, b)
-        v, _ = lapack.dgetrs(lu, piv, c[S], trans=1)
-        x = zeros.copy()
-        x[S] = xS
-    return BasisSolution(status, S, x, v, ray, pivots)
+        x[S] = b_now
+        return BasisSolution(status, S, x, r_now.copy(), None, pivots)
+    return BasisSolution(status, S, x, np.zeros(n), ray, pivots)

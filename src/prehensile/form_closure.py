@@ -614,13 +614,14 @@ def _closure(
         return not_closed(v0, r, f"{note}; the motion u = {inverse}·1 violates no constraint")
 
     Z = Vt[r:].T  # orthonormal basis of N(B)
-    found = _basis_margin(B, Z, certificate_tol, ref)
+    found = _basis_margin(B, Z, s, margin_tol, certificate_tol, rank_rtol, ref)
     lp, x = found if found is not None else _margin_lp(Z)
     total = float(x.sum())
     margin = n * float(x.min()) / total if total > 0 else 0.0
     if margin > margin_tol:
         x = x / total
-        if _null_vector_ok(B, x, s, certificate_tol, rank_rtol, ref):
+        # a positive x from the basis solve has passed this check already
+        if found is not None or _null_vector_ok(B, x, s, certificate_tol, rank_rtol, ref):
             return FormClosureResult(
                 True,
                 margin,
@@ -658,7 +659,13 @@ def _closure(
 
 
 def _basis_margin(
-    B: NDArray[np.float64], Z: NDArray[np.float64], tol: float, scale: float
+    B: NDArray[np.float64],
+    Z: NDArray[np.float64],
+    s: NDArray[np.float64],
+    margin_tol: float,
+    tol: float,
+    rank_rtol: float,
+    scale: float,
 ) -> tuple[LPResult, NDArray[np.float64]] | None:
     """The margin LP solved exactly on its optimal basis, or None (then ProxQP solves it).
 
@@ -670,39 +677,51 @@ def _basis_margin(
     infeasible exactly when no x > 0 has B x = 0. :func:`solve_standard_lp` pivots to its
     optimal basis from a guess (the m largest entries of the projection Z Zᵀ1 of 1 onto
     N(B), those most likely above t), a few pivots for 20 contacts. Its answer is accepted
-    only on an independent check, else None:
+    only on checks independent of the pivoting, else None:
 
-    * optimal basis: s (recomputed from the basis) ≥ 0, and the reduced costs 1 − Bᵀv
-      give multipliers λ ≥ 0, ρ of the margin LP (λ = r/Σr, ρ = 1/Σr) which must pass
-      the weak-duality bound of :func:`_certify_margin`, as ProxQP's do;
-    * infeasible: the Farkas vector u must satisfy Bᵀu ≥ −tol·scale·‖u‖ (a free motion);
-      the margin LP's optimum is then (y, t) = 0 with multipliers λ = Bᵀu⁺/Σ, ρ = 0.
+    * optimal basis: s ≥ 0, so x = (1 + s)/Σ(1 + s) > 0 achieves t = min x; the reduced
+      costs r = 1 − Bᵀv, clipped at 0, are multipliers λ = r/Σr ≥ 0, ρ = 1/Σr of the
+      margin LP, whose weak-duality bound (as in :func:`_certify_margin`) must exceed the
+      achieved margin by at most :data:`MARGIN_GAP_TOL`; the margin must exceed
+      ``margin_tol`` (borderline cases are left to ProxQP and the free-motion search) and
+      x must pass :func:`check_null_vector` (so the caller need not check it again);
+    * infeasible: the Farkas vector u must be a free motion (Bᵀu ≥ −tol·scale·‖u‖); the
+      margin LP's optimum is then (y, t) = 0, with multipliers λ = max(Bᵀu, 0)/Σ, ρ = 0.
 
-    The result is in the margin LP's variables (y, t), like :func:`_margin_lp`'s.
+    The result is in the margin LP's variables (y, t) and multipliers, like
+    :func:`_margin_lp`'s; x is the checked null vector (Σx = 1), or 0 when not closed.
     """
     m, n = B.shape
     k = Z.shape[1]
-    x0 = Z @ Z.sum(axis=0)
-    guess = np.argpartition(x0, n - m)[n - m :]
-    w = B.sum(axis=1)
-    sol = solve_standard_lp(B, -w, np.ones(n), guess)
-    lp = _margin_rows(n, k)
-    C = lp.C
+    z1 = Z.sum(axis=0)  # Zᵀ1
+    guess = np.argpartition(Z @ z1, n - m)[n - m :]
+    sol = solve_standard_lp(B, -B.sum(axis=1), np.ones(n), guess)
+    z = np.zeros(n + 1)
     if sol.status is LPStatus.SOLVED:
-        s = sol.x
-        if not float(s.min()) >= 0.0:  # written so that NaN fails too
+        x = sol.x
+        if not float(x.min()) >= 0.0:  # written so that NaN fails too
             return None
-        x = s + 1.0
-        x /= float(x.sum())
-        r = 1.0 - sol.v @ B  # reduced costs: ≥ 0 at the optimum, 0 on the basis
-        np.maximum(r, 0.0, out=r)
+        x += 1.0
+        total = float(x.sum())
+        x /= total
+        r = np.maximum(sol.reduced_costs, 0.0)
         total_r = float(r.sum())
         if not total_r > 0.0:
             return None
-        z = np.empty(n + 1)
+        # t* ≤ (ρ + ‖Zᵀ(λ − ρ1)‖)/Σλ = (1 + ‖Zᵀr − Zᵀ1‖)/Σr, against t = min x = 1/total
+        d = r @ Z - z1
+        stationarity = math.sqrt(float(d @ d)) / total_r
+        gap = n * ((1.0 + stationarity * total_r) / total_r - 1.0 / total)
+        margin = n / total
+        if not (gap <= MARGIN_GAP_TOL and margin > margin_tol):
+            return None
+        if not _null_vector_ok(B, x, s, tol, rank_rtol, scale):
+            return None
         np.divide(r, -total_r, out=z[:n])
         z[n] = 1.0 / total_r
-        primal = np.append(Z.T @ x, float(x.min()))
+        primal = np.empty(k + 1)
+        primal[:k] = x @ Z
+        primal[k] = 1.0 / total
     elif sol.status is LPStatus.PRIMAL_INFEASIBLE and sol.ray is not None:
         u = sol.ray
         norm = math.sqrt(float(u @ u))
@@ -713,15 +732,30 @@ def _basis_margin(
         total_g = float(g.sum())
         if not total_g > 0.0:
             return None
-        z = np.zeros(n + 1)
         np.divide(g, -total_g, out=z[:n])
+        d = g @ Z
+        stationarity = math.sqrt(float(d @ d)) / total_g
+        gap = n * stationarity  # t* ≤ ‖Zᵀλ‖ with Σλ = 1, against t = 0
+        if not gap <= MARGIN_GAP_TOL:
+            return None
+        x = np.zeros(n)
         primal = np.zeros(k + 1)
     else:
         return None
-    C[:n, :k] = Z
-    np.sum(Z, axis=0, out=C[n, :k])
-    raw = RawSolution(LPStatus.SOLVED, primal, z, sol.pivots, "SIMPLEX_OPTIMAL_BASIS")
-    return _certify_margin(Z, C, raw)
+    result = LPResult(
+        x=primal,
+        status=LPStatus.SOLVED,
+        objective=-float(primal[k]),
+        primal_residual=abs(float(x.sum()) - 1.0) if x.any() else 0.0,
+        dual_residual=stationarity,
+        duality_gap=max(gap, 0.0) / n,
+        iterations=sol.pivots,
+        y=_EMPTY,
+        z=z,
+        z_bounds=_EMPTY,
+        solver_status="SIMPLEX_OPTIMAL_BASIS",
+    )
+    return result, x
 
 
 def _margin_lp(Z: NDArray[np.float64]) -> tuple[LPResult, NDArray[np.float64]]:
