@@ -8,8 +8,10 @@ Side by side in one run, interleaved so that machine load hits all of them alike
 * ``Grasp.from_matrices``: G, K and E (Eq. 10) from a given J, no kinematics;
 * ``hand.grasp``: all of it, the Grasp a planner gets.
 
-Prints medians (µs) and the ratios to the floor. Run:
-``python benchmarks/bench_hand_grasp.py [--repeats N]``.
+Prints medians (µs) and the ratios to the floor. ``--steps`` adds the cost of each step of
+``hand.grasp`` on its own (private functions, called on the inputs ``hand.grasp`` gives them),
+interleaved with the floor the same way. Run:
+``python benchmarks/bench_hand_grasp.py [--repeats N] [--steps]``.
 """
 
 from __future__ import annotations
@@ -24,8 +26,11 @@ import pinocchio as pin
 import prehensile as ph
 
 
-def measure(repeats: int = 20000) -> dict[str, float]:
-    """Median seconds per call of each case, by name (the floor first)."""
+def measure(repeats: int = 20000, steps: bool = False) -> dict[str, float]:
+    """Median seconds per call of each case, by name (the floor first).
+
+    With ``steps``, also each step of ``hand.grasp`` alone (names indented by depth).
+    """
     hand = ph.load_hand("allegro_right")
     q = hand.neutral()
     # Contacts at the fingertip frames, normals towards the hand's centroid of the tips.
@@ -51,6 +56,8 @@ def measure(repeats: int = 20000) -> dict[str, float]:
         "Grasp.from_matrices": lambda: ph.Grasp.from_matrices(contacts, J=J),
         "hand.grasp": lambda: hand.grasp(q, contacts),
     }
+    if steps:
+        cases |= _steps(hand, q, contacts)
     times: dict[str, list[float]] = {name: [] for name in cases}
     for fn in cases.values():  # warm up
         fn()
@@ -64,16 +71,56 @@ def measure(repeats: int = 20000) -> dict[str, float]:
     return {name: float(np.median(ts)) for name, ts in times.items()}
 
 
+def _steps(
+    hand: ph.Hand, q: np.ndarray, contacts: list[ph.Contact]
+) -> dict[str, Callable[[], object]]:
+    """The steps of ``hand.grasp`` one by one, on the arguments it passes them."""
+    from prehensile import grasp as grasp_module
+    from prehensile import internal_forces as inf
+    from prehensile.grasp_matrix import point_grasp_matrix
+
+    cs = tuple(contacts)
+    rtol = inf.RANK_RTOL
+    J, G, z, origin = hand._matrices(q, cs, True, None, True)
+    K, C = grasp_module._stiffness(None, cs, J, G.shape[1])
+    N, _ = inf._nullspace(G, rtol)
+    A = N.T.dot(J)
+    s_G, s_J = inf._norm_f(G), inf._norm_f(J)
+    internal = inf._internal_forces(G, J, C, rtol)
+    r = np.concatenate([c.position for c in cs])
+    model, data = hand.model, hand.data
+    return {
+        " J, G (_matrices)": lambda: hand._matrices(q, cs, True, None, True),
+        "  check_configuration": lambda: hand.check_configuration(q),
+        "  computeJointJacobians": lambda: pin.computeJointJacobians(model, data, z),
+        "  point_grasp_matrix": lambda: point_grasp_matrix(r),
+        " K (_stiffness)": lambda: grasp_module._stiffness(None, cs, J, G.shape[1]),
+        "  compliance J Jᵀ + I": lambda: grasp_module.DEFAULT_STIFFNESS.compliance(cs, J),
+        "  K = C⁻¹ (dposv)": lambda: inf._spd_inverse(C),
+        " E (_internal_forces)": lambda: inf._internal_forces(G, J, C, rtol),
+        "  N(G) (_nullspace)": lambda: inf._nullspace(G, rtol),
+        "   ‖G‖_F": lambda: inf._norm_f(G),
+        "   rank G certificate": lambda: inf._full_row_rank(G, rtol * s_G, s_G),
+        "   QR of Gᵀ, Q[0; I]": lambda: inf._qr_complement(G),
+        "  Nᵀ J": lambda: N.T.dot(J),
+        "  ‖J‖_F": lambda: inf._norm_f(J),
+        "  rank NᵀJ certificate": lambda: inf._full_row_rank(A, rtol * s_J, s_J),
+        "  sign convention": lambda: inf._canonical_signs(N),
+        " Grasp(...)": lambda: ph.Grasp(cs, G, J, K, internal, origin, hand, z),
+    }
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--repeats", type=int, default=20000)
+    parser.add_argument("--steps", action="store_true", help="time each step of hand.grasp")
     args = parser.parse_args()
-    medians = measure(args.repeats)
+    medians = measure(args.repeats, args.steps)
     base = medians["pinocchio floor"]
     print("Allegro right hand, 4 point contacts with friction, nq = 16")
-    print(f"{'':24s} {'median µs':>10s} {'x floor':>8s}")
+    print(f"{'':28s} {'median µs':>10s} {'x floor':>8s}")
     for name, med in medians.items():
-        print(f"{name:24s} {med * 1e6:10.1f} {med / base:8.1f}")
+        print(f"{name:28s} {med * 1e6:10.2f} {med / base:8.2f}")
 
 
 if __name__ == "__main__":

@@ -8,6 +8,7 @@ defective* when h = dim F_hc < h0 = dim N(G).
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -37,11 +38,9 @@ _dpotrf = _lapack.dpotrf
 #: scale (a Cholesky certificate, :func:`_full_row_rank`); closer calls go to the SVD. It
 #: changes no decision.
 FULL_RANK_SCREEN = 1e-8
-# Column-major identities by size (LAPACK takes them without a copy of the layout), and
-# the last k columns of the n x n identity, for _spd_inverse, _full_row_rank and _nullspace.
-_EYES: dict[int, NDArray[np.float64]] = {}
-_IDENTITIES: dict[int, NDArray[np.float64]] = {}  # row-major identities, for compliance
-_TAILS: dict[tuple[int, int], NDArray[np.float64]] = {}
+# Constant matrices by size (identities, the last columns of one) are made once and kept,
+# read-only, by a C-level cache: LAPACK takes column-major ones without a layout copy.
+_SIZES_KEPT = 64
 _ARANGES: dict[int, NDArray[np.intp]] = {}  # column indices by count, for _canonical_signs
 
 
@@ -304,24 +303,28 @@ def _full_row_rank(A: NDArray[np.float64], threshold: float, scale: float) -> bo
     return not _dpotrf(M, clean=0)[1]
 
 
+@functools.lru_cache(maxsize=_SIZES_KEPT)
 def _identity(n: int) -> NDArray[np.float64]:
     """The n x n identity, row-major, shared (read-only)."""
-    eye = _IDENTITIES.get(n)
-    if eye is None:
-        eye = np.eye(n)
-        eye.setflags(write=False)
-        eye = _IDENTITIES.setdefault(n, eye)
+    eye = np.eye(n)
+    eye.setflags(write=False)
     return eye
 
 
+@functools.lru_cache(maxsize=_SIZES_KEPT)
 def _eye(n: int) -> NDArray[np.float64]:
     """The n x n identity, column-major, shared (read-only)."""
-    eye = _EYES.get(n)
-    if eye is None:
-        eye = np.asfortranarray(np.eye(n))
-        eye.setflags(write=False)
-        eye = _EYES.setdefault(n, eye)
+    eye = np.asfortranarray(np.eye(n))
+    eye.setflags(write=False)
     return eye
+
+
+@functools.lru_cache(maxsize=_SIZES_KEPT)
+def _tail(n: int, k: int) -> NDArray[np.float64]:
+    """The last k columns of the n x n identity, column-major, shared (read-only)."""
+    tail = np.asfortranarray(np.eye(n)[:, n - k :])
+    tail.setflags(write=False)
+    return tail
 
 
 def _norm_f(M: NDArray[np.float64]) -> float:
@@ -365,7 +368,7 @@ def _spd_inverse(A: NDArray[np.float64]) -> NDArray[np.float64]:
         return np.asarray(np.linalg.inv(A), dtype=np.float64)
     # LAPACK's x is column-major; A⁻¹ is symmetric, so its transpose is the same matrix,
     # row-major, without a copy.
-    return np.asarray(x.T)
+    return x.T
 
 
 def _rank(M: NDArray[np.float64], rtol: float) -> int:
@@ -418,16 +421,11 @@ def _qr_complement(M: NDArray[np.float64]) -> NDArray[np.float64] | None:
     columns of Q, Q [0; I], applied by dormqr. None if LAPACK reports an error.
     """
     d, n = M.shape
-    tail = _TAILS.get((n, d))
-    if tail is None:
-        tail = np.asfortranarray(np.eye(n)[:, d:])
-        tail.setflags(write=False)
-        tail = _TAILS.setdefault((n, d), tail)
     qr, tau, _, info = _dgeqrf(M.T)
     if info:
         return None
-    basis, _, info = _dormqr("L", "N", qr, tau, tail, max(n - d, 1) * 32)
-    return None if info else np.asarray(basis, dtype=np.float64)
+    basis, _, info = _dormqr("L", "N", qr, tau, _tail(n, n - d), max(n - d, 1) * 32)
+    return None if info else basis
 
 
 def _canonical_signs(E: NDArray[np.float64]) -> NDArray[np.float64]:
