@@ -655,39 +655,37 @@ def _solve(
 def run(
     MN: F, E: F, weights: F, axis: F, alpha: F, mu: F, mu_eff: F, free: Bools, factor: F, Y: F,
     zero_mu: Bools, fmin: F, y: F, params: F,
-) -> tuple[Ints, Ints, F, F, F, F, F, F, F]:  # fmt: skip
+) -> tuple[Ints, F, F, F]:  # fmt: skip
     """Algorithm 2 for each grasp b of a batch (arrays with a leading B axis; y updated).
 
-    Returns (code, iterations, lower, upper, dual (B, n, k; NaN where none), V, u (B, n, k),
-    un (B, n), q (B, n)).
+    Returns, packed (each returned array costs the caller a boxing):
+
+    * ints (B, 2): the code and the Newton iterations;
+    * floats (B, 3): the lower and upper bounds on t*, and V;
+    * dual (B, n, k): the dual certificate, NaN where there is none;
+    * forces (B, n, k + 2): u_i, u_n,i and ‖u_i‖² at the final y.
     """
     B, n, k, _ = E.shape
     k1 = k + 1
-    code = np.zeros(B, np.int64)
-    iterations = np.zeros(B, np.int64)
-    lower = np.empty(B)
-    upper = np.empty(B)
+    ints = np.zeros((B, 2), np.int64)
+    floats = np.empty((B, 3))
     dual = np.full((B, n, k), np.nan)
-    V = np.empty(B)
-    u = np.empty((B, n, k))
-    un = np.empty((B, n))
-    q = np.empty((B, n))
+    forces = np.empty((B, n, k + 2))
     lam = np.empty((n, k))
     for b in range(B):
         c, it, lo, up, has, Vb, uu, qb = _solve(
             MN[b], E[b], weights[b], axis[b], alpha[b], mu[b], mu_eff[b], free, factor[b],
             Y[b], zero_mu[b], fmin[b], y[b], params, lam,
         )  # fmt: skip
-        code[b] = c
-        iterations[b] = it
-        lower[b] = lo
-        upper[b] = up
-        V[b] = Vb
+        ints[b, 0] = c
+        ints[b, 1] = it
+        floats[b, 0] = lo
+        floats[b, 1] = up
+        floats[b, 2] = Vb
         if has:
             dual[b] = lam
         for i in range(n):
-            for j in range(k):
-                u[b, i, j] = uu[i * k1 + j]
-            un[b, i] = uu[i * k1 + k]
-            q[b, i] = qb[i]
-    return code, iterations, lower, upper, dual, V, u, un, q
+            for j in range(k1):
+                forces[b, i, j] = uu[i * k1 + j]
+            forces[b, i, k1] = qb[i]
+    return ints, floats, dual, forces

@@ -42,9 +42,18 @@ The scale of f_min and κ
     of comfortable constraints with 3/κ⁴ of those in the continuation, a condition number
     near (σ/κ)⁴. The paper's κ/f_min = 1e-4 (Example 6) gives 1e16–1e20 at the forces Newton
     visits, where Cholesky fails and steps go astray; the defaults f_min = 1, κ = 0.1 keep it
-    near 1e8. One grasp's Newton system is solved by QR of a square-root factor of the
-    Hessian (LAPACK dgels: the square root of that condition number); a batch uses the
-    normal equations and redoes by QR any grasp whose step is not a descent direction.
+    near 1e8. The Newton system is solved by Householder QR of a square-root factor of the
+    Hessian (least squares: the square root of that condition number, where the normal
+    equations would square it).
+
+Where the time goes
+    The iteration runs compiled (:mod:`prehensile._newton`, numba): a grasp of a few
+    contacts is a few hundred floating-point operations, so in Python the interpreter's and
+    numpy's per-call overhead would cost ~100 µs; compiled it costs microseconds, and the
+    batch entry point runs the same kernel grasp after grasp at the same cost per grasp.
+    What is left of a single call is gathering the grasp's arrays
+    (:meth:`ForceClosureProblem.from_grasp`) and building the result. The kernel compiles
+    on first use (tens of seconds, once: numba caches it next to the module).
     :func:`prehensile.quality_index` uses the paper's values, where κ does change the index
     (and continues in κ for the numerics).
 
@@ -148,6 +157,7 @@ BLOCKING_SHARE = 1e-6
 DEFAULT_EDGES = 8
 
 _CODES: tuple[Status, ...] = ("undecided", "prehensile", "not_prehensile", "marginal")
+_STATUS_NAMES = np.array(_CODES)
 # ProxQP retry for the pyramid LP: Ruiz equilibration and a longer run
 _LP_RETRY = SolverSettings(preconditioner=True, max_iter=100_000)
 
@@ -204,7 +214,7 @@ class ForceClosureProblem:
         n, k = lay.rows.shape
         E = grasp.E
         h = E.shape[1]
-        Ep = (E if E.flags.c_contiguous else np.ascontiguousarray(E)).reshape(1, n, k, h)
+        Ep = np.array(E).reshape(1, n, k, h)  # a writeable copy: the kernel's input
         axis = np.array([c.normal for c in contacts], dtype=float)[None]
         mu = [float(c.friction) for c in contacts]
         # the constants of ConeArrays.build for D_i = I, no frictionless contact
@@ -217,26 +227,35 @@ class ForceClosureProblem:
         scalars = np.array([max(factor), Y])
         N = np.matmul(axis[0][:, None, :], Ep[0])  # (n, 1, h): n̄_iᵀ M_i
         MN = np.concatenate((Ep[0], N), axis=1).reshape(1, n * (k + 1), h)
+        weights = np.ones((1, n, k))
+        free = np.zeros(n, dtype=bool)
+        zero_mu = np.array([min(mu) <= 0])
         cones = ConeArrays(
             Ep,
             Ep,
             N.reshape(1, n, h),
             MN,
             axis,
-            lay.ones,
+            weights,
             rows[0:1],
             rows[1:2],
-            lay.frictionless,
+            free,
             None,
             rows[2:3],
             rows[3:4],
-            np.array([min(mu) <= 0]),
+            zero_mu,
             scalars[0:1],
             scalars[1:2],
         )
         labels = tuple(_label(c, i) for i, c in enumerate(contacts))
         full = np.array([grasp.rank_G == grasp.d])
-        return cls(cones, E[None], grasp.G[None], full, models, labels, lay.slices, dim)
+        problem = cls(cones, E[None], grasp.G[None], full, models, labels, lay.slices, dim)
+        # fresh, contiguous arrays: what the kernel_arrays property would check and copy
+        problem.__dict__["kernel_arrays"] = (
+            MN, Ep, weights, axis, rows[0:1], rows[1:2], rows[3:4], free, scalars[0:1],
+            scalars[1:2], zero_mu,
+        )  # fmt: skip
+        return problem
 
     @classmethod
     def from_grasps(cls, grasps: Sequence[Grasp]) -> ForceClosureProblem:
@@ -435,7 +454,9 @@ class ForceClosureProblem:
         c = self.cones
         arrays = (c.MN, c.E, c.weights, c.axis, c.alpha, c.mu, c.mu_eff, c.frictionless,
                   c.factor, c.Y, c.zero_mu)  # fmt: skip
-        return tuple(np.require(a, requirements=["C", "W"]) for a in arrays)
+        return tuple(
+            a if a.flags.c_contiguous and a.flags.writeable else np.array(a) for a in arrays
+        )
 
     @property
     def batch_size(self) -> int:
@@ -817,10 +838,12 @@ def force_closure_batch(
     decrement_rtol: float = DECREMENT_RTOL,
     margin_tol: float = MARGIN_TOL,
 ) -> BatchForceClosureResult:
-    """Algorithm 2 for many grasps of one contact layout at once, vectorised over grasps.
+    """Algorithm 2 for many grasps of one contact layout at once.
 
-    The Newton iterations of all grasps run as stacked numpy operations; grasps leave the
-    batch as they are decided. Verdicts and certificates are those of :func:`force_closure`.
+    The arrays of all grasps are gathered once and the compiled kernel decides one grasp
+    after the other; verdicts and certificates are those of :func:`force_closure` (the same
+    code). Planning code scoring many candidates should call this, or build a
+    :class:`ForceClosureProblem` with :meth:`~ForceClosureProblem.from_arrays`.
 
     Args:
         grasps: Grasps with the same contact layout, or a :class:`ForceClosureProblem`
@@ -977,14 +1000,16 @@ def _solve_raw(
     Returns y, u (n, k), u_n (n,), ‖u_i‖² (n,), V, the code, the iterations, the bounds on
     t* and the dual certificate (None when the grasp is prehensile).
     """
-    out = _kernel_run(problem, None if y0 is None else y0[None], f_min, kappa, max_iterations,
-                      step, decrement_rtol, margin_tol)  # fmt: skip
-    y, code, its, lower, upper, dual, V, u, un, q = out
-    lam = None if np.isnan(dual[0, 0, 0]) else dual[0]
-    return (
-        y[0], u[0], un[0], q[0], float(V[0]), int(code[0]), int(its[0]), float(lower[0]),
-        float(upper[0]), lam,
+    y, ints, floats, dual, forces = _kernel_run(
+        problem, None if y0 is None else y0[None], f_min, kappa, max_iterations, step,
+        decrement_rtol, margin_tol,
     )  # fmt: skip
+    code, its = ints[0].tolist()
+    lower, upper, V = floats[0].tolist()
+    lam = None if np.isnan(dual[0, 0, 0]) else dual[0]
+    k = dual.shape[2]
+    f = forces[0]
+    return y[0], f[:, :k], f[:, k], f[:, k + 1], V, code, its, lower, upper, lam
 
 
 def _kernel_run(
@@ -999,15 +1024,14 @@ def _kernel_run(
 ) -> tuple[NDArray[Any], ...]:
     """Algorithm 2 on every grasp of ``problem`` by the compiled kernel (:mod:`._newton`).
 
-    Returns y (B, h), codes, iterations, lower and upper bounds on t*, dual vectors
-    (B, n, k; NaN where there is none), V, and u (B, n, k), u_n and ‖u_i‖² (B, n) at y.
+    Returns y (B, h) and the kernel's packed outputs (:func:`prehensile._newton.run`): codes
+    and iterations, bounds on t* and V, dual vectors, and the forces at y.
     """
     B, n, _, h = problem.cones.shape
     fmin = _per_contact(f_min, B, n, "f_min")
     params = _kernel_params(kappa, max_iterations, step, decrement_rtol, margin_tol, y0 is None)
     y = np.zeros((B, h)) if y0 is None else np.array(y0, dtype=float, order="C")
-    out = _newton_module().run(*problem.kernel_arrays, fmin, y, params)
-    return (y, *out)
+    return (y, *_newton_module().run(*problem.kernel_arrays, fmin, y, params))
 
 
 @lru_cache(maxsize=1)
@@ -1146,10 +1170,11 @@ def _run(
             dual=c.axis.copy(),
         )
         return _finish(problem, state)
-    y, code, its, lower, upper, dual, V, *_ = _kernel_run(
+    y, ints, floats, dual, forces = _kernel_run(
         problem, y0, f_min, kappa, max_iterations, step, decrement_rtol, margin_tol
     )
-    return _finish(problem, _State(code, y, V, its, lower, upper, dual))
+    state = _State(ints[:, 0], y, floats[:, 2], ints[:, 1], floats[:, 0], floats[:, 1], dual)
+    return _finish(problem, state, forces)
 
 
 def _default_start(c: ConeArrays, fmin: FloatArray) -> FloatArray:
@@ -1171,15 +1196,22 @@ def _default_start(c: ConeArrays, fmin: FloatArray) -> FloatArray:
     return np.asarray(y * scale[:, None], dtype=float)
 
 
-def _finish(problem: ForceClosureProblem, state: _State) -> BatchForceClosureResult:
+def _finish(
+    problem: ForceClosureProblem, state: _State, forces: FloatArray | None = None
+) -> BatchForceClosureResult:
+    """The batch result; ``forces`` (B, n, k + 2) is the kernel's u_i, u_n,i, ‖u_i‖² at y."""
     c = problem.cones
     B, n, k, h = c.shape
     y = state.y
     p = np.einsum("bmh,bh->bm", problem.E, y)
-    u = np.matmul(c.M.reshape(B, n * k, h), y[:, :, None]).reshape(B, n, k)
-    un = np.einsum("bnk,bnk->bn", u, c.axis)
-    sigma_f = c.alpha * np.sqrt(np.einsum("bnk,bnk->bn", u, u)) - un
-    status = np.array([_CODES[int(code)] for code in state.code])
+    if forces is None:
+        u = np.matmul(c.M.reshape(B, n * k, h), y[:, :, None]).reshape(B, n, k)
+        un = np.einsum("bnk,bnk->bn", u, c.axis)
+        q = np.einsum("bnk,bnk->bn", u, u)
+    else:
+        un, q = forces[:, :, k], forces[:, :, k + 1]
+    sigma_f = c.alpha * np.sqrt(q) - un
+    status = _STATUS_NAMES[state.code]
     prehensile = state.code == 1
     # dual certificates to p-space (λ_p = D λ_u), stacked like p
     dual = np.full((B, problem.E.shape[1]), np.nan)
