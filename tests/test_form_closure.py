@@ -442,6 +442,8 @@ def test_multiplier_certificate_failure_falls_back_then_reports_marginal(monkeyp
     fc = form_closure_module()
     A = gn_matrix(*random_contacts(np.random.default_rng(3), 9, False, 1.5))
     assert highs_verdict(A)[0] is False and np.linalg.matrix_rank(A) == 6
+    # the free motion from ProxQP's multipliers (the basis solve would give a Farkas ray)
+    monkeypatch.setattr(fc, "_basis_margin", lambda *args: None)
     calls = []
     real_lp, real_escape = fc._free_motion_lp, fc._escape
 
@@ -541,7 +543,7 @@ def test_basis_margin_returns_the_optimum_with_its_multipliers(rng):
         Z = Vt[6:].T
         got = fc._basis_margin(A, Z, s, fc.MARGIN_TOL, fc.CERTIFICATE_TOL, fc.RANK_RTOL, s[0])
         assert got is not None
-        lp, x = got
+        lp, x, u = got
         assert lp.success
         lam, rho = -lp.z[:15], lp.z[15]
         # dual feasibility of the margin LP, checked here: λ ≥ 0, Σλ = 1, Zᵀ(λ − ρ1) = 0
@@ -552,6 +554,32 @@ def test_basis_margin_returns_the_optimum_with_its_multipliers(rng):
             # the primal margin, the dual value n·ρ and HiGHS's optimum agree
             assert 15 * x.min() / x.sum() == pytest.approx(t, abs=1e-7)
             assert 15 * rho == pytest.approx(t, abs=1e-7)
+            assert u is None
         else:
             assert rho == 0.0 and not x.any()
+            assert_free_motion(A, u)
         found[verdict] += 1
+
+
+def test_one_dimensional_nullspace_in_closed_form(rng):
+    # Example 1: N(GN) is the line through the paper's x, which is positive
+    res = ph.form_closure(EXAMPLE1_GN)
+    assert res.lp is not None and res.lp.solver_status == "NULLSPACE_LINE"
+    assert res.margin == pytest.approx(7 / 8, abs=1e-12)
+    # N(B) = line through (1, 1, 0): x ≥ 0 but not > 0; u = e₂ pushes only contact 3
+    B = np.array([[1.0, -1.0, 0.0], [0.0, 0.0, 1.0]])
+    res = ph.form_closure(B)
+    assert not res.is_form_closure and res.rank == 2
+    assert_free_motion(B, res.certificate)
+    # mixed signs: random 7-contact sets, verdicts and margins against HiGHS
+    seen = {True: 0, False: 0}
+    while min(seen.values()) < 5:
+        A = gn_matrix(*random_contacts(rng, 7, False, 0.2))
+        verdict, t = highs_verdict(A)
+        if verdict is None:
+            continue
+        res = ph.form_closure(A)
+        assert res.is_form_closure == verdict and res.margin == pytest.approx(t, abs=1e-6)
+        assert_certificate(A, res)
+        assert res.lp is not None and res.lp.solver_status == "NULLSPACE_LINE"
+        seen[verdict] += 1

@@ -832,8 +832,8 @@ class BasisSolution:
             otherwise.
         reduced_costs: For ``SOLVED``, c − Aᵀv with v = B⁻ᵀc_B the dual solution (length
             n, read from the tableau: ≥ 0 at an optimum, 0 on the basis); zeros otherwise.
-        ray: For ``PRIMAL_INFEASIBLE``, a Farkas vector y (length m) with yᵀA ≥ 0 and
-            yᵀb < 0 as the tableau saw it; None otherwise (or if it could not be formed).
+        ray: For ``PRIMAL_INFEASIBLE``, a Farkas vector y (length m, a row of B⁻¹) with
+            yᵀA ≥ 0 and yᵀb < 0 as the tableau saw it; None otherwise.
         pivots: Number of pivots made.
     """
 
@@ -857,7 +857,7 @@ def solve_standard_lp(
     """Minimise cᵀx s.t. A x = b, x ≥ 0 by a dense simplex from a starting basis.
 
     For LPs with few rows (m ≤ 6, say) and a good guess of the optimal basis, where a
-    handful of pivots on an (m + 2) x (n + 2) tableau costs less than one interior-point
+    handful of pivots on an (m + 2) x (n + m + 2) tableau costs less than one interior-point
     solve. The method is Dantzig's self-dual parametric simplex: b and the reduced costs
     are perturbed by μ·1 on the starting basis, which is optimal for μ large enough; each
     pivot (a primal one on a reduced cost, or a dual one on a basic value, whichever
@@ -882,16 +882,18 @@ def solve_standard_lp(
     """
     m, n = A.shape
     S = np.array(basis, dtype=np.intp)
-    # tableau rows 0..m−1: B⁻¹[A | b | B·1]; row m: reduced costs [c − c_Bᵀ B⁻¹A | −c_Bᵀ B⁻¹b
-    # | ·]; row m + 1: the cost perturbation, 1 on the starting non-basic columns
-    W = np.zeros((m + 2, n + 2))
+    # tableau rows 0..m−1: B⁻¹[A | b | B·1 | I] (the last block B⁻¹ itself, for a Farkas
+    # ray); row m: reduced costs [c − c_Bᵀ B⁻¹A | −c_Bᵀ B⁻¹b | ·]; row m + 1: the cost
+    # perturbation, 1 on the starting non-basic columns
+    W = np.zeros((m + 2, n + 2 + m))
     W[:m, :n] = A
     W[:m, n] = b
+    W[:m, n + 2 :] = np.eye(m)
     tol = pivot_tol
-    _, _, T, info = lapack.dgesv(A[:, S], W[:m, : n + 1])
+    _, _, T, info = lapack.dgesv(A[:, S], W[:m])
     if info != 0:
         return BasisSolution(LPStatus.NOT_RUN, S, np.zeros(n), np.zeros(n), None, 0)
-    W[:m, : n + 1] = T
+    W[:m] = T
     W[:m, n + 1] = 1.0
     W[m, :n] = c
     W[m] -= c[S] @ W[:m]
@@ -929,11 +931,7 @@ def solve_standard_lp(
             if mr[q] == -inf:
                 # row p reads (B⁻¹A)_p ≥ 0 with (B⁻¹b)_p < 0: infeasible (Farkas)
                 status = LPStatus.PRIMAL_INFEASIBLE
-                e = np.zeros(m)
-                e[p] = 1.0
-                lu, piv, info = lapack.dgetrf(A[:, S])
-                if info == 0:
-                    ray, _ = lapack.dgetrs(lu, piv, e, trans=1)
+                ray = W[p, n + 2 :].copy()  # row p of B⁻¹: yᵀA = (B⁻¹A)_p, yᵀb = (B⁻¹b)_p
                 break
         else:
             # primal pivot: column q enters; leaving row by the primal ratio test

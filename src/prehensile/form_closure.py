@@ -615,7 +615,9 @@ def _closure(
 
     Z = Vt[r:].T  # orthonormal basis of N(B)
     found = _basis_margin(B, Z, s, margin_tol, certificate_tol, rank_rtol, ref)
-    lp, x = found if found is not None else _margin_lp(Z)
+    if found is not None and found[2] is not None:
+        return not_closed(found[2], r, _no_null_vector(lhs, basis), lp=found[0])
+    lp, x = found[:2] if found is not None else _margin_lp(Z)
     total = float(x.sum())
     margin = n * float(x.min()) / total if total > 0 else 0.0
     if margin > margin_tol:
@@ -651,11 +653,19 @@ def _closure(
             marginal=True,
             lp=lp,
         )
-    reason = (
+    return not_closed(v, r, _no_null_vector(lhs, basis), lp=lp)
+
+
+def _no_null_vector(lhs: str, basis: NDArray[np.float64] | None) -> str:
+    what = (
+        "form closure"
+        if basis is None
+        else f"partial form closure in the {basis.shape[1]}-D subspace U"
+    )
+    return (
         f"no x > 0 with {lhs} x = 0: the free motion u satisfies "
         f"Aᵀu ≥ 0 (a feasible point of Eq. {'5' if basis is None else '6'}), not {what}"
     )
-    return not_closed(v, r, reason, lp=lp)
 
 
 def _basis_margin(
@@ -666,7 +676,7 @@ def _basis_margin(
     tol: float,
     rank_rtol: float,
     scale: float,
-) -> tuple[LPResult, NDArray[np.float64]] | None:
+) -> tuple[LPResult, NDArray[np.float64], NDArray[np.float64] | None] | None:
     """The margin LP solved exactly on its optimal basis, or None (then ProxQP solves it).
 
     With x = t(1 + s), s ≥ 0, the margin LP max t s.t. B x = 0, x ≥ t, Σx = 1 becomes the
@@ -688,11 +698,14 @@ def _basis_margin(
     * infeasible: the Farkas vector u must be a free motion (Bᵀu ≥ −tol·scale·‖u‖); the
       margin LP's optimum is then (y, t) = 0, with multipliers λ = max(Bᵀu, 0)/Σ, ρ = 0.
 
-    The result is in the margin LP's variables (y, t) and multipliers, like
-    :func:`_margin_lp`'s; x is the checked null vector (Σx = 1), or 0 when not closed.
+    Returns (result, x, u): the result in the margin LP's variables (y, t) and
+    multipliers, like :func:`_margin_lp`'s; x the checked null vector (Σx = 1), or 0 when
+    not closed; u the checked unit free motion when not closed, else None.
     """
     m, n = B.shape
     k = Z.shape[1]
+    if k == 1:
+        return _line_margin(B, Z[:, 0], s, margin_tol, tol, rank_rtol, scale)
     z1 = Z.sum(axis=0)  # Zᵀ1
     guess = np.argpartition(Z @ z1, n - m)[n - m :]
     sol = solve_standard_lp(B, -B.sum(axis=1), np.ones(n), guess)
@@ -722,11 +735,15 @@ def _basis_margin(
         primal = np.empty(k + 1)
         primal[:k] = x @ Z
         primal[k] = 1.0 / total
+        free = None
     elif sol.status is LPStatus.PRIMAL_INFEASIBLE and sol.ray is not None:
         u = sol.ray
         norm = math.sqrt(float(u @ u))
+        if not norm > 0.0:
+            return None
+        u /= norm
         g = u @ B
-        if not (norm > 0.0 and float(g.min()) >= -tol * scale * norm):
+        if not float(g.min()) >= -tol * scale:  # a free motion, as check_free_motion asks
             return None
         np.maximum(g, 0.0, out=g)
         total_g = float(g.sum())
@@ -740,22 +757,90 @@ def _basis_margin(
             return None
         x = np.zeros(n)
         primal = np.zeros(k + 1)
+        free = u
     else:
         return None
-    result = LPResult(
+    result = _basis_result(
+        primal, z, stationarity, max(gap, 0.0) / n, sol.pivots, "SIMPLEX_OPTIMAL_BASIS"
+    )
+    return result, x, free
+
+
+def _line_margin(
+    B: NDArray[np.float64],
+    z: NDArray[np.float64],
+    s: NDArray[np.float64],
+    margin_tol: float,
+    tol: float,
+    rank_rtol: float,
+    scale: float,
+) -> tuple[LPResult, NDArray[np.float64], NDArray[np.float64] | None] | None:
+    """:func:`_basis_margin` when N(B) is the line through z (n = m + 1): in closed form.
+
+    The null vectors are y·z, so x = z/Σz (z oriented to Σz ≥ 0) is the only candidate:
+    form closure iff it is positive, margin n·min x, with the margin LP's multipliers
+    λ = e_i at the smallest entry i and ρ = x_i. Otherwise z has entries z_i > 0 ≥ z_j (or
+    a zero one), and λ = (−z_j e_i + z_i e_j)/(z_i − z_j) ≥ 0 is orthogonal to z, so
+    λ = Bᵀu for the free motion u = (BBᵀ)⁻¹Bλ (t* = 0 with multipliers λ, ρ = 0). The same
+    checks as :func:`_basis_margin` apply; None when one fails or the case is borderline.
+    """
+    n = B.shape[1]
+    total = float(z.sum())
+    sign = 1.0
+    if total < 0.0:
+        z, total, sign = -z, -total, -1.0
+    i = int(z.argmin())
+    zero = np.zeros(n + 1)
+    if total > 0.0 and z[i] > 0.0:
+        x = z / total
+        margin = n * float(x[i])
+        if not (margin > margin_tol and _null_vector_ok(B, x, s, tol, rank_rtol, scale)):
+            return None
+        zero[i] = -1.0
+        zero[n] = float(x[i])
+        result = _basis_result(np.array([sign / total, x[i]]), zero, 0.0, 0.0, 0, "NULLSPACE_LINE")
+        return result, x, None
+    j = int(z.argmax())
+    lam = np.zeros(n)
+    if z[i] == 0.0 or z[j] <= 0.0:
+        lam[i] = 1.0
+    else:
+        lam[j] = -z[i] / (z[j] - z[i])
+        lam[i] = z[j] / (z[j] - z[i])
+    try:
+        u = np.asarray(np.linalg.solve(B @ B.T, B @ lam), dtype=np.float64)
+    except np.linalg.LinAlgError:
+        return None
+    free = _escape(B, u, tol, scale)
+    if free is None:
+        return None
+    zero[:n] = -lam
+    result = _basis_result(np.zeros(2), zero, abs(float(z @ lam)), 0.0, 0, "NULLSPACE_LINE")
+    return result, np.zeros(n), free
+
+
+def _basis_result(
+    primal: NDArray[np.float64],
+    z: NDArray[np.float64],
+    stationarity: float,
+    gap: float,
+    pivots: int,
+    name: str,
+) -> LPResult:
+    """The margin LP's :class:`LPResult` from an exact solve: (y, t) and multipliers z."""
+    return LPResult(
         x=primal,
         status=LPStatus.SOLVED,
-        objective=-float(primal[k]),
-        primal_residual=abs(float(x.sum()) - 1.0) if x.any() else 0.0,
+        objective=-float(primal[-1]),
+        primal_residual=0.0,
         dual_residual=stationarity,
-        duality_gap=max(gap, 0.0) / n,
-        iterations=sol.pivots,
+        duality_gap=gap,
+        iterations=pivots,
         y=_EMPTY,
         z=z,
         z_bounds=_EMPTY,
-        solver_status="SIMPLEX_OPTIMAL_BASIS",
+        solver_status=name,
     )
-    return result, x
 
 
 def _margin_lp(Z: NDArray[np.float64]) -> tuple[LPResult, NDArray[np.float64]]:
