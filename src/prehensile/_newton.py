@@ -663,7 +663,7 @@ def run(
     * ints (B, 2): the code and the Newton iterations;
     * floats (B, 3): the lower and upper bounds on t*, and V;
     * dual (B, n, k): the dual certificate, NaN where there is none;
-    * forces (B, n, k + 2): u_i, u_n,i and ‖u_i‖² at the final y.
+    * forces (B, n, k + 2): u_i, u_n,i and σ_f,i = α_i‖u_i‖ − u_n,i (Eq. 11) at the final y.
     """
     B, n, k, _ = E.shape
     k1 = k + 1
@@ -687,5 +687,5 @@ def run(
         for i in range(n):
             for j in range(k1):
                 forces[b, i, j] = uu[i * k1 + j]
-            forces[b, i, k1] = qb[i]
+            forces[b, i, k1] = alpha[b, i] * math.sqrt(qb[i]) - uu[i * k1 + k]
     return ints, floats, dual, forces

@@ -978,28 +978,7 @@ def _solve_one(
     decrement_rtol: float,
     margin_tol: float,
 ) -> ForceClosureResult:
-    """Algorithm 2 for one grasp (see :func:`_solve_raw`), as a :class:`ForceClosureResult`."""
-    raw = _solve_raw(problem, y0, f_min, kappa, max_iterations, step, decrement_rtol, margin_tol)
-    return _lean_result(problem, *raw)
-
-
-def _solve_raw(
-    problem: ForceClosureProblem,
-    y0: FloatArray | None,
-    f_min: float | ArrayLike,
-    kappa: float,
-    max_iterations: int,
-    step: float,
-    decrement_rtol: float,
-    margin_tol: float,
-) -> tuple[
-    FloatArray, FloatArray, FloatArray, FloatArray, float, int, int, float, float, FloatArray | None
-]:
-    """Algorithm 2 for one grasp (the compiled kernel on a batch of one).
-
-    Returns y, u (n, k), u_n (n,), ‖u_i‖² (n,), V, the code, the iterations, the bounds on
-    t* and the dual certificate (None when the grasp is prehensile).
-    """
+    """Algorithm 2 for one grasp (the compiled kernel on a batch of one)."""
     y, ints, floats, dual, forces = _kernel_run(
         problem, None if y0 is None else y0[None], f_min, kappa, max_iterations, step,
         decrement_rtol, margin_tol,
@@ -1007,9 +986,7 @@ def _solve_raw(
     code, its = ints[0].tolist()
     lower, upper, V = floats[0].tolist()
     lam = None if np.isnan(dual[0, 0, 0]) else dual[0]
-    k = dual.shape[2]
-    f = forces[0]
-    return y[0], f[:, :k], f[:, k], f[:, k + 1], V, code, its, lower, upper, lam
+    return _one_result(problem, y[0], forces[0, :, -1], V, code, its, lower, upper, lam)
 
 
 def _kernel_run(
@@ -1071,12 +1048,10 @@ def _kernel_params(
     return params
 
 
-def _lean_result(
+def _one_result(
     problem: ForceClosureProblem,
     y: FloatArray,
-    u: FloatArray,
-    un: FloatArray,
-    q: FloatArray,
+    sigma_f: FloatArray,
     V: float,
     code: int,
     iterations: int,
@@ -1084,13 +1059,13 @@ def _lean_result(
     upper: float,
     lam: FloatArray | None,
 ) -> ForceClosureResult:
+    """The :class:`ForceClosureResult` of grasp 0 of ``problem`` from the kernel's outputs."""
     c = problem.cones
     status = _CODES[code]
     prehensile = code == 1
     full = bool(problem.full_rank[0])
     p = problem.E[0] @ y
     forces = tuple(p[s] for s in problem.slices)
-    sigma_f = c.alpha[0] * np.sqrt(q) - un
     dual = None
     blocking: tuple[str, ...] = ()
     if not prehensile and lam is not None:
@@ -1199,7 +1174,7 @@ def _default_start(c: ConeArrays, fmin: FloatArray) -> FloatArray:
 def _finish(
     problem: ForceClosureProblem, state: _State, forces: FloatArray | None = None
 ) -> BatchForceClosureResult:
-    """The batch result; ``forces`` (B, n, k + 2) is the kernel's u_i, u_n,i, ‖u_i‖² at y."""
+    """The batch result; ``forces`` (B, n, k + 2) is the kernel's u_i, u_n,i, σ_f,i at y."""
     c = problem.cones
     B, n, k, h = c.shape
     y = state.y
@@ -1207,10 +1182,9 @@ def _finish(
     if forces is None:
         u = np.matmul(c.M.reshape(B, n * k, h), y[:, :, None]).reshape(B, n, k)
         un = np.einsum("bnk,bnk->bn", u, c.axis)
-        q = np.einsum("bnk,bnk->bn", u, u)
+        sigma_f = c.alpha * np.sqrt(np.einsum("bnk,bnk->bn", u, u)) - un
     else:
-        un, q = forces[:, :, k], forces[:, :, k + 1]
-    sigma_f = c.alpha * np.sqrt(q) - un
+        sigma_f = forces[:, :, k + 1]
     status = _STATUS_NAMES[state.code]
     prehensile = state.code == 1
     # dual certificates to p-space (λ_p = D λ_u), stacked like p
