@@ -355,7 +355,8 @@ def batch_sweep(quick: bool, max_seconds: float) -> Panel:
         "seconds per batch",
         [batch, loop, clar],
         "The loops run on the first 100 grasps of a batch only (larger sizes: skipped); the "
-        "batch path's cost per grasp falls until numpy's per-call overhead is amortised.",
+        "batch path's cost per grasp falls until the fixed cost of a call (gathering the arrays, "
+        "building the result) is amortised; then it is that of the compiled kernel.",
     )
 
 
