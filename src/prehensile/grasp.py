@@ -12,7 +12,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from .contact import Contact
 from .errors import InvalidInputError
-from .grasp_matrix import as_origin, contact_dimension, grasp_matrix
+from .grasp_matrix import _grasp_matrix, as_origin, contact_dimension
 from .internal_forces import (
     RANK_RTOL,
     InternalForces,
@@ -101,8 +101,12 @@ class Grasp:
         contacts = tuple(contacts)
         d = contact_dimension(contacts)
         origin = as_origin(object_origin, 3 if d == 6 else 2)
-        m = sum(c.n_components for c in contacts)
-        G_arr = grasp_matrix(contacts, origin) if G is None else _matrix(G, "G", (d, m))
+        if G is None:
+            G_arr = _grasp_matrix(contacts, d, origin)
+            m = int(G_arr.shape[1])
+        else:
+            m = sum(c.n_components for c in contacts)
+            G_arr = _matrix(G, "G", (d, m))
         if J is not None and E is not None:
             raise InvalidInputError("give J (E then follows from Eq. 10) or E, not both")
         J_arr = None if J is None else _matrix(J, "J", (m, None))
@@ -261,6 +265,6 @@ def _matrix(value: ArrayLike, name: str, shape: tuple[int, int | None]) -> NDArr
     if arr.ndim != 2 or arr.shape[0] != rows or (cols is not None and arr.shape[1] != cols):
         want = f"{rows} x {cols if cols is not None else 'any'}"
         raise InvalidInputError(f"{name} must be {want} for these contacts, got shape {arr.shape}")
-    if not np.all(np.isfinite(arr)):
+    if not np.isfinite(arr).all():
         raise InvalidInputError(f"{name} has non-finite entries")
     return arr

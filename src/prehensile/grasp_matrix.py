@@ -39,15 +39,22 @@ def grasp_matrix(
         d x m matrix, d = 6 (or 3 for planar contacts), m = Σ contact force components.
     """
     d = contact_dimension(contacts)
-    o = as_origin(origin, 3 if d == 6 else 2)
+    return _grasp_matrix(contacts, d, as_origin(origin, 3 if d == 6 else 2))
+
+
+def _grasp_matrix(
+    contacts: Sequence[Contact], d: int, o: NDArray[np.float64]
+) -> NDArray[np.float64]:
+    """:func:`grasp_matrix` of checked contacts (dimension d) about a checked origin o."""
     if d == 6 and all(c.model == "point_with_friction" for c in contacts):
         return point_grasp_matrix(np.array([c.position for c in contacts]) - o)
     return np.hstack([c.wrench_basis(o) for c in contacts])
 
 
-# G = [I ... I; S(r_1) ... S(r_n)] is affine in the stacked points: G.flat = r.flat @ A + B.
-# The (A, B) pair by number of contacts, up to _G_MAPS_UP_TO contacts (A is 3n x 18n).
-_G_MAPS: dict[int, tuple[NDArray[np.float64], NDArray[np.float64]]] = {}
+# G = [I ... I; S(r_1) ... S(r_n)] is affine in the stacked points: G.flat = r.flat @ A + B,
+# or one product [r.flat, 1] @ [A; B]. The map [A; B] by number of contacts, up to
+# _G_MAPS_UP_TO contacts ((3n + 1) x 18n).
+_G_MAPS: dict[int, NDArray[np.float64]] = {}
 _G_MAPS_UP_TO = 16
 # S(r)[a, b] = sign · r[component] for the six off-diagonal entries (a, b, component, sign).
 _S_ENTRIES = (
@@ -60,18 +67,19 @@ _S_ENTRIES = (
 )
 
 
-def _g_map(n: int) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+def _g_map(n: int) -> NDArray[np.float64]:
+    maps = _G_MAPS.get(n)
+    if maps is not None:
+        return maps
     cols = 3 * n
-    A = np.zeros((cols, 6 * cols))
-    B = np.zeros((6, cols))
+    A = np.zeros((cols + 1, 6 * cols))
+    B = A[cols].reshape(6, cols)  # the last row: the constant part
     for i in range(n):
         B[:3, 3 * i : 3 * i + 3] = np.eye(3)
         for a, b, comp, sign in _S_ENTRIES:
             A[3 * i + comp, (3 + a) * cols + 3 * i + b] = sign
-    flat = B.reshape(-1)
     A.setflags(write=False)
-    flat.setflags(write=False)
-    return A, flat
+    return _G_MAPS.setdefault(n, A)
 
 
 def point_grasp_matrix(r: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -90,13 +98,18 @@ def point_grasp_matrix(r: NDArray[np.float64]) -> NDArray[np.float64]:
     n = r.size // 3
     if n > _G_MAPS_UP_TO:
         return np.hstack([np.vstack([np.eye(3), _cross(v)]) for v in r.reshape(n, 3)])
-    maps = _G_MAPS.get(n)
-    if maps is None:
-        maps = _G_MAPS.setdefault(n, _g_map(n))
-    A, B = maps
-    G = r.reshape(-1).dot(A)  # ndarray.dot: less call overhead than @ at this size
-    G += B
+    A = _g_map(n)
+    G = r.reshape(-1).dot(A[:-1])  # ndarray.dot: less call overhead than @ at this size
+    G += A[-1]
     return G.reshape(6, 3 * n)
+
+
+def _point_grasp_matrix_h(r1: NDArray[np.float64]) -> NDArray[np.float64]:
+    """:func:`point_grasp_matrix` of the 3n stacked coordinates and a trailing 1: one product."""
+    n = (r1.size - 1) // 3
+    if n > _G_MAPS_UP_TO:
+        return point_grasp_matrix(r1[:-1])
+    return r1.dot(_g_map(n)).reshape(6, 3 * n)
 
 
 def _cross(v: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -174,6 +187,6 @@ def as_origin(origin: ArrayLike | None, k: int) -> NDArray[np.float64]:
     if origin is None:
         return np.zeros(k)
     o = np.array(origin, dtype=float).reshape(-1)
-    if o.size != k or not np.all(np.isfinite(o)):
+    if o.size != k or not np.isfinite(o).all():
         raise InvalidInputError(f"object_origin must be {k} finite numbers, got {o.tolist()}")
     return o

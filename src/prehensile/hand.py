@@ -46,7 +46,13 @@ from .errors import (
     URDFError,
 )
 from .grasp import Grasp
-from .grasp_matrix import as_origin, contact_dimension, grasp_matrix, point_grasp_matrix
+from .grasp_matrix import (
+    _point_grasp_matrix_h,
+    as_origin,
+    contact_dimension,
+    grasp_matrix,
+    point_grasp_matrix,
+)
 from .internal_forces import RANK_RTOL, Stiffness
 from .robots import HANDS, HandSpec, package_dirs, spec_urdf_path
 
@@ -55,6 +61,7 @@ LIMIT_TOL = 1e-9
 
 
 _EMPTY = np.zeros((0, 0))
+_ONE = np.ones(1)  # the homogeneous coordinate appended to stacked contact points
 
 _LAYOUT_CACHE = 256  # contact sets (links and models) whose layout a Hand keeps
 
@@ -756,9 +763,12 @@ class Hand:
         layout = self._layouts.get(key)
         if layout is None:
             layout = self._layout(key, contacts)  # checks the links and the dimensions
-        r = np.concatenate([c.position for c in contacts])  # the points, stacked
+        points = [c.position for c in contacts]
+        points.append(_ONE)
+        r1 = np.concatenate(points)  # the points stacked, and a 1 (homogeneous coordinates)
         nc = len(contacts)
-        dim = 3 if r.size == 3 * nc else 2 if r.size == 2 * nc else contact_dimension(contacts)
+        size = r1.size - 1
+        dim = 3 if size == 3 * nc else 2 if size == 2 * nc else contact_dimension(contacts)
         z = self.check_configuration(q, check_limits)
         pin.computeJointJacobians(self.model, self.data, self._q_full(z))
         # data.J is the WORLD-frame Jacobian of every joint at once: column k is joint k's twist
@@ -770,12 +780,13 @@ class Hand:
         Jw = self.data.J
         if Jw.ndim != 2:
             Jw = np.reshape(Jw, (6, self.model.nv))  # a one-joint model's data.J is a 6-vector
-        if dim == 2:  # planar contacts lie in the z = 0 plane
-            r = np.hstack([r.reshape(nc, 2), np.zeros((nc, 1))]).reshape(-1)
         # Row blocks [I, −S(c_i)] for all contacts, stacked: the transpose of the grasp matrix
         # of point contacts at c_i about the world origin (S(c)ᵀ = −S(c)), then one product
         # (ndarray.dot: less call overhead than @ on these small matrices).
-        G0 = point_grasp_matrix(r)
+        if dim == 3:
+            G0 = _point_grasp_matrix_h(r1)
+        else:  # planar contacts lie in the z = 0 plane
+            G0 = point_grasp_matrix(np.hstack([r1[:-1].reshape(nc, 2), np.zeros((nc, 1))]))
         Jc = G0.T.dot(Jw)  # 3 nc x nv, the point velocity rows of every contact
         Jc *= layout.mask
         G = _EMPTY
@@ -787,7 +798,7 @@ class Hand:
             else:
                 origin = as_origin(object_origin, 3)
                 if with_G:
-                    G = point_grasp_matrix(r.reshape(nc, 3) - origin)
+                    G = point_grasp_matrix(r1[:-1].reshape(nc, 3) - origin)
         else:
             origin = as_origin(object_origin, dim)
             if with_G:
