@@ -1,16 +1,18 @@
-"""Form-closure test: prehensile (ProxQP) against scipy's HiGHS, side by side, same problems.
+"""Form-closure test: prehensile against scipy's HiGHS, side by side, same problems.
 
 For each problem family the script times
 
-* ``prehensile.form_closure(A)``: the whole test — SVD (rank and nullspace), the ProxQP LP,
-  and the certificate (positive null vector or free motion) checked;
+* ``prehensile.form_closure(A)``: the whole test — SVD (rank and nullspace), the margin LP
+  (solved exactly on its optimal basis, ProxQP where that does not check out), and the
+  certificate (positive null vector or free motion) checked;
 * ``scipy.optimize.linprog(method="highs")`` on the textbook LP of Proposition 2
   (max t s.t. A x = 0, x ≥ t, Σx ≤ 1, t ≥ 0): the LP only, no rank test, no certificate;
 * HiGHS on the same nullspace-reduced LP prehensile solves (max t s.t. Z y ≥ t, 1ᵀZy ≤ 1),
   to separate the formulation from the solver;
 
 checks that the verdicts agree, and prints the ratios of median times (rounds of the
-sides interleaved, so machine load hits them alike). It also times Algorithm 1
+sides interleaved, so machine load hits them alike) and how many margin LPs the exact
+basis solve decided without ProxQP. It also times Algorithm 1
 (``free_motion_cone``) against cdd's double description for reference.
 
 Run: ``python benchmarks/bench_form_closure.py`` (about a minute).
@@ -93,7 +95,7 @@ def main() -> int:
 
     print("form closure: verdict + certificate (prehensile) vs the LP alone (HiGHS)\n")
     head = (
-        f"{'problems':28s} {'closed':>7s} {'agree':>6s} {'prehensile':>11s} "
+        f"{'problems':28s} {'closed':>7s} {'agree':>6s} {'exact':>6s} {'prehensile':>11s} "
         f"{'HiGHS':>9s} {'ratio':>6s} {'HiGHS-Z':>9s} {'ratio':>6s}"
     )
     print(head)
@@ -109,12 +111,14 @@ def main() -> int:
             for r, t, A in zip(ours, ref, problems)
         )
         assert all(r.check() for r in ours), "a certificate failed its check"
+        exact = sum(r.lp is not None and not r.lp.solver_status.startswith("PROXQP") for r in ours)
         t_ours, t_highs, t_red = per_call(
             [ph.form_closure, highs_textbook, highs_reduced], problems
         )
         worst = min(worst, t_highs / t_ours)
         print(
             f"{name:28s} {closed:4d}/{len(problems):<2d} {agree:3d}/{len(problems):<2d}"
+            f" {exact:3d}/{len(problems):<2d}"
             f" {t_ours:8.0f} µs {t_highs:6.0f} µs {t_highs / t_ours:5.1f}x"
             f" {t_red:6.0f} µs {t_red / t_ours:5.1f}x"
         )

@@ -38,6 +38,12 @@ solution for sweeps over similar problems; :class:`RowLP` keeps one per fixed sh
 many cold solves in a row (``update`` of C only, no re-validation, the recheck on
 precomputed bound masks), and its :meth:`RowLP.solve_unchecked` leaves the check to callers
 that verify a certificate of their own.
+
+Besides ProxQP, :func:`solve_standard_lp` is a small dense simplex (Dantzig's self-dual
+parametric method) for standard-form LPs with few rows and a good guess of the optimal
+basis: on the form-closure LP with 6 rows and 20 columns it needs about two pivots on
+average and less than half of ProxQP's time. It rechecks nothing; its callers verify the basis
+they get (a weak-duality bound, a certificate) and fall back to ProxQP when it fails.
 """
 
 from __future__ import annotations

@@ -12,9 +12,10 @@ leaves every verdict and cone unchanged (they are invariant under positive colum
 but changes the margin.
 
 * :func:`form_closure` — Definition 1 via Proposition 2 (Lakshminarayana): form closure iff
-  A has full row rank and A x = 0 for some x > 0. Decided by one always-feasible, bounded LP
-  solved with ProxQP; the certificate is that x, or else a free motion u ≠ 0 with Aᵀu ≥ 0
-  (a feasible point of Eq. 5).
+  A has full row rank and A x = 0 for some x > 0. Decided by one always-feasible, bounded LP,
+  solved exactly on its optimal basis (a few simplex pivots on d rows) or, where that does
+  not check out, with ProxQP; the certificate is that x, or else a free motion u ≠ 0 with
+  Aᵀu ≥ 0 (a feasible point of Eq. 5).
 * :func:`partial_form_closure` — Definition 2 / Eq. (6) for the motions in a subspace.
 * :func:`free_motion_cone` — the free subset U_f = {u : Aᵀu ≥ 0} (Proposition 5): its
   lineality space N(Aᵀ) (Proposition 3) and its convex basis CB(U_f) by Algorithm 1, with
@@ -109,7 +110,9 @@ class FormClosureResult:
         marginal: True when the LP optimum sits at the boundary to within the tolerances
             and no clean free motion could be extracted: the verdict "not form closure" is
             then numerical, and :meth:`check` may fail on the certificate.
-        lp: Diagnostics of the ProxQP solve (None when no LP was needed).
+        lp: Diagnostics of the margin LP's solve, in its variables (y, t) and multipliers
+            (``solver_status`` says which solve: ``NULLSPACE_LINE``,
+            ``SIMPLEX_OPTIMAL_BASIS`` or ProxQP's status); None when no LP was needed.
     """
 
     is_form_closure: bool
@@ -282,7 +285,7 @@ def form_closure(
     rank_rtol: float = RANK_RTOL,
     certificate_tol: float = CERTIFICATE_TOL,
 ) -> FormClosureResult:
-    """Form-closure test of Definition 1, decided by Proposition 2 with one ProxQP LP.
+    """Form-closure test of Definition 1, decided by Proposition 2 with one LP.
 
     The contacts are form closure iff A = GN has full row rank d and A x = 0 for some
     x > 0. With Z an orthonormal basis of N(A) (from the SVD that also gives the rank), the
@@ -292,11 +295,16 @@ def form_closure(
 
     always feasible (y = 0, t = 0, so t* ≥ 0) and bounded (t ≤ 1ᵀZy/n ≤ 1/n), so no
     infeasibility detection is needed: the optimum t* > 0 iff a positive null vector x = Z y
-    exists, and margin = n t*. ProxQP's optimum is accepted once a weak-duality bound from its
-    own multipliers confirms it (:data:`MARGIN_GAP_TOL`), else re-solved with the full
-    residual recheck. When t* = 0 the LP multipliers of Z y ≥ t·1 are Aᵀu for a free motion u
-    (LP duality), which is the certificate. Fewer than d + 1 contacts (Proposition 1,
-    Reuleaux–Somov) or a rank-deficient A decide the answer without an LP.
+    exists, and margin = n t*. The LP is first solved exactly: in closed form when N(A) is a
+    line (n = d + 1), else by a dense simplex on its equivalent d-row standard form (min 1ᵀs
+    s.t. A s = −A·1, s ≥ 0, t* = 1/(n + OPT)) started from the largest entries of the
+    projection of 1 onto N(A). That answer is accepted only when a weak-duality bound from its
+    own multipliers confirms the margin (:data:`MARGIN_GAP_TOL`) and its certificate checks
+    (a null vector x > 0, or a Farkas ray that is a free motion); otherwise ProxQP solves the
+    LP, accepted on the same bound, else re-solved with the full residual recheck. When
+    t* = 0 the LP multipliers of Z y ≥ t·1 are Aᵀu for a free motion u (LP duality), which
+    is the certificate. Fewer than d + 1 contacts (Proposition 1, Reuleaux–Somov) or a
+    rank-deficient A decide the answer without an LP.
 
     Args:
         A_or_grasp: The d x n constraint matrix GN (d = 6, or 3 for planar contacts), or a
