@@ -437,8 +437,9 @@ def _canonical_signs(E: NDArray[np.float64]) -> NDArray[np.float64]:
     if cols is None:
         cols = _ARANGES.setdefault(h, np.arange(h))
     largest = E[np.abs(E).argmax(axis=0), cols]
-    # copysign: a column's largest entry is nonzero, its sign is all that matters
-    return E * np.copysign(1.0, largest, out=largest)
+    # copysign: a column's largest entry is nonzero, its sign is all that matters; row-major
+    # whatever E's layout (a QR basis comes column-major), as the batch kernels expect.
+    return np.multiply(E, np.copysign(1.0, largest, out=largest), order="C")
 
 
 def _block_diag(blocks: list[NDArray[np.float64]]) -> NDArray[np.float64]:
