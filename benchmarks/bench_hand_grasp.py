@@ -77,7 +77,7 @@ def _steps(
     """The steps of ``hand.grasp`` one by one, on the arguments it passes them."""
     from prehensile import grasp as grasp_module
     from prehensile import internal_forces as inf
-    from prehensile.grasp_matrix import point_grasp_matrix
+    from prehensile.grasp_matrix import _point_grasp_matrix_h
 
     cs = tuple(contacts)
     rtol = inf.RANK_RTOL
@@ -87,13 +87,13 @@ def _steps(
     A = N.T.dot(J)
     s_G, s_J = inf._norm_f(G), inf._norm_f(J)
     internal = inf._internal_forces(G, J, C, rtol)
-    r = np.concatenate([c.position for c in cs])
+    r1 = np.concatenate([*(c.position for c in cs), np.ones(1)])
     model, data = hand.model, hand.data
     return {
         " J, G (_matrices)": lambda: hand._matrices(q, cs, True, None, True),
         "  check_configuration": lambda: hand.check_configuration(q),
         "  computeJointJacobians": lambda: pin.computeJointJacobians(model, data, z),
-        "  point_grasp_matrix": lambda: point_grasp_matrix(r),
+        "  G of the points": lambda: _point_grasp_matrix_h(r1),
         " K (_stiffness)": lambda: grasp_module._stiffness(None, cs, J, G.shape[1]),
         "  compliance J Jᵀ + I": lambda: grasp_module.DEFAULT_STIFFNESS.compliance(cs, J),
         "  K = C⁻¹ (dposv)": lambda: inf._spd_inverse(C),
