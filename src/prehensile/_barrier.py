@@ -1,8 +1,9 @@
 """The barrier function V of Eqs. (13)–(19) and the pieces of its Newton minimisation.
 
-Shared by the qualitative test (Algorithm 2, :mod:`prehensile.force_closure`) and the
-quantitative index (Section 4, :mod:`prehensile.quality`). Everything here works on a batch of
-grasps of the same shape: B grasps, n contacts, k force components per contact (padded with
+The vectorised form used by the quantitative index (Section 4, :mod:`prehensile.quality`);
+the qualitative test (Algorithm 2) runs the same formulas compiled, grasp by grasp
+(:mod:`prehensile._newton`), on the :class:`ConeArrays` built here. Everything here works on a
+batch of grasps of the same shape: B grasps, n contacts, k force components per contact (padded with
 zero rows to the largest contact), h controllable internal forces.
 
 Each contact force is written in *cone coordinates* u_i = D_i p_i = D_i E_i y, with D_i the
