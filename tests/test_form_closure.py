@@ -583,3 +583,20 @@ def test_one_dimensional_nullspace_in_closed_form(rng):
         assert_certificate(A, res)
         assert res.lp is not None and res.lp.solver_status == "NULLSPACE_LINE"
         seen[verdict] += 1
+
+
+def test_repeated_contacts_are_solved_on_an_independent_basis(rng):
+    # a third of the contacts repeated: the guessed basis holds copies of one column, so
+    # the basis solve starts from columns chosen by pivoted QR instead
+    exact = 0
+    for trial in range(30):
+        points, normals = random_contacts(rng, 15, trial % 3 == 0, [0.1, 0.3][trial % 2])
+        points[:5], normals[:5] = points[-5:], normals[-5:]
+        A = gn_matrix(points, normals)
+        verdict, t = highs_verdict(A)
+        res = ph.form_closure(A)
+        assert_certificate(A, res)
+        if verdict is not None:
+            assert res.is_form_closure == verdict and res.margin == pytest.approx(t, abs=1e-6)
+        exact += res.lp is not None and res.lp.solver_status == "SIMPLEX_OPTIMAL_BASIS"
+    assert exact >= 25

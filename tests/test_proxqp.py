@@ -271,6 +271,10 @@ def test_standard_lp_unbounded_singular_start_and_pivot_cap():
     A = np.array([[1.0, 1.0, 0.0], [1.0, 1.0, 1.0]])
     sol = solve_standard_lp(A, np.array([1.0, 2.0]), np.ones(3), [0, 1])
     assert sol.status is LPStatus.NOT_RUN
+    # ... and so is one singular to working precision (LU pivots 1e-13 apart)
+    A = np.array([[1.0, 1.0 + 1e-13, 0.0], [1.0, 1.0, 1.0]])
+    sol = solve_standard_lp(A, np.array([1.0, 2.0]), np.ones(3), [0, 1])
+    assert sol.status is LPStatus.NOT_RUN
     # min x₁ + 2x₂ + x₃ ... from a non-optimal basis with no pivots allowed
     A = np.array([[1.0, 1.0, 0.0], [0.0, 1.0, 1.0]])
     b = np.array([1.0, 1.0])

@@ -820,9 +820,16 @@ def _residuals(
 #: :func:`solve_standard_lp`. Absolute: the tableau B⁻¹[A | b] does not change when the
 #: rows of A and b are scaled.
 PIVOT_TOL = 1e-11
+#: :func:`solve_standard_lp` refuses a starting basis whose LU factors have pivots
+#: smaller than ``BASIS_RCOND`` times the largest (singular to working precision).
+BASIS_RCOND = 1e-10
 #: Pivot cap of :func:`solve_standard_lp` (then ``MAX_ITER_REACHED``; cycling on a
 #: degenerate problem ends there too).
 MAX_PIVOTS = 64
+
+
+# identity blocks of the simplex tableau, by size (read only)
+_EYES: dict[int, NDArray[np.float64]] = {}
 
 
 @dataclass(frozen=True)
@@ -832,7 +839,7 @@ class BasisSolution:
     Attributes:
         status: ``SOLVED`` (the basis looked optimal), ``PRIMAL_INFEASIBLE`` (see ``ray``),
             ``DUAL_INFEASIBLE`` (unbounded below), ``MAX_ITER_REACHED``, or ``NOT_RUN``
-            (the starting basis was singular).
+            (the starting basis was singular, see :data:`BASIS_RCOND`).
         basis: The m column indices of the final basis.
         x: For ``SOLVED``, the basic solution (length n, read from the tableau); zeros
             otherwise.
@@ -894,10 +901,16 @@ def solve_standard_lp(
     W = np.zeros((m + 2, n + 2 + m))
     W[:m, :n] = A
     W[:m, n] = b
-    W[:m, n + 2 :] = np.eye(m)
+    eye = _EYES.get(m)
+    if eye is None:
+        eye = _EYES[m] = np.eye(m)
+        eye.flags.writeable = False
+    W[:m, n + 2 :] = eye
     tol = pivot_tol
-    _, _, T, info = lapack.dgesv(A[:, S], W[:m])
-    if info != 0:
+    lu, _, T, info = lapack.dgesv(A[:, S], W[:m])
+    diag = np.abs(lu.diagonal())
+    # singular to working precision: LU's pivots spread over more than 1/BASIS_RCOND
+    if info != 0 or not float(diag.min()) > BASIS_RCOND * float(diag.max()):
         return BasisSolution(LPStatus.NOT_RUN, S, np.zeros(n), np.zeros(n), None, 0)
     W[:m] = T
     W[:m, n + 1] = 1.0
@@ -914,10 +927,12 @@ def solve_standard_lp(
     pivots = 0
     inf = math.inf
     while True:
-        # μ at which the basis stops being optimal: max of −b_i/β_i and −r_j/γ_j
-        mb.fill(inf)
+        # μ at which the basis stops being optimal: max of −b_i/β_i and −r_j/γ_j over the
+        # β_i, γ_j > 0, clipped at 0 from below (the entries left at 0), which is all the
+        # test μ ≤ 0 needs
+        mb.fill(0.0)
         np.divide(b_now, b_pert, out=mb, where=b_pert > tol)
-        mr.fill(inf)
+        mr.fill(0.0)
         np.divide(r_now, r_pert, out=mr, where=r_pert > tol)
         p = int(mb.argmin())
         q = int(mr.argmin())

@@ -715,8 +715,21 @@ def _basis_margin(
     if k == 1:
         return _line_margin(B, Z[:, 0], s, margin_tol, tol, rank_rtol, scale)
     z1 = Z.sum(axis=0)  # Zᵀ1
-    guess = np.argpartition(Z @ z1, n - m)[n - m :]
-    sol = solve_standard_lp(B, -B.sum(axis=1), np.ones(n), guess)
+    x0 = Z @ z1
+    guess = np.argpartition(x0, n - m)[n - m :]
+    rhs = -B.sum(axis=1)
+    cost = np.ones(n)
+    sol = solve_standard_lp(B, rhs, cost, guess)
+    if sol.status is LPStatus.NOT_RUN:
+        # the guessed columns are dependent (coincident or parallel contacts): take m
+        # independent ones by column-pivoted QR, weighted towards large entries of x0
+        order = np.argsort(-x0)
+        weights = np.empty(n)
+        weights[order] = 1.0 / np.arange(1, n + 1)
+        qr = lapack.dgeqp3(B * weights)
+        if qr[-1] != 0:
+            return None
+        sol = solve_standard_lp(B, rhs, cost, qr[1][:m] - 1)
     z = np.zeros(n + 1)
     if sol.status is LPStatus.SOLVED:
         x = sol.x
