@@ -918,26 +918,34 @@ def solve_standard_lp(
     W[m] -= c[S] @ W[:m]
     W[m + 1, :n] = 1.0
     W[m + 1, S] = 0.0
-    mb = np.empty(m)
-    mr = np.empty(n)
-    b_now, b_pert = W[:m, n], W[:m, n + 1]
-    r_now, r_pert = W[m, :n], W[m + 1, :n]
     status = LPStatus.MAX_ITER_REACHED
     ray = None
     pivots = 0
-    inf = math.inf
+    rows = range(m)
+    cols = range(n)
+    # the ratio tests run on Python floats: for these few rows and columns a loop is
+    # cheaper than a dozen numpy calls on tiny arrays
     while True:
+        b_now = W[:m, n].tolist()
+        b_pert = W[:m, n + 1].tolist()
+        r_now = W[m, :n].tolist()
+        r_pert = W[m + 1, :n].tolist()
         # μ at which the basis stops being optimal: max of −b_i/β_i and −r_j/γ_j over the
-        # β_i, γ_j > 0, clipped at 0 from below (the entries left at 0), which is all the
-        # test μ ≤ 0 needs
-        mb.fill(0.0)
-        np.divide(b_now, b_pert, out=mb, where=b_pert > tol)
-        mr.fill(0.0)
-        np.divide(r_now, r_pert, out=mr, where=r_pert > tol)
-        p = int(mb.argmin())
-        q = int(mr.argmin())
-        mu_b = -float(mb[p])
-        mu_r = -float(mr[q])
+        # β_i, γ_j > 0, clipped at 0 from below, which is all the test μ ≤ 0 needs
+        mu_b = 0.0
+        p = 0
+        for i in rows:
+            if b_pert[i] > tol:
+                ratio = -b_now[i] / b_pert[i]
+                if ratio > mu_b:
+                    mu_b, p = ratio, i
+        mu_r = 0.0
+        q = 0
+        for j in cols:
+            if r_pert[j] > tol:
+                ratio = -r_now[j] / r_pert[j]
+                if ratio > mu_r:
+                    mu_r, q = ratio, j
         if mu_b <= 0.0 and mu_r <= 0.0:
             status = LPStatus.SOLVED
             break
@@ -945,22 +953,31 @@ def solve_standard_lp(
             break
         if mu_b >= mu_r:
             # dual pivot: basic variable p leaves; entering column by the dual ratio test
-            row = W[p, :n]
-            mr.fill(-inf)
-            np.divide(r_now + mu_b * r_pert, row, out=mr, where=row < -tol)
-            q = int(mr.argmax())
-            if mr[q] == -inf:
+            # (the smallest (r_j + μγ_j)/(−W_pj) over W_pj < 0)
+            row = W[p, :n].tolist()
+            best = -math.inf
+            q = -1
+            for j in cols:
+                if row[j] < -tol:
+                    ratio = (r_now[j] + mu_b * r_pert[j]) / row[j]
+                    if ratio > best:
+                        best, q = ratio, j
+            if q < 0:
                 # row p reads (B⁻¹A)_p ≥ 0 with (B⁻¹b)_p < 0: infeasible (Farkas)
                 status = LPStatus.PRIMAL_INFEASIBLE
                 ray = W[p, n + 2 :].copy()  # row p of B⁻¹: yᵀA = (B⁻¹A)_p, yᵀb = (B⁻¹b)_p
                 break
         else:
             # primal pivot: column q enters; leaving row by the primal ratio test
-            col = W[:m, q]
-            mb.fill(inf)
-            np.divide(b_now + mu_r * b_pert, col, out=mb, where=col > tol)
-            p = int(mb.argmin())
-            if mb[p] == inf:
+            col = W[:m, q].tolist()
+            best = math.inf
+            p = -1
+            for i in rows:
+                if col[i] > tol:
+                    ratio = (b_now[i] + mu_r * b_pert[i]) / col[i]
+                    if ratio < best:
+                        best, p = ratio, i
+            if p < 0:
                 status = LPStatus.DUAL_INFEASIBLE
                 break
         pivot = W[p] / W[p, q]
@@ -970,6 +987,6 @@ def solve_standard_lp(
         pivots += 1
     x = np.zeros(n)
     if status is LPStatus.SOLVED:
-        x[S] = b_now
-        return BasisSolution(status, S, x, r_now.copy(), None, pivots)
+        x[S] = W[:m, n]
+        return BasisSolution(status, S, x, W[m, :n].copy(), None, pivots)
     return BasisSolution(status, S, x, np.zeros(n), ray, pivots)
