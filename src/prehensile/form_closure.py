@@ -811,15 +811,15 @@ def _line_margin(
     if total < 0.0:
         z, total, sign = -z, -total, -1.0
     i = int(z.argmin())
-    zero = np.zeros(n + 1)
+    mult = np.zeros(n + 1)  # the margin LP's multipliers (ProxQP signs)
     if total > 0.0 and z[i] > 0.0:
         x = z / total
         margin = n * float(x[i])
         if not (margin > margin_tol and _null_vector_ok(B, x, s, tol, rank_rtol, scale)):
             return None
-        zero[i] = -1.0
-        zero[n] = float(x[i])
-        result = _basis_result(np.array([sign / total, x[i]]), zero, 0.0, 0.0, 0, "NULLSPACE_LINE")
+        mult[i] = -1.0
+        mult[n] = float(x[i])
+        result = _basis_result(np.array([sign / total, x[i]]), mult, 0.0, 0.0, 0, "NULLSPACE_LINE")
         return result, x, None
     j = int(z.argmax())
     lam = np.zeros(n)
@@ -835,8 +835,8 @@ def _line_margin(
     free = _escape(B, u, tol, scale)
     if free is None:
         return None
-    zero[:n] = -lam
-    result = _basis_result(np.zeros(2), zero, abs(float(z @ lam)), 0.0, 0, "NULLSPACE_LINE")
+    mult[:n] = -lam
+    result = _basis_result(np.zeros(2), mult, abs(float(z @ lam)), 0.0, 0, "NULLSPACE_LINE")
     return result, np.zeros(n), free
 
 
