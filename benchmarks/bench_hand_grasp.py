@@ -82,11 +82,10 @@ def _steps(
     cs = tuple(contacts)
     rtol = inf.RANK_RTOL
     J, G, z, origin = hand._matrices(q, cs, True, None, True)
-    K, C = grasp_module._stiffness(None, cs, J, G.shape[1])
-    N, _ = inf._nullspace(G, rtol)
-    A = N.T.dot(J)
-    s_G, s_J = inf._norm_f(G), inf._norm_f(J)
-    internal = inf._internal_forces(G, J, C, rtol)
+    _, C = grasp_module._stiffness(None, cs, J, G.shape[1])
+    K, internal = inf._stiffness_internal_forces(G, J, C, rtol)
+    kernel = inf._kernel_module()
+    screen, tiny = inf.FULL_RANK_SCREEN, inf._TINY
     r1 = np.concatenate([*(c.position for c in cs), np.ones(1)])
     model, data = hand.model, hand.data
     return {
@@ -94,18 +93,10 @@ def _steps(
         "  check_configuration": lambda: hand.check_configuration(q),
         "  computeJointJacobians": lambda: pin.computeJointJacobians(model, data, z),
         "  G of the points": lambda: _point_grasp_matrix_h(r1),
-        " K (_stiffness)": lambda: grasp_module._stiffness(None, cs, J, G.shape[1]),
-        "  compliance J Jᵀ + I": lambda: grasp_module.DEFAULT_STIFFNESS.compliance(cs, J),
-        "  K = C⁻¹ (dposv)": lambda: inf._spd_inverse(C),
-        " E (_internal_forces)": lambda: inf._internal_forces(G, J, C, rtol),
+        " C (_stiffness)": lambda: grasp_module._stiffness(None, cs, J, G.shape[1]),
+        " K, E (compiled, SVD backup)": lambda: inf._stiffness_internal_forces(G, J, C, rtol),
+        "  compiled kernel alone": lambda: kernel.run(G, J, C, rtol, screen, tiny),
         "  N(G) (_nullspace)": lambda: inf._nullspace(G, rtol),
-        "   ‖G‖_F": lambda: inf._norm_f(G),
-        "   rank G certificate": lambda: inf._full_row_rank(G, rtol * s_G, s_G),
-        "   QR of Gᵀ, Q[0; I]": lambda: inf._qr_complement(G),
-        "  Nᵀ J": lambda: N.T.dot(J),
-        "  ‖J‖_F": lambda: inf._norm_f(J),
-        "  rank NᵀJ certificate": lambda: inf._full_row_rank(A, rtol * s_J, s_J),
-        "  sign convention": lambda: inf._canonical_signs(N),
         " Grasp(...)": lambda: ph.Grasp(cs, G, J, K, internal, origin, hand, z),
     }
 

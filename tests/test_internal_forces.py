@@ -163,7 +163,11 @@ def test_no_contacts_is_refused():
 @pytest.mark.parametrize("sigma_min", [1e-12, 1e-9, 1.2e-9, 1e-6, 1e-4, 1e-2, 1.0])
 def test_full_rank_screen_never_contradicts_the_singular_values(sigma_min):
     """The Cholesky shortcut for rank(NᵀJ) only ever says "full" when every σ > threshold."""
-    from prehensile.internal_forces import RANK_RTOL, _full_row_rank
+    from prehensile._internal_kernel import full_row_rank
+    from prehensile.internal_forces import FULL_RANK_SCREEN, RANK_RTOL
+
+    def _full_row_rank(A, threshold, scale):
+        return full_row_rank(np.ascontiguousarray(A), threshold, scale, FULL_RANK_SCREEN)
 
     rng = np.random.default_rng(7)
     U = sla.qr(rng.normal(size=(6, 6)))[0]
@@ -246,3 +250,140 @@ def test_collinear_point_contacts_are_rank_deficient_through_the_qr_screen(rng):
     np.testing.assert_allclose(
         projector(g.internal.nullspace), projector(sla.null_space(G)), atol=1e-9
     )
+
+
+def kernel_run(G, J, C):
+    """The compiled kernel with the library's tolerances: K, k_ok, N, g_ok, E, e_ok."""
+    from prehensile import _internal_kernel
+    from prehensile.internal_forces import _TINY, FULL_RANK_SCREEN, RANK_RTOL
+
+    K, k_ok, N, g_ok, e_ok = _internal_kernel.run(G, J, C, RANK_RTOL, FULL_RANK_SCREEN, _TINY)
+    # On success N is E (signed in place); an unsigned copy is not kept.
+    E = N if e_ok else np.zeros((G.shape[1], 0))
+    return K, k_ok, N, g_ok, E, e_ok
+
+
+def test_kernel_K_and_E_against_numpy_inverse_and_scipy_subspaces(rng):
+    """Well-posed grasp: K = numpy's C⁻¹, N = scipy's N(G), E spans Eq. (10)'s intersection."""
+    contacts = random_contacts(rng, 4)
+    G = ph.grasp_matrix(contacts)
+    J = rng.normal(size=(12, 16))
+    # An anisotropic SPD compliance: joint springs in series with a random SPD contact part.
+    B = rng.normal(size=(12, 12))
+    C = J @ J.T / 3.0 + B @ B.T / 12.0 + 0.1 * np.eye(12)
+    K, k_ok, N, g_ok, E, e_ok = kernel_run(G, J, C)
+    assert k_ok and g_ok and e_ok
+    np.testing.assert_allclose(K, np.linalg.inv(C), rtol=1e-10, atol=1e-12)
+    np.testing.assert_array_equal(K, K.T)
+    null = sla.null_space(G)
+    assert N.shape == E.shape == null.shape == (12, 6)
+    np.testing.assert_allclose(N.T @ N, np.eye(6), atol=1e-12)
+    np.testing.assert_allclose(projector(N), projector(null), atol=1e-10)
+    # Eq. (10) by the oracle: N(G) ∩ (R(KJ) + R(KGᵀ)), with K from numpy.
+    Kn = np.linalg.inv(C)
+    oracle = subspace_intersection(null, np.hstack([Kn @ J, Kn @ G.T]))
+    np.testing.assert_allclose(projector(E), projector(oracle), atol=1e-8)
+    # The sign convention: each column's largest-magnitude entry is positive.
+    assert np.all(E[np.abs(E).argmax(axis=0), np.arange(6)] > 0)
+    # The Grasp takes the kernel's K and E.
+    g = ph.Grasp.from_matrices(contacts, J=J)
+    np.testing.assert_allclose(g.K, np.linalg.inv(J @ J.T + np.eye(12)), rtol=1e-10, atol=1e-12)
+    np.testing.assert_allclose(projector(g.E), projector(null), atol=1e-10)
+    assert g.E.flags.c_contiguous and g.rank_G == 6 and g.h == g.h0 == 6
+
+
+def test_kernel_path_needs_no_svd(monkeypatch, rng):
+    """Both certificates hold for a generic G and a J reaching N(G): no SVD is called."""
+    from prehensile import internal_forces
+
+    def no_svd(*args, **kwargs):
+        raise AssertionError("the SVD was called")
+
+    contacts = random_contacts(rng, 4)
+    J = rng.normal(size=(12, 16))
+    monkeypatch.setattr(internal_forces, "_svd", no_svd)
+    g = ph.Grasp.from_matrices(contacts, J=J)
+    np.testing.assert_allclose(projector(g.E), projector(sla.null_space(g.G)), atol=1e-10)
+
+
+def test_kernel_abstains_on_collinear_contacts_and_the_svd_decides(rng):
+    """Collinear contacts: G's certificate fails (rank 5), the SVD path gives scipy's subspaces."""
+    direction = rng.normal(size=3)
+    contacts = [
+        ph.Contact(t * direction, rng.normal(size=3), friction=0.5) for t in (-1.0, 0.5, 2.0)
+    ]
+    G = ph.grasp_matrix(contacts)
+    J = rng.normal(size=(9, 3))
+    C = J @ J.T + np.eye(9)
+    K, k_ok, N, g_ok, E, e_ok = kernel_run(G, J, C)
+    assert k_ok and not g_ok and not e_ok and N.shape == E.shape == (9, 0)
+    np.testing.assert_allclose(K, np.linalg.inv(C), rtol=1e-10, atol=1e-12)
+    g = ph.Grasp.from_matrices(contacts, J=J)
+    null = sla.null_space(G, rcond=1e-9)
+    assert g.rank_G == 5 and g.h0 == 4 == null.shape[1]
+    np.testing.assert_allclose(projector(g.internal.nullspace), projector(null), atol=1e-9)
+    oracle = subspace_intersection(null, np.linalg.solve(C, np.hstack([J, G.T])))
+    assert g.h == oracle.shape[1] == 3
+    np.testing.assert_allclose(projector(g.E), projector(oracle), atol=1e-8)
+
+
+@pytest.mark.parametrize("n_dof", [2, 5])
+def test_kernel_abstains_on_a_defective_hand_and_the_svd_decides(rng, n_dof):
+    """q < h0 joints: NᵀJ's certificate fails, E is Eq. (10)'s intersection (scipy oracle)."""
+    contacts = random_contacts(rng, 4)
+    G = ph.grasp_matrix(contacts)
+    J = rng.normal(size=(12, n_dof))
+    stiffness = ph.Stiffness(normal=2.0, tangential=0.5, joint=3.0)
+    C = stiffness.compliance(contacts, J)
+    _, k_ok, N, g_ok, E, e_ok = kernel_run(G, J, C)
+    assert k_ok and g_ok and not e_ok and E.shape == (12, 0)
+    np.testing.assert_allclose(projector(N), projector(sla.null_space(G)), atol=1e-10)
+    g = ph.Grasp.from_matrices(contacts, J=J, K=stiffness)
+    Kn = np.linalg.inv(C)
+    np.testing.assert_allclose(g.K, Kn, rtol=1e-10, atol=1e-12)
+    oracle = subspace_intersection(sla.null_space(G), np.hstack([Kn @ J, Kn @ G.T]))
+    assert g.is_defective and g.h == oracle.shape[1] == n_dof
+    np.testing.assert_allclose(projector(g.E), projector(oracle), atol=1e-8)
+
+
+def test_kernel_abstains_on_a_rank_deficient_NtJ_that_is_square(rng):
+    """h0 = q but NᵀJ singular (one joint moves only along G's row space): h = h0 − 1."""
+    contacts = random_contacts(rng, 4)
+    G = ph.grasp_matrix(contacts)
+    null = sla.null_space(G)
+    J = rng.normal(size=(12, 6))
+    J[:, 0] = G.T @ rng.normal(size=6)  # in R(Gᵀ) = N(G)^⊥: reaches no internal force
+    _, _, _, g_ok, _, e_ok = kernel_run(G, J, J @ J.T + np.eye(12))
+    assert g_ok and not e_ok
+    g = ph.Grasp.from_matrices(contacts, J=J)
+    Kn = np.linalg.inv(J @ J.T + np.eye(12))
+    oracle = subspace_intersection(null, np.hstack([Kn @ J, Kn @ G.T]))
+    assert g.h == oracle.shape[1] == 5
+    np.testing.assert_allclose(projector(g.E), projector(oracle), atol=1e-8)
+
+
+def test_kernel_reports_a_compliance_without_cholesky_factor(rng):
+    """A C that is not positive definite: no K from the kernel (k_ok False); E unaffected."""
+    contacts = random_contacts(rng, 4)
+    G = ph.grasp_matrix(contacts)
+    J = rng.normal(size=(12, 16))
+    C = np.diag(np.r_[-1.0, np.ones(11)])
+    _, k_ok, _, g_ok, E, e_ok = kernel_run(G, J, C)
+    assert not k_ok and g_ok and e_ok
+    np.testing.assert_allclose(projector(E), projector(sla.null_space(G)), atol=1e-10)
+    _, k_ok, *_ = kernel_run(G, J, np.zeros((0, 0)))  # K not wanted
+    assert not k_ok
+
+
+def test_explicit_K_matrix_gives_eq_10_with_that_K(rng):
+    """A given K matrix (not a Stiffness): E is N(G) ∩ (R(KJ) + R(KGᵀ)) for that K."""
+    contacts = random_contacts(rng, 4)
+    G = ph.grasp_matrix(contacts)
+    J = rng.normal(size=(12, 3))
+    B = rng.normal(size=(12, 12))
+    K = B @ B.T + np.eye(12)
+    g = ph.Grasp.from_matrices(contacts, J=J, K=K)
+    np.testing.assert_array_equal(g.K, K)
+    oracle = subspace_intersection(sla.null_space(G), np.hstack([K @ J, K @ G.T]))
+    assert g.h == oracle.shape[1] == 3
+    np.testing.assert_allclose(projector(g.E), projector(oracle), atol=1e-8)

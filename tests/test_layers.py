@@ -6,7 +6,8 @@ from pathlib import Path
 PACKAGE = Path(__file__).parents[1] / "src" / "prehensile"
 MATH_CORE = {
     "contact", "grasp_matrix", "internal_forces", "grasp", "form_closure",
-    "force_closure", "quality", "_barrier", "_newton", "metrics", "_proxqp", "errors", "_json",
+    "force_closure", "quality", "_barrier", "_newton", "_internal_kernel", "metrics", "_proxqp",
+    "errors", "_json",
 }  # fmt: skip
 HANDS = {"hand", "robots", "objects", "contact_detection"}
 ANALYSIS = {"analysis"}
@@ -60,4 +61,4 @@ def test_one_module_per_backend():
     users = {m: imports(m)[0] for m in MATH_CORE | HANDS | ANALYSIS | OUTPUTS}
     assert {m for m, ext in users.items() if "proxsuite" in ext} == {"_proxqp"}
     assert {m for m, ext in users.items() if "meshcat" in ext} == {"snapshot"}
-    assert {m for m, ext in users.items() if "numba" in ext} == {"_newton"}
+    assert {m for m, ext in users.items() if "numba" in ext} == {"_newton", "_internal_kernel"}

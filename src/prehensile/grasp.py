@@ -22,6 +22,7 @@ from .internal_forces import (
     _nullspace,
     _range,
     _spd_inverse,
+    _stiffness_internal_forces,
 )
 
 #: The stiffness used when none is given: isotropic contacts and joints.
@@ -138,7 +139,15 @@ class Grasp:
         and J are shaped and finite by construction): K (Eq. 10's stiffness) and E.
         """
         K_arr, C = _stiffness(K, contacts, J, G.shape[1])
-        internal = _internal_forces(G, J, C, rank_rtol)
+        if J is None:
+            internal = _internal_forces(G, None, None, rank_rtol)
+            if K_arr is None:
+                K_arr = _spd_inverse(C)
+        elif K_arr is None:
+            # The compiled kernel: K = C⁻¹ and E together (the SVD where it abstains).
+            K_arr, internal = _stiffness_internal_forces(G, J, C, rank_rtol)
+        else:
+            internal = _internal_forces(G, J, C, rank_rtol)
         return cls(contacts, G, J, K_arr, internal, origin, hand, q, obj)
 
     @classmethod
@@ -239,13 +248,16 @@ def _stiffness(
     contacts: Sequence[Contact],
     J: NDArray[np.float64] | None,
     m: int,
-) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """K and the compliance C = K⁻¹ (a Stiffness model gives C, then K by a Cholesky solve)."""
+) -> tuple[NDArray[np.float64] | None, NDArray[np.float64]]:
+    """K and the compliance C = K⁻¹.
+
+    A Stiffness model gives C only (K None: the caller inverts it, with E, in one kernel
+    call); a given K is checked and inverted.
+    """
     if K is None:
         K = DEFAULT_STIFFNESS
     if isinstance(K, Stiffness):
-        C = K.compliance(contacts, J)
-        return _spd_inverse(C), C
+        return None, K.compliance(contacts, J)
     K_arr = _matrix(K, "K", (m, m))
     if not np.allclose(K_arr, K_arr.T, rtol=1e-9, atol=1e-12):
         raise InvalidInputError("K must be symmetric")

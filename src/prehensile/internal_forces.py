@@ -13,10 +13,10 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import cached_property
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.linalg import blas as _blas
 from scipy.linalg import lapack as _lapack
 
 from .contact import Contact
@@ -29,19 +29,16 @@ RANK_RTOL = 1e-9
 # matrices. A nonzero ``info`` (no convergence, not positive definite) falls back to numpy.
 _dgesdd = _lapack.dgesdd
 _dposv = _lapack.dposv
-_dgeqrf = _lapack.dgeqrf
-_dormqr = _lapack.dormqr
-_dsyrk = _blas.dsyrk
 _TINY = float(np.finfo(float).tiny)
-_dpotrf = _lapack.dpotrf
 #: Full row rank (of G, of NᵀJ) is taken without an SVD when σ_min² ≥ this times the squared
-#: scale (a Cholesky certificate, :func:`_full_row_rank`); closer calls go to the SVD. It
-#: changes no decision.
+#: scale (a Cholesky certificate of the compiled kernel, ``_internal_kernel.full_row_rank``);
+#: closer calls go to the SVD. It changes no decision.
 FULL_RANK_SCREEN = 1e-8
-# Constant matrices by size (identities, the last columns of one) are made once and kept,
-# read-only, by a C-level cache: LAPACK takes column-major ones without a layout copy.
+# Constant matrices by size (identities) are made once and kept, read-only, by a C-level
+# cache: LAPACK takes column-major ones without a layout copy.
 _SIZES_KEPT = 64
 _ARANGES: dict[int, NDArray[np.intp]] = {}  # column indices by count, for _canonical_signs
+_EMPTY = np.zeros((0, 0))  # "no compliance": the kernel skips K
 
 
 @dataclass(frozen=True)
@@ -206,15 +203,16 @@ def controllable_internal_forces(
         The bases, ranks and dimensions, with E's columns signed so that their largest
         entry is positive (a reproducible choice).
     """
-    G = np.asarray(G, dtype=float)
+    # C-contiguous float arrays: the compiled kernel's one specialisation.
+    G = np.ascontiguousarray(G, dtype=float)
     m = G.shape[1]
     if J is None:
         return _internal_forces(G, None, None, rank_rtol)
-    J = np.asarray(J, dtype=float)
+    J = np.ascontiguousarray(J, dtype=float)
     if J.ndim != 2 or J.shape[0] != m:
         raise InvalidInputError(f"J must have {m} rows (the columns of G), got shape {J.shape}")
     if compliance is not None:
-        C = np.asarray(compliance, dtype=float)
+        C = np.ascontiguousarray(compliance, dtype=float)
     elif K is not None:
         C = np.linalg.inv(np.asarray(K, dtype=float))
     else:
@@ -241,30 +239,83 @@ def _internal_forces(
     Returns:
         The same :class:`InternalForces` as :func:`controllable_internal_forces`.
     """
-    nullspace, rank_G = _nullspace(G, rank_rtol)
     if J is None:
+        nullspace, rank_G = _nullspace(G, rank_rtol)
         return InternalForces(nullspace, nullspace, rank_G, None, rank_rtol)
-    N = nullspace
+    return _solve(G, J, C, rank_rtol, False)[1]
+
+
+def _stiffness_internal_forces(
+    G: NDArray[np.float64],
+    J: NDArray[np.float64],
+    C: NDArray[np.float64],
+    rank_rtol: float = RANK_RTOL,
+) -> tuple[NDArray[np.float64], InternalForces]:
+    """K = C⁻¹ and :func:`_internal_forces` of (G, J, C), from one call of the kernel.
+
+    Args:
+        G: d x m float grasp matrix.
+        J: m x q float hand Jacobian.
+        C: m x m symmetric positive-definite compliance.
+        rank_rtol: Relative singular-value threshold for ranks and bases.
+    """
+    K, internal = _solve(G, J, C, rank_rtol, True)
+    assert K is not None
+    return K, internal
+
+
+def _solve(
+    G: NDArray[np.float64],
+    J: NDArray[np.float64],
+    C: NDArray[np.float64] | None,
+    rank_rtol: float,
+    with_K: bool,
+) -> tuple[NDArray[np.float64] | None, InternalForces]:
+    """K (if with_K) and the internal forces: the compiled kernel, the SVD where it abstains.
+
+    The kernel certifies rank G = d and rank NᵀJ = h0 (the usual grasp: E = N(G)) and
+    inverts C; whatever it does not certify is decided here by the SVD, so the ranks are
+    always the SVD's.
+    """
     m = G.shape[1]
+    kernel = _kernel_module()
+    C_in = C if with_K and C is not None else _EMPTY
+    K, k_ok, N, g_ok, e_ok = kernel.run(G, J, C_in, rank_rtol, FULL_RANK_SCREEN, _TINY)
+    if with_K:
+        assert C is not None
+        if not k_ok:
+            K = np.asarray(np.linalg.inv(C), dtype=np.float64)  # not positive definite
+    else:
+        K = None
+    if e_ok:
+        # E = N(G), signed: one array for both bases, as for a hand without J.
+        return K, InternalForces(N, N, G.shape[0], J, rank_rtol)
+    if g_ok:
+        rank_G = G.shape[0]
+    else:
+        N, rank_G = _svd_nullspace(G, rank_rtol)
     E = np.zeros((m, 0))
     if N.shape[1] and J.shape[1]:
         # Internal-force directions the joints reach, ranked against J's own size.
-        A = N.T.dot(J)
-        scale = max(_norm_f(J), _TINY)
-        if _full_row_rank(A, rank_rtol * scale, scale):
-            h, U = N.shape[1], None  # the joints reach every internal force (no SVD needed)
-        else:
-            U, s = _svd_u(A)
-            h = int(np.count_nonzero(s > rank_rtol * scale))
+        U, s = _svd_u(N.T.dot(J))
+        h = int(np.count_nonzero(s > rank_rtol * max(_norm_f(J), _TINY)))
         if h == N.shape[1]:
             E = N  # every internal force is controllable: F_hc = N(G), whatever K is
-        elif h and U is not None:
+        elif h:
             # F_hc = N (NᵀCN)⁻¹ R(NᵀJ) (Eq. 10), then an orthonormal basis of it.
             NtCN = N.T @ (N if C is None else C @ N)
             X = _spd_solve(NtCN, U[:, :h])
             Q, _ = np.linalg.qr(X)
             E = N @ Q
-    return InternalForces(_canonical_signs(E), nullspace, rank_G, J, rank_rtol)
+    return K, InternalForces(_canonical_signs(E), N, rank_G, J, rank_rtol)
+
+
+@functools.lru_cache(maxsize=1)
+def _kernel_module() -> Any:
+    """The compiled kernel, imported on first use (numba's import is not free)."""
+    from . import _internal_kernel
+
+    return _internal_kernel
 
 
 def passive_internal_forces(
@@ -276,31 +327,6 @@ def passive_internal_forces(
         return np.zeros((m, 0))
     rest = nullspace - E @ (E.T @ nullspace)
     return _range(rest, rank_rtol, scale=1.0)
-
-
-def _full_row_rank(A: NDArray[np.float64], threshold: float, scale: float) -> bool:
-    """True only if every singular value of A (k x n) is above threshold; proven by Cholesky.
-
-    A cheap certificate in place of an SVD: if A Aᵀ − μ I (μ = max(FULL_RANK_SCREEN · scale²,
-    4 threshold²)) has a Cholesky factor, then λ_min(A Aᵀ) > μ minus the rounding errors of
-    forming A Aᵀ and factoring it (a few k·ε·‖A‖_F², ‖A‖_F ≤ scale), far below μ, so
-    σ_min(A) > threshold. False means "not proven": the caller decides with an SVD, so the
-    rank decision is the same as the SVD's.
-
-    Args:
-        A: k x n matrix.
-        threshold: Singular values must exceed this.
-        scale: An upper bound on ‖A‖_F (the scale rounding errors are relative to).
-    """
-    k, n = A.shape
-    if k > n:
-        return False
-    if k == 0:
-        return True  # no singular values
-    mu = max(FULL_RANK_SCREEN * scale * scale, 4.0 * threshold * threshold)
-    # A Aᵀ − μ I in one BLAS call (upper triangle, which is all dpotrf reads).
-    M = _dsyrk(1.0, A.T, -mu, _eye(k), trans=1)
-    return not _dpotrf(M, clean=0)[1]
 
 
 @functools.lru_cache(maxsize=_SIZES_KEPT)
@@ -317,14 +343,6 @@ def _eye(n: int) -> NDArray[np.float64]:
     eye = np.asfortranarray(np.eye(n))
     eye.setflags(write=False)
     return eye
-
-
-@functools.lru_cache(maxsize=_SIZES_KEPT)
-def _tail(n: int, k: int) -> NDArray[np.float64]:
-    """The last k columns of the n x n identity, column-major, shared (read-only)."""
-    tail = np.asfortranarray(np.eye(n)[:, n - k :])
-    tail.setflags(write=False)
-    return tail
 
 
 def _norm_f(M: NDArray[np.float64]) -> float:
@@ -394,38 +412,29 @@ def _nullspace(
     """Orthonormal basis of N(M) and the rank of M.
 
     The rank is that of the SVD (singular values above rtol times σ_max, or times ``scale``
-    if larger). A wide M of full row rank, the usual grasp matrix, is proven so by
-    :func:`_full_row_rank` and its null space read off a Householder QR of Mᵀ = Q R (the
-    last columns of Q), at a fraction of a full SVD's cost; any other M takes the SVD.
+    if larger). A wide M of full row rank, the usual grasp matrix, is proven so by the
+    kernel's Cholesky certificate and its null space read off a Householder QR of Mᵀ, at a
+    fraction of a full SVD's cost; any other M takes the SVD.
     """
     d, n = M.shape
     if M.size == 0:
         return np.eye(n), 0
     if d < n:
         # ‖M‖_F ≥ σ_max bounds the SVD's threshold: a proof against it is one against the SVD's.
-        bound = max(_norm_f(M), scale or 0.0, _TINY)
-        if _full_row_rank(M, rtol * bound, bound):
-            basis = _qr_complement(M)
-            if basis is not None:
-                return basis, d
+        basis, ok = _kernel_module().nullspace(M, rtol, FULL_RANK_SCREEN, scale or 0.0, _TINY)
+        if ok:
+            return basis, d
+    return _svd_nullspace(M, rtol, scale)
+
+
+def _svd_nullspace(
+    M: NDArray[np.float64], rtol: float, scale: float | None = None
+) -> tuple[NDArray[np.float64], int]:
+    """:func:`_nullspace` by the SVD (singular values above rtol · max(σ_max, scale))."""
     _, s, Vt = _svd(M, True)
     ref = s[0] if scale is None else max(scale, s[0])
     rank = int(np.count_nonzero(s > rtol * max(ref, _TINY)))
     return np.ascontiguousarray(Vt[rank:].T), rank
-
-
-def _qr_complement(M: NDArray[np.float64]) -> NDArray[np.float64] | None:
-    """Orthonormal basis of R(Mᵀ)^⊥ = N(M) for M (d x n, d < n) of full row rank.
-
-    Mᵀ = Q R with Q = H_1 ⋯ H_d (Householder reflectors, LAPACK's dgeqrf): the last n − d
-    columns of Q, Q [0; I], applied by dormqr. None if LAPACK reports an error.
-    """
-    d, n = M.shape
-    qr, tau, _, info = _dgeqrf(M.T)
-    if info:
-        return None
-    basis, _, info = _dormqr("L", "N", qr, tau, _tail(n, n - d), max(n - d, 1) * 32)
-    return None if info else basis
 
 
 def _canonical_signs(E: NDArray[np.float64]) -> NDArray[np.float64]:

@@ -1,0 +1,254 @@
+"""Grasp stiffness K = C⁻¹ and the internal forces of Eq. (10), compiled with numba.
+
+The fast path of :func:`prehensile.internal_forces._internal_forces` and of the stiffness
+inverse: for the usual grasp (G of full row rank, joints that reach every internal force) K,
+N(G) and E = N(G) cost a few hundred floating-point operations, far less than the per-call
+overhead of the numpy and LAPACK calls they would otherwise take. Each shortcut is taken
+only under a certificate; when one does not hold the kernel says so and the caller takes the
+SVD path of :mod:`prehensile.internal_forces`, so every rank decision stays the SVD's.
+
+* K: a Cholesky factor C = L Lᵀ, then K = L⁻ᵀ L⁻¹ (exactly symmetric).
+* Full row rank of A (k x n), singular values above ``threshold``: A Aᵀ − μ I has a Cholesky
+  factor, μ = max(``screen`` · scale², 4 threshold²) (the semantics and error argument of
+  :data:`prehensile.internal_forces.FULL_RANK_SCREEN`).
+* N(G): the last m − d columns of Q in a Householder QR Gᵀ = Q R, Q = H_1 ⋯ H_d.
+* E: N with each column signed so that its largest-magnitude entry is positive.
+
+Tolerances arrive as arguments so that their names and defaults stay in
+:mod:`prehensile.internal_forces`.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+from numpy.typing import NDArray
+
+F = NDArray[np.float64]
+
+
+@njit(cache=True)
+def _shifted_cholesky(M: F, mu: float) -> bool:
+    """True iff M − μ I (symmetric, upper triangle read) = RᵀR has a Cholesky factor R.
+
+    R overwrites M's upper triangle. Right-looking, row by row: each step updates the trailing
+    rows with a contiguous row of R (independent updates, no long chains of dependent sums).
+    A non-positive (or NaN) pivot stops with False.
+    """
+    n = M.shape[0]
+    for j in range(n):
+        s = M[j, j] - mu  # the shift, applied once to each pivot when it is reached
+        if not s > 0.0:
+            return False
+        pivot = math.sqrt(s)
+        M[j, j] = pivot
+        inv = 1.0 / pivot
+        for c in range(j + 1, n):
+            M[j, c] *= inv
+        for i in range(j + 1, n):
+            f = M[j, i]
+            for c in range(i, n):
+                M[i, c] -= f * M[j, c]
+    return True
+
+
+@njit(cache=True)
+def _spd_inverse(C: F, K: F) -> bool:
+    """K = C⁻¹ for a symmetric positive-definite C by its Cholesky factor; False if none."""
+    m = C.shape[0]
+    R = C.copy()
+    if not _shifted_cholesky(R, 0.0):
+        return False
+    # W = R⁻ᵀ (lower triangular): Rᵀ W = I by forward substitution, row by row.
+    W = np.zeros((m, m))
+    for i in range(m):
+        W[i, i] = 1.0
+        for k in range(i):
+            f = R[k, i]
+            for c in range(k + 1):
+                W[i, c] -= f * W[k, c]
+        inv = 1.0 / R[i, i]
+        for c in range(i + 1):
+            W[i, c] *= inv
+    # K = R⁻¹R⁻ᵀ = WᵀW, a sum of outer products of W's rows (upper triangle, then mirrored).
+    K[:, :] = 0.0
+    for k in range(m):
+        for i in range(k + 1):
+            f = W[k, i]
+            for j in range(i, k + 1):
+                K[i, j] += f * W[k, j]
+    for i in range(m):
+        for j in range(i):
+            K[i, j] = K[j, i]
+    return True
+
+
+@njit(cache=True)
+def _norm_f(A: F) -> float:
+    """Frobenius norm (one running sum per column)."""
+    rows, cols = A.shape
+    acc = np.zeros(cols)
+    for i in range(rows):
+        for j in range(cols):
+            acc[j] += A[i, j] * A[i, j]
+    return math.sqrt(acc.sum())
+
+
+@njit(cache=True)
+def _certified(AT: F, threshold: float, scale: float, screen: float) -> bool:
+    """:func:`full_row_rank` of A given as its transpose AT (n x k, C-contiguous)."""
+    n, k = AT.shape
+    if k > n:
+        return False
+    if k == 0:
+        return True  # no singular values
+    mu = max(screen * scale * scale, 4.0 * threshold * threshold)
+    # A Aᵀ = ATᵀ AT as a sum of outer products of AT's rows (upper triangle).
+    M = np.zeros((k, k))
+    for c in range(n):
+        for i in range(k):
+            f = AT[c, i]
+            for j in range(i, k):
+                M[i, j] += f * AT[c, j]
+    return _shifted_cholesky(M, mu)
+
+
+@njit(cache=True)
+def full_row_rank(A: F, threshold: float, scale: float, screen: float) -> bool:
+    """True only if every singular value of A (k x n) is above threshold; proven by Cholesky.
+
+    The certificate of :func:`nullspace` and :func:`run`: if A Aᵀ − μ I, with
+    μ = max(screen · scale², 4 threshold²), has a Cholesky factor then σ_min(A) > threshold
+    (rounding errors of a few k·ε·scale² are far below μ). False means "not proven".
+
+    Args:
+        A: k x n matrix.
+        threshold: Singular values must exceed this.
+        scale: An upper bound on ‖A‖_F.
+        screen: The relative shift (FULL_RANK_SCREEN).
+    """
+    return _certified(np.ascontiguousarray(A.T), threshold, scale, screen)
+
+
+@njit(cache=True)
+def _householder_complement(A: F) -> F:
+    """Orthonormal basis of N(G) from A = Gᵀ (m x d, d < m, full column rank; overwritten).
+
+    Gᵀ = Q R with Q = H_1 ⋯ H_d, H_k = I − β_k v_k v_kᵀ (v_k stored in A[k:, k]): the last
+    m − d columns of Q, Q [0; I]. Reflectors are applied row by row (contiguous updates).
+    """
+    m, d = A.shape
+    beta = np.zeros(d)
+    s = np.zeros(d)
+    for k in range(d):
+        norm2 = 0.0
+        for i in range(k, m):
+            norm2 += A[i, k] * A[i, k]
+        x0 = A[k, k]
+        alpha = -math.sqrt(norm2) if x0 >= 0 else math.sqrt(norm2)  # away from cancellation
+        A[k, k] = x0 - alpha
+        vv = norm2 - x0 * x0 + A[k, k] * A[k, k]  # ‖v‖² with v = x − α e_1
+        b = 2.0 / vv if vv > 0.0 else 0.0
+        beta[k] = b
+        for j in range(k + 1, d):
+            s[j] = 0.0
+        for i in range(k, m):
+            v = A[i, k]
+            for j in range(k + 1, d):
+                s[j] += v * A[i, j]
+        for i in range(k, m):
+            f = b * A[i, k]
+            for j in range(k + 1, d):
+                A[i, j] -= f * s[j]
+    h = m - d
+    N = np.zeros((m, h))
+    for j in range(h):
+        N[d + j, j] = 1.0
+    t = np.zeros(h)
+    for k in range(d - 1, -1, -1):
+        t[:] = 0.0
+        for i in range(k, m):
+            v = A[i, k]
+            for j in range(h):
+                t[j] += v * N[i, j]
+        for i in range(k, m):
+            f = beta[k] * A[i, k]
+            for j in range(h):
+                N[i, j] -= f * t[j]
+    return N
+
+
+@njit(cache=True)
+def nullspace(G: F, rtol: float, screen: float, scale: float, tiny: float) -> tuple[F, bool]:
+    """N(G) (m x (m − d)) and True when G (d x m, d < m) is certified of full row rank.
+
+    The certificate is against the SVD's threshold rtol · σ_max ≤ rtol · max(‖G‖_F, scale),
+    so a proof against it is one against the SVD's. Not certified: an m x 0 array and False.
+
+    Args:
+        G: d x m matrix.
+        rtol: Relative singular-value threshold (RANK_RTOL).
+        screen: The certificate's relative shift (FULL_RANK_SCREEN).
+        scale: A reference size the threshold is relative to, if larger than ‖G‖_F (or 0).
+        tiny: The smallest positive float (a floor for the scale).
+    """
+    d, m = G.shape
+    if d >= m:
+        return np.zeros((m, 0)), False
+    bound = max(_norm_f(G), scale, tiny)
+    A = np.ascontiguousarray(G.T)
+    if not _certified(A, rtol * bound, bound, screen):
+        return np.zeros((m, 0)), False
+    return _householder_complement(A), True
+
+
+@njit(cache=True)
+def run(G: F, J: F, C: F, rtol: float, screen: float, tiny: float) -> tuple[F, bool, F, bool, bool]:
+    """K = C⁻¹, N(G) and E of Eq. (10) with the flags saying which of them hold.
+
+    Args:
+        G: d x m grasp matrix.
+        J: m x q hand Jacobian.
+        C: m x m compliance K⁻¹, or a 0 x 0 array when K is not wanted.
+        rtol: Relative singular-value threshold (RANK_RTOL).
+        screen: The certificates' relative shift (FULL_RANK_SCREEN).
+        tiny: The smallest positive float (a floor for scales).
+
+    Returns:
+        K, k_ok (C had a Cholesky factor), N, g_ok (G certified of full row rank; N is then an
+        orthonormal basis of N(G), otherwise m x 0), e_ok (also NᵀJ certified of full row
+        rank against rtol · ‖J‖_F: F_hc = N(G), and N's columns are then signed in place
+        so that N is E with the canonical signs).
+    """
+    m = G.shape[1]
+    K = np.empty((C.shape[0], C.shape[0]))
+    k_ok = C.shape[0] > 0 and _spd_inverse(C, K)
+    N, g_ok = nullspace(G, rtol, screen, 0.0, tiny)
+    if not g_ok:
+        return K, k_ok, N, False, False
+    h0 = N.shape[1]
+    q = J.shape[1]
+    # Internal-force directions the joints reach, NᵀJ, ranked against J's own size.
+    # Held transposed, JᵀN (q x h0), a sum over the rows of J and N.
+    AT = np.zeros((q, h0))
+    for k in range(m):
+        for j in range(q):
+            f = J[k, j]
+            for i in range(h0):
+                AT[j, i] += f * N[k, i]
+    scale = max(_norm_f(J), tiny)
+    if not _certified(AT, rtol * scale, scale, screen):
+        return K, k_ok, N, True, False
+    # Every internal force is controllable: F_hc = N(G), whatever K is (Eq. 10); E = N.
+    E = N
+    for j in range(h0):
+        best = 0
+        for i in range(m):
+            if abs(E[i, j]) > abs(E[best, j]):
+                best = i
+        if E[best, j] < 0.0:
+            for i in range(m):
+                E[i, j] = -E[i, j]
+    return K, k_ok, N, True, True
