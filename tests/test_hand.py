@@ -198,6 +198,21 @@ def test_a_contact_set_seen_before_takes_its_new_points_and_dimensions(hands, ur
         hand.grasp(q, mixed)
 
 
+def test_hand_grasp_sets_every_field_of_the_grasp_dataclass(hands, rng) -> None:
+    """hand.grasp builds its Grasp without the dataclass __init__: the same object as with it."""
+    import dataclasses
+
+    hand = hands["underactuated_gripper"]
+    q = random_q(hand, rng)
+    g = hand.grasp(q, contacts_near_links(hand, q, rng))
+    names = [f.name for f in dataclasses.fields(ph.Grasp)]
+    assert set(names) <= set(vars(g))
+    twin = ph.Grasp(**{name: getattr(g, name) for name in names})
+    assert all(getattr(twin, name) is getattr(g, name) for name in names)
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        g.G = None  # type: ignore[misc]
+
+
 @pytest.mark.parametrize("name", ["parallel_jaw", "planar_three_finger", "underactuated_gripper"])
 def test_planar_jacobian_rows_are_the_in_plane_velocities(hands, urdfs, rng, name) -> None:
     hand = hands[name]

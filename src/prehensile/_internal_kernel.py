@@ -252,3 +252,29 @@ def run(G: F, J: F, C: F, rtol: float, screen: float, tiny: float) -> tuple[F, b
             for i in range(m):
                 E[i, j] = -E[i, j]
     return K, k_ok, N, True, True
+
+
+@njit(cache=True)
+def run_isotropic(
+    G: F, J: F, a: float, b: float, rtol: float, screen: float, tiny: float, C: F, K: F, N: F
+) -> int:
+    """:func:`run` for an isotropic stiffness model, its compliance C = a J Jᵀ + b I formed here.
+
+    Writes C (m x m, for the caller's fallback), K and, when G is certified, N (m x (m − d))
+    into the given arrays (cheaper than returning new ones), and returns the flags
+    k_ok + 2 g_ok + 4 e_ok of :func:`run`.
+    """
+    m, q = J.shape
+    for i in range(m):
+        for j in range(i + 1):
+            acc = 0.0
+            for c in range(q):
+                acc += J[i, c] * J[j, c]
+            C[i, j] = a * acc
+            C[j, i] = a * acc
+        C[i, i] += b
+    K_new, k_ok, N_new, g_ok, e_ok = run(G, J, C, rtol, screen, tiny)
+    K[:, :] = K_new
+    if g_ok:
+        N[:, :] = N_new
+    return int(k_ok) + 2 * int(g_ok) + 4 * int(e_ok)

@@ -138,6 +138,13 @@ class Grasp:
         :meth:`from_matrices` after its checks, and :meth:`prehensile.Hand.grasp` (whose G
         and J are shaped and finite by construction): K (Eq. 10's stiffness) and E.
         """
+        if K is None:
+            K = DEFAULT_STIFFNESS
+        iso = K.isotropic_coefficients(J) if isinstance(K, Stiffness) else None
+        if iso is not None and J is not None:
+            # the default model: C = a J Jᵀ + b I, K = C⁻¹ and E in one compiled call
+            K_iso, internal = _stiffness_internal_forces(G, J, None, rank_rtol, iso)
+            return cls._new(contacts, G, J, K_iso, internal, origin, hand, q, obj)
         K_arr, C = _stiffness(K, contacts, J, G.shape[1])
         if J is None:
             internal = _internal_forces(G, None, None, rank_rtol)
@@ -148,7 +155,32 @@ class Grasp:
             K_arr, internal = _stiffness_internal_forces(G, J, C, rank_rtol)
         else:
             internal = _internal_forces(G, J, C, rank_rtol)
-        return cls(contacts, G, J, K_arr, internal, origin, hand, q, obj)
+        return cls._new(contacts, G, J, K_arr, internal, origin, hand, q, obj)
+
+    @classmethod
+    def _new(
+        cls,
+        contacts: tuple[Contact, ...],
+        G: NDArray[np.float64],
+        J: NDArray[np.float64] | None,
+        K: NDArray[np.float64] | None,
+        internal: InternalForces,
+        object_origin: NDArray[np.float64],
+        hand: Any = None,
+        q: NDArray[np.float64] | None = None,
+        obj: Any = None,
+    ) -> Grasp:
+        """The Grasp of these fields, as the dataclass's ``__init__`` would make it.
+
+        Without its frozen per-field ``object.__setattr__`` (~0.3 µs a field, a tenth of
+        :meth:`prehensile.Hand.grasp`); a test checks that every field is set, equal.
+        """
+        self = object.__new__(cls)
+        self.__dict__.update(
+            contacts=contacts, G=G, J=J, K=K, internal=internal, object_origin=object_origin,
+            hand=hand, q=q, obj=obj,
+        )  # fmt: skip
+        return self
 
     @classmethod
     def _with_E(

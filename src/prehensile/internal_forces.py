@@ -94,6 +94,18 @@ class Stiffness:
         """The grasp stiffness K = (Ks⁻¹ + J Kq⁻¹ Jᵀ)⁻¹ (m x m, symmetric positive definite)."""
         return _spd_inverse(self.compliance(contacts, J))
 
+    def isotropic_coefficients(self, J: NDArray[np.float64] | None) -> tuple[float, float] | None:
+        """(a, b) with C = a J Jᵀ + b I when the model is isotropic, else None.
+
+        Isotropic: one contact stiffness for every direction (normal = tangential =
+        torsional) and one scalar joint stiffness, with J given (a = 1/joint, b = 1/normal).
+        """
+        if J is None or not J.shape[1] or not isinstance(self.joint, (int, float)):
+            return None
+        if not self.normal == self.tangential == self.torsional:
+            return None
+        return 1.0 / self.joint, 1.0 / self.normal
+
     def compliance(
         self, contacts: Sequence[Contact], J: NDArray[np.float64] | None
     ) -> NDArray[np.float64]:
@@ -248,18 +260,21 @@ def _internal_forces(
 def _stiffness_internal_forces(
     G: NDArray[np.float64],
     J: NDArray[np.float64],
-    C: NDArray[np.float64],
+    C: NDArray[np.float64] | None,
     rank_rtol: float = RANK_RTOL,
+    isotropic: tuple[float, float] | None = None,
 ) -> tuple[NDArray[np.float64], InternalForces]:
     """K = C⁻¹ and :func:`_internal_forces` of (G, J, C), from one call of the kernel.
 
     Args:
         G: d x m float grasp matrix.
         J: m x q float hand Jacobian.
-        C: m x m symmetric positive-definite compliance.
+        C: m x m symmetric positive-definite compliance, or None with ``isotropic``.
         rank_rtol: Relative singular-value threshold for ranks and bases.
+        isotropic: (a, b) of an isotropic model's C = a J Jᵀ + b I
+            (:meth:`Stiffness.isotropic_coefficients`), formed by the kernel itself.
     """
-    K, internal = _solve(G, J, C, rank_rtol, True)
+    K, internal = _solve(G, J, C, rank_rtol, True, isotropic)
     assert K is not None
     return K, internal
 
@@ -270,17 +285,27 @@ def _solve(
     C: NDArray[np.float64] | None,
     rank_rtol: float,
     with_K: bool,
+    isotropic: tuple[float, float] | None = None,
 ) -> tuple[NDArray[np.float64] | None, InternalForces]:
     """K (if with_K) and the internal forces: the compiled kernel, the SVD where it abstains.
 
     The kernel certifies rank G = d and rank NᵀJ = h0 (the usual grasp: E = N(G)) and
     inverts C; whatever it does not certify is decided here by the SVD, so the ranks are
-    always the SVD's.
+    always the SVD's. With ``isotropic`` = (a, b) the kernel forms C = a J Jᵀ + b I.
     """
     m = G.shape[1]
     kernel = _kernel_module()
-    C_in = C if with_K and C is not None else _EMPTY
-    K, k_ok, N, g_ok, e_ok = kernel.run(G, J, C_in, rank_rtol, FULL_RANK_SCREEN, _TINY)
+    K: NDArray[np.float64] | None
+    if isotropic is not None:
+        d = G.shape[0]
+        C, K, N = np.empty((m, m)), np.empty((m, m)), np.empty((m, max(m - d, 0)))
+        flags = kernel.run_isotropic(
+            G, J, isotropic[0], isotropic[1], rank_rtol, FULL_RANK_SCREEN, _TINY, C, K, N
+        )
+        k_ok, g_ok, e_ok = flags & 1, flags & 2, flags & 4
+    else:
+        C_in = C if with_K and C is not None else _EMPTY
+        K, k_ok, N, g_ok, e_ok = kernel.run(G, J, C_in, rank_rtol, FULL_RANK_SCREEN, _TINY)
     if with_K:
         assert C is not None
         if not k_ok:
