@@ -278,3 +278,41 @@ def run_isotropic(
     if g_ok:
         N[:, :] = N_new
     return int(k_ok) + 2 * int(g_ok) + 4 * int(e_ok)
+
+
+@njit(cache=True)
+def point_contacts(Jw: F, r1: F, mask: F, J: F, G: F) -> None:
+    """J and G (Eq. 7, about the origin) of n point contacts from a twist Jacobian.
+
+    Jw = [Jv; Jω] (6 x nv) is the WORLD-frame Jacobian of every joint, r1 the contact points
+    stacked with a trailing 1, mask (3 n x nv) 1.0 where a joint moves the contact's link.
+    The velocity of the point c of a link is Jv + ω × c, so J's rows of contact i are
+    (Jv − S(c_i) Jω) masked, and G's column block i is [I; S(c_i)].
+
+    Args:
+        Jw: 6 x nv joint twists taken at the world origin.
+        r1: The n points (3 n entries), then 1.
+        mask: 3 n x nv support mask.
+        J: 3 n x nv output.
+        G: 6 x 3 n output.
+    """
+    nv = Jw.shape[1]
+    n = (r1.shape[0] - 1) // 3
+    G[:, :] = 0.0
+    for i in range(n):
+        x, y, z = r1[3 * i], r1[3 * i + 1], r1[3 * i + 2]
+        row = 3 * i
+        for k in range(nv):
+            wx, wy, wz = Jw[3, k], Jw[4, k], Jw[5, k]
+            J[row, k] = (Jw[0, k] + z * wy - y * wz) * mask[row, k]
+            J[row + 1, k] = (Jw[1, k] - z * wx + x * wz) * mask[row + 1, k]
+            J[row + 2, k] = (Jw[2, k] + y * wx - x * wy) * mask[row + 2, k]
+        for r in range(3):
+            G[r, row + r] = 1.0
+        # S(c) = [[0, −z, y], [z, 0, −x], [−y, x, 0]]
+        G[3, row + 1] = -z
+        G[3, row + 2] = y
+        G[4, row] = z
+        G[4, row + 2] = -x
+        G[5, row] = -y
+        G[5, row + 1] = x

@@ -47,13 +47,12 @@ from .errors import (
 )
 from .grasp import Grasp
 from .grasp_matrix import (
-    _point_grasp_matrix_h,
     as_origin,
     contact_dimension,
     grasp_matrix,
     point_grasp_matrix,
 )
-from .internal_forces import RANK_RTOL, Stiffness
+from .internal_forces import RANK_RTOL, Stiffness, _kernel_module
 from .robots import HANDS, HandSpec, package_dirs, spec_urdf_path
 
 #: Joint values may pass their limits by this much (rad or m) and still count as inside.
@@ -783,12 +782,14 @@ class Hand:
         # Row blocks [I, −S(c_i)] for all contacts, stacked: the transpose of the grasp matrix
         # of point contacts at c_i about the world origin (S(c)ᵀ = −S(c)), then one product
         # (ndarray.dot: less call overhead than @ on these small matrices).
+        Jc = np.empty((3 * nc, Jw.shape[1]))  # the point velocity rows of every contact
         if dim == 3:
-            G0 = _point_grasp_matrix_h(r1)
+            G0 = np.empty((6, 3 * nc))
+            _kernel_module().point_contacts(Jw, r1, layout.mask, Jc, G0)
         else:  # planar contacts lie in the z = 0 plane
             G0 = point_grasp_matrix(np.hstack([r1[:-1].reshape(nc, 2), np.zeros((nc, 1))]))
-        Jc = G0.T.dot(Jw)  # 3 nc x nv, the point velocity rows of every contact
-        Jc *= layout.mask
+            np.dot(G0.T, Jw, out=Jc)
+            Jc *= layout.mask
         G = _EMPTY
         if layout.points and dim == 3:
             J = Jc
