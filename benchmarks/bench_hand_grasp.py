@@ -77,25 +77,33 @@ def _steps(
     """The steps of ``hand.grasp`` one by one, on the arguments it passes them."""
     from prehensile import grasp as grasp_module
     from prehensile import internal_forces as inf
-    from prehensile.grasp_matrix import _point_grasp_matrix_h
 
     cs = tuple(contacts)
     rtol = inf.RANK_RTOL
     J, G, z, origin = hand._matrices(q, cs, True, None, True)
-    _, C = grasp_module._stiffness(None, cs, J, G.shape[1])
-    K, internal = inf._stiffness_internal_forces(G, J, C, rtol)
     kernel = inf._kernel_module()
     screen, tiny = inf.FULL_RANK_SCREEN, inf._TINY
+    m, nv = J.shape
     r1 = np.concatenate([*(c.position for c in cs), np.ones(1)])
+    key = tuple([(c.link, c.model) for c in cs])
+    mask = hand._layouts[key].mask
+    Jw = hand.data.J
+    out = np.empty((m, nv)), np.empty((6, m)), np.empty((m, m)), np.empty((m, m))
+    N = np.empty((m, m - 6))
+    iso = grasp_module.DEFAULT_STIFFNESS.isotropic_coefficients(J)
+    assert iso is not None
+    grasp = hand.grasp(q, cs)
+    K, internal = grasp.K, grasp.internal
     model, data = hand.model, hand.data
     return {
         " J, G (_matrices)": lambda: hand._matrices(q, cs, True, None, True),
         "  check_configuration": lambda: hand.check_configuration(q),
         "  computeJointJacobians": lambda: pin.computeJointJacobians(model, data, z),
-        "  G of the points": lambda: _point_grasp_matrix_h(r1),
-        " C (_stiffness)": lambda: grasp_module._stiffness(None, cs, J, G.shape[1]),
-        " K, E (compiled, SVD backup)": lambda: inf._stiffness_internal_forces(G, J, C, rtol),
-        "  compiled kernel alone": lambda: kernel.run(G, J, C, rtol, screen, tiny),
+        "  J, G of the points (compiled)": lambda: kernel.point_contacts(Jw, r1, mask, *out[:2]),
+        " K, E (Grasp._checked)": lambda: ph.Grasp._checked(cs, G, J, None, origin, rtol),
+        "  compiled kernel alone": lambda: kernel.run_isotropic(
+            G, J, *iso, rtol, screen, tiny, out[2], out[3], N
+        ),
         "  N(G) (_nullspace)": lambda: inf._nullspace(G, rtol),
         " Grasp(...)": lambda: ph.Grasp(cs, G, J, K, internal, origin, hand, z),
     }

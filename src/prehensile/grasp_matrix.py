@@ -104,14 +104,6 @@ def point_grasp_matrix(r: NDArray[np.float64]) -> NDArray[np.float64]:
     return G.reshape(6, 3 * n)
 
 
-def _point_grasp_matrix_h(r1: NDArray[np.float64]) -> NDArray[np.float64]:
-    """:func:`point_grasp_matrix` of the 3n stacked coordinates and a trailing 1: one product."""
-    n = (r1.size - 1) // 3
-    if n > _G_MAPS_UP_TO:
-        return point_grasp_matrix(r1[:-1])
-    return r1.dot(_g_map(n)).reshape(6, 3 * n)
-
-
 def _cross(v: NDArray[np.float64]) -> NDArray[np.float64]:
     """S(v), the cross-product matrix: S(v) x = v × x."""
     x, y, z = v
