@@ -132,7 +132,7 @@ def contact_sweep(quick: bool) -> Panel:
         "Below d + 1 = 7 contacts form closure is decided by Proposition 1 without an LP. "
         "Exact force closure stops at the first interior point of a prehensile grasp; the more "
         "contacts, the more of these grasps are prehensile (all of them from 10 on), so its "
-        "cost stays flat while the SOCP's grows.",
+        "cost grows more slowly than the SOCP's.",
     )
 
 
@@ -223,7 +223,9 @@ def dof_sweep(quick: bool) -> Panel:
         "seconds per call",
         [ours, floor],
         "Generated URDF hands of four serial fingers. hand.grasp's cost is that of G, K and "
-        "E (Eq. 10) on the 12 force components, nearly independent of the DoF.",
+        "E (Eq. 10) on the 12 force components: with fewer DoF than the 6 internal forces "
+        "the hand is defective and E takes the SVD path of Eq. (10); from 6 DoF on the "
+        "compiled kernel certifies E = N(G).",
     )
 
 
