@@ -223,9 +223,9 @@ def dof_sweep(quick: bool) -> Panel:
         "seconds per call",
         [ours, floor],
         "Generated URDF hands of four serial fingers. hand.grasp's cost is that of G, K and "
-        "E (Eq. 10) on the 12 force components: with fewer DoF than the 6 internal forces "
-        "the hand is defective and E takes the SVD path of Eq. (10); from 6 DoF on the "
-        "compiled kernel certifies E = N(G).",
+        "E (Eq. 10) on the 12 force components: where the joints cannot reach every internal "
+        "force (rank NᵀJ < 6: a defective hand, as with fewer than 6 DoF) E takes the SVD "
+        "path of Eq. (10); otherwise the compiled kernel certifies E = N(G).",
     )
 
 
