@@ -223,9 +223,10 @@ def dof_sweep(quick: bool) -> Panel:
         "seconds per call",
         [ours, floor],
         "Generated URDF hands of four serial fingers. hand.grasp's cost is that of G, K and "
-        "E (Eq. 10) on the 12 force components: where the joints cannot reach every internal "
-        "force (rank NᵀJ < 6: a defective hand, as with fewer than 6 DoF) E takes the SVD "
-        "path of Eq. (10); otherwise the compiled kernel certifies E = N(G).",
+        "E (Eq. 10) on the 12 force components. Where the compiled kernel cannot certify that "
+        "the joints reach every internal force (rank NᵀJ = 6 with a margin: not so for the "
+        "defective hands of fewer than 6 DoF, nor for the nearly defective 8-DoF one) E takes "
+        "the SVD path of Eq. (10).",
     )
 
 
