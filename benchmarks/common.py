@@ -343,7 +343,7 @@ def machine() -> dict[str, str]:
     except (OSError, subprocess.SubprocessError):
         pass
     versions = []
-    for dist in ("prehensile", "numpy", "pin", "proxsuite", "scipy", "clarabel", "cvxpy"):
+    for dist in ("prehensile", "numpy", "numba", "pin", "proxsuite", "scipy", "clarabel", "cvxpy"):
         try:
             versions.append(f"{dist} {metadata.version(dist)}")
         except metadata.PackageNotFoundError:
