@@ -7,7 +7,7 @@ contacts with cones, certificate forces and free motions):
 * ``snapshot``: all of it, the HTML file written;
 * meshcat's way: the same commands sent to a running meshcat ZMQ server, then
   ``Visualizer.static_html()`` asks it for the page (the server's start-up is printed
-  apart). Its page must equal the recorder's, byte for byte.
+  apart). Its page must equal the recorder's, byte for byte (else the script exits 1).
 
 Also prints the first call in a fresh process state (meshcat's import, the hand's visual
 meshes loaded by Pinocchio) and the file size. The meshcat server is a subprocess this
@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import argparse
 import statistics
+import sys
 import tempfile
 import time
 from pathlib import Path
@@ -50,7 +51,7 @@ def median_seconds(fn: object, repeats: int) -> float:
     return statistics.median(times)
 
 
-def main() -> None:
+def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=10)
     args = parser.parse_args()
@@ -107,7 +108,11 @@ def main() -> None:
         f"  ({server_t / write_t:.1f}x snapshot; server start-up {startup:.2f} s)"
     )
     print(f"server page identical to the recorder's: {same}")
+    if not same:
+        print("MISMATCH: the meshcat server's page differs from the recorder's")
+        return 1
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())

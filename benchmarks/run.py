@@ -93,15 +93,13 @@ QUICK_ARGS: dict[str, list[str]] = {
     "bench_force_closure.py": ["--quick"],
     "bench_snapshot.py": ["--repeats", "3"],
 }
-#: Output that means a module benchmark's two sides disagreed (for scripts that only print).
-DISAGREEMENT = {"bench_snapshot.py": ("identical to the recorder's: False",)}
 
 
 def module_benchmarks(quick: bool) -> tuple[list[tuple[str, str]], list[str]]:
     """Run each analysis's own ``benchmarks/bench_*.py`` script as it is, in a subprocess.
 
     Returns (script, its output) pairs and the failures: a non-zero exit status (the
-    scripts exit 1 when their sides disagree) or a known disagreement in the output.
+    scripts exit 1 when their sides disagree).
     """
     outputs, failures = [], []
     for script in sorted(common.BENCHMARKS.glob("bench_*.py")):
@@ -125,9 +123,6 @@ def module_benchmarks(quick: bool) -> tuple[list[tuple[str, str]], list[str]]:
         if r.returncode != 0:
             tail = "\n".join(r.stderr.strip().splitlines()[-5:])
             failures.append(f"{script.name} exited with status {r.returncode}: {tail}")
-        for marker in DISAGREEMENT.get(script.name, ()):
-            if marker in text:
-                failures.append(f"{script.name}: {marker}")
         print(f"  {script.name}: {time.perf_counter() - t0:.1f} s", file=sys.stderr)
     return outputs, failures
 
