@@ -284,21 +284,26 @@ class ForceClosureProblem:
                         f"{list(models)}; a batch needs one contact layout"
                     )
             raise InvalidInputError("the grasps do not share one contact layout")
-        hs = [g.h for g in grasps]
+        Es = [g.internal.E for g in grasps]
+        hs = [e.shape[1] for e in Es]
         h = max(hs)
         if B == 1:
-            E = first.E[None]
+            E = Es[0][None]
         elif min(hs) == h:
-            E = np.stack([g.E for g in grasps])
+            E = np.stack(Es)
         else:
             E = np.zeros((B, first.m, h))
-            for b, g in enumerate(grasps):
-                E[b, :, : g.h] = g.E
+            for b, e in enumerate(Es):
+                E[b, :, : e.shape[1]] = e
         G = np.stack([g.G for g in grasps]) if B > 1 else first.G[None]
         normals = stacked.reshape(B, n, dim)
         friction = np.array([c.friction for c in every], dtype=float).reshape(B, n)
-        torsion = np.array([c.torsional_friction for c in every], dtype=float).reshape(B, n)
-        full = np.array([g.rank_G == g.d for g in grasps])
+        if "soft_finger" in models:
+            torsion = np.array([c.torsional_friction for c in every], dtype=float).reshape(B, n)
+        else:
+            torsion = np.zeros((B, n))  # only soft fingers have torsional friction
+        d = G.shape[1]
+        full = np.array([g.internal.rank_G == d for g in grasps])
         labels = tuple(_label(c, i) for i, c in enumerate(first.contacts))
         return cls._build(E, G, full, normals, friction, torsion, models, labels)
 
