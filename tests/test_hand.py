@@ -198,6 +198,37 @@ def test_a_contact_set_seen_before_takes_its_new_points_and_dimensions(hands, ur
         hand.grasp(q, mixed)
 
 
+@pytest.mark.parametrize("name", HANDS_3D)
+def test_hand_grasp_of_point_contacts_matches_independent_matrices(hands, urdfs, rng, name):
+    """hand.grasp's one compiled call for 3-D point contacts (J, G, K, E at once), checked
+    against yourdfpy finite differences (J), Eq. (7) written out (G), numpy's inverse of the
+    default compliance J Jᵀ + I (K) and scipy's null space of G (E, when h = h0)."""
+    from scipy.linalg import null_space
+
+    hand = hands[name]
+    for _ in range(3):
+        q = random_q(hand, rng)
+        T = hand.link_placements(q, hand.fingertips)
+        contacts = [
+            ph.Contact(T[link][:3, 3] + rng.normal(scale=0.005, size=3), rng.normal(size=3),
+                       friction=0.7, link=link)
+            for link in hand.fingertips
+        ]  # fmt: skip
+        g = hand.grasp(q, contacts)
+        J_fd = oracle_jacobian(urdfs[hand.urdf_path], hand, np.asarray(q), contacts)
+        np.testing.assert_allclose(g.J, J_fd, atol=FD_TOL)
+        G = np.hstack(
+            [np.vstack([np.eye(3), np.cross(c.position, np.eye(3)).T]) for c in contacts]
+        )  # [I; S(c)]: column j of S(c) is c × e_j
+        np.testing.assert_allclose(g.G, G, atol=1e-15)
+        np.testing.assert_allclose(g.K, np.linalg.inv(g.J @ g.J.T + np.eye(g.m)), atol=1e-12)
+        N = null_space(G)
+        if g.h == g.h0:
+            np.testing.assert_allclose(g.E @ g.E.T, N @ N.T, atol=1e-10)
+        np.testing.assert_allclose(G @ g.E, 0.0, atol=1e-12)
+        np.testing.assert_allclose(g.E.T @ g.E, np.eye(g.h), atol=1e-12)
+
+
 def test_hand_grasp_sets_every_field_of_the_grasp_dataclass(hands, rng) -> None:
     """hand.grasp builds its Grasp without the dataclass __init__: the same object as with it."""
     import dataclasses

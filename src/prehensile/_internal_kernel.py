@@ -316,3 +316,16 @@ def point_contacts(Jw: F, r1: F, mask: F, J: F, G: F) -> None:
         G[4, row + 2] = -x
         G[5, row] = -y
         G[5, row + 1] = x
+
+
+@njit(cache=True)
+def grasp_point_contacts(
+    Jw: F, r1: F, mask: F, a: float, b: float, rtol: float, screen: float, tiny: float,
+    J: F, G: F, C: F, K: F, N: F,
+) -> int:  # fmt: skip
+    """:func:`point_contacts` then :func:`run_isotropic`: a whole grasp of point contacts.
+
+    Writes J, G, C, K and N; returns :func:`run_isotropic`'s flags.
+    """
+    point_contacts(Jw, r1, mask, J, G)
+    return run_isotropic(G, J, a, b, rtol, screen, tiny, C, K, N)

@@ -140,7 +140,7 @@ class Grasp:
         """
         if K is None:
             K = DEFAULT_STIFFNESS
-        iso = K.isotropic_coefficients(J) if isinstance(K, Stiffness) else None
+        iso = K.isotropic_coefficients() if isinstance(K, Stiffness) else None
         if iso is not None and J is not None:
             # the default model: C = a J Jᵀ + b I, K = C⁻¹ and E in one compiled call
             K_iso, internal = _stiffness_internal_forces(G, J, None, rank_rtol, iso)

@@ -45,14 +45,21 @@ from .errors import (
     NameNotFoundError,
     URDFError,
 )
-from .grasp import Grasp
+from .grasp import DEFAULT_STIFFNESS, Grasp
 from .grasp_matrix import (
     as_origin,
     contact_dimension,
     grasp_matrix,
     point_grasp_matrix,
 )
-from .internal_forces import RANK_RTOL, Stiffness, _kernel_module
+from .internal_forces import (
+    _TINY,
+    FULL_RANK_SCREEN,
+    RANK_RTOL,
+    Stiffness,
+    _from_kernel,
+    _kernel_module,
+)
 from .robots import HANDS, HandSpec, package_dirs, spec_urdf_path
 
 #: Joint values may pass their limits by this much (rad or m) and still count as inside.
@@ -744,20 +751,50 @@ class Hand:
             ContactError: for an empty or mixed (planar and 3-D) contact set.
         """
         contacts = tuple(contacts)
+        model = DEFAULT_STIFFNESS if stiffness is None else stiffness
+        if object_origin is None and self._identity and isinstance(model, Stiffness):
+            iso = model.isotropic_coefficients()
+            if iso is not None:
+                kin = self._kinematics(q, contacts, check_limits)
+                if kin[0].points and kin[3] == 3:
+                    return self._point_grasp(contacts, kin, iso, obj)
         J, G, z, origin = self._matrices(q, contacts, check_limits, object_origin, with_G=True)
         z.setflags(write=False)
         # G and J are d x m and m x nq and finite here (a checked q, checked contacts).
         return Grasp._checked(contacts, G, J, stiffness, origin, RANK_RTOL, self, z, obj)
 
-    def _matrices(
+    def _point_grasp(
         self,
-        q: ArrayLike,
         contacts: tuple[Contact, ...],
-        check_limits: bool,
-        object_origin: ArrayLike | None,
-        with_G: bool,
-    ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
-        """J w.r.t. the actuated DoF, G (Eq. 7, if with_G), the checked q and the origin."""
+        kin: tuple[_Layout, NDArray[np.float64], int, int, NDArray[np.float64], Any],
+        iso: tuple[float, float],
+        obj: Any,
+    ) -> Grasp:
+        """:meth:`grasp` of 3-D point contacts, isotropic stiffness, wrenches about the origin.
+
+        The usual case, in one compiled call: J and G (Eq. 7) from the joint twists, the
+        compliance C = a J Jᵀ + b I, K = C⁻¹ and E (Eq. 10), with the SVD deciding wherever
+        the kernel's certificates do not hold (:func:`internal_forces._from_kernel`).
+        """
+        layout, r1, nc, _, z, Jw = kin
+        m = 3 * nc
+        J, G = np.empty((m, Jw.shape[1])), np.empty((6, m))
+        C, K, N = np.empty((m, m)), np.empty((m, m)), np.empty((m, max(m - 6, 0)))
+        flags = _kernel_module().grasp_point_contacts(
+            Jw, r1, layout.mask, iso[0], iso[1], RANK_RTOL, FULL_RANK_SCREEN, _TINY, J, G, C, K, N
+        )
+        K_out, internal = _from_kernel(G, J, C, K, N, flags, RANK_RTOL)
+        z.setflags(write=False)
+        return Grasp._new(contacts, G, J, K_out, internal, np.zeros(3), self, z, obj)
+
+    def _kinematics(
+        self, q: ArrayLike, contacts: tuple[Contact, ...], check_limits: bool
+    ) -> tuple[_Layout, NDArray[np.float64], int, int, NDArray[np.float64], Any]:
+        """What J and G of a contact set need at q, checked.
+
+        Returns the set's layout, its points (stacked, then a 1), their number and dimension,
+        the checked q, and the joint twists at q (Pinocchio's WORLD-frame ``data.J``, 6 x nv).
+        """
         key = tuple([(c.link, c.model) for c in contacts])
         layout = self._layouts.get(key)
         if layout is None:
@@ -770,15 +807,27 @@ class Hand:
         dim = 3 if size == 3 * nc else 2 if size == 2 * nc else contact_dimension(contacts)
         z = self.check_configuration(q, check_limits)
         pin.computeJointJacobians(self.model, self.data, self._q_full(z))
+        Jw = self.data.J
+        if Jw.ndim != 2:
+            Jw = np.reshape(Jw, (6, self.model.nv))  # a one-joint model's data.J is a 6-vector
+        return layout, r1, nc, dim, z, Jw
+
+    def _matrices(
+        self,
+        q: ArrayLike,
+        contacts: tuple[Contact, ...],
+        check_limits: bool,
+        object_origin: ArrayLike | None,
+        with_G: bool,
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+        """J w.r.t. the actuated DoF, G (Eq. 7, if with_G), the checked q and the origin."""
+        layout, r1, nc, dim, z, Jw = self._kinematics(q, contacts, check_limits)
         # data.J is the WORLD-frame Jacobian of every joint at once: column k is joint k's twist
         # taken at the world origin. That of a link is the same columns, restricted to the
         # joints that move it (its frame's support mask), the WORLD-frame Jacobian [Jv; Jω]
         # getFrameJacobian would return. Jv is the velocity of the link's point passing through
         # the world origin, so that of its point at c is Jv + ω × c = (Jv − S(c) Jω) q̇
         # (J_c = Jv − S(c − o_L) Jω in LOCAL_WORLD_ALIGNED).
-        Jw = self.data.J
-        if Jw.ndim != 2:
-            Jw = np.reshape(Jw, (6, self.model.nv))  # a one-joint model's data.J is a 6-vector
         # Row blocks [I, −S(c_i)] for all contacts, stacked: the transpose of the grasp matrix
         # of point contacts at c_i about the world origin (S(c)ᵀ = −S(c)), then one product
         # (ndarray.dot: less call overhead than @ on these small matrices).

@@ -94,13 +94,13 @@ class Stiffness:
         """The grasp stiffness K = (Ks⁻¹ + J Kq⁻¹ Jᵀ)⁻¹ (m x m, symmetric positive definite)."""
         return _spd_inverse(self.compliance(contacts, J))
 
-    def isotropic_coefficients(self, J: NDArray[np.float64] | None) -> tuple[float, float] | None:
+    def isotropic_coefficients(self) -> tuple[float, float] | None:
         """(a, b) with C = a J Jᵀ + b I when the model is isotropic, else None.
 
         Isotropic: one contact stiffness for every direction (normal = tangential =
-        torsional) and one scalar joint stiffness, with J given (a = 1/joint, b = 1/normal).
+        torsional) and one scalar joint stiffness (a = 1/joint, b = 1/normal).
         """
-        if J is None or not J.shape[1] or not isinstance(self.joint, (int, float)):
+        if not isinstance(self.joint, (int, float)):
             return None
         if not self.normal == self.tangential == self.torsional:
             return None
@@ -302,20 +302,36 @@ def _solve(
         flags = kernel.run_isotropic(
             G, J, isotropic[0], isotropic[1], rank_rtol, FULL_RANK_SCREEN, _TINY, C, K, N
         )
-        k_ok, g_ok, e_ok = flags & 1, flags & 2, flags & 4
-    else:
-        C_in = C if with_K and C is not None else _EMPTY
-        K, k_ok, N, g_ok, e_ok = kernel.run(G, J, C_in, rank_rtol, FULL_RANK_SCREEN, _TINY)
-    if with_K:
+        return _from_kernel(G, J, C, K, N, flags, rank_rtol)
+    C_in = C if with_K and C is not None else _EMPTY
+    K, k_ok, N, g_ok, e_ok = kernel.run(G, J, C_in, rank_rtol, FULL_RANK_SCREEN, _TINY)
+    flags = int(k_ok) + 2 * int(g_ok) + 4 * int(e_ok)
+    return _from_kernel(G, J, C, K if with_K else None, N, flags, rank_rtol)
+
+
+def _from_kernel(
+    G: NDArray[np.float64],
+    J: NDArray[np.float64],
+    C: NDArray[np.float64] | None,
+    K: NDArray[np.float64] | None,
+    N: NDArray[np.float64],
+    flags: int,
+    rank_rtol: float,
+) -> tuple[NDArray[np.float64] | None, InternalForces]:
+    """K and the internal forces from the kernel's outputs and flags (k_ok + 2 g_ok + 4 e_ok).
+
+    What the kernel certified is used as it is; the rest is decided here: K by a general
+    inverse when C had no Cholesky factor, N(G) by the SVD when G was not certified, E by the
+    SVD of NᵀJ and the Eq. (10) solve when NᵀJ was not. K None (not wanted) stays None.
+    """
+    m = G.shape[1]
+    if K is not None and not flags & 1:
         assert C is not None
-        if not k_ok:
-            K = np.asarray(np.linalg.inv(C), dtype=np.float64)  # not positive definite
-    else:
-        K = None
-    if e_ok:
+        K = np.asarray(np.linalg.inv(C), dtype=np.float64)  # not positive definite
+    if flags & 4:
         # E = N(G), signed: one array for both bases, as for a hand without J.
         return K, InternalForces(N, N, G.shape[0], J, rank_rtol)
-    if g_ok:
+    if flags & 2:
         rank_G = G.shape[0]
     else:
         N, rank_G = _svd_nullspace(G, rank_rtol)
