@@ -85,7 +85,7 @@ def _steps(
     screen, tiny = inf.FULL_RANK_SCREEN, inf._TINY
     m, nv = J.shape
     r1 = np.concatenate([*(c.position for c in cs), np.ones(1)])
-    key = tuple([(c.link, c.model) for c in cs])
+    key = (3, *[(c.link, c.model) for c in cs])
     mask = hand._layouts[key].mask
     Jw = hand.data.J
     out = np.empty((m, nv)), np.empty((6, m)), np.empty((m, m)), np.empty((m, m))

@@ -191,6 +191,14 @@ def test_a_contact_set_seen_before_takes_its_new_points_and_dimensions(hands, ur
     np.testing.assert_allclose(
         hand.contact_jacobian(q, planar), oracle_jacobian(urdf, hand, q, planar), atol=FD_TOL
     )
+    # The same links and models in 3-D, then planar again: each dimension its own rows.
+    spatial = [
+        ph.Contact([*c.position, 0.0], [*c.normal, 0.0], model=c.model, link=c.link)
+        for c in planar
+    ]
+    for cs in (spatial, planar):
+        J = hand.grasp(q, cs).J
+        np.testing.assert_allclose(J, oracle_jacobian(urdf, hand, q, cs), atol=FD_TOL)
     c0 = planar[0]
     lifted = ph.Contact([*c0.position, 0.0], [*c0.normal, 0.0], model=c0.model, link=c0.link)
     mixed = [lifted, *planar[1:]]

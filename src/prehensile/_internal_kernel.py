@@ -223,6 +223,8 @@ def run(G: F, J: F, C: F, rtol: float, screen: float, tiny: float) -> tuple[F, b
         so that N is E with the canonical signs).
     """
     m = G.shape[1]
+    if J.shape[0] != m or (C.shape[0] and C.shape != (m, m)):
+        raise ValueError("run: J must have m rows and C be m x m (m = columns of G)")
     K = np.empty((C.shape[0], C.shape[0]))
     k_ok = C.shape[0] > 0 and _spd_inverse(C, K)
     N, g_ok = nullspace(G, rtol, screen, 0.0, tiny)
@@ -265,6 +267,11 @@ def run_isotropic(
     k_ok + 2 g_ok + 4 e_ok of :func:`run`.
     """
     m, q = J.shape
+    d = G.shape[0]
+    if G.shape[1] != m or C.shape != (m, m) or K.shape != (m, m):
+        raise ValueError("run_isotropic: J, C and K must have m rows (m = columns of G)")
+    if N.shape != (m, max(m - d, 0)):
+        raise ValueError("run_isotropic: N must be m x (m - d)")
     for i in range(m):
         for j in range(i + 1):
             acc = 0.0
@@ -298,6 +305,12 @@ def point_contacts(Jw: F, r1: F, mask: F, J: F, G: F) -> None:
     """
     nv = Jw.shape[1]
     n = (r1.shape[0] - 1) // 3
+    if r1.shape[0] != 3 * n + 1 or Jw.shape[0] != 6 or mask.shape != (3 * n, nv):
+        raise ValueError(
+            "point_contacts: r1 must hold 3 n + 1 numbers, Jw be 6 x nv, mask 3 n x nv"
+        )
+    if J.shape != (3 * n, nv) or G.shape != (6, 3 * n):
+        raise ValueError("point_contacts: J must be 3 n x nv and G 6 x 3 n")
     G[:, :] = 0.0
     for i in range(n):
         x, y, z = r1[3 * i], r1[3 * i + 1], r1[3 * i + 2]

@@ -665,8 +665,17 @@ def run(
     * dual (B, n, k): the dual certificate, NaN where there is none;
     * forces (B, n, k + 2): u_i, u_n,i and σ_f,i = α_i‖u_i‖ − u_n,i (Eq. 11) at the final y.
     """
-    B, n, k, _ = E.shape
+    B, n, k, h = E.shape
     k1 = k + 1
+    # the loops below index without bounds checks: shapes are checked once here
+    if MN.shape != (B, n * k1, h) or weights.shape != (B, n, k) or axis.shape != (B, n, k):
+        raise ValueError("run: MN, weights and axis do not match E's (B, n, k, h)")
+    if alpha.shape != (B, n) or mu.shape != (B, n) or mu_eff.shape != (B, n):
+        raise ValueError("run: alpha, mu and mu_eff must be B x n")
+    if free.shape != (n,) or factor.shape != (B,) or Y.shape != (B,) or zero_mu.shape != (B,):
+        raise ValueError("run: free must have n entries; factor, Y and zero_mu B")
+    if fmin.shape != (B, n) or y.shape != (B, h) or params.shape[0] < N_PARAMS:
+        raise ValueError("run: fmin must be B x n, y B x h, params N_PARAMS long")
     ints = np.zeros((B, 2), np.int64)
     floats = np.empty((B, 3))
     dual = np.full((B, n, k), np.nan)

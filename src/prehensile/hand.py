@@ -541,7 +541,7 @@ class Hand:
         self._neutral = self._find_neutral()
         self._support = _support_masks(model)
         # Layouts of the contact sets seen, by their links and models.
-        self._layouts: dict[tuple[tuple[str | None, str], ...], _Layout] = {}
+        self._layouts: dict[tuple[Any, ...], _Layout] = {}  # by (dim, (link, model) ...)
 
     # ----------------------------------------------------------------- configuration
     @property
@@ -795,16 +795,17 @@ class Hand:
         Returns the set's layout, its points (stacked, then a 1), their number and dimension,
         the checked q, and the joint twists at q (Pinocchio's WORLD-frame ``data.J``, 6 x nv).
         """
-        key = tuple([(c.link, c.model) for c in contacts])
-        layout = self._layouts.get(key)
-        if layout is None:
-            layout = self._layout(key, contacts)  # checks the links and the dimensions
         points = [c.position for c in contacts]
         points.append(_ONE)
         r1 = np.concatenate(points)  # the points stacked, and a 1 (homogeneous coordinates)
         nc = len(contacts)
         size = r1.size - 1
         dim = 3 if size == 3 * nc else 2 if size == 2 * nc else contact_dimension(contacts)
+        # the dimension is part of the key: it sets the number of force components
+        key = (dim, *[(c.link, c.model) for c in contacts])
+        layout = self._layouts.get(key)
+        if layout is None:
+            layout = self._layout(key, contacts)  # checks the links and the dimensions
         z = self.check_configuration(q, check_limits)
         pin.computeJointJacobians(self.model, self.data, self._q_full(z))
         Jw = self.data.J
@@ -880,9 +881,7 @@ class Hand:
             row += c.n_components
         return J
 
-    def _layout(
-        self, key: tuple[tuple[str | None, str], ...], contacts: tuple[Contact, ...]
-    ) -> _Layout:
+    def _layout(self, key: tuple[Any, ...], contacts: tuple[Contact, ...]) -> _Layout:
         """The contact set's :class:`_Layout`, made and kept (links checked here)."""
         contact_dimension(contacts)  # ContactError for an empty or a mixed set
         fids = [self.frame_id(c.link) for c in contacts]  # NameNotFoundError for the culprit
