@@ -751,14 +751,13 @@ class Hand:
             ContactError: for an empty or mixed (planar and 3-D) contact set.
         """
         contacts = tuple(contacts)
+        kin = self._kinematics(q, contacts, check_limits)
         model = DEFAULT_STIFFNESS if stiffness is None else stiffness
         if object_origin is None and self._identity and isinstance(model, Stiffness):
             iso = model.isotropic_coefficients()
-            if iso is not None:
-                kin = self._kinematics(q, contacts, check_limits)
-                if kin[0].points and kin[3] == 3:
-                    return self._point_grasp(contacts, kin, iso, obj)
-        J, G, z, origin = self._matrices(q, contacts, check_limits, object_origin, with_G=True)
+            if iso is not None and kin[0].points and kin[3] == 3:
+                return self._point_grasp(contacts, kin, iso, obj)
+        J, G, z, origin = self._assemble(contacts, kin, object_origin, with_G=True)
         z.setflags(write=False)
         # G and J are d x m and m x nq and finite here (a checked q, checked contacts).
         return Grasp._checked(contacts, G, J, stiffness, origin, RANK_RTOL, self, z, obj)
@@ -822,7 +821,18 @@ class Hand:
         with_G: bool,
     ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
         """J w.r.t. the actuated DoF, G (Eq. 7, if with_G), the checked q and the origin."""
-        layout, r1, nc, dim, z, Jw = self._kinematics(q, contacts, check_limits)
+        kin = self._kinematics(q, contacts, check_limits)
+        return self._assemble(contacts, kin, object_origin, with_G)
+
+    def _assemble(
+        self,
+        contacts: tuple[Contact, ...],
+        kin: tuple[_Layout, NDArray[np.float64], int, int, NDArray[np.float64], Any],
+        object_origin: ArrayLike | None,
+        with_G: bool,
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+        """:meth:`_matrices` from the :meth:`_kinematics` of the contact set at q."""
+        layout, r1, nc, dim, z, Jw = kin
         # data.J is the WORLD-frame Jacobian of every joint at once: column k is joint k's twist
         # taken at the world origin. That of a link is the same columns, restricted to the
         # joints that move it (its frame's support mask), the WORLD-frame Jacobian [Jv; Jω]
