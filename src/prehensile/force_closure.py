@@ -140,7 +140,7 @@ FLAT_RTOL = 1e-9
 #: three point contacts can only squeeze in their own plane, and a cone that plane misses
 #: puts the grasp in the stall of Theorem 1. Static per grasp, so computed at most once.
 SINGLE_CONTACT_AFTER = 0
-#: ε of the regularised projector onto range(M_i) (:func:`_outside_range`), relative to
+#: ε of the regularised projector onto range(M_i) (``_newton._single_contact``), relative to
 #: ‖M‖_F²: eigenvalues of M_i M_iᵀ far below it count as zero (singular values below ~1e-6
 #: of the largest). The candidate certificate is then checked with its true residual ‖Eᵀλ‖,
 #: so this only decides which candidates are tried.
@@ -1135,7 +1135,7 @@ def _run(
 ) -> BatchForceClosureResult:
     """Algorithm 2 on a batch: damped Newton on V(0, y) for each grasp until it is decided."""
     c = problem.cones
-    B, n, _, h = c.shape
+    B, n, k, h = c.shape
     if h == 0:
         # No internal force at all: p = 0 is never strictly inside a cone; λ_i = n̄_i.
         _per_contact(f_min, B, n, "f_min")
@@ -1149,7 +1149,7 @@ def _run(
             upper=np.zeros(B),
             dual=c.axis.copy(),
         )
-        return _finish(problem, state)
+        return _finish(problem, state, np.zeros((B, n, k + 2)))  # p = 0: u = 0, σ_f = 0
     y, ints, floats, dual, forces = _kernel_run(
         problem, y0, f_min, kappa, max_iterations, step, decrement_rtol, margin_tol
     )
@@ -1157,39 +1157,15 @@ def _run(
     return _finish(problem, state, forces)
 
 
-def _default_start(c: ConeArrays, fmin: FloatArray) -> FloatArray:
-    """y0 ∝ Σ_i N_iᵀ = Eᵀ(stacked cone axes), scaled to normal forces ~ INITIAL_FORCE f_min."""
-    y = c.N.sum(axis=1)
-    norm = np.linalg.norm(y, axis=1)
-    weak = norm <= 1e-12 * np.sqrt(np.einsum("bnh,bnh->b", c.N, c.N)) + np.finfo(float).tiny
-    if np.any(weak):
-        # Σ N_i vanishes (normal forces cancel in E-space): least-squares f_n = 1 instead.
-        Nw = c.N[weak]
-        y[weak] = np.einsum("bhn,bn->bh", np.linalg.pinv(Nw), np.ones(Nw.shape[:2]))
-        still = np.linalg.norm(y[weak], axis=1) <= np.finfo(float).tiny
-        if np.any(still):
-            sub = np.flatnonzero(weak)[still]
-            y[sub] = 1.0
-    un = np.einsum("bnh,bh->bn", c.N, y) / fmin
-    top = np.abs(un).max(axis=1)
-    scale = np.where(top > 0, INITIAL_FORCE / np.where(top > 0, top, 1.0), 1.0)
-    return np.asarray(y * scale[:, None], dtype=float)
-
-
 def _finish(
-    problem: ForceClosureProblem, state: _State, forces: FloatArray | None = None
+    problem: ForceClosureProblem, state: _State, forces: FloatArray
 ) -> BatchForceClosureResult:
     """The batch result; ``forces`` (B, n, k + 2) is the kernel's u_i, u_n,i, σ_f,i at y."""
     c = problem.cones
-    B, n, k, h = c.shape
+    B, _, k, _ = c.shape
     y = state.y
     p = np.einsum("bmh,bh->bm", problem.E, y)
-    if forces is None:
-        u = np.matmul(c.M.reshape(B, n * k, h), y[:, :, None]).reshape(B, n, k)
-        un = np.einsum("bnk,bnk->bn", u, c.axis)
-        sigma_f = c.alpha * np.sqrt(np.einsum("bnk,bnk->bn", u, u)) - un
-    else:
-        sigma_f = forces[:, :, k + 1]
+    sigma_f = forces[:, :, k + 1]
     status = _STATUS_NAMES[state.code]
     prehensile = state.code == 1
     # dual certificates to p-space (λ_p = D λ_u), stacked like p
@@ -1680,7 +1656,11 @@ def _pyramid(problem: ForceClosureProblem, edges: int) -> ForceClosureResult:
 # ====================================================================== helpers
 
 
-def _warm_start(problem: ForceClosureProblem, y0: Any) -> FloatArray:
+def _warm_start(problem: ForceClosureProblem, y0: Any) -> FloatArray | None:
+    """y0 checked, or a previous result's forces projected onto this grasp's E.
+
+    None when that projection is zero: the caller's default start applies.
+    """
     E = problem.E[0]
     forces = getattr(y0, "contact_forces", None)
     if forces is not None:
@@ -1697,7 +1677,7 @@ def _warm_start(problem: ForceClosureProblem, y0: Any) -> FloatArray:
     if not np.all(np.isfinite(y)):
         raise InvalidInputError("y0 has non-finite entries")
     if np.linalg.norm(y) == 0:
-        return _default_start(problem.cones, np.ones((1, problem.n_contacts)))[0]
+        return None
     return y
 
 

@@ -196,10 +196,8 @@ def quality_index(
     h = problem.h
     if h == 0:
         return _result(problem, np.zeros(0), fmin, fmax, kappa, 0, True)
-    if y0 is None:
-        y = _start(c, fmin, fmax)
-    else:
-        y = _warm_start(problem, y0)[None, :]
+    warm = None if y0 is None else _warm_start(problem, y0)
+    y = _start(c, fmin, fmax) if warm is None else warm[None, :]
     eps2 = (NORM_SMOOTHING * fmin) ** 2
     kappa_work = max(kappa, KAPPA_START * float(fmin.min()))
     total = 0
