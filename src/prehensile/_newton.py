@@ -314,34 +314,55 @@ def _single_contact(
 
 
 @njit(cache=True)
-def _final(
-    MN: F, E: F, weights: F, uu: F, q: F, slope: F, grad: F, n: int, k: int, axis: F, alpha: F,
-    mu: F, mu_eff: F, free: Bools, eps2: F, factor: float, Y: float, zero_mu: bool,
-    margin_tol: float, lam: F,
-) -> tuple[int, float, float]:  # fmt: skip
-    """Classify at V's minimiser, in the stall or at the cap; the dual vector into ``lam``.
+def _certificates(
+    MN: F, E: F, weights: F, uu: F, q: F, slope: F, n: int, k: int, axis: F, alpha: F,
+    mu_eff: F, free: Bools, eps2: F, factor: float, Y: float, zero_mu: bool, lam: F, grad: F,
+    lam2: F,
+) -> float:  # fmt: skip
+    """The dual vector at the current point, ∇V, its projection, and the projection's bound.
 
-    λ_i = V'_f (n̄ − α û) + V'_m n̄ (Eᵀλ = −∇V, Eq. 17), bounded with r = ‖∇V‖, and its
-    projection onto N(Eᵀ); the better bound is kept. Returns (code, lower, upper).
+    λ_i = V'_f (n̄ − α û) + V'_m n̄ in cone coordinates (into ``lam``) has Eᵀλ = −∇V
+    (Eq. 17; ∇V into ``grad``); projected onto N(Eᵀ) (into ``lam2``) it may prove
+    t* ≤ margin_tol long before V's minimiser is reached. Returns that projection's bound.
     """
     k1 = k + 1
+    h = grad.shape[0]
     for i in range(n):
-        s = math.sqrt(q[i] + eps2[i])
         sf = slope[i]
         ss = sf + slope[n + i]
-        cu = sf * alpha[i] / s
+        cu = sf * alpha[i] / math.sqrt(q[i] + eps2[i])
         for j in range(k):
             lam[i, j] = ss * axis[i, j] - cu * uu[i * k1 + j]
+    for c in range(h):
+        acc = 0.0
+        for i in range(n):
+            for j in range(k):
+                acc += MN[i * k1 + j, c] * lam[i, j]
+        grad[c] = -acc
+    _project(E, weights, grad, lam, n, k, lam2)
+    return _bound(lam2, _residual(MN, lam2, n, k), n, k, axis, mu_eff, free, factor, Y, zero_mu)
+
+
+@njit(cache=True)
+def _final(
+    uu: F, lam: F, grad: F, lam2: F, bound2: float, n: int, k: int, axis: F, mu: F,
+    mu_eff: F, free: Bools, factor: float, Y: float, zero_mu: bool, margin_tol: float,
+    lam_out: F,
+) -> tuple[int, float, float]:  # fmt: skip
+    """Classify at V's minimiser, in the stall or at the cap; the dual vector into ``lam_out``.
+
+    Of λ (:func:`_certificates`), bounded with r = ‖∇V‖, and its projection λ2 (bound
+    ``bound2``) the better bound is kept. Returns (code, lower, upper).
+    """
     g2 = 0.0
     for c in range(grad.shape[0]):
         g2 += grad[c] * grad[c]
     upper = _bound(lam, math.sqrt(g2), n, k, axis, mu_eff, free, factor, Y, zero_mu)
-    lam2 = np.empty((n, k))
-    _project(E, weights, grad, lam, n, k, lam2)
-    upper2 = _bound(lam2, _residual(MN, lam2, n, k), n, k, axis, mu_eff, free, factor, Y, zero_mu)
-    if upper2 < upper:
-        lam[:] = lam2
-        upper = upper2
+    if bound2 < upper:
+        lam_out[:] = lam2
+        upper = bound2
+    else:
+        lam_out[:] = lam
     lower = _margin(uu, n, k, axis, mu, free)
     code = 0
     if upper <= margin_tol:
@@ -482,24 +503,12 @@ def _solve(
                 code = 1
                 break
         _slopes(sig, kappa, slope, curv)
-        # Farkas: λ_i = V'_f (n̄ − αû) + V'_m n̄ has Eᵀλ = −∇V (Eq. 17); projected onto
-        # N(Eᵀ) it may prove t* ≤ margin_tol long before V's minimiser is reached
-        for i in range(n):
-            sf = slope[i]
-            ss = sf + slope[n + i]
-            cu = sf * alpha[i] / math.sqrt(q[i] + eps2[i])
-            for j in range(k):
-                lam[i, j] = ss * axis[i, j] - cu * uu[i * k1 + j]
-        for c in range(h):
-            acc = 0.0
-            for i in range(n):
-                for j in range(k):
-                    acc += MN[i * k1 + j, c] * lam[i, j]
-            grad[c] = -acc
-        _project(E, weights, grad, lam, n, k, lam2)
-        bound = _bound(
-            lam2, _residual(MN, lam2, n, k), n, k, axis, mu_eff, free, factor, Y, zero_mu
-        )
+        # Farkas: the dual vector of this point, projected onto N(Eᵀ)
+        bound2 = _certificates(
+            MN, E, weights, uu, q, slope, n, k, axis, alpha, mu_eff, free, eps2, factor, Y,
+            zero_mu, lam, grad, lam2,
+        )  # fmt: skip
+        bound = bound2
         use_single = False
         if bound > margin_tol and it == single_after:
             if _single_contact(MN, n, k, axis, alpha, free, params[P_SUBSPACE_RTOL], single):
@@ -572,8 +581,8 @@ def _solve(
                 runaway = True
         if decrement <= decrement_rtol * V or runaway:
             code, lower, upper = _final(
-                MN, E, weights, uu, q, slope, grad, n, k, axis, alpha, mu, mu_eff, free, eps2,
-                factor, Y, zero_mu, margin_tol, lam_out,
+                uu, lam, grad, lam2, bound2, n, k, axis, mu, mu_eff, free, factor, Y, zero_mu,
+                margin_tol, lam_out,
             )  # fmt: skip
             has_dual = True
             if code != 0 or runaway:
@@ -589,22 +598,16 @@ def _solve(
             dy += direction[c] * y[c]
             dd += direction[c] * direction[c]
             yy += y[c] * y[c]
+        accepted = False
         if not expanded and dy > radial_cos * math.sqrt(dd * yy):
             t_big = expansion * step
             for c in range(h):
                 y_t[c] = y[c] + t_big * direction[c]
             V_t = _evaluate(MN, y_t, n, k, alpha, fmin, eps2, kappa, uu_t, q_t, sig_t)
-            if V_t <= limit - armijo * t_big * decrement:
-                y[:] = y_t
-                uu, uu_t = uu_t, uu
-                q, q_t = q_t, q
-                sig, sig_t = sig_t, sig
-                V = V_t
-                expanded = True  # the next step re-balances the non-radial part
-                continue
-        expanded = False
-        accepted = False
-        for _ in range(max_backtracks + 1):
+            accepted = V_t <= limit - armijo * t_big * decrement
+        # after an expanded step the next one re-balances the non-radial part
+        expanded = accepted
+        for _ in range(0 if accepted else max_backtracks + 1):
             for c in range(h):
                 y_t[c] = y[c] + t * direction[c]
             V_t = _evaluate(MN, y_t, n, k, alpha, fmin, eps2, kappa, uu_t, q_t, sig_t)
@@ -620,8 +623,8 @@ def _solve(
                 V_t = _evaluate(MN, y_t, n, k, alpha, fmin, eps2, kappa, uu_t, q_t, sig_t)
             else:
                 code, lower, upper = _final(
-                    MN, E, weights, uu, q, slope, grad, n, k, axis, alpha, mu, mu_eff, free,
-                    eps2, factor, Y, zero_mu, margin_tol, lam_out,
+                    uu, lam, grad, lam2, bound2, n, k, axis, mu, mu_eff, free, factor, Y,
+                    zero_mu, margin_tol, lam_out,
                 )  # fmt: skip
                 has_dual = True
                 break
@@ -633,19 +636,13 @@ def _solve(
     if code == 0 and not has_dual:
         # iteration cap, or a non-finite step: the certificates at the last point decide
         _slopes(sig, kappa, slope, curv)
-        for c in range(h):
-            grad[c] = 0.0
-        for i in range(n):
-            s = math.sqrt(q[i] + eps2[i])
-            for c in range(h):
-                acc = 0.0
-                for j in range(k):
-                    acc += uu[i * k1 + j] * MN[i * k1 + j, c]
-                Nc = MN[i * k1 + k, c]
-                grad[c] += slope[i] * (alpha[i] * acc / s - Nc) - slope[n + i] * Nc
+        bound2 = _certificates(
+            MN, E, weights, uu, q, slope, n, k, axis, alpha, mu_eff, free, eps2, factor, Y,
+            zero_mu, lam, grad, lam2,
+        )  # fmt: skip
         code, lower, upper = _final(
-            MN, E, weights, uu, q, slope, grad, n, k, axis, alpha, mu, mu_eff, free, eps2,
-            factor, Y, zero_mu, margin_tol, lam_out,
+            uu, lam, grad, lam2, bound2, n, k, axis, mu, mu_eff, free, factor, Y, zero_mu,
+            margin_tol, lam_out,
         )  # fmt: skip
         has_dual = True
     return code, it, lower, upper, has_dual, V, uu, q
