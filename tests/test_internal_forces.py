@@ -257,9 +257,14 @@ def kernel_run(G, J, C):
     from prehensile import _internal_kernel
     from prehensile.internal_forces import _TINY, FULL_RANK_SCREEN, RANK_RTOL
 
-    K, k_ok, N, g_ok, e_ok = _internal_kernel.run(G, J, C, RANK_RTOL, FULL_RANK_SCREEN, _TINY)
+    d, m = G.shape
+    K, N = np.empty(C.shape), np.empty((m, max(m - d, 0)))
+    flags = _internal_kernel.run(G, J, C, RANK_RTOL, FULL_RANK_SCREEN, _TINY, K, N)
+    k_ok, g_ok, e_ok = bool(flags & 1), bool(flags & 2), bool(flags & 4)
+    if not g_ok:
+        N = np.zeros((m, 0))  # not written
     # On success N is E (signed in place); an unsigned copy is not kept.
-    E = N if e_ok else np.zeros((G.shape[1], 0))
+    E = N if e_ok else np.zeros((m, 0))
     return K, k_ok, N, g_ok, E, e_ok
 
 

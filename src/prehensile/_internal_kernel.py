@@ -205,8 +205,8 @@ def nullspace(G: F, rtol: float, screen: float, scale: float, tiny: float) -> tu
 
 
 @njit(cache=True)
-def run(G: F, J: F, C: F, rtol: float, screen: float, tiny: float) -> tuple[F, bool, F, bool, bool]:
-    """K = C⁻¹, N(G) and E of Eq. (10) with the flags saying which of them hold.
+def run(G: F, J: F, C: F, rtol: float, screen: float, tiny: float, K: F, N: F) -> int:
+    """K = C⁻¹, N(G) and E of Eq. (10) into the given arrays, with flags saying which hold.
 
     Args:
         G: d x m grasp matrix.
@@ -215,21 +215,24 @@ def run(G: F, J: F, C: F, rtol: float, screen: float, tiny: float) -> tuple[F, b
         rtol: Relative singular-value threshold (RANK_RTOL).
         screen: The certificates' relative shift (FULL_RANK_SCREEN).
         tiny: The smallest positive float (a floor for scales).
+        K: Output, C's shape: K = C⁻¹ when C has a Cholesky factor.
+        N: Output, m x (m − d): when G is certified of full row rank, an orthonormal basis
+            of N(G); when NᵀJ is certified too, its columns signed so that N is E.
 
     Returns:
-        K, k_ok (C had a Cholesky factor), N, g_ok (G certified of full row rank; N is then an
-        orthonormal basis of N(G), otherwise m x 0), e_ok (also NᵀJ certified of full row
-        rank against rtol · ‖J‖_F: F_hc = N(G), and N's columns are then signed in place
-        so that N is E with the canonical signs).
+        The flags k_ok + 2 g_ok + 4 e_ok: C had a Cholesky factor; G is certified of full
+        row rank; NᵀJ also is, against rtol · ‖J‖_F (F_hc = N(G), E = N).
     """
-    m = G.shape[1]
-    if J.shape[0] != m or (C.shape[0] and C.shape != (m, m)):
-        raise ValueError("run: J must have m rows and C be m x m (m = columns of G)")
-    K = np.empty((C.shape[0], C.shape[0]))
+    d, m = G.shape
+    if J.shape[0] != m or (C.shape[0] and C.shape != (m, m)) or K.shape != C.shape:
+        raise ValueError("run: J must have m rows, C and K be m x m or 0 x 0 (m: G's columns)")
+    if N.shape != (m, max(m - d, 0)):
+        raise ValueError("run: N must be m x (m - d)")
     k_ok = C.shape[0] > 0 and _spd_inverse(C, K)
-    N, g_ok = nullspace(G, rtol, screen, 0.0, tiny)
+    basis, g_ok = nullspace(G, rtol, screen, 0.0, tiny)
     if not g_ok:
-        return K, k_ok, N, False, False
+        return int(k_ok)
+    N[:, :] = basis
     h0 = N.shape[1]
     q = J.shape[1]
     # Internal-force directions the joints reach, NᵀJ, ranked against J's own size.
@@ -242,18 +245,17 @@ def run(G: F, J: F, C: F, rtol: float, screen: float, tiny: float) -> tuple[F, b
                 AT[j, i] += f * N[k, i]
     scale = max(_norm_f(J), tiny)
     if not _certified(AT, rtol * scale, scale, screen):
-        return K, k_ok, N, True, False
+        return int(k_ok) + 2
     # Every internal force is controllable: F_hc = N(G), whatever K is (Eq. 10); E = N.
-    E = N
     for j in range(h0):
         best = 0
         for i in range(m):
-            if abs(E[i, j]) > abs(E[best, j]):
+            if abs(N[i, j]) > abs(N[best, j]):
                 best = i
-        if E[best, j] < 0.0:
+        if N[best, j] < 0.0:
             for i in range(m):
-                E[i, j] = -E[i, j]
-    return K, k_ok, N, True, True
+                N[i, j] = -N[i, j]
+    return int(k_ok) + 6
 
 
 @njit(cache=True)
@@ -262,16 +264,11 @@ def run_isotropic(
 ) -> int:
     """:func:`run` for an isotropic stiffness model, its compliance C = a J Jᵀ + b I formed here.
 
-    Writes C (m x m, for the caller's fallback), K and, when G is certified, N (m x (m − d))
-    into the given arrays (cheaper than returning new ones), and returns the flags
-    k_ok + 2 g_ok + 4 e_ok of :func:`run`.
+    Writes C (m x m, for the caller's fallback), K and N, and returns :func:`run`'s flags.
     """
     m, q = J.shape
-    d = G.shape[0]
-    if G.shape[1] != m or C.shape != (m, m) or K.shape != (m, m):
-        raise ValueError("run_isotropic: J, C and K must have m rows (m = columns of G)")
-    if N.shape != (m, max(m - d, 0)):
-        raise ValueError("run_isotropic: N must be m x (m - d)")
+    if C.shape != (m, m):
+        raise ValueError("run_isotropic: C must be m x m (m = rows of J)")
     for i in range(m):
         for j in range(i + 1):
             acc = 0.0
@@ -280,11 +277,7 @@ def run_isotropic(
             C[i, j] = a * acc
             C[j, i] = a * acc
         C[i, i] += b
-    K_new, k_ok, N_new, g_ok, e_ok = run(G, J, C, rtol, screen, tiny)
-    K[:, :] = K_new
-    if g_ok:
-        N[:, :] = N_new
-    return int(k_ok) + 2 * int(g_ok) + 4 * int(e_ok)
+    return run(G, J, C, rtol, screen, tiny, K, N)
 
 
 @njit(cache=True)

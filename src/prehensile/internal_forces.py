@@ -293,19 +293,17 @@ def _solve(
     inverts C; whatever it does not certify is decided here by the SVD, so the ranks are
     always the SVD's. With ``isotropic`` = (a, b) the kernel forms C = a J Jᵀ + b I.
     """
-    m = G.shape[1]
-    kernel = _kernel_module()
-    K: NDArray[np.float64] | None
+    d, m = G.shape
+    N = np.empty((m, max(m - d, 0)))
     if isotropic is not None:
-        d = G.shape[0]
-        C, K, N = np.empty((m, m)), np.empty((m, m)), np.empty((m, max(m - d, 0)))
-        flags = kernel.run_isotropic(
+        C, K = np.empty((m, m)), np.empty((m, m))
+        flags = _kernel_module().run_isotropic(
             G, J, isotropic[0], isotropic[1], rank_rtol, FULL_RANK_SCREEN, _TINY, C, K, N
         )
-        return _from_kernel(G, J, C, K, N, flags, rank_rtol)
-    C_in = C if with_K and C is not None else _EMPTY
-    K, k_ok, N, g_ok, e_ok = kernel.run(G, J, C_in, rank_rtol, FULL_RANK_SCREEN, _TINY)
-    flags = int(k_ok) + 2 * int(g_ok) + 4 * int(e_ok)
+    else:
+        C_in = C if with_K and C is not None else _EMPTY
+        K = np.empty(C_in.shape)
+        flags = _kernel_module().run(G, J, C_in, rank_rtol, FULL_RANK_SCREEN, _TINY, K, N)
     return _from_kernel(G, J, C, K if with_K else None, N, flags, rank_rtol)
 
 
