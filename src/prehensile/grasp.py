@@ -138,9 +138,7 @@ class Grasp:
         :meth:`from_matrices` after its checks, and :meth:`prehensile.Hand.grasp` (whose G
         and J are shaped and finite by construction): K (Eq. 10's stiffness) and E.
         """
-        if K is None:
-            K = DEFAULT_STIFFNESS
-        iso = K.isotropic_coefficients() if isinstance(K, Stiffness) else None
+        iso = _isotropic(K)
         if iso is not None and J is not None:
             # the default model: C = a J Jᵀ + b I, K = C⁻¹ and E in one compiled call
             K_iso, internal = _stiffness_internal_forces(G, J, None, rank_rtol, iso)
@@ -273,6 +271,12 @@ class Grasp:
             f"Grasp({hand}contacts={len(self.contacts)}, d={self.d}, m={self.m}, "
             f"rank_G={self.rank_G}, h0={self.h0}, h={self.h}, defective={self.is_defective})"
         )
+
+
+def _isotropic(K: ArrayLike | Stiffness | None) -> tuple[float, float] | None:
+    """(a, b) of C = a J Jᵀ + b I when K is an isotropic model (the default if None)."""
+    model = DEFAULT_STIFFNESS if K is None else K
+    return model.isotropic_coefficients() if isinstance(model, Stiffness) else None
 
 
 def _stiffness(

@@ -45,7 +45,7 @@ from .errors import (
     NameNotFoundError,
     URDFError,
 )
-from .grasp import DEFAULT_STIFFNESS, Grasp
+from .grasp import Grasp, _isotropic
 from .grasp_matrix import (
     as_origin,
     contact_dimension,
@@ -752,10 +752,9 @@ class Hand:
         """
         contacts = tuple(contacts)
         kin = self._kinematics(q, contacts, check_limits)
-        model = DEFAULT_STIFFNESS if stiffness is None else stiffness
-        if object_origin is None and self._identity and isinstance(model, Stiffness):
-            iso = model.isotropic_coefficients()
-            if iso is not None and kin[0].points and kin[3] == 3:
+        iso = _isotropic(stiffness)
+        if iso is not None and object_origin is None and self._identity:
+            if kin[0].points and kin[3] == 3:
                 return self._point_grasp(contacts, kin, iso, obj)
         J, G, z, origin = self._assemble(contacts, kin, object_origin, with_G=True)
         z.setflags(write=False)
