@@ -742,10 +742,10 @@ def _basis_margin(
         total_r = float(r.sum())
         if not total_r > 0.0:
             return None
-        # t* ≤ (ρ + ‖Zᵀ(λ − ρ1)‖)/Σλ = (1 + ‖Zᵀr − Zᵀ1‖)/Σr, against t = min x = 1/total
-        d = r @ Z - z1
-        stationarity = math.sqrt(float(d @ d)) / total_r
-        gap = n * ((1.0 + stationarity * total_r) / total_r - 1.0 / total)
+        # λ = r/Σr, ρ = 1/Σr: t* ≤ (1 + ‖Zᵀr − Zᵀ1‖)/Σr, against t = min x = 1/total
+        bound, residual, _ = _weak_duality_bound(Z, z1, r, 1.0)
+        stationarity = residual / total_r
+        gap = n * (bound - 1.0 / total)
         margin = n / total
         if not (gap <= MARGIN_GAP_TOL and margin > margin_tol):
             return None
@@ -771,9 +771,9 @@ def _basis_margin(
         if not total_g > 0.0:
             return None
         np.divide(g, -total_g, out=z[:n])
-        d = g @ Z
-        stationarity = math.sqrt(float(d @ d)) / total_g
-        gap = n * stationarity  # t* ≤ ‖Zᵀλ‖ with Σλ = 1, against t = 0
+        bound, residual, _ = _weak_duality_bound(Z, z1, g, 0.0)  # ρ = 0
+        stationarity = residual / total_g
+        gap = n * bound  # against t = 0
         if not gap <= MARGIN_GAP_TOL:
             return None
         x = np.zeros(n)
@@ -899,6 +899,25 @@ def _margin_lp(Z: NDArray[np.float64]) -> tuple[LPResult, NDArray[np.float64]]:
     return result, Z @ result.x[:k]
 
 
+def _weak_duality_bound(
+    Z: NDArray[np.float64], z1: NDArray[np.float64], lam: NDArray[np.float64], rho: float
+) -> tuple[float, float, float]:
+    """The margin LP's bound t* ≤ (ρ + ‖Zᵀ(λ − ρ1)‖)/Σλ for multipliers λ ≥ 0, ρ ≥ 0.
+
+    Derived in :func:`_certify_margin`; λ and ρ may share any positive scale. ``z1`` is Zᵀ1.
+    Returns the bound (inf unless Σλ > 0 and the residual is finite), the residual
+    ‖Zᵀ(λ − ρ1)‖ and Σλ.
+    """
+    weight = float(lam.sum())
+    d = lam @ Z
+    if rho > 0:
+        d -= rho * z1
+    residual = math.sqrt(float(d @ d))
+    if not (weight > 0 and math.isfinite(residual)):
+        return math.inf, residual, weight
+    return (rho + residual) / weight, residual, weight
+
+
 def _certify_margin(
     Z: NDArray[np.float64], C: NDArray[np.float64], raw: RawSolution
 ) -> tuple[LPResult, NDArray[np.float64]] | None:
@@ -923,14 +942,9 @@ def _certify_margin(
     lam = np.negative(z[:n])
     np.maximum(lam, 0.0, out=lam)
     rho = max(float(z[n]), 0.0)
-    # one product gives Zᵀλ and −1ᵀλ: the rows of C are (Z, −1), then (1ᵀZ, 0)
-    g = lam @ C[:n]
-    r = g[:k] - rho * C[n, :k] if rho > 0 else g[:k]
-    stationarity = math.sqrt(float(r @ r))
-    weight = -float(g[k])
+    bound, stationarity, weight = _weak_duality_bound(Z, C[n, :k], lam, rho)  # C[n]: 1ᵀZ
     if not (weight > 0 and math.isfinite(stationarity) and math.isfinite(total)):
         return None
-    bound = (rho + stationarity) / weight
     gap = n * (bound - achieved)
     if not gap <= MARGIN_GAP_TOL:  # written so that NaN fails too
         return None
