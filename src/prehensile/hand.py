@@ -69,7 +69,7 @@ LIMIT_TOL = 1e-9
 _EMPTY = np.zeros((0, 0))
 _ONE = np.ones(1)  # the homogeneous coordinate appended to stacked contact points
 
-_LAYOUT_CACHE = 256  # contact sets (links and models) whose layout a Hand keeps
+_LAYOUT_CACHE = 256  # contact sets (dimension, links, models) whose layout a Hand keeps
 
 _MOVABLE = ("revolute", "prismatic", "continuous")
 _JOINT_TYPES = (*_MOVABLE, "fixed", "floating", "planar")
@@ -440,7 +440,9 @@ def _derived_limits(
 
 @dataclasses.dataclass(frozen=True)
 class _Layout:
-    """What the Jacobian of a contact set needs that depends only on its links and models.
+    """What the Jacobian of a contact set needs that depends only on its shape.
+
+    The shape: the contacts' dimension, links and models (the key of ``Hand._layouts``).
 
     Attributes:
         mask: 3 nc x nv, 1.0 where a joint moves the link of the contact of that row (each
@@ -540,8 +542,8 @@ class Hand:
         self._q0 = pin.neutral(model)
         self._neutral = self._find_neutral()
         self._support = _support_masks(model)
-        # Layouts of the contact sets seen, by their links and models.
-        self._layouts: dict[tuple[Any, ...], _Layout] = {}  # by (dim, (link, model) ...)
+        # Layouts of the contact sets seen, by (dimension, (link, model) ...).
+        self._layouts: dict[tuple[Any, ...], _Layout] = {}
 
     # ----------------------------------------------------------------- configuration
     @property
@@ -837,10 +839,9 @@ class Hand:
         # joints that move it (its frame's support mask), the WORLD-frame Jacobian [Jv; Jω]
         # getFrameJacobian would return. Jv is the velocity of the link's point passing through
         # the world origin, so that of its point at c is Jv + ω × c = (Jv − S(c) Jω) q̇
-        # (J_c = Jv − S(c − o_L) Jω in LOCAL_WORLD_ALIGNED).
-        # Row blocks [I, −S(c_i)] for all contacts, stacked: the transpose of the grasp matrix
-        # of point contacts at c_i about the world origin (S(c)ᵀ = −S(c)), then one product
-        # (ndarray.dot: less call overhead than @ on these small matrices).
+        # (J_c = Jv − S(c − o_L) Jω in LOCAL_WORLD_ALIGNED). For all contacts at once that is
+        # G0ᵀ Jw with G0 the grasp matrix of point contacts about the world origin (rows
+        # [I, −S(c_i)] of G0ᵀ, S(c)ᵀ = −S(c)), masked: compiled in 3-D, one product in the plane.
         Jc = np.empty((3 * nc, Jw.shape[1]))  # the point velocity rows of every contact
         if dim == 3:
             G0 = np.empty((6, 3 * nc))
