@@ -14,6 +14,12 @@ SVD path of :mod:`prehensile.internal_forces`, so every rank decision stays the 
 * N(G): the last m − d columns of Q in a Householder QR Gᵀ = Q R, Q = H_1 ⋯ H_d.
 * E: N with each column signed so that its largest-magnitude entry is positive.
 
+Entry points: :func:`run` (K, N, E from G, J and C), :func:`run_isotropic` (C = a J Jᵀ + b I
+formed here), :func:`point_contacts` (J and G of 3-D point contacts from Pinocchio's joint
+twists) and :func:`grasp_point_contacts` (both: a whole ``Hand.grasp``), each writing into
+arrays the caller allocates and checking their shapes first; :func:`nullspace` and
+:func:`full_row_rank` on their own.
+
 Tolerances arrive as arguments so that their names and defaults stay in
 :mod:`prehensile.internal_forces`.
 """
