@@ -34,8 +34,8 @@ _TINY = float(np.finfo(float).tiny)
 #: scale (a Cholesky certificate of the compiled kernel, ``_internal_kernel.full_row_rank``);
 #: closer calls go to the SVD. It changes no decision.
 FULL_RANK_SCREEN = 1e-8
-# Constant matrices by size (identities) are made once and kept, read-only, by a C-level
-# cache: LAPACK takes column-major ones without a layout copy.
+# Identity matrices by size are made once and kept, read-only, by a C-level cache: LAPACK
+# takes column-major ones without a layout copy.
 _SIZES_KEPT = 64
 _ARANGES: dict[int, NDArray[np.intp]] = {}  # column indices by count, for _canonical_signs
 _EMPTY = np.zeros((0, 0))  # "no compliance": the kernel skips K
@@ -112,17 +112,6 @@ class Stiffness:
         """The grasp compliance K⁻¹ = Ks⁻¹ + J Kq⁻¹ Jᵀ (contact and joint springs in series)."""
         joints = J is not None and J.shape[1] > 0
         if self.normal == self.tangential == self.torsional:
-            if joints and isinstance(self.joint, (int, float)):
-                # The default model: C = J Jᵀ / kq + I / k, in place (kq = inf: rigid joints).
-                assert J is not None
-                C = J.dot(J.T)  # ndarray.dot: less call overhead than @ at this size
-                if self.joint != 1.0:
-                    C *= 1.0 / self.joint
-                if self.normal == 1.0:
-                    C += _identity(C.shape[0])  # one call, cheaper than a strided diagonal
-                else:
-                    C.flat[:: C.shape[0] + 1] += 1.0 / self.normal
-                return C
             m = sum(c.n_components for c in contacts)
             C = np.eye(m) / self.normal  # isotropic: Ks⁻¹ is a multiple of I
         else:
@@ -366,14 +355,6 @@ def passive_internal_forces(
         return np.zeros((m, 0))
     rest = nullspace - E @ (E.T @ nullspace)
     return _range(rest, rank_rtol, scale=1.0)
-
-
-@functools.lru_cache(maxsize=_SIZES_KEPT)
-def _identity(n: int) -> NDArray[np.float64]:
-    """The n x n identity, row-major, shared (read-only)."""
-    eye = np.eye(n)
-    eye.setflags(write=False)
-    return eye
 
 
 @functools.lru_cache(maxsize=_SIZES_KEPT)
