@@ -51,10 +51,9 @@ def _grasp_matrix(
     return np.hstack([c.wrench_basis(o) for c in contacts])
 
 
-# G = [I ... I; S(r_1) ... S(r_n)] is affine in the stacked points: G.flat = r.flat @ A + B,
-# or one product [r.flat, 1] @ [A; B]. The map [A; B] by number of contacts, up to
-# _G_MAPS_UP_TO contacts ((3n + 1) x 18n).
-_G_MAPS: dict[int, NDArray[np.float64]] = {}
+# G = [I ... I; S(r_1) ... S(r_n)] is affine in the stacked points: G.flat = r.flat @ A + B.
+# The (A, B) pair by number of contacts, up to _G_MAPS_UP_TO contacts (A is 3n x 18n).
+_G_MAPS: dict[int, tuple[NDArray[np.float64], NDArray[np.float64]]] = {}
 _G_MAPS_UP_TO = 16
 # S(r)[a, b] = sign · r[component] for the six off-diagonal entries (a, b, component, sign).
 _S_ENTRIES = (
@@ -67,19 +66,18 @@ _S_ENTRIES = (
 )
 
 
-def _g_map(n: int) -> NDArray[np.float64]:
-    maps = _G_MAPS.get(n)
-    if maps is not None:
-        return maps
+def _g_map(n: int) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     cols = 3 * n
-    A = np.zeros((cols + 1, 6 * cols))
-    B = A[cols].reshape(6, cols)  # the last row: the constant part
+    A = np.zeros((cols, 6 * cols))
+    B = np.zeros((6, cols))
     for i in range(n):
         B[:3, 3 * i : 3 * i + 3] = np.eye(3)
         for a, b, comp, sign in _S_ENTRIES:
             A[3 * i + comp, (3 + a) * cols + 3 * i + b] = sign
+    flat = B.reshape(-1)
     A.setflags(write=False)
-    return _G_MAPS.setdefault(n, A)
+    flat.setflags(write=False)
+    return A, flat
 
 
 def point_grasp_matrix(r: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -89,18 +87,20 @@ def point_grasp_matrix(r: NDArray[np.float64]) -> NDArray[np.float64]:
     (a loop over the contacts beyond a few).
 
     Args:
-        r: n x 3 contact points relative to the origin of the wrenches (or the 3n stacked
-            coordinates).
+        r: n x 3 contact points relative to the origin of the wrenches.
 
     Returns:
         6 x 3n grasp matrix.
     """
-    n = r.size // 3
+    n = r.shape[0]
     if n > _G_MAPS_UP_TO:
-        return np.hstack([np.vstack([np.eye(3), _cross(v)]) for v in r.reshape(n, 3)])
-    A = _g_map(n)
-    G = r.reshape(-1).dot(A[:-1])  # ndarray.dot: less call overhead than @ at this size
-    G += A[-1]
+        return np.hstack([np.vstack([np.eye(3), _cross(v)]) for v in r])
+    maps = _G_MAPS.get(n)
+    if maps is None:
+        maps = _G_MAPS.setdefault(n, _g_map(n))
+    A, B = maps
+    G = r.reshape(-1) @ A
+    G += B
     return G.reshape(6, 3 * n)
 
 
