@@ -193,8 +193,7 @@ def test_a_contact_set_seen_before_takes_its_new_points_and_dimensions(hands, ur
     )
     # The same links and models in 3-D, then planar again: each dimension its own rows.
     spatial = [
-        ph.Contact([*c.position, 0.0], [*c.normal, 0.0], model=c.model, link=c.link)
-        for c in planar
+        ph.Contact([*c.position, 0.0], [*c.normal, 0.0], model=c.model, link=c.link) for c in planar
     ]
     for cs in (spatial, planar):
         J = hand.grasp(q, cs).J
