@@ -75,8 +75,8 @@ def _steps(
     hand: ph.Hand, q: np.ndarray, contacts: list[ph.Contact]
 ) -> dict[str, Callable[[], object]]:
     """The steps of ``hand.grasp`` one by one, on the arguments it passes them."""
-    from prehensile import grasp as grasp_module
-    from prehensile import internal_forces as inf
+    from prehensile.model import grasp as grasp_module
+    from prehensile.model import internal_forces as inf
 
     cs = tuple(contacts)
     rtol = inf.RANK_RTOL

@@ -30,7 +30,7 @@ import pinocchio as pin
 from common import Row, check_verdicts, interleaved, need, speedup_target
 
 import prehensile as ph
-from prehensile.form_closure import MARGIN_TOL
+from prehensile.closure.form_closure import MARGIN_TOL
 
 #: |t*| or |margin| of the reference solver below this is within its tolerances: the input
 #: is timed but its verdict not compared (interior-point and simplex tolerances ~1e-8).
@@ -273,7 +273,7 @@ def force_closure_pair(
 
     Returns the rows and the medians per grasp (s) by side, for the scaling plots.
     """
-    from prehensile.force_closure import force_closure, force_closure_batch
+    from prehensile.closure.force.force_closure import force_closure, force_closure_batch
 
     def ours() -> list[bool]:
         return [force_closure(g).is_prehensile for g in grasps]
@@ -387,7 +387,7 @@ def force_closure_rows(quick: bool = False) -> list[Row]:
     SOCP of ``tests/socp_oracle.py`` (max t, ‖f_t,i‖ ≤ μ_i f_n,i − t, Σ f_n = 1, p = E y);
     prehensile iff t* > 0.
     """
-    from prehensile.force_closure import force_closure
+    from prehensile.closure.force.force_closure import force_closure
 
     rng = np.random.default_rng(4)
     grasps = _fc_inputs(rng, 6 if quick else 200, 3)
@@ -451,7 +451,7 @@ def analyse_rows(quick: bool = False) -> list[Row]:
     """
     from bench_form_closure import highs_textbook
 
-    from prehensile.analysis import analyse
+    from prehensile.outputs.analysis import analyse
 
     hand, q, contacts = allegro_setup()
     g = hand.grasp(q, contacts)

@@ -12,8 +12,8 @@ import pytest
 import yaml
 
 import prehensile as ph
-from prehensile.cli import main
-from prehensile.spec import build_grasp, load_spec
+from prehensile.outputs.cli import main
+from prehensile.outputs.grasp_file import build_grasp, load_spec
 
 ROOT = Path(__file__).parents[1]
 GRASPS = sorted((ROOT / "examples" / "grasps").glob("*.y*ml")) + sorted(

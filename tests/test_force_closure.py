@@ -10,8 +10,8 @@ import scipy.linalg as sla
 from socp_oracle import grasp_margin, oracle_margin, random_grasp
 
 import prehensile as ph
-from prehensile import _barrier
-from prehensile.force_closure import (
+from prehensile.closure import barrier as _barrier
+from prehensile.closure.force.force_closure import (
     ForceClosureProblem,
     dual_bound,
     force_closure,

@@ -19,7 +19,7 @@ from problems import (
 from scipy.optimize import linprog
 
 import prehensile as ph
-from prehensile._proxqp import LPStatus
+from prehensile.numerics.proxqp import LPStatus
 
 # Oracle decisions are only compared away from the boundary: an oracle margin n·t* in
 # (ORACLE_ZERO, ORACLE_MARGIN] is too close to call; at most ORACLE_ZERO it is 0 (not closed).
@@ -424,7 +424,7 @@ def test_check_rejects_a_tampered_certificate():
 def form_closure_module():
     import sys
 
-    return sys.modules["prehensile.form_closure"]
+    return sys.modules["prehensile.closure.form_closure"]
 
 
 def test_free_motion_lp_fallback_finds_a_certified_motion():

@@ -163,8 +163,8 @@ def test_no_contacts_is_refused():
 @pytest.mark.parametrize("sigma_min", [1e-12, 1e-9, 1.2e-9, 1e-6, 1e-4, 1e-2, 1.0])
 def test_full_rank_screen_never_contradicts_the_singular_values(sigma_min):
     """The Cholesky shortcut for rank(NᵀJ) only ever says "full" when every σ > threshold."""
-    from prehensile._internal_kernel import full_row_rank
-    from prehensile.internal_forces import FULL_RANK_SCREEN, RANK_RTOL
+    from prehensile.numerics.internal_kernel import full_row_rank
+    from prehensile.model.internal_forces import FULL_RANK_SCREEN, RANK_RTOL
 
     def _full_row_rank(A, threshold, scale):
         return full_row_rank(np.ascontiguousarray(A), threshold, scale, FULL_RANK_SCREEN)
@@ -201,7 +201,7 @@ def test_stiffness_K_is_the_inverse_of_the_series_compliance():
 @pytest.mark.parametrize("shape", [(6, 12), (6, 7), (3, 9), (6, 60)])
 def test_nullspace_of_a_full_row_rank_matrix_skips_the_svd(monkeypatch, shape):
     """A wide, well-conditioned G: N(G) from a QR of Gᵀ, no SVD; it spans scipy's N(G)."""
-    from prehensile import internal_forces
+    from prehensile.model import internal_forces
 
     def no_svd(*args, **kwargs):
         raise AssertionError("the SVD was called")
@@ -222,7 +222,7 @@ def test_nullspace_of_a_full_row_rank_matrix_skips_the_svd(monkeypatch, shape):
 def test_nullspace_rank_is_the_svd_rank_near_and_far_from_the_threshold(sigma_min):
     """Constructed singular values: the rank is the count above RANK_RTOL · σ_max, whichever
     way (QR with its certificate, or the SVD) the null space is found."""
-    from prehensile.internal_forces import RANK_RTOL, _nullspace
+    from prehensile.model.internal_forces import RANK_RTOL, _nullspace
 
     rng = np.random.default_rng(5)
     U = sla.qr(rng.normal(size=(6, 6)))[0]
@@ -254,8 +254,8 @@ def test_collinear_point_contacts_are_rank_deficient_through_the_qr_screen(rng):
 
 def kernel_run(G, J, C):
     """The compiled kernel with the library's tolerances: K, k_ok, N, g_ok, E, e_ok."""
-    from prehensile import _internal_kernel
-    from prehensile.internal_forces import _TINY, FULL_RANK_SCREEN, RANK_RTOL
+    from prehensile.numerics import internal_kernel as _internal_kernel
+    from prehensile.model.internal_forces import _TINY, FULL_RANK_SCREEN, RANK_RTOL
 
     d, m = G.shape
     K, N = np.empty(C.shape), np.empty((m, max(m - d, 0)))
@@ -299,7 +299,7 @@ def test_kernel_K_and_E_against_numpy_inverse_and_scipy_subspaces(rng):
 
 def test_kernel_path_needs_no_svd(monkeypatch, rng):
     """Both certificates hold for a generic G and a J reaching N(G): no SVD is called."""
-    from prehensile import internal_forces
+    from prehensile.model import internal_forces
 
     def no_svd(*args, **kwargs):
         raise AssertionError("the SVD was called")

@@ -14,7 +14,7 @@ from scipy.spatial.transform import Rotation
 
 import prehensile as ph
 from prehensile.errors import InvalidInputError, MeshError, PrehensileError
-from prehensile.objects import winding_number
+from prehensile.hands.objects import winding_number
 
 PROBE = 0.01  # radius of the probe sphere (m)
 

@@ -5,7 +5,7 @@ import pytest
 from scipy.optimize import linprog
 
 from prehensile import InvalidInputError
-from prehensile._proxqp import (
+from prehensile.numerics.proxqp import (
     DenseSolver,
     LPStatus,
     RowLP,

@@ -10,7 +10,7 @@ from socp_oracle import random_grasp
 from test_force_closure import example6
 
 import prehensile as ph
-from prehensile.quality import DominantConstraint, QualityResult, quality_index, sweep
+from prehensile.quality.index import DominantConstraint, QualityResult, quality_index, sweep
 
 KAPPA, F_MIN, F_MAX = 1e-5, 0.1, 100.0  # Example 6
 ALPHA = np.sqrt(2) / 2  # 45° cones, μ = 1

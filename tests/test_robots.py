@@ -10,7 +10,7 @@ import pytest
 import yourdfpy
 
 import prehensile as ph
-from prehensile.robots import HANDS, bundled_dir, example_robot_data_dir, spec_urdf_path
+from prehensile.hands.catalogue import HANDS, bundled_dir, example_robot_data_dir, spec_urdf_path
 
 # The actuated DoF each hand must have (issue 2: Example 6, Fig. 1-c/d, the real hands).
 EXPECTED_DOF = {

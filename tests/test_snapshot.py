@@ -30,9 +30,9 @@ from PIL import Image
 
 import prehensile as ph
 from prehensile.errors import InvalidInputError
-from prehensile.force_closure import force_closure
-from prehensile.objects import Box, ConvexHull, Sphere
-from prehensile.snapshot import (
+from prehensile.closure.force.force_closure import force_closure
+from prehensile.hands.objects import Box, ConvexHull, Sphere
+from prehensile.outputs.snapshot.scene import (
     CAMERA_FOV,
     COLOURS,
     FORCE_LENGTH,

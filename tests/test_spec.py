@@ -9,7 +9,7 @@ import pytest
 import yaml
 
 import prehensile as ph
-from prehensile.spec import build_grasp, load_spec, parse_spec
+from prehensile.outputs.grasp_file import build_grasp, load_spec, parse_spec
 
 GRASPS = Path(__file__).parents[1] / "examples" / "grasps"
 

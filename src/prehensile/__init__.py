@@ -1,8 +1,8 @@
 """prehensile: exact closure analysis of robotic grasps (Bicchi, IJRR 1995) on URDF hands."""
 
-from .analysis import GraspReport, analyse
-from .contact import CONTACT_MODELS, Contact, ContactModel
-from .contact_detection import (
+from .outputs.analysis import GraspReport, analyse
+from .model.contact import CONTACT_MODELS, Contact, ContactModel
+from .hands.contact_detection import (
     CloseResult,
     ContactDetector,
     ContactReport,
@@ -24,7 +24,7 @@ from .errors import (
     SpecError,
     URDFError,
 )
-from .force_closure import (
+from .closure.force.force_closure import (
     BatchForceClosureResult,
     CertificateCheck,
     ForceClosureProblem,
@@ -35,18 +35,18 @@ from .force_closure import (
     partial_force_closure,
     planar_force_closure,
 )
-from .form_closure import (
+from .closure.form_closure import (
     FormClosureResult,
     FreeMotionCone,
     form_closure,
     free_motion_cone,
     partial_form_closure,
 )
-from .grasp import Grasp
-from .grasp_matrix import constraint_matrix, grasp_matrix
-from .hand import Hand, load_hand
-from .internal_forces import InternalForces, Stiffness, controllable_internal_forces
-from .metrics import (
+from .model.grasp import Grasp
+from .model.grasp_matrix import constraint_matrix, grasp_matrix
+from .hands.hand import Hand, load_hand
+from .model.internal_forces import InternalForces, Stiffness, controllable_internal_forces
+from .quality.metrics import (
     ClassicMetrics,
     WrenchSpace,
     classic_metrics,
@@ -54,10 +54,10 @@ from .metrics import (
     min_singular_value,
     wrench_space,
 )
-from .objects import Box, Capsule, ConvexHull, Cylinder, GraspObject, Mesh, Sphere
-from .quality import DominantConstraint, QualityResult, quality_index, sweep
-from .robots import available_hands
-from .snapshot import snapshot
+from .hands.objects import Box, Capsule, ConvexHull, Cylinder, GraspObject, Mesh, Sphere
+from .quality.index import DominantConstraint, QualityResult, quality_index, sweep
+from .hands.catalogue import available_hands
+from .outputs.snapshot.scene import snapshot
 
 __version__ = "0.1.0"
 

@@ -33,9 +33,9 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from . import _barrier
-from .errors import InvalidInputError
-from .force_closure import (
+from ..closure import barrier as _barrier
+from ..errors import InvalidInputError
+from ..closure.force.force_closure import (
     ARMIJO,
     BACKTRACK,
     MAX_BACKTRACKS,
@@ -46,7 +46,7 @@ from .force_closure import (
     _per_contact,
     _warm_start,
 )
-from .grasp import Grasp
+from ..model.grasp import Grasp
 
 FloatArray = NDArray[np.float64]
 ConstraintKind = Literal["friction", "min_force", "max_force"]

@@ -32,8 +32,8 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
-from .contact import Contact
-from .errors import InvalidInputError, PenetrationError
+from ..model.contact import Contact
+from ..errors import InvalidInputError, PenetrationError
 from .objects import GraspObject, _coal_convex, _hull
 
 if TYPE_CHECKING:

@@ -27,9 +27,9 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.spatial import ConvexHull, QhullError
 
-from .contact import normal_frame
-from .errors import InvalidInputError
-from .grasp import Grasp
+from ..model.contact import normal_frame
+from ..errors import InvalidInputError
+from ..model.grasp import Grasp
 
 #: Default number of pyramid edges per friction cone.
 DEFAULT_EDGES = 8

@@ -11,7 +11,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .contact import Contact
-from .errors import InvalidInputError
+from ..errors import InvalidInputError
 from .grasp_matrix import _grasp_matrix, as_origin, contact_dimension
 from .internal_forces import (
     RANK_RTOL,

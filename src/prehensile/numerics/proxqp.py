@@ -57,7 +57,7 @@ from numpy.typing import ArrayLike, NDArray
 from proxsuite import proxqp
 from scipy.linalg import lapack
 
-from .errors import InvalidInputError
+from ..errors import InvalidInputError
 
 #: ProxQP's absolute stopping tolerance (primal, dual and duality-gap residuals).
 DEFAULT_EPS = 1e-9

@@ -49,8 +49,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .contact import Contact, normal_frame
-from .errors import InvalidInputError
+from ...model.contact import Contact, normal_frame
+from ...errors import InvalidInputError
 
 FloatArray = NDArray[np.float64]
 
@@ -661,7 +661,7 @@ def grasp_scene(
 
 def _unpack(value: Any) -> tuple[Any, Any]:
     """(grasp, report or None) from a Grasp or anything carrying one as ``.grasp``."""
-    from .grasp import Grasp
+    from ...model.grasp import Grasp
 
     if isinstance(value, Grasp):
         return value, None
@@ -1179,7 +1179,7 @@ def _draw_free_motions(s: _Scene, grasp: Any, cone: Any, centre: FloatArray, rad
 
 def _check_constraints(grasp: Any, A: FloatArray) -> None:
     """Refuse a free-motion cone computed from another constraint matrix than the grasp's."""
-    from .grasp_matrix import constraint_matrix
+    from ...model.grasp_matrix import constraint_matrix
 
     own = constraint_matrix(grasp)
     if A.shape == own.shape:

@@ -37,22 +37,22 @@ import yourdfpy
 from lxml import etree
 from numpy.typing import ArrayLike, NDArray
 
-from .contact import ROTATION_TOL, Contact, is_rotation
-from .errors import (
+from ..model.contact import ROTATION_TOL, Contact, is_rotation
+from ..errors import (
     ConfigurationError,
     HandNotFoundError,
     InvalidInputError,
     NameNotFoundError,
     URDFError,
 )
-from .grasp import Grasp, _isotropic
-from .grasp_matrix import (
+from ..model.grasp import Grasp, _isotropic
+from ..model.grasp_matrix import (
     as_origin,
     contact_dimension,
     grasp_matrix,
     point_grasp_matrix,
 )
-from .internal_forces import (
+from ..model.internal_forces import (
     _TINY,
     FULL_RANK_SCREEN,
     RANK_RTOL,
@@ -60,7 +60,7 @@ from .internal_forces import (
     _from_kernel,
     _kernel_module,
 )
-from .robots import HANDS, HandSpec, package_dirs, spec_urdf_path
+from .catalogue import HANDS, HandSpec, package_dirs, spec_urdf_path
 
 #: Joint values may pass their limits by this much (rad or m) and still count as inside.
 LIMIT_TOL = 1e-9

@@ -9,7 +9,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .contact import Contact
-from .errors import ContactError, InvalidInputError
+from ..errors import ContactError, InvalidInputError
 
 
 def contact_dimension(contacts: Sequence[Contact]) -> int:

@@ -44,8 +44,8 @@ from typing import Any
 
 import yaml
 
-from .contact import CONTACT_MODELS, Contact
-from .errors import (
+from ..model.contact import CONTACT_MODELS, Contact
+from ..errors import (
     ConfigurationError,
     ContactError,
     HandNotFoundError,
@@ -53,10 +53,10 @@ from .errors import (
     PrehensileError,
     SpecError,
 )
-from .grasp import Grasp
-from .hand import load_hand
-from .internal_forces import Stiffness
-from .objects import Box, Capsule, ConvexHull, Cylinder, GraspObject, Sphere
+from ..model.grasp import Grasp
+from ..hands.hand import load_hand
+from ..model.internal_forces import Stiffness
+from ..hands.objects import Box, Capsule, ConvexHull, Cylinder, GraspObject, Sphere
 
 OBJECT_SHAPES = ("sphere", "box", "cylinder", "capsule", "convex_hull")
 _TOP_FIELDS = {

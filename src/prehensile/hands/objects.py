@@ -37,8 +37,8 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.spatial import ConvexHull as _QHull
 from scipy.spatial import QhullError
 
-from .contact import ROTATION_TOL, is_rotation
-from .errors import InvalidInputError, MeshError
+from ..model.contact import ROTATION_TOL, is_rotation
+from ..errors import InvalidInputError, MeshError
 
 #: A point counts as inside a convex hull when it is at most this far outside each face's
 #: plane, relative to the hull's size (m for a unit hull).

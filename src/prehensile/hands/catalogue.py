@@ -20,7 +20,7 @@ from functools import cache
 from pathlib import Path
 from typing import Literal
 
-from .errors import HandNotFoundError, URDFError
+from ..errors import HandNotFoundError, URDFError
 
 Source = Literal["bundled", "example-robot-data"]
 
@@ -167,11 +167,11 @@ def bundled_dir() -> Path:
     Inside an installed wheel it is ``prehensile/robots``; in a source checkout (editable
     install) it is the repository's top-level ``robots/`` folder.
     """
-    here = Path(__file__).resolve().parent
-    for candidate in (here / "robots", here.parents[1] / "robots"):
+    package = Path(__file__).resolve().parents[1]
+    for candidate in (package / "robots", package.parents[1] / "robots"):
         if candidate.is_dir():
             return candidate
-    raise URDFError(here / "robots", "the folder of bundled hands is missing from this install")
+    raise URDFError(package / "robots", "the folder of bundled hands is missing from this install")
 
 
 @cache

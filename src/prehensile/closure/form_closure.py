@@ -34,7 +34,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.linalg import lapack
 
-from ._proxqp import (
+from ..numerics.proxqp import (
     LPResult,
     LPStatus,
     RawSolution,
@@ -43,10 +43,10 @@ from ._proxqp import (
     solve_lp,
     solve_standard_lp,
 )
-from .errors import InvalidInputError, SolverError
-from .grasp import Grasp
-from .grasp_matrix import constraint_matrix
-from .internal_forces import RANK_RTOL
+from ..errors import InvalidInputError, SolverError
+from ..model.grasp import Grasp
+from ..model.grasp_matrix import constraint_matrix
+from ..model.internal_forces import RANK_RTOL
 
 #: A margin (n · min x for the best x > 0, Σx = 1, with A x = 0) at or below this value
 #: counts as "not form closure": the grasp is on the boundary to within round-off.

@@ -19,10 +19,10 @@ from typing import Any, TextIO
 
 import numpy as np
 
-from . import __version__
+from .. import __version__
 from .analysis import GraspReport, analyse
-from .errors import PrehensileError, SpecError
-from .spec import GraspSpec, build_grasp, load_spec
+from ..errors import PrehensileError, SpecError
+from .grasp_file import GraspSpec, build_grasp, load_spec
 
 EXIT_OK = 0
 EXIT_INTERNAL = 1
@@ -140,8 +140,8 @@ def _cmd_snapshot(args: argparse.Namespace) -> int:
 
 
 def _cmd_hands(args: argparse.Namespace) -> int:
-    from .hand import load_hand
-    from .robots import HANDS
+    from ..hands.hand import load_hand
+    from ..hands.catalogue import HANDS
 
     out = io.StringIO()
     for name, entry in HANDS.items():
@@ -169,8 +169,8 @@ def _cmd_batch(args: argparse.Namespace) -> int:
     show = sys.stderr.isatty()
     rows: list[dict[str, Any]] = []
     y_force = y_quality = None
-    from .force_closure import force_closure
-    from .quality import quality_index
+    from ..closure.force.force_closure import force_closure
+    from ..quality.index import quality_index
 
     for k, q in enumerate(configs):
         contacts = _move_contacts(hand, q, carried)
@@ -293,7 +293,7 @@ def _quality_options(spec: GraspSpec) -> dict[str, Any]:
 
 
 def _write_snapshot(report: GraspReport, path: Path, spec: GraspSpec) -> None:
-    from .snapshot import snapshot
+    from .snapshot.scene import snapshot
 
     with tempfile.TemporaryDirectory(dir=_parent(path)) as tmp:
         scratch = Path(tmp) / path.name
@@ -415,7 +415,7 @@ def _carried_contacts(reference: Any) -> list[tuple[Any, np.ndarray, np.ndarray]
 
 
 def _move_contacts(hand: Any, q: np.ndarray, carried: list[Any]) -> list[Any]:
-    from .contact import Contact
+    from ..model.contact import Contact
 
     placements = _placements(hand, q, [c for c, _, _ in carried])
     out = []

@@ -29,7 +29,7 @@ from typing import Literal, cast, get_args
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .errors import ContactError
+from ..errors import ContactError
 
 ContactModel = Literal["frictionless", "point_with_friction", "soft_finger"]
 CONTACT_MODELS: tuple[str, ...] = get_args(ContactModel)

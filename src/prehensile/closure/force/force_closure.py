@@ -75,14 +75,14 @@ from typing import Any, Literal, cast
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ._barrier import ConeArrays
-from ._proxqp import SolverSettings, solve_lp
-from .contact import CONTACT_MODELS, Contact, normal_frame
-from .errors import InvalidInputError, SolverError
-from .form_closure import FormClosureResult, form_closure, partial_form_closure
-from .grasp import Grasp
-from .grasp_matrix import constraint_matrix
-from .internal_forces import RANK_RTOL
+from ..barrier import ConeArrays
+from ...numerics.proxqp import SolverSettings, solve_lp
+from ...model.contact import CONTACT_MODELS, Contact, normal_frame
+from ...errors import InvalidInputError, SolverError
+from ..form_closure import FormClosureResult, form_closure, partial_form_closure
+from ...model.grasp import Grasp
+from ...model.grasp_matrix import constraint_matrix
+from ...model.internal_forces import RANK_RTOL
 
 FloatArray = NDArray[np.float64]
 Status = Literal["prehensile", "not_prehensile", "marginal", "undecided"]
@@ -1019,7 +1019,7 @@ def _kernel_run(
 @lru_cache(maxsize=1)
 def _newton_module() -> Any:
     """The compiled kernel, imported on first use (numba's import is not free)."""
-    from . import _newton
+    from ...numerics import newton_kernel as _newton
 
     return _newton
 

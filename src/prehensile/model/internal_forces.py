@@ -20,7 +20,7 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.linalg import lapack as _lapack
 
 from .contact import Contact
-from .errors import InvalidInputError
+from ..errors import InvalidInputError
 
 #: Singular values below ``RANK_RTOL`` times the largest one count as zero.
 RANK_RTOL = 1e-9
@@ -341,7 +341,7 @@ def _from_kernel(
 @functools.lru_cache(maxsize=1)
 def _kernel_module() -> Any:
     """The compiled kernel, imported on first use (numba's import is not free)."""
-    from . import _internal_kernel
+    from ..numerics import internal_kernel as _internal_kernel
 
     return _internal_kernel
 
