@@ -136,7 +136,7 @@ class Contact:
     @property
     def alpha(self) -> float:
         """The paper's α_i of Eq. (11): cosine of the friction cone half-angle, 1/√(1+μ²)."""
-        return 0.0 if self.model == "frictionless" else 1.0 / float(np.hypot(1.0, self.friction))
+        return 0.0 if self.model == "frictionless" else float(cone_cosine(self.friction))
 
     @property
     def cone_axis(self) -> NDArray[np.float64]:
@@ -187,6 +187,15 @@ class Contact:
             f"Contact({link}position={self.position.tolist()}, normal={self.normal.tolist()}, "
             f"friction={self.friction}, model={self.model!r})"
         )
+
+
+def cone_cosine(mu: ArrayLike) -> NDArray[np.float64]:
+    """The paper's α of Eq. (11) for Coulomb coefficients μ: α = 1/√(1+μ²), elementwise.
+
+    α is the cosine of the friction cone's half-angle (Example 6: μ = 1, α = √2/2); the one
+    place it is computed, for :attr:`Contact.alpha` and the force-closure problem's arrays.
+    """
+    return 1.0 / np.hypot(1.0, np.asarray(mu, dtype=float))
 
 
 def skew(v: NDArray[np.float64]) -> NDArray[np.float64]:
