@@ -100,7 +100,7 @@ def _steps(
         "  check_configuration": lambda: hand.check_configuration(q),
         "  computeJointJacobians": lambda: pin.computeJointJacobians(model, data, z),
         "  J, G of the points (compiled)": lambda: kernel.point_contacts(Jw, r1, mask, *out[:2]),
-        " K, E (Grasp._checked)": lambda: ph.Grasp._checked(cs, G, J, None, origin, rtol),
+        " K, E (Grasp.from_checked)": lambda: ph.Grasp.from_checked(cs, G, J, None, origin, rtol),
         "  compiled kernel alone": lambda: kernel.run_isotropic(
             G, J, *iso, rtol, screen, tiny, out[2], out[3], N
         ),

@@ -25,6 +25,7 @@ every mesh file found, then yourdfpy's own validation. Each problem raises
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from collections.abc import Iterable, Mapping, Sequence
 from functools import cached_property
@@ -37,7 +38,6 @@ import yourdfpy
 from lxml import etree
 from numpy.typing import ArrayLike, NDArray
 
-from ..model.contact import ROTATION_TOL, Contact, is_rotation
 from ..errors import (
     ConfigurationError,
     HandNotFoundError,
@@ -45,21 +45,15 @@ from ..errors import (
     NameNotFoundError,
     URDFError,
 )
-from ..model.grasp import Grasp, _isotropic
+from ..model.contact import ROTATION_TOL, Contact, is_rotation
+from ..model.grasp import Grasp
 from ..model.grasp_matrix import (
     as_origin,
     contact_dimension,
     grasp_matrix,
     point_grasp_matrix,
 )
-from ..model.internal_forces import (
-    _TINY,
-    FULL_RANK_SCREEN,
-    RANK_RTOL,
-    Stiffness,
-    _from_kernel,
-    _kernel_module,
-)
+from ..model.internal_forces import RANK_RTOL, Stiffness
 from .catalogue import HANDS, HandSpec, package_dirs, spec_urdf_path
 
 #: Joint values may pass their limits by this much (rad or m) and still count as inside.
@@ -754,38 +748,12 @@ class Hand:
         """
         contacts = tuple(contacts)
         kin = self._kinematics(q, contacts, check_limits)
-        iso = _isotropic(stiffness)
-        if iso is not None and object_origin is None and self._identity:
-            if kin[0].points and kin[3] == 3:
-                return self._point_grasp(contacts, kin, iso, obj)
         J, G, z, origin = self._assemble(contacts, kin, object_origin, with_G=True)
         z.setflags(write=False)
         # G and J are d x m and m x nq and finite here (a checked q, checked contacts).
-        return Grasp._checked(contacts, G, J, stiffness, origin, RANK_RTOL, self, z, obj)
-
-    def _point_grasp(
-        self,
-        contacts: tuple[Contact, ...],
-        kin: tuple[_Layout, NDArray[np.float64], int, int, NDArray[np.float64], Any],
-        iso: tuple[float, float],
-        obj: Any,
-    ) -> Grasp:
-        """:meth:`grasp` of 3-D point contacts, isotropic stiffness, wrenches about the origin.
-
-        The usual case, in one compiled call: J and G (Eq. 7) from the joint twists, the
-        compliance C = a J Jᵀ + b I, K = C⁻¹ and E (Eq. 10), with the SVD deciding wherever
-        the kernel's certificates do not hold (:func:`internal_forces._from_kernel`).
-        """
-        layout, r1, nc, _, z, Jw = kin
-        m = 3 * nc
-        J, G = np.empty((m, Jw.shape[1])), np.empty((6, m))
-        C, K, N = np.empty((m, m)), np.empty((m, m)), np.empty((m, max(m - 6, 0)))
-        flags = _kernel_module().grasp_point_contacts(
-            Jw, r1, layout.mask, iso[0], iso[1], RANK_RTOL, FULL_RANK_SCREEN, _TINY, J, G, C, K, N
+        return Grasp.from_checked(
+            contacts, G, J, stiffness, origin, RANK_RTOL, hand=self, q=z, obj=obj
         )
-        K_out, internal = _from_kernel(G, J, C, K, N, flags, RANK_RTOL)
-        z.setflags(write=False)
-        return Grasp._new(contacts, G, J, K_out, internal, np.zeros(3), self, z, obj)
 
     def _kinematics(
         self, q: ArrayLike, contacts: tuple[Contact, ...], check_limits: bool
@@ -845,7 +813,7 @@ class Hand:
         Jc = np.empty((3 * nc, Jw.shape[1]))  # the point velocity rows of every contact
         if dim == 3:
             G0 = np.empty((6, 3 * nc))
-            _kernel_module().point_contacts(Jw, r1, layout.mask, Jc, G0)
+            _kernels().point_contacts(Jw, r1, layout.mask, Jc, G0)
         else:  # planar contacts lie in the z = 0 plane
             G0 = point_grasp_matrix(np.hstack([r1[:-1].reshape(nc, 2), np.zeros((nc, 1))]))
             np.dot(G0.T, Jw, out=Jc)
@@ -949,6 +917,14 @@ class Hand:
             f"Hand({self.name!r}, nq={self.nq}, joints={len(self.full_joint_names)}, "
             f"fingertips={list(self.fingertips)})"
         )
+
+
+@functools.cache
+def _kernels() -> Any:
+    """The compiled kernels, imported on first use (numba's import is not free)."""
+    from ..numerics import internal_kernel
+
+    return internal_kernel
 
 
 def _support_masks(model: pin.Model) -> NDArray[np.float64]:

@@ -10,8 +10,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .contact import Contact
 from ..errors import InvalidInputError
+from .contact import Contact
 from .grasp_matrix import _grasp_matrix, as_origin, contact_dimension
 from .internal_forces import (
     RANK_RTOL,
@@ -118,25 +118,42 @@ class Grasp:
                 if hand is None and q is None and obj is None
                 else replace(g, hand=hand, q=q, obj=obj)
             )
-        return cls._checked(contacts, G_arr, J_arr, K, origin, rank_rtol, hand, q, obj)
+        return cls.from_checked(
+            contacts, G_arr, J_arr, K, origin, rank_rtol, hand=hand, q=q, obj=obj
+        )
 
     @classmethod
-    def _checked(
+    def from_checked(
         cls,
         contacts: tuple[Contact, ...],
         G: NDArray[np.float64],
         J: NDArray[np.float64] | None,
         K: ArrayLike | Stiffness | None,
         origin: NDArray[np.float64],
-        rank_rtol: float,
+        rank_rtol: float = RANK_RTOL,
+        *,
         hand: Any = None,
         q: NDArray[np.float64] | None = None,
         obj: Any = None,
     ) -> Grasp:
-        """The grasp of G (d x m) and J (m x q, or None) already checked: shaped and finite.
+        """The grasp of a G and a J that are already checked: K (Eq. 10's stiffness) and E.
 
-        :meth:`from_matrices` after its checks, and :meth:`prehensile.Hand.grasp` (whose G
-        and J are shaped and finite by construction): K (Eq. 10's stiffness) and E.
+        The one way into the model for code that builds G and J itself, such as
+        :meth:`prehensile.Hand.grasp`, whatever the contact models, origin or coupling:
+        :meth:`from_matrices` checks its inputs and then calls this. The default isotropic
+        stiffness takes one compiled call for C = a J Jᵀ + b I, K = C⁻¹, N(G) and E.
+
+        Args:
+            contacts: The contacts, in the order of G's column blocks.
+            G: d x m float grasp matrix, finite (Eq. 7, wrenches about ``origin``).
+            J: m x q float hand Jacobian, finite, or None (a non-defective hand).
+            K: m x m stiffness matrix or a :class:`Stiffness`; isotropic if None (K is
+                checked here: symmetric and positive definite).
+            origin: The checked reference point of the wrenches.
+            rank_rtol: Relative singular-value threshold for ranks and bases.
+            hand: The hand the matrices come from, kept for reports.
+            q: The hand's configuration, kept for reports.
+            obj: The grasped object's geometry, kept for reports.
         """
         iso = _isotropic(K)
         if iso is not None and J is not None:

@@ -15,9 +15,8 @@ SVD path of :mod:`prehensile.internal_forces`, so every rank decision stays the 
 * E: N with each column signed so that its largest-magnitude entry is positive.
 
 Entry points: :func:`run` (K, N, E from G, J and C), :func:`run_isotropic` (C = a J Jᵀ + b I
-formed here), :func:`point_contacts` (J and G of 3-D point contacts from Pinocchio's joint
-twists) and :func:`grasp_point_contacts` (both: a whole ``Hand.grasp``), each writing into
-arrays the caller allocates and checking their shapes first; :func:`nullspace` and
+formed here) and :func:`point_contacts` (J and G of 3-D point contacts from Pinocchio's joint
+twists), each writing into arrays the caller allocates and checking their shapes first; :func:`nullspace` and
 :func:`full_row_rank` on their own.
 
 Tolerances arrive as arguments so that their names and defaults stay in
@@ -328,16 +327,3 @@ def point_contacts(Jw: F, r1: F, mask: F, J: F, G: F) -> None:
         G[4, row + 2] = -x
         G[5, row] = -y
         G[5, row + 1] = x
-
-
-@njit(cache=True)
-def grasp_point_contacts(
-    Jw: F, r1: F, mask: F, a: float, b: float, rtol: float, screen: float, tiny: float,
-    J: F, G: F, C: F, K: F, N: F,
-) -> int:  # fmt: skip
-    """:func:`point_contacts` then :func:`run_isotropic`: a whole grasp of point contacts.
-
-    Writes J, G, C, K and N; returns :func:`run_isotropic`'s flags.
-    """
-    point_contacts(Jw, r1, mask, J, G)
-    return run_isotropic(G, J, a, b, rtol, screen, tiny, C, K, N)
