@@ -164,7 +164,7 @@ def test_no_contacts_is_refused():
 def test_full_rank_screen_never_contradicts_the_singular_values(sigma_min):
     """The Cholesky shortcut for rank(NᵀJ) only ever says "full" when every σ > threshold."""
     from prehensile.numerics.internal_kernel import full_row_rank
-    from prehensile.model.internal_forces import FULL_RANK_SCREEN, RANK_RTOL
+    from prehensile.numerics.linalg import FULL_RANK_SCREEN, RANK_RTOL
 
     def _full_row_rank(A, threshold, scale):
         return full_row_rank(np.ascontiguousarray(A), threshold, scale, FULL_RANK_SCREEN)
@@ -201,15 +201,15 @@ def test_stiffness_K_is_the_inverse_of_the_series_compliance():
 @pytest.mark.parametrize("shape", [(6, 12), (6, 7), (3, 9), (6, 60)])
 def test_nullspace_of_a_full_row_rank_matrix_skips_the_svd(monkeypatch, shape):
     """A wide, well-conditioned G: N(G) from a QR of Gᵀ, no SVD; it spans scipy's N(G)."""
-    from prehensile.model import internal_forces
+    from prehensile.numerics import linalg
 
     def no_svd(*args, **kwargs):
         raise AssertionError("the SVD was called")
 
-    monkeypatch.setattr(internal_forces, "_svd", no_svd)
+    monkeypatch.setattr(linalg, "svd", no_svd)
     rng = np.random.default_rng(11)
     G = rng.normal(size=shape)
-    N, rank = internal_forces._nullspace(G, internal_forces.RANK_RTOL)
+    N, rank = linalg.nullspace(G, linalg.RANK_RTOL)
     d, m = shape
     oracle = sla.null_space(G)
     assert rank == d and N.shape == (m, m - d) == oracle.shape
@@ -222,7 +222,8 @@ def test_nullspace_of_a_full_row_rank_matrix_skips_the_svd(monkeypatch, shape):
 def test_nullspace_rank_is_the_svd_rank_near_and_far_from_the_threshold(sigma_min):
     """Constructed singular values: the rank is the count above RANK_RTOL · σ_max, whichever
     way (QR with its certificate, or the SVD) the null space is found."""
-    from prehensile.model.internal_forces import RANK_RTOL, _nullspace
+    from prehensile.numerics.linalg import RANK_RTOL
+    from prehensile.numerics.linalg import nullspace as _nullspace
 
     rng = np.random.default_rng(5)
     U = sla.qr(rng.normal(size=(6, 6)))[0]
@@ -255,7 +256,8 @@ def test_collinear_point_contacts_are_rank_deficient_through_the_qr_screen(rng):
 def kernel_run(G, J, C):
     """The compiled kernel with the library's tolerances: K, k_ok, N, g_ok, E, e_ok."""
     from prehensile.numerics import internal_kernel as _internal_kernel
-    from prehensile.model.internal_forces import _TINY, FULL_RANK_SCREEN, RANK_RTOL
+    from prehensile.numerics.linalg import FULL_RANK_SCREEN, RANK_RTOL
+    from prehensile.numerics.linalg import TINY as _TINY
 
     d, m = G.shape
     K, N = np.empty(C.shape), np.empty((m, max(m - d, 0)))
@@ -299,14 +301,14 @@ def test_kernel_K_and_E_against_numpy_inverse_and_scipy_subspaces(rng):
 
 def test_kernel_path_needs_no_svd(monkeypatch, rng):
     """Both certificates hold for a generic G and a J reaching N(G): no SVD is called."""
-    from prehensile.model import internal_forces
+    from prehensile.numerics import linalg
 
     def no_svd(*args, **kwargs):
         raise AssertionError("the SVD was called")
 
     contacts = random_contacts(rng, 4)
     J = rng.normal(size=(12, 16))
-    monkeypatch.setattr(internal_forces, "_svd", no_svd)
+    monkeypatch.setattr(linalg, "svd", no_svd)
     g = ph.Grasp.from_matrices(contacts, J=J)
     np.testing.assert_allclose(projector(g.E), projector(sla.null_space(g.G)), atol=1e-10)
 

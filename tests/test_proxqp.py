@@ -12,8 +12,8 @@ from prehensile.numerics.proxqp import (
     SolverSettings,
     solve_lp,
     solve_qp,
-    solve_standard_lp,
 )
+from prehensile.numerics.simplex import solve_standard_lp
 
 
 def kkt_residual(c, C, lo, up, x, z, lb=None, ub=None, zb=None):

@@ -34,15 +34,9 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.linalg import lapack
 
-from ..numerics.proxqp import (
-    LPResult,
-    LPStatus,
-    RawSolution,
-    RowLP,
-    SolverSettings,
-    solve_lp,
-    solve_standard_lp,
-)
+from ..numerics.lp import LPResult, LPStatus
+from ..numerics.proxqp import RawSolution, RowLP, SolverSettings, solve_lp
+from ..numerics.simplex import solve_standard_lp
 from ..errors import InvalidInputError, SolverError
 from ..model.grasp import Grasp
 from ..model.grasp_matrix import constraint_matrix

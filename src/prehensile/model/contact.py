@@ -30,6 +30,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..errors import ContactError
+from ..numerics.validation import as_coordinates, as_scalar
 
 ContactModel = Literal["frictionless", "point_with_friction", "soft_finger"]
 CONTACT_MODELS: tuple[str, ...] = get_args(ContactModel)
@@ -76,8 +77,8 @@ class Contact:
         name: str | None = None,
     ) -> None:
         label = name or link or "contact"
-        pos = _vector(position, f"{label}: position")
-        nrm = _vector(normal, f"{label}: normal")
+        pos = as_coordinates(position, f"{label}: position", error=ContactError)
+        nrm = as_coordinates(normal, f"{label}: normal", error=ContactError)
         if pos.shape != nrm.shape:
             raise ContactError(
                 f"{label}: position has {pos.size} coordinates but normal has {nrm.size}"
@@ -89,10 +90,10 @@ class Contact:
             raise ContactError(
                 f'{label}: unknown contact model "{model}"; expected one of {list(CONTACT_MODELS)}'
             )
-        mu = _scalar(friction, f"{label}: friction")
+        mu = as_scalar(friction, f"{label}: friction", error=ContactError)
         if mu < 0:
             raise ContactError(f"{label}: friction coefficient μ = {mu} is negative")
-        mu_t = _scalar(torsional_friction, f"{label}: torsional_friction")
+        mu_t = as_scalar(torsional_friction, f"{label}: torsional_friction", error=ContactError)
         if mu_t < 0:
             raise ContactError(f"{label}: torsional_friction μ_t = {mu_t} is negative")
         if model == "soft_finger":
@@ -215,25 +216,3 @@ def normal_frame(n: NDArray[np.float64]) -> NDArray[np.float64]:
     t1 /= np.linalg.norm(t1)
     t2 = np.cross(n, t1)
     return np.column_stack([t1, t2, n])
-
-
-def _vector(value: ArrayLike, what: str) -> NDArray[np.float64]:
-    try:
-        arr = np.array(value, dtype=float).reshape(-1)
-    except (TypeError, ValueError) as exc:
-        raise ContactError(f"{what} is not a vector of numbers: {value!r}") from exc
-    if arr.size not in (2, 3):
-        raise ContactError(f"{what} has {arr.size} coordinates; expected 3 (or 2 for planar)")
-    if not np.all(np.isfinite(arr)):
-        raise ContactError(f"{what} {arr.tolist()} is not finite")
-    return arr
-
-
-def _scalar(value: object, what: str) -> float:
-    try:
-        x = float(value)  # type: ignore[arg-type]
-    except (TypeError, ValueError) as exc:
-        raise ContactError(f"{what} is not a number: {value!r}") from exc
-    if not np.isfinite(x):
-        raise ContactError(f"{what} = {x} is not finite")
-    return x

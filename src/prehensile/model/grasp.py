@@ -11,22 +11,23 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..errors import InvalidInputError
+from ..numerics.linalg import RANK_RTOL, canonical_signs, nullspace, range_basis, spd_inverse
+from ..numerics.validation import as_matrix
 from .contact import Contact
-from .grasp_matrix import _grasp_matrix, as_origin, contact_dimension
+from .grasp_matrix import as_origin, checked_grasp_matrix, contact_dimension
 from .internal_forces import (
-    RANK_RTOL,
     InternalForces,
+    checked_internal_forces,
+    stiffness_and_internal_forces,
+)
+from .stiffness import (
+    DEFAULT_STIFFNESS,
     Stiffness,
-    _canonical_signs,
-    _internal_forces,
-    _nullspace,
-    _range,
-    _spd_inverse,
-    _stiffness_internal_forces,
+    isotropic_coefficients,
+    stiffness_and_compliance,
 )
 
-#: The stiffness used when none is given: isotropic contacts and joints.
-DEFAULT_STIFFNESS = Stiffness()
+__all__ = ["DEFAULT_STIFFNESS", "E_IN_NULLSPACE_TOL", "Grasp"]
 #: A given E is accepted when max |G E| (orthonormalised E) is below this times max |G|.
 E_IN_NULLSPACE_TOL = 1e-7
 
@@ -103,16 +104,16 @@ class Grasp:
         d = contact_dimension(contacts)
         origin = as_origin(object_origin, 3 if d == 6 else 2)
         if G is None:
-            G_arr = _grasp_matrix(contacts, d, origin)
+            G_arr = checked_grasp_matrix(contacts, d, origin)
             m = int(G_arr.shape[1])
         else:
             m = sum(c.n_components for c in contacts)
-            G_arr = _matrix(G, "G", (d, m))
+            G_arr = as_matrix(G, "G", (d, m))
         if J is not None and E is not None:
             raise InvalidInputError("give J (E then follows from Eq. 10) or E, not both")
-        J_arr = None if J is None else _matrix(J, "J", (m, None))
+        J_arr = None if J is None else as_matrix(J, "J", (m, None))
         if E is not None:
-            g = cls._with_E(contacts, G_arr, _matrix(E, "E", (m, None)), origin, rank_rtol)
+            g = cls._with_E(contacts, G_arr, as_matrix(E, "E", (m, None)), origin, rank_rtol)
             return (
                 g
                 if hand is None and q is None and obj is None
@@ -155,21 +156,21 @@ class Grasp:
             q: The hand's configuration, kept for reports.
             obj: The grasped object's geometry, kept for reports.
         """
-        iso = _isotropic(K)
+        iso = isotropic_coefficients(K)
         if iso is not None and J is not None:
             # the default model: C = a J Jᵀ + b I, K = C⁻¹ and E in one compiled call
-            K_iso, internal = _stiffness_internal_forces(G, J, None, rank_rtol, iso)
+            K_iso, internal = stiffness_and_internal_forces(G, J, None, rank_rtol, iso)
             return cls._new(contacts, G, J, K_iso, internal, origin, hand, q, obj)
-        K_arr, C = _stiffness(K, contacts, J, G.shape[1])
+        K_arr, C = stiffness_and_compliance(K, contacts, J, G.shape[1])
         if J is None:
-            internal = _internal_forces(G, None, None, rank_rtol)
+            internal = checked_internal_forces(G, None, None, rank_rtol)
             if K_arr is None:
-                K_arr = _spd_inverse(C)
+                K_arr = spd_inverse(C)
         elif K_arr is None:
             # The compiled kernel: K = C⁻¹ and E together (the SVD where it abstains).
-            K_arr, internal = _stiffness_internal_forces(G, J, C, rank_rtol)
+            K_arr, internal = stiffness_and_internal_forces(G, J, C, rank_rtol)
         else:
-            internal = _internal_forces(G, J, C, rank_rtol)
+            internal = checked_internal_forces(G, J, C, rank_rtol)
         return cls._new(contacts, G, J, K_arr, internal, origin, hand, q, obj)
 
     @classmethod
@@ -206,15 +207,15 @@ class Grasp:
         origin: NDArray[np.float64],
         rank_rtol: float,
     ) -> Grasp:
-        nullspace, rank_G = _nullspace(G, rank_rtol)
-        E_orth = _canonical_signs(_range(E, rank_rtol))
+        basis, rank_G = nullspace(G, rank_rtol)
+        E_orth = canonical_signs(range_basis(E, rank_rtol))
         # E's orthonormal columns must lie in N(G), relative to the size of G.
         residual = float(np.abs(G @ E_orth).max()) if E_orth.size else 0.0
         if residual > E_IN_NULLSPACE_TOL * max(float(np.abs(G).max()), 1.0):
             raise InvalidInputError(
                 f"E is not a set of internal forces: max |G E| = {residual:.3g} (it must be 0)"
             )
-        internal = InternalForces(E_orth, nullspace, rank_G, None, rank_rtol)
+        internal = InternalForces(E_orth, basis, rank_G, None, rank_rtol)
         return cls(contacts, G, None, None, internal, origin)
 
     # ----------------------------------------------------------------- views
@@ -288,48 +289,3 @@ class Grasp:
             f"Grasp({hand}contacts={len(self.contacts)}, d={self.d}, m={self.m}, "
             f"rank_G={self.rank_G}, h0={self.h0}, h={self.h}, defective={self.is_defective})"
         )
-
-
-def _isotropic(K: ArrayLike | Stiffness | None) -> tuple[float, float] | None:
-    """(a, b) of C = a J Jᵀ + b I when K is an isotropic model (the default if None)."""
-    model = DEFAULT_STIFFNESS if K is None else K
-    return model.isotropic_coefficients() if isinstance(model, Stiffness) else None
-
-
-def _stiffness(
-    K: ArrayLike | Stiffness | None,
-    contacts: Sequence[Contact],
-    J: NDArray[np.float64] | None,
-    m: int,
-) -> tuple[NDArray[np.float64] | None, NDArray[np.float64]]:
-    """K and the compliance C = K⁻¹.
-
-    A Stiffness model gives C only (K None: the caller inverts it, with E, in one kernel
-    call); a given K is checked and inverted.
-    """
-    if K is None:
-        K = DEFAULT_STIFFNESS
-    if isinstance(K, Stiffness):
-        return None, K.compliance(contacts, J)
-    K_arr = _matrix(K, "K", (m, m))
-    if not np.allclose(K_arr, K_arr.T, rtol=1e-9, atol=1e-12):
-        raise InvalidInputError("K must be symmetric")
-    if np.linalg.eigvalsh(K_arr).min() <= 0:
-        raise InvalidInputError("K must be positive definite")
-    return K_arr, np.asarray(np.linalg.inv(K_arr), dtype=np.float64)
-
-
-def _matrix(value: ArrayLike, name: str, shape: tuple[int, int | None]) -> NDArray[np.float64]:
-    try:
-        arr = np.array(value, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise InvalidInputError(f"{name} is not a matrix of numbers") from exc
-    if arr.ndim == 1 and shape[1] is None:
-        arr = arr[:, None]
-    rows, cols = shape
-    if arr.ndim != 2 or arr.shape[0] != rows or (cols is not None and arr.shape[1] != cols):
-        want = f"{rows} x {cols if cols is not None else 'any'}"
-        raise InvalidInputError(f"{name} must be {want} for these contacts, got shape {arr.shape}")
-    if not np.isfinite(arr).all():
-        raise InvalidInputError(f"{name} has non-finite entries")
-    return arr

@@ -8,8 +8,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .contact import Contact
 from ..errors import ContactError, InvalidInputError
+from ..numerics.validation import as_point, as_points
+from .contact import Contact
 
 
 def contact_dimension(contacts: Sequence[Contact]) -> int:
@@ -39,13 +40,22 @@ def grasp_matrix(
         d x m matrix, d = 6 (or 3 for planar contacts), m = Σ contact force components.
     """
     d = contact_dimension(contacts)
-    return _grasp_matrix(contacts, d, as_origin(origin, 3 if d == 6 else 2))
+    return checked_grasp_matrix(contacts, d, as_origin(origin, 3 if d == 6 else 2))
 
 
-def _grasp_matrix(
+def checked_grasp_matrix(
     contacts: Sequence[Contact], d: int, o: NDArray[np.float64]
 ) -> NDArray[np.float64]:
-    """:func:`grasp_matrix` of checked contacts (dimension d) about a checked origin o."""
+    """:func:`grasp_matrix` of checked contacts (dimension d) about a checked origin o.
+
+    Args:
+        contacts: The contacts, all of dimension ``d`` (:func:`contact_dimension`).
+        d: The wrench-space dimension, 6 or 3.
+        o: The reference point of the moments, from :func:`as_origin`.
+
+    Returns:
+        The d x m grasp matrix of Eq. (7).
+    """
     if d == 6 and all(c.model == "point_with_friction" for c in contacts):
         return point_grasp_matrix(np.array([c.position for c in contacts]) - o)
     return np.hstack([c.wrench_basis(o) for c in contacts])
@@ -138,8 +148,8 @@ def constraint_matrix(
     else:
         if normals is None:
             raise InvalidInputError("constraint_matrix needs normals (or a Grasp)")
-        pts = _points(points, "points")
-        nrm = _points(normals, "normals")
+        pts = as_points(points, "points")
+        nrm = as_points(normals, "normals")
     if pts.shape != nrm.shape:
         raise InvalidInputError(
             f"constraint_matrix: points have shape {pts.shape} but normals {nrm.shape}"
@@ -159,26 +169,6 @@ def constraint_matrix(
     return np.vstack([nrm.T, np.cross(r, nrm).T])
 
 
-def _points(value: ArrayLike, what: str) -> NDArray[np.float64]:
-    try:
-        arr = np.array(value, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise InvalidInputError(f"{what} is not an array of numbers") from exc
-    if arr.ndim == 1 and arr.size == 0:
-        arr = arr.reshape(0, 3)
-    if arr.ndim != 2 or arr.shape[1] not in (2, 3):
-        raise InvalidInputError(f"{what} must be n x 3 (or n x 2 for planar), got {arr.shape}")
-    if not np.all(np.isfinite(arr)):
-        row = int(np.flatnonzero(~np.all(np.isfinite(arr), axis=1))[0])
-        raise InvalidInputError(f"{what}[{row}] = {arr[row].tolist()} is not finite")
-    return arr
-
-
 def as_origin(origin: ArrayLike | None, k: int) -> NDArray[np.float64]:
     """Check and return a k-vector reference point (zeros when None)."""
-    if origin is None:
-        return np.zeros(k)
-    o = np.array(origin, dtype=float).reshape(-1)
-    if o.size != k or not np.isfinite(o).all():
-        raise InvalidInputError(f"object_origin must be {k} finite numbers, got {o.tolist()}")
-    return o
+    return as_point(origin, k, "object_origin")

@@ -1,0 +1,145 @@
+"""Grasp stiffness: contact and joint springs in series, composed as Cutkosky and Kao do.
+
+K = (Ks⁻¹ + J Kq⁻¹ Jᵀ)⁻¹, the stiffness whose range decides which internal forces the joints
+control (Eq. 10, :mod:`prehensile.model.internal_forces`).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from ..errors import InvalidInputError
+from ..numerics.linalg import block_diag, spd_inverse
+from ..numerics.validation import as_matrix
+from .contact import Contact
+
+
+@dataclass(frozen=True)
+class Stiffness:
+    """Isotropic-per-contact virtual-spring model, composed as Cutkosky and Kao do.
+
+    K = (Ks⁻¹ + J Kq⁻¹ Jᵀ)⁻¹ with Ks block-diagonal per contact (``normal`` along n,
+    ``tangential`` across it, ``torsional`` for a soft finger's moment) and Kq = ``joint`` I
+    (a scalar, or one value per actuated DoF). ``joint=inf`` means rigid joints (K = Ks).
+    Only ratios matter for E; the default is isotropic, which gives E = J in Example 6.
+
+    Attributes:
+        normal: Contact stiffness along the normal (N/m).
+        tangential: Contact stiffness across the normal (N/m).
+        torsional: Soft-finger torsional stiffness (N·m/rad).
+        joint: Joint stiffness, scalar or per actuated DoF (N·m/rad or N/m).
+    """
+
+    normal: float = 1.0
+    tangential: float = 1.0
+    torsional: float = 1.0
+    joint: float | tuple[float, ...] = 1.0
+
+    def __post_init__(self) -> None:
+        for name in ("normal", "tangential", "torsional"):
+            value = getattr(self, name)
+            if not (np.isfinite(value) and value > 0):
+                raise InvalidInputError(f"Stiffness.{name} = {value} must be finite and > 0")
+        joint = np.atleast_1d(np.asarray(self.joint, dtype=float))
+        if not np.all(joint > 0) or np.any(np.isnan(joint)):
+            raise InvalidInputError(f"Stiffness.joint = {self.joint} must be > 0 (inf: rigid)")
+
+    def contact_compliance(self, contacts: Sequence[Contact]) -> NDArray[np.float64]:
+        """Ks⁻¹, the m x m block-diagonal contact compliance."""
+        blocks = []
+        for c in contacts:
+            if c.model == "frictionless":
+                blocks.append(np.array([[1.0 / self.normal]]))
+                continue
+            n = c.normal
+            nn = np.outer(n, n)
+            block = nn / self.normal + (np.eye(c.dim) - nn) / self.tangential
+            if c.model == "soft_finger":
+                block = np.block(
+                    [[block, np.zeros((3, 1))], [np.zeros((1, 3)), np.eye(1) / self.torsional]]
+                )
+            blocks.append(block)
+        return block_diag(blocks)
+
+    def matrix(
+        self, contacts: Sequence[Contact], J: NDArray[np.float64] | None
+    ) -> NDArray[np.float64]:
+        """The grasp stiffness K = (Ks⁻¹ + J Kq⁻¹ Jᵀ)⁻¹ (m x m, symmetric positive definite)."""
+        return spd_inverse(self.compliance(contacts, J))
+
+    def isotropic_coefficients(self) -> tuple[float, float] | None:
+        """(a, b) with C = a J Jᵀ + b I when the model is isotropic, else None.
+
+        Isotropic: one contact stiffness for every direction (normal = tangential =
+        torsional) and one scalar joint stiffness (a = 1/joint, b = 1/normal).
+        """
+        if not isinstance(self.joint, (int, float)):
+            return None
+        if not self.normal == self.tangential == self.torsional:
+            return None
+        return 1.0 / self.joint, 1.0 / self.normal
+
+    def compliance(
+        self, contacts: Sequence[Contact], J: NDArray[np.float64] | None
+    ) -> NDArray[np.float64]:
+        """The grasp compliance K⁻¹ = Ks⁻¹ + J Kq⁻¹ Jᵀ (contact and joint springs in series)."""
+        joints = J is not None and J.shape[1] > 0
+        if self.normal == self.tangential == self.torsional:
+            m = sum(c.n_components for c in contacts)
+            C = np.eye(m) / self.normal  # isotropic: Ks⁻¹ is a multiple of I
+        else:
+            C = self.contact_compliance(contacts)
+        if J is not None and joints:
+            kq = np.broadcast_to(np.asarray(self.joint, dtype=float), (J.shape[1],))
+            C = C + (J / kq) @ J.T
+        return C
+
+
+#: The stiffness used when none is given: isotropic contacts and joints.
+DEFAULT_STIFFNESS = Stiffness()
+
+
+def isotropic_coefficients(K: ArrayLike | Stiffness | None) -> tuple[float, float] | None:
+    """(a, b) of C = a J Jᵀ + b I when K is an isotropic model (the default if None), else None.
+
+    A stiffness matrix (not a :class:`Stiffness`) is never read as isotropic.
+    """
+    model = DEFAULT_STIFFNESS if K is None else K
+    return model.isotropic_coefficients() if isinstance(model, Stiffness) else None
+
+
+def stiffness_and_compliance(
+    K: ArrayLike | Stiffness | None,
+    contacts: Sequence[Contact],
+    J: NDArray[np.float64] | None,
+    m: int,
+) -> tuple[NDArray[np.float64] | None, NDArray[np.float64]]:
+    """K and the compliance C = K⁻¹ of a stiffness model or matrix.
+
+    A :class:`Stiffness` model (the default if None) gives C only (K None: the caller
+    inverts it, with E, in one kernel call); a given K is checked and inverted.
+
+    Args:
+        K: m x m stiffness matrix, a :class:`Stiffness`, or None.
+        contacts: The contacts (a model's Ks blocks follow them).
+        J: m x q hand Jacobian, or None (no joint springs).
+        m: Number of force components.
+
+    Raises:
+        InvalidInputError: if a matrix K is not m x m, finite, symmetric and positive
+            definite.
+    """
+    if K is None:
+        K = DEFAULT_STIFFNESS
+    if isinstance(K, Stiffness):
+        return None, K.compliance(contacts, J)
+    K_arr = as_matrix(K, "K", (m, m))
+    if not np.allclose(K_arr, K_arr.T, rtol=1e-9, atol=1e-12):
+        raise InvalidInputError("K must be symmetric")
+    if np.linalg.eigvalsh(K_arr).min() <= 0:
+        raise InvalidInputError("K must be positive definite")
+    return K_arr, np.asarray(np.linalg.inv(K_arr), dtype=np.float64)
