@@ -43,8 +43,22 @@ autodoc_typehints = "description"
 autodoc_typehints_description_target = "documented_params"
 autodoc_typehints_format = "short"
 autodoc_preserve_defaults = True
-autodoc_class_signature = "separated"
-autodoc_default_options = {"show-inheritance": False}
+# Annotations are strings (``from __future__ import annotations``): keep numpy's aliases
+# short instead of expanding ArrayLike into its dozen-member union.
+autodoc_type_aliases = {"ArrayLike": "ArrayLike", "NDArray": "NDArray"}
+
+
+def _alias_name(self: object) -> str:
+    return str(getattr(self, "name", ""))
+
+
+try:  # Sphinx 9 evaluates ``ArrayLike | None`` but prints the alias inside it by its repr,
+    # "TypeAliasForwardRef('ArrayLike')" (sphinx-doc/sphinx#14004): print its name instead.
+    from sphinx.util.inspect import TypeAliasForwardRef
+except ImportError:  # older Sphinx leaves such annotations as written, which reads the same
+    pass
+else:
+    TypeAliasForwardRef.__repr__ = _alias_name  # type: ignore[method-assign]
 add_module_names = False
 python_use_unqualified_type_names = True
 toc_object_entries_show_parents = "hide"
