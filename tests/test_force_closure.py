@@ -11,7 +11,7 @@ from socp_oracle import grasp_margin, oracle_margin, random_grasp
 
 import prehensile as ph
 from prehensile.closure import barrier as _barrier
-from prehensile.closure.force.force_closure import (
+from prehensile.closure.force import (
     ForceClosureProblem,
     dual_bound,
     force_closure,

@@ -24,9 +24,9 @@ from .errors import (
     SpecError,
     URDFError,
 )
-from .closure.force.force_closure import (
+from .results import CertificateCheck
+from .closure.force import (
     BatchForceClosureResult,
-    CertificateCheck,
     ForceClosureProblem,
     ForceClosureResult,
     PartialForceClosureResult,

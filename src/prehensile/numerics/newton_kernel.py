@@ -3,16 +3,16 @@
 :func:`run` decides a batch of B grasps of one contact layout, one grasp after the other;
 a single grasp is a batch of one, so :func:`prehensile.force_closure` and
 :func:`prehensile.force_closure_batch` run the same code. The formulas are those of
-:mod:`prehensile._barrier` (Eqs. 13–19) and of the certificates of
-:mod:`prehensile.force_closure` (its module docstring derives them), written element by
+:mod:`prehensile.closure.barrier` (Eqs. 13–19) and of the certificates of
+:mod:`prehensile.closure.force` (its package docstring derives them), written element by
 element: a grasp of a few contacts is a few hundred floating-point operations, far less
 than the per-call overhead of numpy, so compiled loops are what makes a single test cost
 microseconds and a batch cost the same per grasp at any size.
 
-Arrays follow :class:`prehensile._barrier.ConeArrays` (cone coordinates u_i = M_i y, n
-contacts of k components, h internal-force coordinates). The tuning constants arrive in
-``params`` (indices ``P_*`` below) so that their names and defaults stay in
-:mod:`prehensile.force_closure`.
+Arrays follow :class:`prehensile.closure.barrier.ConeArrays` (cone coordinates u_i = M_i y,
+n contacts of k components, h internal-force coordinates). The tuning constants arrive in
+``params``, ordered by :data:`PARAMETERS`, so that their names and defaults stay in one
+place, :class:`prehensile.closure.force.NewtonSettings`.
 
 Codes: 0 undecided, 1 prehensile, 2 not prehensile, 3 marginal.
 """
@@ -29,33 +29,59 @@ F = NDArray[np.float64]
 Bools = NDArray[np.bool_]
 Ints = NDArray[np.int64]
 
-# indices into ``params``
-P_KAPPA = 0
-P_MAX_ITERATIONS = 1
-P_STEP = 2
-P_DECREMENT_RTOL = 3
-P_MARGIN_TOL = 4
-P_CERTIFICATE_TOL = 5
-P_ARMIJO = 6
-P_BACKTRACK = 7
-P_MAX_BACKTRACKS = 8
-P_VALUE_RTOL = 9
-P_FORCE_LIMIT = 10
-P_REGULARISATION = 11
-P_EXPANSION = 12
-P_RADIAL_COS = 13
-P_FLAT_RTOL = 14
-P_SUBSPACE_RTOL = 15
-P_SINGLE_CONTACT_AFTER = 16
-P_NORM_SMOOTHING = 17
-P_INITIAL_FORCE = 18
-P_DEFAULT_START = 19  # 1: start from Eᵀ(stacked cone axes); 0: from y0
-N_PARAMS = 20
+#: The entries of ``params``, in order: the fields of
+#: :class:`prehensile.closure.force.NewtonSettings` this kernel reads (their meaning and
+#: defaults are documented there, once), and ``default_start`` (1: start from
+#: Eᵀ(stacked cone axes); 0: from the given y). The settings build the vector by these names.
+PARAMETERS = (
+    "kappa",
+    "max_iterations",
+    "step",
+    "decrement_rtol",
+    "margin_tol",
+    "certificate_tol",
+    "armijo",
+    "backtrack",
+    "max_backtracks",
+    "value_rtol",
+    "force_limit",
+    "regularisation",
+    "expansion",
+    "radial_cos",
+    "flat_rtol",
+    "subspace_rtol",
+    "single_contact_after",
+    "norm_smoothing",
+    "initial_force",
+    "default_start",
+)
+N_PARAMS = len(PARAMETERS)
+# indices into ``params`` (globals, frozen into the compiled code)
+P_KAPPA = PARAMETERS.index("kappa")
+P_MAX_ITERATIONS = PARAMETERS.index("max_iterations")
+P_STEP = PARAMETERS.index("step")
+P_DECREMENT_RTOL = PARAMETERS.index("decrement_rtol")
+P_MARGIN_TOL = PARAMETERS.index("margin_tol")
+P_CERTIFICATE_TOL = PARAMETERS.index("certificate_tol")
+P_ARMIJO = PARAMETERS.index("armijo")
+P_BACKTRACK = PARAMETERS.index("backtrack")
+P_MAX_BACKTRACKS = PARAMETERS.index("max_backtracks")
+P_VALUE_RTOL = PARAMETERS.index("value_rtol")
+P_FORCE_LIMIT = PARAMETERS.index("force_limit")
+P_REGULARISATION = PARAMETERS.index("regularisation")
+P_EXPANSION = PARAMETERS.index("expansion")
+P_RADIAL_COS = PARAMETERS.index("radial_cos")
+P_FLAT_RTOL = PARAMETERS.index("flat_rtol")
+P_SUBSPACE_RTOL = PARAMETERS.index("subspace_rtol")
+P_SINGLE_CONTACT_AFTER = PARAMETERS.index("single_contact_after")
+P_NORM_SMOOTHING = PARAMETERS.index("norm_smoothing")
+P_INITIAL_FORCE = PARAMETERS.index("initial_force")
+P_DEFAULT_START = PARAMETERS.index("default_start")
 
 
 @njit(cache=True)
 def _barrier_value(x: float, kappa: float) -> float:
-    # V(σ) of Eq. (15) as the Taylor expansion about z = min(σ, −κ) (_barrier.barrier)
+    # V(σ) of Eq. (15) as the Taylor expansion about z = min(σ, −κ) (barrier.barrier)
     z = min(x, -kappa)
     inv = 1.0 / z
     w = (x - z) * inv
@@ -193,7 +219,7 @@ def _bound(
     lam: F, r: float, n: int, k: int, axis: F, mu_eff: F, free: Bools, factor: float, Y: float,
     zero_mu: bool,
 ) -> float:  # fmt: skip
-    """The smaller of force_closure.dual_bound's bounds on t* for cone-coordinate λ, ‖Eᵀλ‖ = r."""
+    """The smaller of certificates.dual_bound's bounds on t* for cone-coordinate λ, ‖Eᵀλ‖ = r."""
     if zero_mu:
         return 0.0
     sum_lt = 0.0
@@ -269,7 +295,7 @@ def _single_contact(
     """A dual certificate supported on one contact (into ``lam``); False if none.
 
     λ_i ≈ n̄_i − P_i n̄_i with P_i the regularised projector onto range(M_i):
-    (M_i M_iᵀ / ε + I) λ_i = n̄_i, ε = sub_rtol ‖M‖_F² (force_closure._outside_range);
+    (M_i M_iᵀ / ε + I) λ_i = n̄_i, ε = sub_rtol ‖M‖_F² (NewtonSettings.subspace_rtol);
     contact i's loadable forces miss its open cone when ‖P_i n̄_i‖ ≤ α_i.
     """
     h = MN.shape[1]

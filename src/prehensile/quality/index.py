@@ -2,9 +2,10 @@
 
 V̄ is the barrier function V of Eqs. (13)–(16) with a third constraint per contact, the
 maximum force ‖p_i‖ ≤ f_max,i written in the form of Eq. (14) with α = 1, β = 0,
-γ = −f_max. It is strictly convex (Lemma 3) and now radially unbounded, so the damped Newton
-iteration of Eq. (24) converges to its unique minimiser ȳ; 1/V̄(ȳ) measures how far the best
-bounded internal force stays from every friction, minimum-force and maximum-force limit.
+γ = −f_max (for a soft finger ‖p_i‖ is the norm of its force, not of its torsional moment).
+It is strictly convex (Lemma 3) and now radially unbounded, so the damped Newton iteration
+of Eq. (24) converges to its unique minimiser ȳ; 1/V̄(ȳ) measures how far the best bounded
+internal force stays from every friction, minimum-force and maximum-force limit.
 
 * A force-closure grasp has a ȳ with every σ < 0 and an index of the order of the squared
   distance to the nearest limit (e.g. Example 6: largest at θ = 60°).
@@ -18,54 +19,100 @@ a proper index although it is not force closure (Corollary 1); check
 κ continuation
     With the paper's κ = 1e-5, Newton's Hessian mixes curvatures up to 3/κ⁴ = 3e20 with
     O(1) ones. V̄ at κ and at a larger κ' agree wherever every σ < −κ', so ȳ is first found
-    at κ_work = max(κ, KAPPA_START · min f_min), where Newton is well conditioned; if every
+    at κ_work = max(κ, kappa_start · min f_min), where Newton is well conditioned; if every
     σ(ȳ) < −κ_work, that ȳ is the minimiser at κ too (a local minimiser of a convex function
-    that coincides with V̄_κ around it). Otherwise κ_work is divided by KAPPA_FACTOR, warm-
-    started, until it reaches κ.
+    that coincides with V̄_κ around it). Otherwise κ_work is divided by kappa_factor, warm-
+    started, until it reaches κ (both fields of :class:`QualitySettings`).
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable, Iterable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any, Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..closure import barrier as _barrier
+from ..closure.force.problem import ContactData, ForceClosureProblem, per_contact, warm_start
+from ..closure.force.settings import DEFAULT_SETTINGS as NEWTON
 from ..errors import InvalidInputError
-from ..closure.force.force_closure import (
-    ARMIJO,
-    BACKTRACK,
-    MAX_BACKTRACKS,
-    NORM_SMOOTHING,
-    REGULARISATION,
-    VALUE_RTOL,
-    ForceClosureProblem,
-    _per_contact,
-    _warm_start,
-)
+from ..model.contact import cone_cosine
 from ..model.grasp import Grasp
+from ..numerics.jsonable import jsonable
+from ..results import CertificateCheck
 
 FloatArray = NDArray[np.float64]
 ConstraintKind = Literal["friction", "min_force", "max_force"]
 
-#: Defaults of Example 6: minimum and maximum contact force and the barrier width κ.
-DEFAULT_F_MIN = 0.1
-DEFAULT_F_MAX = 100.0
-DEFAULT_KAPPA = 1e-5
-#: Newton stops when the decrement ∇V̄ᵀH⁻¹∇V̄ is below this fraction of V̄ (quadratic
-#: convergence makes the last step land at rounding level).
-DECREMENT_RTOL = 1e-14
-#: Iteration cap per κ stage.
-MAX_ITERATIONS = 200
-#: The κ continuation starts at KAPPA_START · min f_min (see the module docstring).
-KAPPA_START = 0.1
-#: κ_work is divided by this factor per continuation stage.
-KAPPA_FACTOR = 100.0
-#: ζ of Eq. (24): the first trial step of each line search.
-STEP = 1.0
+#: :meth:`QualityResult.check`: 1/V̄ recomputed from the contacts must match ``value`` to
+#: this relative tolerance, and ‖∇V̄‖ must be below CHECK_GRADIENT_RTOL times the sum of the
+#: magnitudes of its terms |V'_ij| ‖∇σ_ij‖ (they cancel at the minimiser).
+CHECK_VALUE_RTOL = 1e-9
+CHECK_GRADIENT_RTOL = 1e-6
+
+
+@dataclass(frozen=True)
+class QualitySettings:
+    """Limits and tolerances of the Section 4 index and of its damped Newton (Eq. 24).
+
+    The line search is that of Algorithm 2: its fields default to those of
+    :class:`~prehensile.closure.force.NewtonSettings` (documented there).
+
+    Attributes:
+        f_min: Default minimum normal force of Eq. (13) (Example 6: 0.1 N).
+        f_max: Default maximum contact force ‖p_i‖ ≤ f_max (Example 6: 100 N).
+        kappa: κ of Eq. (15) (Example 6: 1e-5); here κ changes the index.
+        max_iterations: Newton steps allowed per κ stage.
+        step: ζ of Eq. (24): the first trial step of each line search.
+        decrement_rtol: Newton stops when the decrement ∇V̄ᵀH⁻¹∇V̄ is below this fraction
+            of V̄ (quadratic convergence makes the last step land at rounding level).
+        kappa_start: The κ continuation starts at kappa_start · min f_min (module
+            docstring).
+        kappa_factor: κ_work is divided by this factor per continuation stage.
+        stall_rtol: When no trial step decreases V̄ any more (rounding level), the iterate
+            counts as the minimiser if the decrement is below stall_rtol · V̄.
+        armijo: Armijo sufficient-decrease fraction.
+        backtrack: Step shrink factor of the line search.
+        max_backtracks: Backtracking steps before the line search gives up.
+        value_rtol: Rounding slack of the Armijo test, relative to V̄.
+        norm_smoothing: ε of the smoothed norm √(‖u‖² + ε²), as a fraction of f_min.
+        regularisation: Levenberg term of the Newton system, relative to ‖R‖.
+    """
+
+    f_min: float = 0.1
+    f_max: float = 100.0
+    kappa: float = 1e-5
+    max_iterations: int = 200
+    step: float = 1.0
+    decrement_rtol: float = 1e-14
+    kappa_start: float = 0.1
+    kappa_factor: float = 100.0
+    stall_rtol: float = 1e-8
+    armijo: float = NEWTON.armijo
+    backtrack: float = NEWTON.backtrack
+    max_backtracks: int = NEWTON.max_backtracks
+    value_rtol: float = NEWTON.value_rtol
+    norm_smoothing: float = NEWTON.norm_smoothing
+    regularisation: float = NEWTON.regularisation
+
+    def __post_init__(self) -> None:
+        """Reject settings the minimisation cannot run with."""
+        for name in ("kappa", "step", "decrement_rtol"):
+            value = getattr(self, name)
+            if not (np.isfinite(value) and value > 0):
+                raise InvalidInputError(f"{name} = {value} must be finite and > 0")
+        if int(self.max_iterations) != self.max_iterations or self.max_iterations < 1:
+            raise InvalidInputError(
+                f"max_iterations = {self.max_iterations} must be an integer >= 1"
+            )
+        if not self.kappa_factor > 1:
+            raise InvalidInputError(f"kappa_factor = {self.kappa_factor} must be > 1")
+
+
+#: The defaults of Example 6.
+DEFAULT_QUALITY = QualitySettings()
 
 _KINDS: tuple[ConstraintKind, ...] = ("friction", "min_force", "max_force")
 
@@ -101,10 +148,11 @@ class QualityResult:
         dominant: The constraint closest to its limit.
         sigma: (n, 3) constraint values at ȳ: friction, minimum force, maximum force.
         iterations: Newton steps over all κ stages.
-        converged: True when Newton reached the minimiser to :data:`DECREMENT_RTOL`.
+        converged: True when Newton reached the minimiser to ``decrement_rtol``.
         kappa: The κ the index is computed for.
         f_min: Per-contact minimum normal forces.
         f_max: Per-contact maximum contact forces.
+        settings: The settings the index was computed with.
     """
 
     value: float
@@ -118,54 +166,104 @@ class QualityResult:
     kappa: float
     f_min: FloatArray = field(repr=False)
     f_max: FloatArray = field(repr=False)
+    settings: QualitySettings = field(default=DEFAULT_QUALITY, repr=False)
+    _data: ContactData | None = field(default=None, repr=False)
+
+    @property
+    def status(self) -> Literal["converged", "not_converged"]:
+        """``"converged"`` when Newton reached the minimiser ȳ, else ``"not_converged"``."""
+        return "converged" if self.converged else "not_converged"
 
     def to_dict(self) -> dict[str, Any]:
-        """JSON-safe dictionary (numbers, lists, strings)."""
-        return {
-            "value": float(self.value),
-            "y": self.y.tolist(),
-            "contact_forces": [f.tolist() for f in self.contact_forces],
-            "V": float(self.V),
-            "dominant": {
-                "contact": self.dominant.contact,
-                "label": self.dominant.label,
-                "kind": self.dominant.kind,
-                "sigma": float(self.dominant.sigma),
-                "share": float(self.dominant.share),
-            },
-            "iterations": int(self.iterations),
-            "converged": bool(self.converged),
-            "kappa": float(self.kappa),
-            "f_min": self.f_min.tolist(),
-            "f_max": self.f_max.tolist(),
+        """JSON-safe dictionary (numbers, lists, strings; non-finite numbers become None)."""
+        out: dict[str, Any] = jsonable(
+            {
+                "status": self.status,
+                "value": self.value,
+                "y": self.y,
+                "contact_forces": self.contact_forces,
+                "V": self.V,
+                "dominant": self.dominant,
+                "iterations": self.iterations,
+                "converged": self.converged,
+                "kappa": self.kappa,
+                "f_min": self.f_min,
+                "f_max": self.f_max,
+            }
+        )
+        return out
+
+    def check(self) -> CertificateCheck:
+        """Re-derive V̄(ȳ) from the contacts and ȳ, independently of the minimiser.
+
+        p_i = E_i ȳ, then Eqs. (11), (13) and the maximum-force constraint and the barrier
+        of Eq. (15) with Lemma 3's continuation, written out here: ``value`` must equal
+        1/V̄(ȳ) (``value_error``, to :data:`CHECK_VALUE_RTOL`) and ∇V̄(ȳ) must vanish
+        relative to its terms (``gradient_ratio`` ≤ :data:`CHECK_GRADIENT_RTOL`). Then
+        either every constraint is strictly satisfied (σ < 0, kind ``"interior_minimiser"``)
+        or some σ ≥ 0 and the index is at most κ²/3 (``"exterior_minimiser"``: not
+        prehensile).
+
+        Returns:
+            A :class:`~prehensile.results.CertificateCheck` whose ``values`` are
+            ``V``, ``value_error``, ``gradient_ratio`` and ``sigma_max``.
+        """
+        data = self._data
+        if data is None:
+            return CertificateCheck(False, "none", "no contact data to check against")
+        V, grad, terms, sigma_max = _independent_vbar(self, data)
+        value_error = abs(self.value * V - 1.0)
+        ratio = float(np.linalg.norm(grad)) / terms if terms > 0 else 0.0
+        values = {
+            "V": V,
+            "value_error": value_error,
+            "gradient_ratio": ratio,
+            "sigma_max": sigma_max,
         }
+        stationary = value_error <= CHECK_VALUE_RTOL and ratio <= CHECK_GRADIENT_RTOL
+        if sigma_max < 0:
+            kind, tail = "interior_minimiser", "every constraint strictly satisfied"
+            ok = stationary
+        else:
+            kind, tail = "exterior_minimiser", f"σ_max = {sigma_max:.3g} ≥ 0: index ≤ κ²/3"
+            ok = stationary and self.value <= self.kappa**2 / 3 * (1 + CHECK_VALUE_RTOL)
+        ok = bool(ok and self.converged)
+        msg = (
+            f"{self.status}: 1/V̄(ȳ) recomputed {1.0 / V:.6g} (rel. error {value_error:.1e}), "
+            f"‖∇V̄‖ {ratio:.1e} of its terms; {tail}"
+        )
+        return CertificateCheck(ok, kind, msg, values)
 
 
 def quality_index(
     grasp: Grasp | ForceClosureProblem,
-    f_min: float | ArrayLike = DEFAULT_F_MIN,
-    f_max: float | ArrayLike = DEFAULT_F_MAX,
-    kappa: float = DEFAULT_KAPPA,
+    f_min: float | ArrayLike | None = None,
+    f_max: float | ArrayLike | None = None,
+    kappa: float | None = None,
     y0: ArrayLike | Any | None = None,
     *,
-    max_iterations: int = MAX_ITERATIONS,
-    step: float = STEP,
-    decrement_rtol: float = DECREMENT_RTOL,
+    max_iterations: int | None = None,
+    step: float | None = None,
+    decrement_rtol: float | None = None,
+    settings: QualitySettings | None = None,
 ) -> QualityResult:
     """The quality index 1/V̄(ȳ) of Section 4 (Eq. 24), by damped Newton on V̄.
 
     Args:
         grasp: The grasp, or a one-grasp :class:`~prehensile.ForceClosureProblem`.
-        f_min: Minimum normal force of Eq. (13), scalar or per contact (N).
+        f_min: Minimum normal force of Eq. (13), scalar or per contact (N); default
+            ``settings.f_min``.
         f_max: Maximum contact force ‖p_i‖ ≤ f_max, scalar or per contact (N); for a soft
-            finger it bounds the force, not the torsional moment.
-        kappa: κ of Eq. (15).
+            finger it bounds the force, not the torsional moment; default ``settings.f_max``.
+        kappa: κ of Eq. (15); default ``settings.kappa``.
         y0: Warm start: ȳ of a neighbouring grasp (h,), or a previous
             :class:`QualityResult` / :class:`~prehensile.ForceClosureResult` (its contact
             forces are projected onto this grasp's E, so the bases need not match).
         max_iterations: Newton steps allowed per κ stage.
         step: ζ, the first trial step of each line search.
         decrement_rtol: Convergence threshold on the Newton decrement relative to V̄.
+        settings: The :class:`QualitySettings` (Example 6's if None); the arguments above
+            that are given override its fields.
 
     Returns:
         The :class:`QualityResult`.
@@ -178,49 +276,46 @@ def quality_index(
     )
     if problem.batch_size != 1:
         raise InvalidInputError("quality_index takes one grasp; use sweep for a sequence")
+    base = DEFAULT_QUALITY if settings is None else settings
+    named: dict[str, Any] = {"kappa": kappa, "max_iterations": max_iterations, "step": step}
+    named["decrement_rtol"] = decrement_rtol
+    given = {k: v for k, v in named.items() if v is not None}
+    s = replace(base, **given) if given else base
     n = problem.n_contacts
-    fmin = _per_contact(f_min, 1, n, "f_min")
-    fmax = _per_contact(f_max, 1, n, "f_max")
+    fmin = per_contact(s.f_min if f_min is None else f_min, 1, n, "f_min")
+    fmax = per_contact(s.f_max if f_max is None else f_max, 1, n, "f_max")
     bad = np.flatnonzero(fmax[0] <= fmin[0])
     if bad.size:
         i = int(bad[0])
         raise InvalidInputError(
             f"{problem.labels[i]}: f_max = {fmax[0, i]} must exceed f_min = {fmin[0, i]}"
         )
-    for name, value in (("kappa", kappa), ("step", step), ("decrement_rtol", decrement_rtol)):
-        if not (np.isfinite(value) and value > 0):
-            raise InvalidInputError(f"{name} = {value} must be finite and > 0")
-    if int(max_iterations) != max_iterations or max_iterations < 1:
-        raise InvalidInputError(f"max_iterations = {max_iterations} must be an integer >= 1")
     c = problem.cones
-    h = problem.h
-    if h == 0:
-        return _result(problem, np.zeros(0), fmin, fmax, kappa, 0, True)
-    warm = None if y0 is None else _warm_start(problem, y0)
+    if problem.h == 0:
+        return _result(problem, np.zeros(0), fmin, fmax, s, 0, True)
+    warm = None if y0 is None else warm_start(problem, y0)
     y = _start(c, fmin, fmax) if warm is None else warm[None, :]
-    eps2 = (NORM_SMOOTHING * fmin) ** 2
-    kappa_work = max(kappa, KAPPA_START * float(fmin.min()))
+    eps2 = (s.norm_smoothing * fmin) ** 2
+    kappa_work = max(s.kappa, s.kappa_start * float(fmin.min()))
     total = 0
     converged = False
     while True:
-        y, its, converged = _minimise(
-            c, y, fmin, fmax, kappa_work, eps2, max_iterations, step, decrement_rtol
-        )
+        y, its, converged = _minimise(c, y, fmin, fmax, kappa_work, eps2, s)
         total += its
-        if kappa_work <= kappa:
+        if kappa_work <= s.kappa:
             break
         pt = _barrier.evaluate(c, y, fmin, kappa_work, eps2, fmax)
         if converged and float(pt.sigma.max()) < -kappa_work:
             break  # every constraint inside Ω^κ_work: ȳ is also the minimiser at κ
-        kappa_work = max(kappa, kappa_work / KAPPA_FACTOR)
-    return _result(problem, y[0], fmin, fmax, kappa, total, converged)
+        kappa_work = max(s.kappa, kappa_work / s.kappa_factor)
+    return _result(problem, y[0], fmin, fmax, s, total, converged)
 
 
 def sweep(
     grasps: Iterable[Grasp | ForceClosureProblem],
-    f_min: float | ArrayLike = DEFAULT_F_MIN,
-    f_max: float | ArrayLike = DEFAULT_F_MAX,
-    kappa: float = DEFAULT_KAPPA,
+    f_min: float | ArrayLike | None = None,
+    f_max: float | ArrayLike | None = None,
+    kappa: float | None = None,
     *,
     y0: ArrayLike | Any | None = None,
     callback: Callable[[int, QualityResult], None] | None = None,
@@ -241,7 +336,7 @@ def sweep(
         y0: Warm start of the first grasp.
         callback: Called as ``callback(i, result)`` after each grasp (progress reporting
             belongs to the caller; nothing here prints).
-        **options: Passed to :func:`quality_index`.
+        **options: Passed to :func:`quality_index` (``settings`` among them).
 
     Returns:
         One :class:`QualityResult` per grasp.
@@ -250,7 +345,7 @@ def sweep(
     previous: Any = y0
     for i, g in enumerate(grasps):
         start = previous
-        if isinstance(previous, QualityResult) and previous.value <= kappa**2:
+        if isinstance(previous, QualityResult) and previous.value <= previous.kappa**2:
             start = None  # a non-prehensile ȳ is no better a start than the default
         result = quality_index(g, f_min, f_max, kappa, y0=start, **options)
         out.append(result)
@@ -282,31 +377,29 @@ def _minimise(
     fmax: FloatArray,
     kappa: float,
     eps2: FloatArray,
-    max_iterations: int,
-    step: float,
-    decrement_rtol: float,
+    s: QualitySettings,
 ) -> tuple[FloatArray, int, bool]:
     """Damped Newton (Eq. 24) on V̄ at one κ; returns ȳ, the steps taken, convergence."""
     pt = _barrier.evaluate(c, y, fmin, kappa, eps2, fmax)
-    for it in range(max_iterations):
+    for it in range(s.max_iterations):
         der = _barrier.derivatives(c, pt, kappa)
-        direction, decrement, ok = _barrier.newton_step(der, REGULARISATION)
+        direction, decrement, ok = _barrier.newton_step(der, s.regularisation)
         if not (ok[0] and np.isfinite(pt.V[0])):
             return pt.y, it, False
-        if decrement[0] <= decrement_rtol * pt.V[0]:
+        if decrement[0] <= s.decrement_rtol * pt.V[0]:
             return pt.y, it, True
-        bound = pt.V[0] + VALUE_RTOL * abs(pt.V[0])
-        t = step
-        for _ in range(MAX_BACKTRACKS + 1):
+        bound = pt.V[0] + s.value_rtol * abs(pt.V[0])
+        t = s.step
+        for _ in range(s.max_backtracks + 1):
             trial = _barrier.evaluate(c, pt.y + t * direction, fmin, kappa, eps2, fmax)
-            if trial.V[0] <= bound - ARMIJO * t * decrement[0]:
+            if trial.V[0] <= bound - s.armijo * t * decrement[0]:
                 break
-            t *= BACKTRACK
+            t *= s.backtrack
         else:
             # no decrease left at rounding level: at the minimiser to machine precision
-            return pt.y, it, bool(decrement[0] <= 1e-8 * pt.V[0])
+            return pt.y, it, bool(decrement[0] <= s.stall_rtol * pt.V[0])
         pt = trial
-    return pt.y, max_iterations, False
+    return pt.y, s.max_iterations, False
 
 
 def _result(
@@ -314,13 +407,14 @@ def _result(
     y: FloatArray,
     fmin: FloatArray,
     fmax: FloatArray,
-    kappa: float,
+    s: QualitySettings,
     iterations: int,
     converged: bool,
 ) -> QualityResult:
     c = problem.cones
     n = problem.n_contacts
-    eps2 = (NORM_SMOOTHING * fmin) ** 2
+    kappa = s.kappa
+    eps2 = (s.norm_smoothing * fmin) ** 2
     if problem.h:
         pt = _barrier.evaluate(c, y[None], fmin, kappa, eps2, fmax)
         sigma = pt.sigma[0].reshape(3, n).T
@@ -342,7 +436,7 @@ def _result(
     return QualityResult(
         value=1.0 / V,
         y=np.asarray(y, dtype=float),
-        contact_forces=tuple(p[s].copy() for s in problem.slices),
+        contact_forces=tuple(p[sl].copy() for sl in problem.slices),
         V=V,
         dominant=dominant,
         sigma=sigma,
@@ -351,4 +445,51 @@ def _result(
         kappa=kappa,
         f_min=fmin[0].copy(),
         f_max=fmax[0].copy(),
+        settings=s,
+        _data=problem.contact_data(0),
     )
+
+
+def _independent_vbar(
+    r: QualityResult, data: ContactData
+) -> tuple[float, FloatArray, float, float]:
+    """V̄(ȳ), ∇V̄(ȳ), Σ |V'_ij| ‖∇σ_ij‖ and max σ_ij, from the contacts and ȳ alone.
+
+    Cone coordinates u_i = D_i p_i, p_i = E_i ȳ; σ_f = α_i‖u_i‖_ε − n̄_iᵀu_i (Eq. 11, α = 0
+    for a frictionless contact), σ_m = f_min − n̄_iᵀu_i (Eq. 13), σ_M = ‖F u_i‖_ε − f_max
+    (F keeps the force components: a soft finger's torsion is not bounded by f_max), and
+    V(σ) = 1/(2σ²) for σ < −κ, aσ² + bσ + c beyond (Eq. 15, Lemma 3).
+    """
+    kappa = r.kappa
+    a, b = 1.5 / kappa**4, 4.0 / kappa**3
+    y = r.y
+    V = 0.0
+    grad = np.zeros(y.size)
+    terms = 0.0
+    sigma_max = -np.inf
+    for i, sl in enumerate(data.slices):
+        E_i = data.E[sl] * data.weights[i][:, None]  # u_i = D_i E_i y
+        u = E_i @ y if y.size else np.zeros(E_i.shape[0])
+        axis = data.axes[i]
+        eps = r.settings.norm_smoothing * r.f_min[i]
+        s = np.sqrt(u @ u + eps**2)
+        force = np.arange(u.size) < 3  # a soft finger's fourth entry is its torsion
+        sF = np.sqrt((u * force) @ (u * force) + eps**2)
+        alpha = 0.0 if data.models[i] == "frictionless" else float(cone_cosine(data.friction[i]))
+        constraints = (
+            (alpha * s - axis @ u, E_i.T @ (alpha * u / s - axis)),
+            (r.f_min[i] - axis @ u, -(E_i.T @ axis)),
+            (sF - r.f_max[i], E_i.T @ (u * force / sF)),
+        )
+        for sigma, dsigma in constraints:
+            sigma = float(sigma)
+            sigma_max = max(sigma_max, sigma)
+            if sigma < -kappa:
+                V += 0.5 / sigma**2
+                slope = -1.0 / sigma**3
+            else:
+                V += a * sigma**2 + b * sigma + 3.0 / kappa**2
+                slope = 2 * a * sigma + b
+            grad += slope * dsigma
+            terms += abs(slope) * float(np.linalg.norm(dsigma))
+    return V, grad, terms, sigma_max

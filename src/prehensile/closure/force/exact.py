@@ -1,0 +1,334 @@
+"""The entry points of exact force closure: Algorithm 2 by the compiled Newton kernel.
+
+:func:`force_closure` and :func:`force_closure_batch` gather the problem's arrays, resolve
+the :class:`~prehensile.closure.force.NewtonSettings` into the kernel's parameter vector
+(once per distinct set of arguments) and run :func:`prehensile.numerics.newton_kernel.run`
+on a batch (a single grasp is a batch of one), then build the results from its packed
+outputs.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from functools import lru_cache
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from ...errors import InvalidInputError
+from ...model.grasp import Grasp
+from .problem import ForceClosureProblem, per_contact, warm_start
+from .pyramid import DEFAULT_EDGES, pyramid_force_closure
+from .results import (
+    STATUS_CODES,
+    BatchForceClosureResult,
+    ForceClosureResult,
+    Method,
+    blocking_labels,
+    reason_text,
+)
+from .settings import NewtonSettings, resolve_settings
+
+FloatArray = NDArray[np.float64]
+_STATUS_NAMES = np.array(STATUS_CODES)
+
+
+def force_closure(
+    grasp: Grasp | ForceClosureProblem,
+    *,
+    method: Method = "exact",
+    edges: int = DEFAULT_EDGES,
+    y0: ArrayLike | ForceClosureResult | Any | None = None,
+    f_min: float | ArrayLike | None = None,
+    kappa: float | None = None,
+    max_iterations: int | None = None,
+    step: float | None = None,
+    decrement_rtol: float | None = None,
+    margin_tol: float | None = None,
+    settings: NewtonSettings | None = None,
+) -> ForceClosureResult:
+    """Prehensility (Definition 6) and force closure (Corollary 1) of a grasp: Algorithm 2.
+
+    Args:
+        grasp: The :class:`~prehensile.Grasp`, or a one-grasp :class:`ForceClosureProblem`.
+        method: ``"exact"`` (Algorithm 2 on the true cones) or ``"pyramid"`` (inscribed
+            k-edge pyramids and one ProxSuite LP, the linearisation most tools use).
+        edges: Pyramid edges k for ``method="pyramid"`` (planar contacts always use the two
+            exact sector edges).
+        y0: Warm start: internal-force coordinates (h,), or a previous result (its contact
+            forces are projected onto this grasp's E, so the bases need not match). The
+            default start is Eᵀ of the stacked cone axes, which maximises Σ f_n on the unit
+            sphere, scaled to normal forces of about ``initial_force`` · f_min.
+        f_min: Minimum normal force of Eq. (13), scalar or per contact (default
+            ``settings.f_min``).
+        kappa: κ of Eq. (15), the width of the quadratic continuation.
+        max_iterations: Cap on Newton steps.
+        step: ζ, the first trial step of each line search (Eq. 22 discretised).
+        decrement_rtol: Convergence threshold on the Newton decrement relative to V.
+        margin_tol: Bounds on t* within ±margin_tol make a grasp marginal.
+        settings: The :class:`NewtonSettings` (the documented defaults if None); the
+            arguments above that are given override its fields.
+
+    Returns:
+        The :class:`ForceClosureResult`; its ``check()`` verifies the certificate.
+
+    Raises:
+        InvalidInputError: on a batch problem, bad parameters or a y0 of the wrong size.
+    """
+    problem = (
+        grasp if isinstance(grasp, ForceClosureProblem) else ForceClosureProblem.from_grasp(grasp)
+    )
+    if problem.batch_size != 1:
+        raise InvalidInputError(
+            f"force_closure takes one grasp; this problem holds {problem.batch_size}: "
+            "use force_closure_batch"
+        )
+    if method == "pyramid":
+        return pyramid_force_closure(problem, edges)
+    if method != "exact":
+        raise InvalidInputError(f'method must be "exact" or "pyramid", got "{method}"')
+    y_start = None if y0 is None else warm_start(problem, y0)
+    s = _settings(settings, kappa, max_iterations, step, decrement_rtol, margin_tol)
+    if problem.h == 0:
+        return _run(problem, None, f_min, s)[0]
+    return _solve_one(problem, y_start, f_min, s)
+
+
+def force_closure_batch(
+    grasps: Sequence[Grasp] | ForceClosureProblem,
+    *,
+    y0: ArrayLike | None = None,
+    f_min: float | ArrayLike | None = None,
+    kappa: float | None = None,
+    max_iterations: int | None = None,
+    step: float | None = None,
+    decrement_rtol: float | None = None,
+    margin_tol: float | None = None,
+    settings: NewtonSettings | None = None,
+) -> BatchForceClosureResult:
+    """Algorithm 2 for many grasps of one contact layout at once.
+
+    The arrays of all grasps are gathered once and the compiled kernel decides one grasp
+    after the other; verdicts and certificates are those of :func:`force_closure` (the same
+    code). Planning code scoring many candidates should call this, or build a
+    :class:`ForceClosureProblem` with :meth:`~ForceClosureProblem.from_arrays`.
+
+    Args:
+        grasps: Grasps with the same contact layout, or a :class:`ForceClosureProblem`
+            (:meth:`ForceClosureProblem.from_arrays` for plain arrays).
+        y0: (B, h) warm starts (for example a previous result's ``y``), or None.
+        f_min: Minimum normal force, scalar, per contact (n,) or per grasp (B, n).
+        kappa: κ of Eq. (15).
+        max_iterations: Cap on Newton steps.
+        step: ζ, the first trial step of each line search.
+        decrement_rtol: Convergence threshold on the Newton decrement relative to V.
+        margin_tol: Bounds on t* within ±margin_tol make a grasp marginal.
+        settings: The :class:`NewtonSettings` (defaults if None), overridden by the above.
+
+    Returns:
+        The :class:`BatchForceClosureResult`.
+    """
+    problem = (
+        grasps
+        if isinstance(grasps, ForceClosureProblem)
+        else ForceClosureProblem.from_grasps(grasps)
+    )
+    y_start = None
+    if y0 is not None:
+        y_start = np.array(y0, dtype=float)
+        if y_start.shape != (problem.batch_size, problem.h) or not np.all(np.isfinite(y_start)):
+            raise InvalidInputError(
+                f"y0 must be a finite {(problem.batch_size, problem.h)} array, got shape "
+                f"{y_start.shape}"
+            )
+    s = _settings(settings, kappa, max_iterations, step, decrement_rtol, margin_tol)
+    return _run(problem, y_start, f_min, s)
+
+
+def _solve_one(
+    problem: ForceClosureProblem,
+    y0: FloatArray | None,
+    f_min: float | ArrayLike | None,
+    settings: NewtonSettings,
+) -> ForceClosureResult:
+    """Algorithm 2 for one grasp (the compiled kernel on a batch of one)."""
+    y, ints, floats, dual, forces = _kernel_run(
+        problem, None if y0 is None else y0[None], f_min, settings
+    )
+    code, its = ints[0].tolist()
+    lower, upper, V = floats[0].tolist()
+    lam = None if np.isnan(dual[0, 0, 0]) else dual[0]
+    return _one_result(problem, y[0], forces[0, :, -1], V, code, its, lower, upper, lam)
+
+
+def _kernel_run(
+    problem: ForceClosureProblem,
+    y0: FloatArray | None,
+    f_min: float | ArrayLike | None,
+    settings: NewtonSettings,
+) -> tuple[NDArray[Any], ...]:
+    """Algorithm 2 on every grasp of ``problem`` by the compiled kernel.
+
+    Returns y (B, h) and the kernel's packed outputs
+    (:func:`prehensile.numerics.newton_kernel.run`): codes and iterations, bounds on t* and
+    V, dual vectors, and the forces at y.
+    """
+    B, n, _, h = problem.cones.shape
+    fmin = per_contact(settings.f_min if f_min is None else f_min, B, n, "f_min")
+    params = _kernel_params(settings, y0 is None)
+    y = np.zeros((B, h)) if y0 is None else np.array(y0, dtype=float, order="C")
+    return (y, *_newton_module().run(*problem.kernel_arrays, fmin, y, params))
+
+
+@lru_cache(maxsize=1)
+def _newton_module() -> Any:
+    """The compiled kernel, imported on first use (numba's import is not free)."""
+    from ...numerics import newton_kernel as _newton
+
+    return _newton
+
+
+@lru_cache(maxsize=16)
+def _settings(
+    settings: NewtonSettings | None,
+    kappa: float | None,
+    max_iterations: int | None,
+    step: float | None,
+    decrement_rtol: float | None,
+    margin_tol: float | None,
+) -> NewtonSettings:
+    """:func:`resolve_settings`, memoised: a call with the defaults pays one dict look-up."""
+    return resolve_settings(settings, kappa, max_iterations, step, decrement_rtol, margin_tol)
+
+
+@lru_cache(maxsize=16)
+def _kernel_params(settings: NewtonSettings, default_start: bool) -> FloatArray:
+    """The kernel's ``params`` vector of ``settings``, in the kernel's order."""
+    return settings.kernel_params(_newton_module().PARAMETERS, default_start)
+
+
+def _one_result(
+    problem: ForceClosureProblem,
+    y: FloatArray,
+    sigma_f: FloatArray,
+    V: float,
+    code: int,
+    iterations: int,
+    lower: float,
+    upper: float,
+    lam: FloatArray | None,
+) -> ForceClosureResult:
+    """The :class:`ForceClosureResult` of grasp 0 of ``problem`` from the kernel's outputs."""
+    c = problem.cones
+    status = STATUS_CODES[code]
+    prehensile = code == 1
+    full = bool(problem.full_rank[0])
+    p = problem.E[0] @ y
+    forces = tuple(p[s] for s in problem.slices)
+    dual = None
+    blocking: tuple[str, ...] = ()
+    if not prehensile and lam is not None:
+        lam_p = lam * c.weights[0]
+        if lam.size == p.size:  # every contact has k components: rows of a fresh array
+            dual = tuple(lam_p)
+        else:
+            dual = tuple(lam_p[i, : s.stop - s.start] for i, s in enumerate(problem.slices))
+        blocking = blocking_labels(problem.labels, (lam * c.axis[0]).sum(axis=1).tolist())
+    reason = reason_text(status, full, problem, sigma_f, blocking, lower, upper)
+    return ForceClosureResult(
+        status=status,
+        is_prehensile=prehensile,
+        is_force_closure=prehensile and full,
+        full_rank=full,
+        y=y,
+        contact_forces=forces,
+        friction_margins=sigma_f,
+        dual=dual,
+        margin_bounds=(lower, np.inf if prehensile else upper),
+        iterations=iterations,
+        V=V,
+        reason=reason,
+        blocking_contacts=blocking,
+        method="exact",
+        _data=(problem, 0),
+    )
+
+
+# ====================================================================== the iteration
+
+
+@dataclass
+class _State:
+    """Per-grasp outcome arrays of a batch run."""
+
+    code: NDArray[np.int_]
+    y: FloatArray
+    V: FloatArray
+    iterations: NDArray[np.int_]
+    lower: FloatArray
+    upper: FloatArray
+    dual: FloatArray  # (B, n, k) cone-coordinate dual vectors (NaN until set)
+
+
+def _run(
+    problem: ForceClosureProblem,
+    y0: FloatArray | None,
+    f_min: float | ArrayLike | None,
+    settings: NewtonSettings,
+) -> BatchForceClosureResult:
+    """Algorithm 2 on a batch: damped Newton on V(0, y) for each grasp until it is decided."""
+    c = problem.cones
+    B, n, k, h = c.shape
+    if h == 0:
+        # No internal force at all: p = 0 is never strictly inside a cone; λ_i = n̄_i.
+        per_contact(settings.f_min if f_min is None else f_min, B, n, "f_min")
+        state = _State(
+            code=np.full(B, 2),
+            y=np.zeros((B, 0)),
+            V=np.zeros(B),
+            iterations=np.zeros(B, dtype=int),
+            lower=np.full(B, -np.inf),
+            upper=np.zeros(B),
+            dual=c.axis.copy(),
+        )
+        return _finish(problem, state, np.zeros((B, n, k + 2)))  # p = 0: u = 0, σ_f = 0
+    y, ints, floats, dual, forces = _kernel_run(problem, y0, f_min, settings)
+    state = _State(ints[:, 0], y, floats[:, 2], ints[:, 1], floats[:, 0], floats[:, 1], dual)
+    return _finish(problem, state, forces)
+
+
+def _finish(
+    problem: ForceClosureProblem, state: _State, forces: FloatArray
+) -> BatchForceClosureResult:
+    """The batch result; ``forces`` (B, n, k + 2) is the kernel's u_i, u_n,i, σ_f,i at y."""
+    c = problem.cones
+    B, _, k, _ = c.shape
+    y = state.y
+    p = np.einsum("bmh,bh->bm", problem.E, y)
+    sigma_f = forces[:, :, k + 1]
+    status = _STATUS_NAMES[state.code]
+    prehensile = state.code == 1
+    # dual certificates to p-space (λ_p = D λ_u), stacked like p
+    dual = np.full((B, problem.E.shape[1]), np.nan)
+    lam_p = state.dual * c.weights
+    for i, s in enumerate(problem.slices):
+        dual[:, s] = lam_p[:, i, : s.stop - s.start]
+    dual[prehensile] = np.nan
+    upper = np.where(prehensile, np.inf, state.upper)
+    lower = state.lower
+    return BatchForceClosureResult(
+        status=status,
+        is_prehensile=prehensile,
+        is_force_closure=prehensile & problem.full_rank,
+        y=y,
+        contact_forces=p,
+        friction_margins=sigma_f,
+        dual=dual,
+        margin_lower=lower,
+        margin_upper=upper,
+        iterations=state.iterations,
+        V=state.V,
+        problem=problem,
+    )
