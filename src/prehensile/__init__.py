@@ -2,15 +2,10 @@
 
 from .outputs.analysis import GraspReport, analyse
 from .model.contact import CONTACT_MODELS, Contact, ContactModel
-from .hands.contact_detection import (
-    CloseResult,
-    ContactDetector,
-    ContactReport,
-    DetectedContact,
-    FingerOutcome,
-    close_hand,
-    find_contacts,
-)
+from .hands.closing import close_hand
+from .hands.contact_detection import find_contacts
+from .hands.contact_report import CloseResult, ContactReport, DetectedContact, FingerOutcome
+from .hands.detector import ContactDetector
 from .errors import (
     ConfigurationError,
     ContactError,
@@ -44,7 +39,8 @@ from .closure.form_closure import (
 )
 from .model.grasp import Grasp
 from .model.grasp_matrix import constraint_matrix, grasp_matrix
-from .hands.hand import Hand, load_hand
+from .hands.hand import Hand
+from .hands.loading import load_hand
 from .model.internal_forces import InternalForces, Stiffness, controllable_internal_forces
 from .quality.metrics import (
     ClassicMetrics,

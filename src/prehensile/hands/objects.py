@@ -34,18 +34,19 @@ from typing import Any, ClassVar
 import coal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.spatial import ConvexHull as _QHull
-from scipy.spatial import QhullError
 
+from ..errors import InvalidInputError
 from ..model.contact import ROTATION_TOL, is_rotation
-from ..errors import InvalidInputError, MeshError
-
-#: A point counts as inside a convex hull when it is at most this far outside each face's
-#: plane, relative to the hull's size (m for a unit hull).
-INSIDE_TOL = 1e-6
-
-#: A point this close to a face's plane (m) lies on that face, for :meth:`surface_normal`.
-SURFACE_TOL = 1e-7
+from .geometry import (
+    SURFACE_TOL,
+    coal_convex,
+    convex_hull,
+    face_normal,
+    inside_planes,
+    read_mesh,
+    unit_or_none,
+    winding_number,
+)
 
 #: A point counts as inside a non-convex mesh when its winding number exceeds this.
 WINDING_INSIDE = 0.5
@@ -189,7 +190,7 @@ class Sphere(GraspObject):
         return np.asarray(np.linalg.norm(p, axis=1) <= self.radius)
 
     def _normal_local(self, p: NDArray[np.float64]) -> NDArray[np.float64] | None:
-        return _unit(p)
+        return unit_or_none(p)
 
 
 class Box(GraspObject):
@@ -264,7 +265,7 @@ class Cylinder(GraspObject):
         if side == cap:
             return None  # on a rim, or not on the surface
         if side:
-            return _unit(np.array([p[0], p[1], 0.0]))
+            return unit_or_none(np.array([p[0], p[1], 0.0]))
         return np.array([0.0, 0.0, np.sign(p[2])])
 
 
@@ -298,7 +299,7 @@ class Capsule(GraspObject):
 
     def _normal_local(self, p: NDArray[np.float64]) -> NDArray[np.float64] | None:
         z = float(np.clip(p[2], -0.5 * self.length, 0.5 * self.length))
-        return _unit(p - np.array([0.0, 0.0, z]))
+        return unit_or_none(p - np.array([0.0, 0.0, z]))
 
 
 class ConvexHull(GraspObject):
@@ -319,8 +320,8 @@ class ConvexHull(GraspObject):
     ) -> None:
         label = name or self.shape
         points = _points(vertices, f"{label}: vertices")
-        self._vertices, self._faces, self._planes = _hull(points, label)
-        super().__init__(_coal_convex(self._vertices, self._faces), position, rotation, name)
+        self._vertices, self._faces, self._planes = convex_hull(points, label)
+        super().__init__(coal_convex(self._vertices, self._faces), position, rotation, name)
 
     @property
     def vertices(self) -> NDArray[np.float64]:
@@ -333,10 +334,10 @@ class ConvexHull(GraspObject):
         return self._faces
 
     def _contains_local(self, p: NDArray[np.float64]) -> NDArray[np.bool_]:
-        return _inside_planes(self._planes, p)
+        return inside_planes(self._planes, p)
 
     def _normal_local(self, p: NDArray[np.float64]) -> NDArray[np.float64] | None:
-        return _face_normal(self._planes, p)
+        return face_normal(self._planes, p)
 
 
 class Mesh(GraspObject):
@@ -381,13 +382,13 @@ class Mesh(GraspObject):
         if not np.isfinite(factor).all() or (factor <= 0).any():
             raise InvalidInputError(f"{label}: scale {factor.tolist()} must be positive")
         self.scale = factor
-        vertices, faces, found_convex = _read_mesh(self.path)
+        vertices, faces, found_convex = read_mesh(self.path)
         vertices = vertices * factor
         self._convex = found_convex if convex is None else bool(convex)
         self._planes: NDArray[np.float64] | None = None
         if self._convex:
-            vertices, faces, self._planes = _hull(vertices, label)
-            geometry: coal.CollisionGeometry = _coal_convex(vertices, faces)
+            vertices, faces, self._planes = convex_hull(vertices, label)
+            geometry: coal.CollisionGeometry = coal_convex(vertices, faces)
         else:
             geometry = coal.BVHModelOBBRSS()
             geometry.beginModel(len(faces), len(vertices))
@@ -421,112 +422,14 @@ class Mesh(GraspObject):
 
     def _contains_local(self, p: NDArray[np.float64]) -> NDArray[np.bool_]:
         if self._planes is not None:
-            return _inside_planes(self._planes, p)
+            return inside_planes(self._planes, p)
         return np.asarray(winding_number(self._vertices, self._faces, p) > WINDING_INSIDE)
 
     def _normal_local(self, p: NDArray[np.float64]) -> NDArray[np.float64] | None:
-        return None if self._planes is None else _face_normal(self._planes, p)
+        return None if self._planes is None else face_normal(self._planes, p)
 
 
-# ====================================================================== helpers
-
-
-def winding_number(
-    vertices: NDArray[np.float64], faces: NDArray[np.int64], points: NDArray[np.float64]
-) -> NDArray[np.float64]:
-    """Generalised winding number of a closed triangle mesh at points (n x 3).
-
-    The sum of the solid angles of the outward triangles seen from each point over 4π
-    (Van Oosterom and Strackee's formula): 1 inside, 0 outside, ½ on the surface.
-    """
-    tri = vertices[faces]  # k x 3 x 3
-    out = np.empty(len(points))
-    for i, p in enumerate(points):
-        a, b, c = (tri[:, j] - p for j in range(3))
-        la, lb, lc = (np.linalg.norm(v, axis=1) for v in (a, b, c))
-        det = np.einsum("ij,ij->i", a, np.cross(b, c))
-        den = (
-            la * lb * lc
-            + np.einsum("ij,ij->i", a, b) * lc
-            + np.einsum("ij,ij->i", b, c) * la
-            + np.einsum("ij,ij->i", c, a) * lb
-        )
-        out[i] = np.arctan2(det, den).sum() / (2.0 * np.pi)
-    return out
-
-
-def _read_mesh(path: Path) -> tuple[NDArray[np.float64], NDArray[np.int64], bool]:
-    """Vertices, triangles and convexity of a mesh file, or a MeshError naming it."""
-    if not path.is_file():
-        raise MeshError(path, "mesh file not found")
-    import trimesh  # deferred: only meshes need it, and it is slow to import
-
-    try:
-        mesh = trimesh.load(str(path), force="mesh")
-    except Exception as exc:  # trimesh raises ValueError, NotImplementedError, KeyError, ...
-        raise MeshError(path, f"not a mesh file trimesh can read: {exc}") from None
-    vertices = np.asarray(getattr(mesh, "vertices", ()), dtype=float).reshape(-1, 3)
-    faces = np.asarray(getattr(mesh, "faces", ()), dtype=np.int64).reshape(-1, 3)
-    if len(faces) == 0 or len(vertices) < 4:
-        raise MeshError(
-            path, f"holds no solid triangle mesh ({len(vertices)} vertices, {len(faces)} faces)"
-        )
-    if not np.isfinite(vertices).all():
-        raise MeshError(path, "has non-finite vertex coordinates")
-    return vertices, faces, bool(getattr(mesh, "is_convex", False))
-
-
-def _hull(
-    points: NDArray[np.float64], label: str
-) -> tuple[NDArray[np.float64], NDArray[np.int64], NDArray[np.float64]]:
-    """Corners, outward triangles and facet planes (n·p + b ≤ 0 inside) of a point set."""
-    try:
-        hull = _QHull(points)
-    except (QhullError, ValueError) as exc:
-        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-        raise InvalidInputError(
-            f"{label}: the vertices span no volume (coplanar or too few points): {first}"
-        ) from None
-    index = -np.ones(len(points), dtype=np.int64)
-    index[hull.vertices] = np.arange(len(hull.vertices))
-    corners = np.array(points[hull.vertices])
-    faces = index[hull.simplices]
-    # Qhull does not orient its simplices; flip those whose normal disagrees with the facet's.
-    tri = corners[faces]
-    normal = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
-    flip = np.einsum("ij,ij->i", normal, hull.equations[:, :3]) < 0
-    faces[flip] = faces[flip][:, ::-1]
-    corners.setflags(write=False)
-    faces.setflags(write=False)
-    return corners, faces, np.array(hull.equations)
-
-
-def _inside_planes(planes: NDArray[np.float64], p: NDArray[np.float64]) -> NDArray[np.bool_]:
-    scale = max(1.0, float(np.abs(planes[:, 3]).max()))
-    return np.asarray((p @ planes[:, :3].T + planes[:, 3] <= INSIDE_TOL * scale).all(axis=1))
-
-
-def _face_normal(planes: NDArray[np.float64], p: NDArray[np.float64]) -> NDArray[np.float64] | None:
-    """The outward normal of the one face plane through p (coplanar facets agree), or None."""
-    on = planes[np.abs(planes[:, :3] @ p + planes[:, 3]) <= SURFACE_TOL, :3]
-    if len(on) == 0 or np.abs(on - on[0]).max() > SURFACE_TOL:
-        return None
-    return _unit(on[0])
-
-
-def _unit(v: NDArray[np.float64]) -> NDArray[np.float64] | None:
-    norm = float(np.linalg.norm(v))
-    return v / norm if norm > 1e-12 else None
-
-
-def _coal_convex(vertices: NDArray[np.float64], faces: NDArray[np.int64]) -> coal.Convex:
-    points = coal.StdVec_Vec3s()
-    for v in vertices:
-        points.append(np.array(v))
-    triangles = coal.StdVec_Triangle()
-    for f in faces:
-        triangles.append(coal.Triangle(int(f[0]), int(f[1]), int(f[2])))
-    return coal.Convex(points, triangles)
+# ====================================================================== argument checks
 
 
 def _positive(value: object, what: str, label: str) -> float:

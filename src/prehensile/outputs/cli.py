@@ -140,7 +140,7 @@ def _cmd_snapshot(args: argparse.Namespace) -> int:
 
 
 def _cmd_hands(args: argparse.Namespace) -> int:
-    from ..hands.hand import load_hand
+    from ..hands.loading import load_hand
     from ..hands.catalogue import HANDS
 
     out = io.StringIO()

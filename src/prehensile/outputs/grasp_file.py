@@ -54,7 +54,7 @@ from ..errors import (
     SpecError,
 )
 from ..model.grasp import Grasp
-from ..hands.hand import load_hand
+from ..hands.loading import load_hand
 from ..model.internal_forces import Stiffness
 from ..hands.objects import Box, Capsule, ConvexHull, Cylinder, GraspObject, Sphere
 

@@ -1,0 +1,369 @@
+"""URDF files read and checked before Pinocchio sees them, and the text Pinocchio gets.
+
+Checks, in order: well-formed XML, a connected tree of named links and joints, limits on
+revolute and prismatic joints, mimic leaders that exist (and no mimic cycle), every mesh file
+found, then yourdfpy's own validation. Each problem raises :class:`~prehensile.errors.URDFError`
+naming the file and the element. Every joint of a hand has one DoF (revolute, prismatic or
+continuous) or none (fixed).
+
+:func:`subtree` keeps the part of a URDF below one link (a hand on an arm);
+:func:`pinocchio_xml` drops the ``<mimic>`` tags (the coupling carries them, see
+:mod:`prehensile.hands.coupling`) and makes mesh paths absolute.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import yourdfpy
+from lxml import etree
+
+from ..errors import NameNotFoundError, URDFError
+from .catalogue import package_dirs
+
+#: Joint types that carry one DoF.
+MOVABLE = ("revolute", "prismatic", "continuous")
+_JOINT_TYPES = (*MOVABLE, "fixed", "floating", "planar")
+
+
+@dataclasses.dataclass(frozen=True)
+class UrdfJoint:
+    """One ``<joint>`` of a checked URDF.
+
+    Attributes:
+        name: The joint's name.
+        type: ``"revolute"``, ``"prismatic"``, ``"continuous"`` or ``"fixed"``.
+        parent: The parent link.
+        child: The child link.
+        lower: Lower limit (rad or m); -inf without one.
+        upper: Upper limit; inf without one.
+        mimic: (leader, multiplier, offset) of a ``<mimic>`` tag, or None.
+    """
+
+    name: str
+    type: str
+    parent: str
+    child: str
+    lower: float
+    upper: float
+    mimic: tuple[str, float, float] | None  # (leader, multiplier, offset)
+
+
+@dataclasses.dataclass
+class CheckedUrdf:
+    """A checked URDF: its XML tree and the facts the hand needs.
+
+    Attributes:
+        path: The URDF file.
+        root: The lxml element of ``<robot>``.
+        links: Link name -> ``<link>`` element.
+        joints: Joint name -> :class:`UrdfJoint`.
+        root_link: The root of the kinematic tree.
+        meshes: Mesh filename as written -> resolved absolute path.
+    """
+
+    path: Path
+    root: Any  # lxml Element of <robot>
+    links: dict[str, Any]  # name -> <link> element
+    joints: dict[str, UrdfJoint]
+    root_link: str
+    meshes: dict[str, str]  # filename as written -> resolved absolute path
+
+
+def read_urdf(path: str | Path, extra_package_dirs: Sequence[str | Path] = ()) -> CheckedUrdf:
+    """Read and check a URDF file (structure, limits, mimics, meshes, yourdfpy validation).
+
+    Args:
+        path: The URDF file.
+        extra_package_dirs: Folders searched for ``package://NAME/...`` meshes before
+            example-robot-data's ``share`` folder.
+
+    Raises:
+        URDFError: naming the file and the offending element.
+    """
+    path = Path(path).expanduser().resolve()
+    if not path.is_file():
+        raise URDFError(path, "file not found")
+    try:
+        tree = etree.parse(str(path), etree.XMLParser(remove_comments=True))
+    except etree.XMLSyntaxError as exc:
+        raise URDFError(path, f"not well-formed XML: {exc.msg}") from None
+    root = tree.getroot()
+    if root.tag != "robot":
+        raise URDFError(path, f"the root element is <{root.tag}>, expected <robot>")
+    links = _read_links(path, root)
+    joints = _read_joints(path, root, links)
+    root_link = _check_tree(path, links, joints)
+    _check_mimics(path, joints)
+    dirs = [Path(d) for d in extra_package_dirs] + package_dirs()
+    meshes = _resolve_meshes(path, links, dirs)
+    _yourdfpy_validate(path)
+    return CheckedUrdf(path, root, links, joints, root_link, meshes)
+
+
+def _where(element: Any) -> str:
+    line = getattr(element, "sourceline", None)
+    return f" (line {line})" if line else ""
+
+
+def _read_links(path: Path, root: Any) -> dict[str, Any]:
+    links: dict[str, Any] = {}
+    for el in root.findall("link"):
+        name = el.get("name")
+        if not name:
+            raise URDFError(path, f"a <link>{_where(el)} has no name")
+        if name in links:
+            raise URDFError(path, f'link "{name}"{_where(el)} is defined twice')
+        links[name] = el
+    if not links:
+        raise URDFError(path, "the robot has no <link>")
+    return links
+
+
+def _read_joints(path: Path, root: Any, links: Mapping[str, Any]) -> dict[str, UrdfJoint]:
+    joints: dict[str, UrdfJoint] = {}
+    for el in root.findall("joint"):
+        name = el.get("name")
+        if not name:
+            raise URDFError(path, f"a <joint>{_where(el)} has no name")
+        if name in joints:
+            raise URDFError(path, f'joint "{name}"{_where(el)} is defined twice')
+        kind = el.get("type")
+        if kind not in _JOINT_TYPES:
+            raise URDFError(
+                path,
+                f'joint "{name}"{_where(el)}: type "{kind}" is not one of {list(_JOINT_TYPES)}',
+            )
+        if kind not in (*MOVABLE, "fixed"):
+            raise URDFError(
+                path,
+                f'joint "{name}"{_where(el)}: a hand joint must be revolute, prismatic, '
+                f'continuous or fixed, not "{kind}"',
+            )
+        ends = {}
+        for end in ("parent", "child"):
+            sub = el.find(end)
+            link = sub.get("link") if sub is not None else None
+            if not link:
+                raise URDFError(path, f'joint "{name}"{_where(el)} has no <{end} link="...">')
+            if link not in links:
+                raise URDFError(
+                    path, f'joint "{name}"{_where(el)}: {end} link "{link}" is not defined'
+                )
+            ends[end] = link
+        lower, upper = -math.inf, math.inf
+        if kind in ("revolute", "prismatic"):
+            limit = el.find("limit")
+            if limit is None:
+                raise URDFError(path, f'joint "{name}"{_where(el)} ({kind}) has no <limit>')
+            lower = _float(path, limit.get("lower", "0"), f'joint "{name}" <limit lower>')
+            upper = _float(path, limit.get("upper", "0"), f'joint "{name}" <limit upper>')
+            if not lower <= upper:
+                raise URDFError(
+                    path, f'joint "{name}"{_where(el)}: limit lower {lower} > upper {upper}'
+                )
+        mimic = None
+        mel = el.find("mimic")
+        if mel is not None:
+            leader = mel.get("joint")
+            if not leader:
+                raise URDFError(path, f'joint "{name}"{_where(mel)}: <mimic> has no joint')
+            mult = _float(path, mel.get("multiplier", "1"), f'joint "{name}" <mimic multiplier>')
+            off = _float(path, mel.get("offset", "0"), f'joint "{name}" <mimic offset>')
+            mimic = (leader, mult, off)
+        joints[name] = UrdfJoint(name, kind, ends["parent"], ends["child"], lower, upper, mimic)
+    return joints
+
+
+def _float(path: Path, text: str, what: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise URDFError(path, f'{what} = "{text}" is not a number') from None
+    if math.isnan(value):
+        raise URDFError(path, f"{what} is NaN")
+    return value
+
+
+def _check_tree(path: Path, links: Mapping[str, Any], joints: Mapping[str, UrdfJoint]) -> str:
+    parent_of: dict[str, str] = {}
+    for j in joints.values():
+        if j.child in parent_of:
+            raise URDFError(
+                path,
+                f'link "{j.child}" is the child of two joints ("{parent_of[j.child]}" and '
+                f'"{j.name}"); a URDF must be a tree',
+            )
+        parent_of[j.child] = j.name
+    roots = [name for name in links if name not in parent_of]
+    if len(roots) != 1:
+        detail = ", ".join(f'"{r}"' for r in roots) if roots else "none (a cycle)"
+        raise URDFError(path, f"a URDF needs exactly one root link; found {detail}")
+    children: dict[str, list[str]] = {}
+    for j in joints.values():
+        children.setdefault(j.parent, []).append(j.child)
+    seen, stack = {roots[0]}, [roots[0]]
+    while stack:
+        for child in children.get(stack.pop(), []):
+            if child not in seen:
+                seen.add(child)
+                stack.append(child)
+    lost = [name for name in links if name not in seen]
+    if lost:
+        raise URDFError(
+            path, f'link "{lost[0]}" is not connected to the root link "{roots[0]}" (a cycle)'
+        )
+    return roots[0]
+
+
+def _check_mimics(path: Path, joints: Mapping[str, UrdfJoint]) -> None:
+    for j in joints.values():
+        if j.mimic is None:
+            continue
+        if j.type not in MOVABLE:
+            raise URDFError(path, f'joint "{j.name}" is {j.type} and cannot mimic another')
+        leader = joints.get(j.mimic[0])
+        if leader is None:
+            raise URDFError(
+                path,
+                f'joint "{j.name}": <mimic joint="{j.mimic[0]}"> names a joint that is not '
+                f"defined; joints: {', '.join(joints)}",
+            )
+        if leader.type not in MOVABLE:
+            raise URDFError(
+                path, f'joint "{j.name}" mimics "{leader.name}", which is {leader.type}'
+            )
+    for j in joints.values():
+        chain = [j.name]
+        while (mimic := joints[chain[-1]].mimic) is not None:
+            if mimic[0] in chain:
+                raise URDFError(
+                    path, "mimic joints form a cycle: " + " -> ".join([*chain, mimic[0]])
+                )
+            chain.append(mimic[0])
+
+
+def _resolve_meshes(path: Path, links: Mapping[str, Any], dirs: Sequence[Path]) -> dict[str, str]:
+    found: dict[str, str] = {}
+    for link_name, link in links.items():
+        for kind in ("visual", "collision"):
+            for el in link.iterfind(f"{kind}/geometry/mesh"):
+                filename = el.get("filename")
+                if not filename:
+                    raise URDFError(
+                        path, f'link "{link_name}"{_where(el)}: {kind} <mesh> has no filename'
+                    )
+                if filename in found:
+                    continue
+                candidates = _mesh_candidates(filename, path, dirs)
+                hit = next((c for c in candidates if c.is_file()), None)
+                if hit is None:
+                    looked = ", ".join(str(c) for c in candidates) or "nowhere"
+                    raise URDFError(
+                        path,
+                        f'link "{link_name}"{_where(el)}: {kind} mesh "{filename}" not found '
+                        f"(looked for {looked})",
+                    )
+                found[filename] = str(hit)
+    return found
+
+
+def _mesh_candidates(filename: str, urdf: Path, dirs: Sequence[Path]) -> list[Path]:
+    if filename.startswith("package://"):
+        package, _, rest = filename[len("package://") :].partition("/")
+        out = [d / package / rest for d in dirs]
+        # A package folder among the URDF's ancestors (the usual ROS layout).
+        for parent in urdf.parents:
+            if parent.name == package:
+                out.append(parent / rest)
+        return out
+    if filename.startswith("file://"):
+        return [Path(filename[len("file://") :])]
+    p = Path(filename)
+    return [p if p.is_absolute() else urdf.parent / p]
+
+
+def _yourdfpy_validate(path: Path) -> None:
+    try:
+        urdf = yourdfpy.URDF.load(str(path), build_scene_graph=False, load_meshes=False)
+    except Exception as exc:  # yourdfpy raises bare ValueError/KeyError/AttributeError
+        raise URDFError(path, f"yourdfpy cannot read it: {exc}") from None
+    errors: list[Any] = []
+
+    def collect(errs: list[Any]) -> bool:
+        errors.extend(errs)
+        return not errs
+
+    if not urdf.validate(validation_fn=collect):
+        raise URDFError(path, "yourdfpy validation failed: " + "; ".join(map(str, errors)))
+
+
+def subtree(urdf: CheckedUrdf, root_link: str) -> CheckedUrdf:
+    """The part of ``urdf`` below ``root_link`` (whose frame becomes the base frame)."""
+    if root_link not in urdf.links:
+        raise NameNotFoundError("link", root_link, list(urdf.links), str(urdf.path))
+    children: dict[str, list[UrdfJoint]] = {}
+    for j in urdf.joints.values():
+        children.setdefault(j.parent, []).append(j)
+    keep_links, keep_joints, stack = {root_link}, set(), [root_link]
+    while stack:
+        for j in children.get(stack.pop(), []):
+            keep_joints.add(j.name)
+            keep_links.add(j.child)
+            stack.append(j.child)
+    for name in keep_joints:
+        mimic = urdf.joints[name].mimic
+        if mimic is not None and mimic[0] not in keep_joints:
+            raise URDFError(
+                urdf.path,
+                f'joint "{name}" mimics "{mimic[0]}", which lies outside the subtree of '
+                f'"{root_link}"',
+            )
+    root = etree.Element("robot", name=f"{urdf.root.get('name', 'robot')}_{root_link}")
+    for el in urdf.root:
+        tag = el.tag
+        if (
+            tag == "material"
+            or (tag == "link" and el.get("name") in keep_links)
+            or (tag == "joint" and el.get("name") in keep_joints)
+        ):
+            root.append(_copy(el))
+    links = {name: el for name, el in urdf.links.items() if name in keep_links}
+    joints = {name: j for name, j in urdf.joints.items() if name in keep_joints}
+    return CheckedUrdf(urdf.path, root, links, joints, root_link, urdf.meshes)
+
+
+def _copy(el: Any) -> Any:
+    return etree.fromstring(etree.tostring(el))
+
+
+def pinocchio_xml(urdf: CheckedUrdf) -> str:
+    """The URDF text Pinocchio gets: no <mimic> tags, mesh paths made absolute."""
+    root = _copy(urdf.root)
+    for mimic in root.iterfind("joint/mimic"):
+        mimic.getparent().remove(mimic)
+    for mesh in root.iter("mesh"):
+        resolved = urdf.meshes.get(mesh.get("filename", ""))
+        if resolved is not None:
+            mesh.set("filename", resolved)
+    return str(etree.tostring(root, encoding="unicode"))
+
+
+def leaf_links(urdf: CheckedUrdf) -> tuple[str, ...]:
+    """Links without child joints that some movable joint carries."""
+    parents = {j.parent for j in urdf.joints.values()}
+    joint_of = {j.child: j for j in urdf.joints.values()}
+    out = []
+    for link in urdf.links:
+        if link in parents:
+            continue
+        j = joint_of.get(link)
+        while j is not None and j.type == "fixed":
+            j = joint_of.get(j.parent)
+        if j is not None:
+            out.append(link)
+    return tuple(out)
