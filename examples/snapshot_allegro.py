@@ -35,7 +35,7 @@ from pathlib import Path
 import numpy as np
 
 import prehensile as ph
-from prehensile.outputs.snapshot.scene import grasp_scene
+from prehensile.outputs.snapshot import grasp_scene
 
 MU = 0.8
 RADIUS = 0.045

@@ -35,7 +35,7 @@ import numpy as np
 import umsgpack
 
 import prehensile as ph
-from prehensile.outputs.snapshot.scene import COLOURS, grasp_scene
+from prehensile.outputs.snapshot import COLOURS, grasp_scene
 
 THETA = 60.0
 MU = 1.0

@@ -19,7 +19,8 @@ from problems import (
 from scipy.optimize import linprog
 
 import prehensile as ph
-from prehensile.numerics.proxqp import LPStatus
+from prehensile.numerics.lp import LPStatus
+from prehensile.numerics.proxqp import RawSolution
 
 # Oracle decisions are only compared away from the boundary: an oracle margin n·t* in
 # (ORACLE_ZERO, ORACLE_MARGIN] is too close to call; at most ORACLE_ZERO it is 0 (not closed).
@@ -427,25 +428,38 @@ def form_closure_module():
     return sys.modules["prehensile.closure.form_closure"]
 
 
+def lp_module():
+    """The LPs of form closure (margin LP, free-motion LP), patched below by module."""
+    from prehensile.closure import form_closure_lp
+
+    return form_closure_lp
+
+
+def certificates_module():
+    from prehensile.closure import certificates
+
+    return certificates
+
+
 def test_free_motion_lp_fallback_finds_a_certified_motion():
-    fc = form_closure_module()
+    fc, lp = form_closure_module(), lp_module()
     A = gn_matrix(*example2_planar())
     U, s, Vt = np.linalg.svd(A)  # rank 3 = d: the whole SVD is the range part
-    v = fc._free_motion_lp(A, U, s, Vt[:3], fc.CERTIFICATE_TOL, s[0])
+    v = lp.free_motion_lp(A, U, s, Vt[:3], fc.CERTIFICATE_TOL, s[0])
     assert v is not None
     assert_free_motion(A, v)
     U, s, Vt = np.linalg.svd(EXAMPLE1_GN)
-    assert fc._free_motion_lp(EXAMPLE1_GN, U, s, Vt[:6], fc.CERTIFICATE_TOL, s[0]) is None
+    assert lp.free_motion_lp(EXAMPLE1_GN, U, s, Vt[:6], fc.CERTIFICATE_TOL, s[0]) is None
 
 
 def test_multiplier_certificate_failure_falls_back_then_reports_marginal(monkeypatch):
-    fc = form_closure_module()
+    lp, cert = lp_module(), certificates_module()
     A = gn_matrix(*random_contacts(np.random.default_rng(3), 9, False, 1.5))
     assert highs_verdict(A)[0] is False and np.linalg.matrix_rank(A) == 6
     # the free motion from ProxQP's multipliers (the basis solve would give a Farkas ray)
-    monkeypatch.setattr(fc, "_basis_margin", lambda *args: None)
+    monkeypatch.setattr(lp, "basis_margin", lambda *args: None)
     calls = []
-    real_lp, real_escape = fc._free_motion_lp, fc._escape
+    real_lp, real_escape = lp.free_motion_lp, cert.unit_free_motion
 
     def spy(*args):
         calls.append(1)
@@ -457,30 +471,30 @@ def test_multiplier_certificate_failure_falls_back_then_reports_marginal(monkeyp
         escapes.append(1)
         return None if len(escapes) == 1 else real_escape(*args)
 
-    monkeypatch.setattr(fc, "_escape", first_fails)
-    monkeypatch.setattr(fc, "_free_motion_lp", spy)
+    monkeypatch.setattr(cert, "unit_free_motion", first_fails)
+    monkeypatch.setattr(lp, "free_motion_lp", spy)
     res = ph.form_closure(A)
     assert calls and not res.is_form_closure and not res.marginal
     assert_free_motion(A, res.certificate)
-    monkeypatch.setattr(fc, "_free_motion_lp", lambda *args: None)
+    monkeypatch.setattr(lp, "free_motion_lp", lambda *args: None)
     escapes.clear()
     res = ph.form_closure(A)
     assert not res.is_form_closure and res.marginal and "marginal" in res.reason
 
 
 def test_purify_makes_near_active_constraints_exact():
-    fc = form_closure_module()
+    cert = certificates_module()
     A = gn_matrix(*example2_planar())
     # e3 + a tiny push against c2 (a2ᵀu < 0 by 1e-9): cleaned to an exact free motion
     u = np.array([0.0, 0.0, 1.0]) + 1e-9 * np.array([-1.0, 0.0, 0.0])
     assert (A.T @ u).min() < 0
-    clean = fc._purify(A, u, np.linalg.norm(A, 2))
+    clean = cert._purify(A, u, np.linalg.norm(A, 2))
     assert clean is not None and (A.T @ clean).min() >= -1e-15
     assert np.linalg.norm(clean - u / np.linalg.norm(u)) < 1e-8
 
 
 def test_margin_lp_answer_is_accepted_only_with_a_weak_duality_bound(monkeypatch):
-    fc = form_closure_module()
+    lp = lp_module()
     rng = np.random.default_rng(11)
     while True:  # a decisive form closure with a 4-D nullspace
         A = gn_matrix(*random_contacts(rng, 10, False, 1.0))
@@ -488,29 +502,29 @@ def test_margin_lp_answer_is_accepted_only_with_a_weak_duality_bound(monkeypatch
         if verdict and t > 0.05:
             break
     Z = np.linalg.svd(A)[2][6:].T
-    result, x = fc._margin_lp(Z)
+    result, x = lp.proxqp_margin(Z)
     C = np.vstack([np.hstack([Z, -np.ones((10, 1))]), np.append(Z.sum(axis=0), 0.0)])
     assert result.success and 10 * x.min() / x.sum() == pytest.approx(t, abs=1e-6)
     # multipliers thrown away: no dual bound, refused
-    raw = fc.RawSolution(LPStatus.SOLVED, result.x, np.zeros_like(result.z), 1, "test")
-    assert fc._certify_margin(Z, C, raw) is None
+    raw = RawSolution(LPStatus.SOLVED, result.x, np.zeros_like(result.z), 1, "test")
+    assert lp._certify_margin(Z, C, raw) is None
     # a feasible but non-optimal point (the projection of 1 onto N(A)) with the optimal
     # multipliers: its margin is below the bound by more than the tolerance, refused
     y = Z.T @ np.ones(10)
     y /= (Z @ y).sum()
     x_ls = Z @ y
     assert 10 * x_ls.min() < t - 1e-3  # HiGHS's optimum is strictly better
-    raw = fc.RawSolution(LPStatus.SOLVED, np.append(y, x_ls.min()), result.z, 1, "test")
-    assert fc._certify_margin(Z, C, raw) is None
+    raw = RawSolution(LPStatus.SOLVED, np.append(y, x_ls.min()), result.z, 1, "test")
+    assert lp._certify_margin(Z, C, raw) is None
     # whenever the bound refuses, the full residual recheck decides, with the same answer
-    monkeypatch.setattr(fc, "_certify_margin", lambda Z, C, raw: None)
+    monkeypatch.setattr(lp, "_certify_margin", lambda Z, C, raw: None)
     res = ph.form_closure(A)
     assert res.is_form_closure and res.check() and res.margin == pytest.approx(t, abs=1e-6)
     assert res.lp is not None and res.lp.success
 
 
 def test_basis_path_and_proxqp_path_agree_with_highs(rng, monkeypatch):
-    fc = form_closure_module()
+    lp = lp_module()
     cases = []
     for trial in range(90):
         planar = trial % 3 == 0
@@ -519,7 +533,7 @@ def test_basis_path_and_proxqp_path_agree_with_highs(rng, monkeypatch):
         cases.append((A, highs_verdict(A), ph.form_closure(A)))
     by_basis = sum(r.lp is not None and r.lp.solver_status.startswith("SIMPLEX") for *_, r in cases)
     assert by_basis >= 80  # the exact basis solve decides almost all of them
-    monkeypatch.setattr(fc, "_basis_margin", lambda *args: None)
+    monkeypatch.setattr(lp, "basis_margin", lambda *args: None)
     for A, (verdict, t), res in cases:
         slow = ph.form_closure(A)  # ProxQP's interior-point LP alone
         assert_certificate(A, res)
@@ -532,7 +546,7 @@ def test_basis_path_and_proxqp_path_agree_with_highs(rng, monkeypatch):
 
 
 def test_basis_margin_returns_the_optimum_with_its_multipliers(rng):
-    fc = form_closure_module()
+    fc, margin_lps = form_closure_module(), lp_module()
     found = {True: 0, False: 0}
     while min(found.values()) < 3:
         A = gn_matrix(*random_contacts(rng, 15, False, 0.3))
@@ -541,7 +555,9 @@ def test_basis_margin_returns_the_optimum_with_its_multipliers(rng):
             continue
         _, s, Vt = np.linalg.svd(A)
         Z = Vt[6:].T
-        got = fc._basis_margin(A, Z, s, fc.MARGIN_TOL, fc.CERTIFICATE_TOL, fc.RANK_RTOL, s[0])
+        got = margin_lps.basis_margin(
+            A, Z, s, fc.MARGIN_TOL, fc.CERTIFICATE_TOL, fc.RANK_RTOL, s[0]
+        )
         assert got is not None
         lp, x, u = got
         assert lp.success

@@ -29,10 +29,10 @@ import umsgpack
 from PIL import Image
 
 import prehensile as ph
-from prehensile.errors import InvalidInputError
 from prehensile.closure.force.force_closure import force_closure
+from prehensile.errors import InvalidInputError
 from prehensile.hands.objects import Box, ConvexHull, Sphere
-from prehensile.outputs.snapshot.scene import (
+from prehensile.outputs.snapshot import (
     CAMERA_FOV,
     COLOURS,
     FORCE_LENGTH,
@@ -205,11 +205,11 @@ def test_recorder_refuses_commands_the_server_refuses() -> None:
 def test_only_the_snapshot_module_imports_meshcat() -> None:
     src = Path(ph.__file__).parent
     importers = sorted(
-        p.name
-        for p in src.glob("*.py")
+        p.relative_to(src).as_posix()
+        for p in src.rglob("*.py")
         if re.search(r"^\s*(import|from) meshcat", p.read_text(), re.M)
     )
-    assert importers == ["snapshot.py"]
+    assert importers == ["outputs/snapshot/recorder.py"]
     code = "import sys, prehensile; sys.exit('meshcat' in sys.modules)"
     assert subprocess.run([sys.executable, "-c", code], check=False).returncode == 0
 

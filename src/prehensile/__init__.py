@@ -53,7 +53,7 @@ from .quality.metrics import (
 from .hands.objects import Box, Capsule, ConvexHull, Cylinder, GraspObject, Mesh, Sphere
 from .quality.index import DominantConstraint, QualityResult, quality_index, sweep
 from .hands.catalogue import available_hands
-from .outputs.snapshot.scene import snapshot
+from .outputs.snapshot import snapshot
 
 __version__ = "0.1.0"
 

@@ -19,6 +19,7 @@ def as_floats(
     what: str,
     kind: str = "an array",
     *,
+    hint: str = "",
     error: type[Exception] = InvalidInputError,
 ) -> NDArray[np.float64]:
     """``value`` as a new float array, or ``error("{what} is not {kind} of numbers")``.
@@ -27,12 +28,14 @@ def as_floats(
         value: Anything numpy converts to a float array.
         what: Name of the input in the message.
         kind: What it should be, with its article (``"a matrix"``, ``"a vector"``).
+        hint: How to fix it, appended to the message in parentheses when given.
         error: The exception class raised.
     """
     try:
         return np.array(value, dtype=float)
     except (TypeError, ValueError) as exc:
-        raise error(f"{what} is not {kind} of numbers") from exc
+        message = f"{what} is not {kind} of numbers"
+        raise error(f"{message} ({hint})" if hint else message) from exc
 
 
 def require_finite(
