@@ -30,18 +30,14 @@ from .closure.force import (
     partial_force_closure,
     planar_force_closure,
 )
-from .closure.form_closure import (
-    FormClosureResult,
-    FreeMotionCone,
-    form_closure,
-    free_motion_cone,
-    partial_form_closure,
-)
+from .closure.form_closure import FormClosureResult, form_closure, partial_form_closure
+from .closure.free_motion_cone import FreeMotionCone, free_motion_cone
 from .model.grasp import Grasp
 from .model.grasp_matrix import constraint_matrix, grasp_matrix
 from .hands.hand import Hand
 from .hands.loading import load_hand
-from .model.internal_forces import InternalForces, Stiffness, controllable_internal_forces
+from .model.internal_forces import InternalForces, controllable_internal_forces
+from .model.stiffness import Stiffness
 from .quality.metrics import (
     ClassicMetrics,
     WrenchSpace,
