@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 import prehensile as ph
-from prehensile.outputs.grasp_file import build_grasp, load_spec
+from prehensile.outputs.grasp_builder import build_grasp
+from prehensile.outputs.grasp_file import load_spec
 
 GRASPS = Path(__file__).parents[1] / "examples" / "grasps"
 

@@ -13,7 +13,8 @@ import yaml
 
 import prehensile as ph
 from prehensile.outputs.cli import main
-from prehensile.outputs.grasp_file import build_grasp, load_spec
+from prehensile.outputs.grasp_builder import build_grasp
+from prehensile.outputs.grasp_file import load_spec
 
 ROOT = Path(__file__).parents[1]
 GRASPS = sorted((ROOT / "examples" / "grasps").glob("*.y*ml")) + sorted(

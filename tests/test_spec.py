@@ -9,7 +9,8 @@ import pytest
 import yaml
 
 import prehensile as ph
-from prehensile.outputs.grasp_file import build_grasp, load_spec, parse_spec
+from prehensile.outputs.grasp_builder import build_grasp
+from prehensile.outputs.grasp_file import load_spec, parse_spec
 
 GRASPS = Path(__file__).parents[1] / "examples" / "grasps"
 

@@ -49,6 +49,7 @@ from .quality.metrics import (
 from .hands.objects import Box, Capsule, ConvexHull, Cylinder, GraspObject, Mesh, Sphere
 from .quality.index import DominantConstraint, QualityResult, quality_index, sweep
 from .hands.catalogue import available_hands
+from .hands.carried import CarriedContacts, carry_contacts
 from .outputs.snapshot import snapshot
 
 __version__ = "0.1.0"
@@ -58,6 +59,7 @@ __all__ = [
     "BatchForceClosureResult",
     "Box",
     "Capsule",
+    "CarriedContacts",
     "CertificateCheck",
     "ClassicMetrics",
     "CloseResult",
@@ -99,6 +101,7 @@ __all__ = [
     "__version__",
     "analyse",
     "available_hands",
+    "carry_contacts",
     "classic_metrics",
     "close_hand",
     "constraint_matrix",

@@ -1,0 +1,1 @@
+"""The outputs layer: analysis reports, grasp files, the command line, HTML snapshots."""

@@ -8,13 +8,13 @@ from typing import Any
 
 import numpy as np
 
-from ..numerics.jsonable import jsonable
-from ..errors import InvalidInputError
 from ..closure.force.force_closure import ForceClosureResult, force_closure
 from ..closure.form_closure import FormClosureResult, FreeMotionCone, form_closure, free_motion_cone
+from ..errors import InvalidInputError
 from ..model.grasp import Grasp
-from ..quality.metrics import ClassicMetrics, classic_metrics
+from ..numerics.jsonable import jsonable
 from ..quality.index import QualityResult, quality_index
+from ..quality.metrics import ClassicMetrics, classic_metrics
 
 #: Above this many contacts the free-motion cone (C(n, d−1) intersections) is skipped.
 MAX_CONE_CONTACTS = 20

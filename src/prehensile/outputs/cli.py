@@ -14,21 +14,27 @@ import sys
 import tempfile
 import time
 from collections.abc import Sequence
+from importlib.metadata import version
 from pathlib import Path
 from typing import Any, TextIO
 
 import numpy as np
 
-from .. import __version__
-from .analysis import GraspReport, analyse
+from ..closure.force.force_closure import force_closure
 from ..errors import PrehensileError, SpecError
-from .grasp_file import GraspSpec, build_grasp, load_spec
+from ..hands.carried import carry_contacts
+from ..quality.index import quality_index
+from .analysis import GraspReport, analyse
+from .grasp_builder import build_grasp
+from .grasp_file import GraspSpec, load_spec
 
 EXIT_OK = 0
 EXIT_INTERNAL = 1
 EXIT_BAD_INPUT = 2
 #: Force components below this fraction of the contact's largest are printed as 0.
 PRINT_ZERO = 1e-12
+#: The installed distribution's version (the package root is a layer below; not imported).
+__version__ = version("prehensile")
 
 
 class _ArgumentParser(argparse.ArgumentParser):
@@ -140,8 +146,8 @@ def _cmd_snapshot(args: argparse.Namespace) -> int:
 
 
 def _cmd_hands(args: argparse.Namespace) -> int:
-    from ..hands.loading import load_hand
     from ..hands.catalogue import HANDS
+    from ..hands.loading import load_hand
 
     out = io.StringIO()
     for name, entry in HANDS.items():
@@ -165,15 +171,14 @@ def _cmd_batch(args: argparse.Namespace) -> int:
     reference = build_grasp(spec)
     hand = reference.hand
     configs = _read_configs(args.configs, list(hand.joint_names))
-    carried = _carried_contacts(reference)
+    assert reference.q is not None  # build_grasp always grasps with the file's hand at q
+    # Contacts ride with their links: fixed in the link frames at the file's q.
+    carried = carry_contacts(hand, reference.q, reference.contacts, check_limits=False)
     show = sys.stderr.isatty()
     rows: list[dict[str, Any]] = []
     y_force = y_quality = None
-    from ..closure.force.force_closure import force_closure
-    from ..quality.index import quality_index
-
     for k, q in enumerate(configs):
-        contacts = _move_contacts(hand, q, carried)
+        contacts = carried.at(q, check_limits=False)
         try:
             grasp = hand.grasp(
                 q,
@@ -293,7 +298,7 @@ def _quality_options(spec: GraspSpec) -> dict[str, Any]:
 
 
 def _write_snapshot(report: GraspReport, path: Path, spec: GraspSpec) -> None:
-    from .snapshot.scene import snapshot
+    from .snapshot import snapshot
 
     with tempfile.TemporaryDirectory(dir=_parent(path)) as tmp:
         scratch = Path(tmp) / path.name
@@ -397,51 +402,6 @@ def _is_number(text: str) -> bool:
     except ValueError:
         return False
     return True
-
-
-def _carried_contacts(reference: Any) -> list[tuple[Any, np.ndarray, np.ndarray]]:
-    """Each contact's point and normal in its link's frame at the file's configuration."""
-    hand, q = reference.hand, reference.q
-    placements = _placements(hand, q, reference.contacts)
-    out = []
-    for c in reference.contacts:
-        if c.link is None or c.dim != 3:
-            out.append((c, c.position, c.normal))
-            continue
-        T = placements[c.link]
-        R, t = T[:3, :3], T[:3, 3]
-        out.append((c, R.T @ (c.position - t), R.T @ c.normal))
-    return out
-
-
-def _move_contacts(hand: Any, q: np.ndarray, carried: list[Any]) -> list[Any]:
-    from ..model.contact import Contact
-
-    placements = _placements(hand, q, [c for c, _, _ in carried])
-    out = []
-    for c, p_local, n_local in carried:
-        if c.link is None or c.dim != 3:
-            out.append(c)
-            continue
-        T = placements[c.link]
-        out.append(
-            Contact(
-                T[:3, :3] @ p_local + T[:3, 3],
-                T[:3, :3] @ n_local,
-                friction=c.friction,
-                model=c.model,
-                link=c.link,
-                torsional_friction=c.torsional_friction,
-                name=c.name,
-            )
-        )
-    return out
-
-
-def _placements(hand: Any, q: Any, contacts: Sequence[Any]) -> dict[str, np.ndarray]:
-    """The placements of the links carrying 3-D contacts, from one forward kinematics."""
-    links = {c.link for c in contacts if c.link is not None and c.dim == 3}
-    return hand.link_placements(q, sorted(links), check_limits=False) if links else {}
 
 
 def _same_h(y: Any, grasp: Any) -> bool:

@@ -30,7 +30,9 @@ Schema (every field but ``hand``, ``q`` and ``contacts`` is optional)::
     check_limits: true
 
 Every validation error is a :class:`~prehensile.SpecError` that names the file, the field path
-(``contacts[2].normal``) and what was expected.
+(``contacts[2].normal``) and what was expected. This module parses and validates;
+:func:`prehensile.outputs.grasp_builder.build_grasp` turns a :class:`GraspSpec` into a
+:class:`~prehensile.Grasp`.
 """
 
 from __future__ import annotations
@@ -44,19 +46,9 @@ from typing import Any
 
 import yaml
 
-from ..model.contact import CONTACT_MODELS, Contact
-from ..errors import (
-    ConfigurationError,
-    ContactError,
-    HandNotFoundError,
-    InvalidInputError,
-    PrehensileError,
-    SpecError,
-)
-from ..model.grasp import Grasp
-from ..hands.loading import load_hand
-from ..model.internal_forces import Stiffness
-from ..hands.objects import Box, Capsule, ConvexHull, Cylinder, GraspObject, Sphere
+from ..errors import SpecError
+from ..model.contact import CONTACT_MODELS
+from .spec_validator import SpecValidator, describe
 
 OBJECT_SHAPES = ("sphere", "box", "cylinder", "capsule", "convex_hull")
 _TOP_FIELDS = {
@@ -164,9 +156,9 @@ def parse_spec(data: Any, source: Path | None = None) -> GraspSpec:
         data: The mapping (as YAML or JSON gives it).
         source: The file it came from; relative hand paths resolve against its folder.
     """
-    v = _Validator(source)
+    v = SpecValidator(source)
     if not isinstance(data, Mapping):
-        raise v.error("", f"the top level must be a mapping of fields, got {_kind(data)}")
+        raise v.error("", f"the top level must be a mapping of fields, got {describe(data)}")
     unknown = sorted(set(data) - _TOP_FIELDS)
     if unknown:
         raise v.error(unknown[0], f"unknown field; expected one of {sorted(_TOP_FIELDS)}")
@@ -185,7 +177,7 @@ def parse_spec(data: Any, source: Path | None = None) -> GraspSpec:
     raw_contacts = data.get("contacts")
     if not isinstance(raw_contacts, list) or len(raw_contacts) == 0:
         raise v.error(
-            "contacts", f"expected a non-empty list of contacts, got {_kind(raw_contacts)}"
+            "contacts", f"expected a non-empty list of contacts, got {describe(raw_contacts)}"
         )
     contacts = tuple(
         _parse_contact(v, item, f"contacts[{i}]", friction, model, torsional)
@@ -214,7 +206,7 @@ def parse_spec(data: Any, source: Path | None = None) -> GraspSpec:
     )
 
 
-def _parse_q(v: _Validator, data: Mapping[str, Any]) -> tuple[float, ...] | dict[str, float]:
+def _parse_q(v: SpecValidator, data: Mapping[str, Any]) -> tuple[float, ...] | dict[str, float]:
     raw = data.get("q")
     if raw is None:
         raise v.error("q", "required field is missing (a list of joint values or a mapping)")
@@ -228,15 +220,17 @@ def _parse_q(v: _Validator, data: Mapping[str, Any]) -> tuple[float, ...] | dict
     if isinstance(raw, (int, float)) and not isinstance(raw, bool):
         raw = [raw]
     if not isinstance(raw, list):
-        raise v.error("q", f"expected a list of numbers or a joint-name mapping, got {_kind(raw)}")
+        raise v.error(
+            "q", f"expected a list of numbers or a joint-name mapping, got {describe(raw)}"
+        )
     return tuple(v.finite(x, f"q[{i}]") for i, x in enumerate(raw))
 
 
 def _parse_contact(
-    v: _Validator, item: Any, path: str, friction: float, model: str, torsional: float
+    v: SpecValidator, item: Any, path: str, friction: float, model: str, torsional: float
 ) -> ContactSpec:
     if not isinstance(item, Mapping):
-        raise v.error(path, f"expected a mapping with link, position, normal; got {_kind(item)}")
+        raise v.error(path, f"expected a mapping with link, position, normal; got {describe(item)}")
     unknown = sorted(set(item) - _CONTACT_FIELDS)
     if unknown:
         raise v.error(f"{path}.{unknown[0]}", f"unknown field; expected {sorted(_CONTACT_FIELDS)}")
@@ -267,9 +261,9 @@ def _parse_contact(
     )  # fmt: skip
 
 
-def _parse_object(v: _Validator, raw: Any) -> ObjectSpec:
+def _parse_object(v: SpecValidator, raw: Any) -> ObjectSpec:
     if not isinstance(raw, Mapping):
-        raise v.error("object", f"expected a mapping with shape and size, got {_kind(raw)}")
+        raise v.error("object", f"expected a mapping with shape and size, got {describe(raw)}")
     allowed = {"shape", "size", "radius", "length", "vertices", "position", "rpy", "rpy_deg"}
     unknown = sorted(set(raw) - allowed)
     if unknown:
@@ -319,12 +313,12 @@ def _parse_object(v: _Validator, raw: Any) -> ObjectSpec:
     )
 
 
-def _parse_stiffness(v: _Validator, raw: Any) -> dict[str, Any] | None:
+def _parse_stiffness(v: SpecValidator, raw: Any) -> dict[str, Any] | None:
     if raw is None:
         return None
     if not isinstance(raw, Mapping):
         raise v.error(
-            "stiffness", f"expected a mapping (normal, tangential, ...), got {_kind(raw)}"
+            "stiffness", f"expected a mapping (normal, tangential, ...), got {describe(raw)}"
         )
     out: dict[str, Any] = {}
     for key in raw:
@@ -339,11 +333,11 @@ def _parse_stiffness(v: _Validator, raw: Any) -> dict[str, Any] | None:
     return out
 
 
-def _parse_quality(v: _Validator, raw: Any) -> dict[str, float]:
+def _parse_quality(v: SpecValidator, raw: Any) -> dict[str, float]:
     if raw is None:
         return {}
     if not isinstance(raw, Mapping):
-        raise v.error("quality", f"expected a mapping (f_min, f_max, kappa), got {_kind(raw)}")
+        raise v.error("quality", f"expected a mapping (f_min, f_max, kappa), got {describe(raw)}")
     out = {}
     for key in raw:
         if key not in ("f_min", "f_max", "kappa"):
@@ -352,264 +346,3 @@ def _parse_quality(v: _Validator, raw: Any) -> dict[str, float]:
     if "f_min" in out and "f_max" in out and out["f_min"] >= out["f_max"]:
         raise v.error("quality.f_max", f"must exceed f_min = {out['f_min']}")
     return out
-
-
-class _Validator:
-    """Type checks that raise SpecError naming the file and the field path."""
-
-    def __init__(self, source: Path | None) -> None:
-        self.source = source
-
-    def error(self, path: str, problem: str) -> SpecError:
-        where = f"{self.source}: " if self.source is not None else ""
-        return SpecError(f"{where}{path + ': ' if path else ''}{problem}")
-
-    def string(
-        self, data: Mapping[str, Any], key: str, required: bool = False, path: str | None = None
-    ) -> str | None:
-        value = data.get(key)
-        if value is None:
-            if required:
-                raise self.error(path or key, "required field is missing")
-            return None
-        if not isinstance(value, str) or not value:
-            raise self.error(path or key, f"expected a non-empty string, got {_kind(value)}")
-        return value
-
-    def finite(self, value: Any, path: str) -> float:
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise self.error(path, f"expected a number, got {_kind(value)}")
-        x = float(value)
-        if not math.isfinite(x):
-            raise self.error(path, f"expected a finite number, got {x}")
-        return x
-
-    def positive(self, value: Any, path: str) -> float:
-        x = self.finite(value, path)
-        if x <= 0:
-            raise self.error(path, f"expected a positive number, got {x}")
-        return x
-
-    def number(
-        self,
-        data: Mapping[str, Any],
-        key: str,
-        default: float | None,
-        minimum: float | None = None,
-        path: str | None = None,
-    ) -> Any:
-        if data.get(key) is None:
-            return default
-        x = self.finite(data[key], path or key)
-        if minimum is not None and x < minimum:
-            raise self.error(path or key, f"must be ≥ {minimum}, got {x}")
-        return x
-
-    def choice(
-        self,
-        data: Mapping[str, Any],
-        key: str,
-        options: tuple[str, ...],
-        default: str | None,
-        path: str | None = None,
-    ) -> Any:
-        value = data.get(key)
-        if value is None:
-            return default
-        if value not in options:
-            raise self.error(path or key, f"expected one of {list(options)}, got {value!r}")
-        return value
-
-    def vector(
-        self, data: Mapping[str, Any], key: str, size: int | None, path: str | None = None
-    ) -> tuple[float, ...] | None:
-        value = data.get(key)
-        where = path or key
-        if value is None:
-            return None
-        if not isinstance(value, list):
-            raise self.error(where, f"expected a list of numbers, got {_kind(value)}")
-        sizes = (size,) if size is not None else (2, 3)
-        if len(value) not in sizes:
-            want = " or ".join(str(s) for s in sizes)
-            raise self.error(where, f"expected {want} numbers, got {len(value)}")
-        return tuple(self.finite(x, f"{where}[{i}]") for i, x in enumerate(value))
-
-
-def _kind(value: Any) -> str:
-    if value is None:
-        return "nothing"
-    if isinstance(value, bool):
-        return f"the boolean {value}"
-    if isinstance(value, (int, float)):
-        return f"the number {value}"
-    if isinstance(value, str):
-        return f'the string "{value}"'
-    if isinstance(value, list):
-        return f"a list of {len(value)}"
-    if isinstance(value, Mapping):
-        return "a mapping"
-    return type(value).__name__
-
-
-def build_grasp(spec: GraspSpec, hand: Any = None) -> Grasp:
-    """Load the hand of a grasp file and build its :class:`~prehensile.Grasp`.
-
-    Args:
-        spec: A validated grasp file.
-        hand: An already loaded hand to reuse (must be the file's hand); loaded if None.
-
-    Raises:
-        SpecError: naming the file and field for every problem found while building: an unknown
-            hand, link or joint, a q of the wrong length or outside the limits, a bad contact.
-        URDFError: if the hand's URDF is broken.
-    """
-    v = _Validator(spec.source)
-    if hand is None:
-        try:
-            hand = load_hand(spec.hand)
-        except HandNotFoundError as exc:
-            raise v.error("hand", str(exc)) from exc
-    q = _resolve_q(v, spec, hand)
-    obj = make_object(spec.obj, v) if spec.obj is not None else None
-    contacts: list[Contact] = []
-    for i, cs in enumerate(spec.contacts):
-        path = f"contacts[{i}]"
-        if cs.link is not None and cs.link not in hand.links:
-            known = ", ".join(hand.fingertips) or ", ".join(hand.links[:20])
-            raise v.error(
-                f"{path}.link", f'"{cs.link}" is not a link of {hand.name} (e.g. {known})'
-            )
-        if cs.position is None or cs.normal is None:
-            contacts.append(_found_contact(v, spec, hand, q, cs, path))
-            continue
-        try:
-            contacts.append(_contact(cs, cs.position, cs.normal, path))
-        except ContactError as exc:
-            raise v.error(path, str(exc)) from exc
-    stiffness = None
-    if spec.stiffness is not None:
-        try:
-            stiffness = Stiffness(**spec.stiffness)
-        except InvalidInputError as exc:
-            raise v.error("stiffness", str(exc)) from exc
-    origin = spec.object_origin
-    if origin is None and spec.obj is not None:
-        origin = spec.obj.position[: contacts[0].dim]
-    try:
-        return hand.grasp(
-            q,
-            contacts,
-            object_origin=origin,
-            stiffness=stiffness,
-            check_limits=spec.check_limits,
-            obj=obj,
-        )
-    except ConfigurationError as exc:
-        raise v.error("q", str(exc)) from exc
-    except InvalidInputError as exc:
-        raise v.error("contacts", str(exc)) from exc
-
-
-def make_object(spec: ObjectSpec, v: _Validator | None = None) -> GraspObject:
-    """The :mod:`prehensile.objects` geometry of a grasp file's ``object``."""
-    kw: dict[str, Any] = {"position": spec.position, "rotation": _rpy_matrix(spec.rpy)}
-    try:
-        if spec.shape == "sphere":
-            return Sphere(spec.radius, **kw)  # type: ignore[arg-type]
-        if spec.shape == "box":
-            return Box(spec.size, **kw)
-        if spec.shape == "cylinder":
-            return Cylinder(spec.radius, spec.length, **kw)  # type: ignore[arg-type]
-        if spec.shape == "capsule":
-            return Capsule(spec.radius, spec.length, **kw)  # type: ignore[arg-type]
-        return ConvexHull(spec.vertices, **kw)
-    except InvalidInputError as exc:
-        raise (v or _Validator(None)).error("object", str(exc)) from exc
-
-
-def _rpy_matrix(rpy: tuple[float, float, float]) -> list[list[float]]:
-    """R = Rz(yaw) Ry(pitch) Rx(roll), the URDF convention."""
-    r, p, y = rpy
-    cr, sr, cp, sp, cy, sy = (
-        math.cos(r),
-        math.sin(r),
-        math.cos(p),
-        math.sin(p),
-        math.cos(y),
-        math.sin(y),
-    )
-    return [
-        [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
-        [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
-        [-sp, cp * sr, cp * cr],
-    ]
-
-
-def _found_contact(
-    v: _Validator, spec: GraspSpec, hand: Any, q: list[float], cs: ContactSpec, path: str
-) -> Contact:
-    """A contact given by its link alone: the point where that link touches the object."""
-    if spec.obj is None:
-        raise v.error(path, "give position and normal, or an object to find the contact on")
-    obj = make_object(spec.obj, v)
-    try:
-        report = hand.find_contacts(
-            q,
-            obj,
-            links=[cs.link],
-            friction=cs.friction,
-            model=cs.model,
-            torsional_friction=cs.torsional_friction,
-            check_limits=spec.check_limits,
-        )
-    except ConfigurationError as exc:
-        raise v.error("q", str(exc)) from exc
-    except PrehensileError as exc:
-        raise v.error(path, str(exc)) from exc
-    found = list(report.contacts)
-    if not found:
-        raise v.error(
-            f"{path}.link",
-            f'"{cs.link}" does not touch the object at this q; close the hand further or '
-            "give position and normal",
-        )
-    return _contact(cs, found[0].position, found[0].normal, path)
-
-
-def _contact(cs: ContactSpec, position: Any, normal: Any, path: str) -> Contact:
-    """The Contact of a contact spec at a point and normal, named after its place in the file."""
-    return Contact(
-        position,
-        normal,
-        friction=cs.friction,
-        model=cs.model,
-        link=cs.link,
-        torsional_friction=cs.torsional_friction,
-        name=cs.name or (f"{path}:{cs.link}" if cs.link else path),
-    )
-
-
-def _resolve_q(v: _Validator, spec: GraspSpec, hand: Any) -> list[float]:
-    names: tuple[str, ...] = hand.joint_names
-    if isinstance(spec.q, dict):
-        unknown = [k for k in spec.q if k not in names]
-        if unknown:
-            raise v.error(f"q.{unknown[0]}", f"not an actuated joint of {hand.name}: {list(names)}")
-        missing = [k for k in names if k not in spec.q]
-        if missing:
-            raise v.error("q", f"missing values for joints {missing} of {hand.name}")
-        values = [spec.q[k] for k in names]
-    else:
-        values = list(spec.q)
-        if len(values) != len(names):
-            raise v.error(
-                "q", f"{hand.name} has {len(names)} actuated DoF {list(names)}, got {len(values)}"
-            )
-    if spec.q_unit == "deg":
-        model = hand.model
-        for i, name in enumerate(names):
-            kind = model.joints[model.getJointId(name)].shortname()
-            if kind.startswith("JointModelR"):  # RX, RY, RZ, RevoluteUnaligned, RUB*
-                values[i] = math.radians(values[i])
-    return values
