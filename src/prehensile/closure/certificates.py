@@ -96,11 +96,10 @@ def null_vector_check(
         ``min_x`` and ``sigma_min`` (σ_min(B)); NaN where not reached.
     """
     if B.size == 0:
-        failure, values = "there are no constraints to balance", (math.nan,) * 3
+        failure, residual, xmin, smin = "there are no constraints to balance", *(math.nan,) * 3
     else:
         s = np.asarray(np.linalg.svd(B, compute_uv=False), dtype=np.float64)
-        failure, *values = _null_vector_failure(B, x, s, tol, rank_rtol, scale)
-    residual, xmin, smin = values
+        failure, residual, xmin, smin = _null_vector_failure(B, x, s, tol, rank_rtol, scale)
     return CertificateCheck(
         not failure,
         "null_vector",

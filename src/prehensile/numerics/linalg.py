@@ -196,7 +196,7 @@ def spd_inverse(A: NDArray[np.float64]) -> NDArray[np.float64]:
         return np.asarray(np.linalg.inv(A), dtype=np.float64)
     # LAPACK's x is column-major; A⁻¹ is symmetric, so its transpose is the same matrix,
     # row-major, without a copy.
-    return x.T  # type: ignore[no-any-return]
+    return x.T
 
 
 def block_diag(blocks: list[NDArray[np.float64]]) -> NDArray[np.float64]:
