@@ -13,10 +13,10 @@ import pytest
 from scipy.optimize import linprog
 
 import prehensile as ph
-from prehensile.model.contact import normal_frame
-from prehensile.hands.contact_detection import DEFAULT_TOLERANCE
 from prehensile.errors import InvalidInputError, NameNotFoundError, PenetrationError
 from prehensile.hands.catalogue import bundled_dir
+from prehensile.hands.contact_detection import DEFAULT_TOLERANCE
+from prehensile.model.contact import normal_frame
 
 TOL = DEFAULT_TOLERANCE
 # Star gripper (robots/star_gripper.urdf): finger i's flat face, 0.1 x 0.1, sits at its link
@@ -317,7 +317,9 @@ def test_allegro_closes_four_fingertips_on_sphere(allegro):
     assert np.linalg.matrix_rank(g.J) == 12 and g.E.shape == (12, 6)
     assert pyramid_squeeze_exists(contacts, centre, mu=0.5)
     try:
-        force_closure = importlib.import_module("prehensile.closure.force.force_closure").force_closure
+        force_closure = importlib.import_module(
+            "prehensile.closure.force.force_closure"
+        ).force_closure
     except (ImportError, AttributeError):
         return
     fc = force_closure(g)
