@@ -12,7 +12,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import lru_cache
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -33,6 +33,14 @@ from .settings import NewtonSettings, resolve_settings
 
 FloatArray = NDArray[np.float64]
 _STATUS_NAMES = np.array(STATUS_CODES)
+
+
+class _Prepared(NamedTuple):
+    """Resolved settings and the kernel's parameter vectors for each kind of start."""
+
+    settings: NewtonSettings
+    default_start: FloatArray
+    given_start: FloatArray
 
 
 def force_closure(
@@ -90,10 +98,10 @@ def force_closure(
     if method != "exact":
         raise InvalidInputError(f'method must be "exact" or "pyramid", got "{method}"')
     y_start = None if y0 is None else warm_start(problem, y0)
-    s = _settings(settings, kappa, max_iterations, step, decrement_rtol, margin_tol)
+    run = _prepare(settings, kappa, max_iterations, step, decrement_rtol, margin_tol)
     if problem.h == 0:
-        return _run(problem, None, f_min, s)[0]
-    return _solve_one(problem, y_start, f_min, s)
+        return _run(problem, None, f_min, run)[0]
+    return _solve_one(problem, y_start, f_min, run)
 
 
 def force_closure_batch(
@@ -143,19 +151,19 @@ def force_closure_batch(
                 f"y0 must be a finite {(problem.batch_size, problem.h)} array, got shape "
                 f"{y_start.shape}"
             )
-    s = _settings(settings, kappa, max_iterations, step, decrement_rtol, margin_tol)
-    return _run(problem, y_start, f_min, s)
+    run = _prepare(settings, kappa, max_iterations, step, decrement_rtol, margin_tol)
+    return _run(problem, y_start, f_min, run)
 
 
 def _solve_one(
     problem: ForceClosureProblem,
     y0: FloatArray | None,
     f_min: float | ArrayLike | None,
-    settings: NewtonSettings,
+    run: _Prepared,
 ) -> ForceClosureResult:
     """Algorithm 2 for one grasp (the compiled kernel on a batch of one)."""
     y, ints, floats, dual, forces = _kernel_run(
-        problem, None if y0 is None else y0[None], f_min, settings
+        problem, None if y0 is None else y0[None], f_min, run
     )
     code, its = ints[0].tolist()
     lower, upper, V = floats[0].tolist()
@@ -167,7 +175,7 @@ def _kernel_run(
     problem: ForceClosureProblem,
     y0: FloatArray | None,
     f_min: float | ArrayLike | None,
-    settings: NewtonSettings,
+    run: _Prepared,
 ) -> tuple[NDArray[Any], ...]:
     """Algorithm 2 on every grasp of ``problem`` by the compiled kernel.
 
@@ -176,8 +184,8 @@ def _kernel_run(
     V, dual vectors, and the forces at y.
     """
     B, n, _, h = problem.cones.shape
-    fmin = per_contact(settings.f_min if f_min is None else f_min, B, n, "f_min")
-    params = _kernel_params(settings, y0 is None)
+    fmin = per_contact(run.settings.f_min if f_min is None else f_min, B, n, "f_min")
+    params = run.default_start if y0 is None else run.given_start
     y = np.zeros((B, h)) if y0 is None else np.array(y0, dtype=float, order="C")
     return (y, *_newton_module().run(*problem.kernel_arrays, fmin, y, params))
 
@@ -191,22 +199,21 @@ def _newton_module() -> Any:
 
 
 @lru_cache(maxsize=16)
-def _settings(
+def _prepare(
     settings: NewtonSettings | None,
     kappa: float | None,
     max_iterations: int | None,
     step: float | None,
     decrement_rtol: float | None,
     margin_tol: float | None,
-) -> NewtonSettings:
-    """:func:`resolve_settings`, memoised: a call with the defaults pays one dict look-up."""
-    return resolve_settings(settings, kappa, max_iterations, step, decrement_rtol, margin_tol)
+) -> _Prepared:
+    """:func:`resolve_settings` and its two kernel vectors (default start or given y).
 
-
-@lru_cache(maxsize=16)
-def _kernel_params(settings: NewtonSettings, default_start: bool) -> FloatArray:
-    """The kernel's ``params`` vector of ``settings``, in the kernel's order."""
-    return settings.kernel_params(_newton_module().PARAMETERS, default_start)
+    Memoised on the arguments, so that a call with the defaults pays one dict look-up.
+    """
+    s = resolve_settings(settings, kappa, max_iterations, step, decrement_rtol, margin_tol)
+    order = _newton_module().PARAMETERS
+    return _Prepared(s, s.kernel_params(order, True), s.kernel_params(order, False))
 
 
 def _one_result(
@@ -276,14 +283,14 @@ def _run(
     problem: ForceClosureProblem,
     y0: FloatArray | None,
     f_min: float | ArrayLike | None,
-    settings: NewtonSettings,
+    run: _Prepared,
 ) -> BatchForceClosureResult:
     """Algorithm 2 on a batch: damped Newton on V(0, y) for each grasp until it is decided."""
     c = problem.cones
     B, n, k, h = c.shape
     if h == 0:
         # No internal force at all: p = 0 is never strictly inside a cone; λ_i = n̄_i.
-        per_contact(settings.f_min if f_min is None else f_min, B, n, "f_min")
+        per_contact(run.settings.f_min if f_min is None else f_min, B, n, "f_min")
         state = _State(
             code=np.full(B, 2),
             y=np.zeros((B, 0)),
@@ -294,7 +301,7 @@ def _run(
             dual=c.axis.copy(),
         )
         return _finish(problem, state, np.zeros((B, n, k + 2)))  # p = 0: u = 0, σ_f = 0
-    y, ints, floats, dual, forces = _kernel_run(problem, y0, f_min, settings)
+    y, ints, floats, dual, forces = _kernel_run(problem, y0, f_min, run)
     state = _State(ints[:, 0], y, floats[:, 2], ints[:, 1], floats[:, 0], floats[:, 1], dual)
     return _finish(problem, state, forces)
 
