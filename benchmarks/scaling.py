@@ -264,7 +264,11 @@ def random_batch(
 
 def batch_sweep(quick: bool, max_seconds: float) -> Panel:
     """Time per batch call against the batch size B (3 contacts, non-defective)."""
-    from prehensile.closure.force.force_closure import ForceClosureProblem, force_closure, force_closure_batch
+    from prehensile.closure.force import (
+        ForceClosureProblem,
+        force_closure,
+        force_closure_batch,
+    )
 
     rng = np.random.default_rng(3)
     sizes = BATCHES_QUICK if quick else BATCHES

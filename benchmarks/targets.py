@@ -273,7 +273,7 @@ def force_closure_pair(
 
     Returns the rows and the medians per grasp (s) by side, for the scaling plots.
     """
-    from prehensile.closure.force.force_closure import force_closure, force_closure_batch
+    from prehensile.closure.force import force_closure, force_closure_batch
 
     def ours() -> list[bool]:
         return [force_closure(g).is_prehensile for g in grasps]
@@ -387,7 +387,7 @@ def force_closure_rows(quick: bool = False) -> list[Row]:
     SOCP of ``tests/socp_oracle.py`` (max t, ‖f_t,i‖ ≤ μ_i f_n,i − t, Σ f_n = 1, p = E y);
     prehensile iff t* > 0.
     """
-    from prehensile.closure.force.force_closure import force_closure
+    from prehensile.closure.force import force_closure
 
     rng = np.random.default_rng(4)
     grasps = _fc_inputs(rng, 6 if quick else 200, 3)

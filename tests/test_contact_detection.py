@@ -317,9 +317,7 @@ def test_allegro_closes_four_fingertips_on_sphere(allegro):
     assert np.linalg.matrix_rank(g.J) == 12 and g.E.shape == (12, 6)
     assert pyramid_squeeze_exists(contacts, centre, mu=0.5)
     try:
-        force_closure = importlib.import_module(
-            "prehensile.closure.force.force_closure"
-        ).force_closure
+        force_closure = importlib.import_module("prehensile.closure.force").force_closure
     except (ImportError, AttributeError):
         return
     fc = force_closure(g)

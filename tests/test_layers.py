@@ -157,7 +157,7 @@ def test_no_private_name_crosses_a_module_border(module):
             and node.attr.startswith("_")
             and not node.attr.startswith("__")
         ):
-            assert False, f"{module}:{node.lineno} uses {node.value.id}.{node.attr}"
+            raise AssertionError(f"{module}:{node.lineno} uses {node.value.id}.{node.attr}")
 
 
 def test_modules_are_readable_in_one_sitting():

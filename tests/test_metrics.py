@@ -6,7 +6,12 @@ import numpy as np
 import pytest
 
 import prehensile as ph
-from prehensile.quality.metrics import classic_metrics, isotropy_index, min_singular_value, wrench_space
+from prehensile.quality.metrics import (
+    classic_metrics,
+    isotropy_index,
+    min_singular_value,
+    wrench_space,
+)
 
 
 def brute_force_epsilon(points: np.ndarray, tol: float = 1e-9) -> float:

@@ -29,7 +29,7 @@ import umsgpack
 from PIL import Image
 
 import prehensile as ph
-from prehensile.closure.force.force_closure import force_closure
+from prehensile.closure.force import force_closure
 from prehensile.errors import InvalidInputError
 from prehensile.hands.objects import Box, ConvexHull, Sphere
 from prehensile.outputs.snapshot import (

@@ -1,11 +1,18 @@
 """prehensile: exact closure analysis of robotic grasps (Bicchi, IJRR 1995) on URDF hands."""
 
-from .outputs.analysis import GraspReport, analyse
-from .model.contact import CONTACT_MODELS, Contact, ContactModel
-from .hands.closing import close_hand
-from .hands.contact_detection import find_contacts
-from .hands.contact_report import CloseResult, ContactReport, DetectedContact, FingerOutcome
-from .hands.detector import ContactDetector
+from .closure.force import (
+    BatchForceClosureResult,
+    ForceClosureProblem,
+    ForceClosureResult,
+    NewtonSettings,
+    PartialForceClosureResult,
+    force_closure,
+    force_closure_batch,
+    partial_force_closure,
+    planar_force_closure,
+)
+from .closure.form_closure import FormClosureResult, form_closure, partial_form_closure
+from .closure.free_motion_cone import FreeMotionCone, free_motion_cone
 from .errors import (
     ConfigurationError,
     ContactError,
@@ -19,25 +26,29 @@ from .errors import (
     SpecError,
     URDFError,
 )
-from .results import CertificateCheck
-from .closure.force import (
-    BatchForceClosureResult,
-    ForceClosureProblem,
-    ForceClosureResult,
-    PartialForceClosureResult,
-    force_closure,
-    force_closure_batch,
-    partial_force_closure,
-    planar_force_closure,
-)
-from .closure.form_closure import FormClosureResult, form_closure, partial_form_closure
-from .closure.free_motion_cone import FreeMotionCone, free_motion_cone
-from .model.grasp import Grasp
-from .model.grasp_matrix import constraint_matrix, grasp_matrix
+from .hands.carried import CarriedContacts, carry_contacts
+from .hands.catalogue import available_hands
+from .hands.closing import close_hand
+from .hands.contact_detection import find_contacts
+from .hands.contact_report import CloseResult, ContactReport, DetectedContact, FingerOutcome
+from .hands.detector import ContactDetector
 from .hands.hand import Hand
 from .hands.loading import load_hand
+from .hands.objects import Box, Capsule, ConvexHull, Cylinder, GraspObject, Mesh, Sphere
+from .model.contact import CONTACT_MODELS, Contact, ContactModel
+from .model.grasp import Grasp
+from .model.grasp_matrix import constraint_matrix, grasp_matrix
 from .model.internal_forces import InternalForces, controllable_internal_forces
 from .model.stiffness import Stiffness
+from .outputs.analysis import GraspReport, analyse
+from .outputs.snapshot import snapshot
+from .quality.index import (
+    DominantConstraint,
+    QualityResult,
+    QualitySettings,
+    quality_index,
+    sweep,
+)
 from .quality.metrics import (
     ClassicMetrics,
     WrenchSpace,
@@ -46,11 +57,7 @@ from .quality.metrics import (
     min_singular_value,
     wrench_space,
 )
-from .hands.objects import Box, Capsule, ConvexHull, Cylinder, GraspObject, Mesh, Sphere
-from .quality.index import DominantConstraint, QualityResult, quality_index, sweep
-from .hands.catalogue import available_hands
-from .hands.carried import CarriedContacts, carry_contacts
-from .outputs.snapshot import snapshot
+from .results import CertificateCheck, Result
 
 __version__ = "0.1.0"
 
@@ -88,10 +95,13 @@ __all__ = [
     "Mesh",
     "MeshError",
     "NameNotFoundError",
+    "NewtonSettings",
     "PartialForceClosureResult",
     "PenetrationError",
     "PrehensileError",
     "QualityResult",
+    "QualitySettings",
+    "Result",
     "SolverError",
     "SpecError",
     "Sphere",

@@ -20,7 +20,7 @@ but changes the margin.
 * :func:`free_motion_cone` — the free subset U_f = {u : Aᵀu ≥ 0} (Proposition 5): its
   lineality space N(Aᵀ) (Proposition 3) and its convex basis CB(U_f) by Algorithm 1, with
   the accessibility classification of Definition 3 / Proposition 6. It lives in
-  :mod:`prehensile.closure.free_motion_cone` and is re-exported here.
+  :mod:`prehensile.closure.free_motion_cone`.
 
 The LPs are :mod:`prehensile.closure.form_closure_lp`'s, the certificate checks
 :mod:`prehensile.closure.certificates`'.
@@ -46,28 +46,15 @@ from . import certificates, form_closure_lp
 from .certificates import (
     CERTIFICATE_TOL,
     as_constraint_matrix,
-    check_free_motion,
-    check_null_vector,
     free_motion_check,
     null_vector_check,
     null_vector_ok,
 )
-from .free_motion_cone import CONE_TOL, FreeMotionCone, free_motion_cone
 
-# the cone and the checks are importable from here too, where they lived before the
-# closure layer had modules of its own
 __all__ = [
-    "CERTIFICATE_TOL",
-    "CONE_TOL",
     "MARGIN_TOL",
-    "RANK_RTOL",
     "FormClosureResult",
-    "FreeMotionCone",
-    "as_constraint_matrix",
-    "check_free_motion",
-    "check_null_vector",
     "form_closure",
-    "free_motion_cone",
     "partial_form_closure",
 ]
 

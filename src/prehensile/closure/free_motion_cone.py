@@ -115,7 +115,7 @@ class FreeMotionCone:
 
         Returns:
             A ``"cone"`` check, valid when all of the above hold; its values are
-            ``lineality_residual`` (max |Aᵀ W| / ‖A‖) and ``min_ray_slack``
+            ``lineality_residual`` (``max |Aᵀ W| / ‖A‖``) and ``min_ray_slack``
             (min Aᵀr / ‖A‖ over the rays), NaN where not reached.
         """
         A, W, R = self.A, self.lineality, self.rays
@@ -209,7 +209,7 @@ def free_motion_cone(
 
     Args:
         A_or_grasp: The d x n constraint matrix, or a :class:`~prehensile.Grasp`.
-        tol: |aᵢᵀw| ≤ tol‖aᵢ‖ (w unit) counts as active, see :data:`CONE_TOL`.
+        tol: ``|aᵢᵀw| ≤ tol‖aᵢ‖`` (w unit) counts as active, see :data:`CONE_TOL`.
         rank_rtol: Singular values below rank_rtol·σ_max count as zero.
         max_intersections: Largest C(n, d − h − 1) accepted.
 

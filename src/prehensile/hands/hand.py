@@ -30,7 +30,8 @@ from numpy.typing import ArrayLike, NDArray
 from ..errors import ConfigurationError, NameNotFoundError
 from ..model.contact import Contact
 from ..model.grasp import Grasp
-from ..model.internal_forces import RANK_RTOL, Stiffness
+from ..model.stiffness import Stiffness
+from ..numerics.linalg import RANK_RTOL
 from .closing import CloseResult, close_hand
 from .contact_detection import ContactReport, find_contacts
 from .coupling import LIMIT_TOL, derived_limits

@@ -1,4 +1,10 @@
-"""The model layer: contacts, the grasp matrix (Eq. 7), stiffness, Eq. (10) and the Grasp.
+"""The model layer: the linear model of a grasp (Section 3, Eqs. 1–10).
+
+* :mod:`.contact` — :class:`~prehensile.Contact` and the contact models (Eq. 1, Eq. 11's α);
+* :mod:`.grasp_matrix` — the grasp matrix G (Eq. 7) and the constraint matrix GN (Section 2);
+* :mod:`.stiffness` — the virtual-spring stiffness K (Cutkosky–Kao);
+* :mod:`.internal_forces` — the controllable internal forces F_hc of Eq. (10);
+* :mod:`.grasp` — :class:`~prehensile.Grasp`, the model the closure layer analyses.
 
 Plain matrices in, no hand needed: Pinocchio, URDF and files are the hands layer's.
 """

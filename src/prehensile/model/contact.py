@@ -15,7 +15,7 @@ model                  components friction constraint, Eq. (14) form
 =====================  =========  =================================================
 
 For a soft finger, the fourth component is the torsional moment m_n about the normal
-(N·m) and ``torsional_friction`` μ_t is a length (m): |m_n| ≤ μ_t f_n without tangential load.
+(N·m) and ``torsional_friction`` μ_t is a length (m): ``|m_n| ≤ μ_t f_n`` without tangential load.
 
 A contact with a 2-D ``position`` and ``normal`` is planar (d = 3); the paper's Examples 2–4
 and Fig. 1 are planar grasps.
@@ -53,7 +53,7 @@ class Contact:
         friction: Coulomb coefficient μ ≥ 0 (not the paper's α = 1/√(1+μ²), see ``alpha``).
         model: ``"frictionless"``, ``"point_with_friction"`` or ``"soft_finger"``.
         link: Name of the hand link that touches the object (``None`` for a hand-less grasp).
-        torsional_friction: μ_t (m) of a soft finger, |m_n| ≤ μ_t f_n; must be > 0 for
+        torsional_friction: μ_t (m) of a soft finger, ``|m_n| ≤ μ_t f_n``; must be > 0 for
             ``soft_finger`` and is ignored by the other models.
         name: Optional label used in messages and reports (defaults to the link name).
     """

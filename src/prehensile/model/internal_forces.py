@@ -31,15 +31,9 @@ from ..numerics.linalg import (
     svd_nullspace,
     svd_u,
 )
-from .stiffness import Stiffness
 
-# RANK_RTOL, FULL_RANK_SCREEN and Stiffness are importable from here too, where they lived
-# before the layout of the layers (the hands layer imports them so).
 __all__ = [
-    "FULL_RANK_SCREEN",
-    "RANK_RTOL",
     "InternalForces",
-    "Stiffness",
     "checked_internal_forces",
     "controllable_internal_forces",
     "passive_internal_forces",

@@ -1,4 +1,12 @@
-"""Numerics: the ProxQP wrapper, the exact LP solver, compiled kernels, linear algebra, validation.
+"""The numerics layer: solvers and linear algebra that know nothing of grasps.
 
-The layer that knows nothing of grasps.
+* :mod:`.proxqp` — the ProxSuite wrapper (the only module importing ``proxsuite``), with its
+  problem form :mod:`.qp_problem` and :mod:`.solver_settings`;
+* :mod:`.lp` — the LP result types both solvers return; :mod:`.simplex` — the exact basis
+  solve of small standard-form LPs;
+* :mod:`.linalg` — ranks, ranges, null spaces, sign conventions and their tolerances;
+* :mod:`.validation` — input checks shared by the layers below;
+* :mod:`.internal_kernel`, :mod:`.newton_kernel` — the compiled (numba) kernels of Eq. (10)
+  and of Algorithm 2's Newton iteration;
+* :mod:`.jsonable` — results to JSON-safe values.
 """

@@ -1,26 +1,26 @@
 """Grasp stiffness K = C⁻¹ and the internal forces of Eq. (10), compiled with numba.
 
-The fast path of :func:`prehensile.internal_forces._internal_forces` and of the stiffness
-inverse: for the usual grasp (G of full row rank, joints that reach every internal force) K,
-N(G) and E = N(G) cost a few hundred floating-point operations, far less than the per-call
+The fast path of :mod:`prehensile.model.internal_forces` and of the stiffness inverse:
+for the usual grasp (G of full row rank, joints that reach every internal force) K, N(G)
+and E = N(G) cost a few hundred floating-point operations, far less than the per-call
 overhead of the numpy and LAPACK calls they would otherwise take. Each shortcut is taken
 only under a certificate; when one does not hold the kernel says so and the caller takes the
-SVD path of :mod:`prehensile.internal_forces`, so every rank decision stays the SVD's.
+SVD path of :mod:`prehensile.model.internal_forces`, so every rank decision stays the SVD's.
 
 * K: a Cholesky factor C = L Lᵀ, then K = L⁻ᵀ L⁻¹ (exactly symmetric).
 * Full row rank of A (k x n), singular values above ``threshold``: A Aᵀ − μ I has a Cholesky
   factor, μ = max(``screen`` · scale², 4 threshold²) (the semantics and error argument of
-  :data:`prehensile.internal_forces.FULL_RANK_SCREEN`).
+  :data:`prehensile.numerics.linalg.FULL_RANK_SCREEN`).
 * N(G): the last m − d columns of Q in a Householder QR Gᵀ = Q R, Q = H_1 ⋯ H_d.
 * E: N with each column signed so that its largest-magnitude entry is positive.
 
 Entry points: :func:`run` (K, N, E from G, J and C), :func:`run_isotropic` (C = a J Jᵀ + b I
 formed here) and :func:`point_contacts` (J and G of 3-D point contacts from Pinocchio's joint
-twists), each writing into arrays the caller allocates and checking their shapes first; :func:`nullspace` and
-:func:`full_row_rank` on their own.
+twists), each writing into arrays the caller allocates and checking their shapes first;
+:func:`nullspace` and :func:`full_row_rank` on their own.
 
 Tolerances arrive as arguments so that their names and defaults stay in
-:mod:`prehensile.internal_forces`.
+:mod:`prehensile.numerics.linalg`.
 """
 
 from __future__ import annotations

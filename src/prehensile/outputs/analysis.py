@@ -8,13 +8,15 @@ from typing import Any
 
 import numpy as np
 
-from ..closure.force.force_closure import ForceClosureResult, force_closure
-from ..closure.form_closure import FormClosureResult, FreeMotionCone, form_closure, free_motion_cone
+from ..closure.force import ForceClosureResult, force_closure
+from ..closure.form_closure import FormClosureResult, form_closure
+from ..closure.free_motion_cone import FreeMotionCone, free_motion_cone
 from ..errors import InvalidInputError
 from ..model.grasp import Grasp
 from ..numerics.jsonable import jsonable
-from ..quality.index import QualityResult, quality_index
+from ..quality.index import DEFAULT_QUALITY, QualityResult, quality_index
 from ..quality.metrics import ClassicMetrics, classic_metrics
+from ..results import CertificateCheck
 
 #: Above this many contacts the free-motion cone (C(n, d−1) intersections) is skipped.
 MAX_CONE_CONTACTS = 20
@@ -41,6 +43,33 @@ class GraspReport:
     quality: QualityResult | None
     metrics: ClassicMetrics | None
     seconds: dict[str, float] = field(default_factory=dict)
+
+    @property
+    def status(self) -> str:
+        """The force-closure verdict's status (``prehensile``, ``not_prehensile``, ...)."""
+        return self.force_closure.status
+
+    def check(self) -> CertificateCheck:
+        """Every part's certificate checked without its solver; valid when all of them are.
+
+        The values are each part's validity (1.0 or 0.0) by part name.
+        """
+        parts = {
+            "form_closure": self.form_closure,
+            "free_motion": self.free_motion,
+            "force_closure": self.force_closure,
+            "quality": self.quality,
+        }
+        checks = {name: r.check() for name, r in parts.items() if r is not None}
+        failed = [f"{name}: {c.message}" for name, c in checks.items() if not c]
+        return CertificateCheck(
+            not failed,
+            "report",
+            "; ".join(failed)
+            if failed
+            else f"{len(checks)} certificates hold: {', '.join(checks)}",
+            {name: float(bool(c)) for name, c in checks.items()},
+        )
 
     def to_dict(self) -> dict[str, Any]:
         """A JSON-safe dictionary of the whole report (numbers, strings, lists, None)."""
@@ -83,10 +112,11 @@ class GraspReport:
             "h": g.h,
             "is_defective": g.is_defective,
             "contacts": contacts,
-            "form_closure": _result_dict(self.form_closure),
-            "free_motion": None if self.free_motion is None else _result_dict(self.free_motion),
-            "force_closure": _result_dict(self.force_closure),
-            "quality": None if self.quality is None else _result_dict(self.quality),
+            "status": self.status,
+            "form_closure": self.form_closure.to_dict(),
+            "free_motion": None if self.free_motion is None else self.free_motion.to_dict(),
+            "force_closure": self.force_closure.to_dict(),
+            "quality": None if self.quality is None else self.quality.to_dict(),
             "metrics": None if self.metrics is None else self.metrics.to_dict(),
             "seconds": self.seconds,
         }
@@ -99,9 +129,9 @@ def analyse(
     quality: bool = True,
     metrics: bool = True,
     free_motion: bool = True,
-    f_min: float = 0.1,
-    f_max: float = 100.0,
-    kappa: float = 1e-5,
+    f_min: float = DEFAULT_QUALITY.f_min,
+    f_max: float = DEFAULT_QUALITY.f_max,
+    kappa: float = DEFAULT_QUALITY.kappa,
 ) -> GraspReport:
     """Run every analysis on a grasp: ranks, Eq. (10), form and force closure, quality.
 
@@ -110,9 +140,10 @@ def analyse(
         quality: Compute the Section 4 index.
         metrics: Compute the classic (kinematics-blind) metrics.
         free_motion: Compute the free-motion cone (skipped above ``MAX_CONE_CONTACTS``).
-        f_min: Minimum normal force of the quality index (N).
-        f_max: Maximum contact force of the quality index (N).
-        kappa: Barrier margin κ of the quality index.
+        f_min: Minimum normal force of the quality index (N; the paper's 0.1 by default,
+            :class:`~prehensile.quality.index.QualitySettings`).
+        f_max: Maximum contact force of the quality index (N; 100 by default).
+        kappa: Barrier margin κ of the quality index (1e-5 by default).
 
     Returns:
         The :class:`GraspReport`; ``report.to_dict()`` is JSON-safe.
@@ -138,15 +169,3 @@ def analyse(
     m = timed("metrics", classic_metrics, grasp) if metrics else None
     seconds["total"] = float(np.sum(list(seconds.values())))
     return GraspReport(grasp, fc, cone, force, q, m, seconds)
-
-
-def _result_dict(result: Any) -> dict[str, Any]:
-    """Public fields of a result dataclass (solver internals such as raw LP output left out)."""
-    if hasattr(result, "to_dict"):
-        return result.to_dict()
-    out = {}
-    for name, value in vars(result).items():
-        if name.startswith("_") or name in ("lp", "grasp", "solver"):
-            continue
-        out[name] = value
-    return jsonable(out)

@@ -20,7 +20,7 @@ from typing import Any, TextIO
 
 import numpy as np
 
-from ..closure.force.force_closure import force_closure
+from ..closure.force import force_closure
 from ..errors import PrehensileError, SpecError
 from ..hands.carried import carry_contacts
 from ..quality.index import quality_index

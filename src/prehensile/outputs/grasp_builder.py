@@ -22,7 +22,7 @@ from ..hands.loading import load_hand
 from ..hands.objects import Box, Capsule, ConvexHull, Cylinder, GraspObject, Sphere
 from ..model.contact import Contact
 from ..model.grasp import Grasp
-from ..model.internal_forces import Stiffness
+from ..model.stiffness import Stiffness
 from .grasp_file import ContactSpec, GraspSpec, ObjectSpec
 from .spec_validator import SpecValidator
 

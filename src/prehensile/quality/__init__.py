@@ -1,0 +1,6 @@
+"""The quality layer: how good a grasp is (Section 4).
+
+* :mod:`.index` — the index 1/V̄ of Section 4 and sweeps along a family of grasps (Fig. 9);
+* :mod:`.metrics` — the classic kinematics-blind metrics (σ_min(G), isotropy,
+  Ferrari–Canny ε), for comparison.
+"""

@@ -27,8 +27,8 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.spatial import ConvexHull, QhullError
 
-from ..model.contact import normal_frame
 from ..errors import InvalidInputError
+from ..model.contact import normal_frame
 from ..model.grasp import Grasp
 
 #: Default number of pyramid edges per friction cone.

@@ -70,10 +70,6 @@ Modules, one concept each: :mod:`.settings` (:class:`NewtonSettings`), :mod:`.la
 Newton driver), :mod:`.partial` (Proposition 7), :mod:`.planar` (Fig. 7), :mod:`.pyramid`.
 """
 
-# The module ``force_closure`` (the old single-module path, kept for the callers that still
-# import it) is loaded first, so that importing it later cannot rebind this package's
-# ``force_closure`` to the module instead of the function below.
-from . import force_closure as _old_path  # noqa: F401
 from .certificates import CHECK_RTOL, check_certificate, dual_bound, friction_margins, primal_bound
 from .exact import force_closure, force_closure_batch
 from .partial import PartialForceClosureResult, partial_force_closure

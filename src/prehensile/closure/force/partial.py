@@ -11,8 +11,8 @@ from numpy.typing import ArrayLike, NDArray
 from ...errors import InvalidInputError
 from ...model.contact import Contact
 from ...model.grasp import Grasp
-from ...model.internal_forces import RANK_RTOL
 from ...numerics.jsonable import jsonable
+from ...numerics.linalg import RANK_RTOL
 from ...results import CertificateCheck
 from .certificates import CHECK_RTOL
 from .exact import force_closure

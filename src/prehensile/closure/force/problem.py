@@ -21,7 +21,7 @@ from numpy.typing import ArrayLike, NDArray
 from ...errors import InvalidInputError
 from ...model.contact import CONTACT_MODELS, Contact, cone_cosine
 from ...model.grasp import Grasp
-from ...model.internal_forces import RANK_RTOL
+from ...numerics.linalg import RANK_RTOL
 from ..barrier import ConeArrays
 from .layout import component_count, layout
 
