@@ -33,3 +33,23 @@ def test_python_example_runs(tmp_path):
     # the example prints Example 6's h0, h and defectiveness: "3 1 True" (paper text)
     assert r.stdout.splitlines()[0] == "3 1 True"
     assert (tmp_path / "grasp.html").is_file()
+
+
+def test_layout_section_maps_every_folder_and_module_of_the_package():
+    section = README.split("## Layout\n")[1].split("\n## ")[0]
+    rows = [line for line in section.splitlines() if line.startswith("| `")]
+    package = ROOT / "src" / "prehensile"
+    listed: dict[str, set[str]] = {}
+    for row in rows:
+        folder, modules = (cell.strip() for cell in row.strip("|").split("|")[:2])
+        listed[folder.strip("`").rstrip("/")] = set(re.findall(r"`(\w+)`", modules))
+    folders = {
+        p.parent.relative_to(package).as_posix()
+        for p in package.rglob("__init__.py")
+        if p.parent != package
+    }
+    assert set(listed) == folders
+    for folder, names in listed.items():
+        modules = {p.stem for p in (package / folder).glob("*.py")} - {"__init__"}
+        # the row names its modules (and may name a result type or two beside them)
+        assert modules <= names, (folder, modules - names)
