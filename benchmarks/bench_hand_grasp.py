@@ -74,37 +74,38 @@ def measure(repeats: int = 20000, steps: bool = False) -> dict[str, float]:
 def _steps(
     hand: ph.Hand, q: np.ndarray, contacts: list[ph.Contact]
 ) -> dict[str, Callable[[], object]]:
-    """The steps of ``hand.grasp`` one by one, on the arguments it passes them."""
-    from prehensile.model import grasp as grasp_module
-    from prehensile.model import internal_forces as inf
+    """The steps of ``hand.grasp`` one by one, on the arguments it passes them.
+
+    Through public entry points: the hand's J (with its checks), the model's
+    ``Grasp.from_checked`` on that J and G, the compiled Eq. (10) kernel alone, N(G), and the
+    Grasp constructor.
+    """
+    from prehensile.model.stiffness import DEFAULT_STIFFNESS
+    from prehensile.numerics import internal_kernel, linalg
 
     cs = tuple(contacts)
-    rtol = inf.RANK_RTOL
-    J, G, z, origin = hand._matrices(q, cs, True, None, True)
-    kernel = inf._kernel_module()
-    screen, tiny = inf.FULL_RANK_SCREEN, inf._TINY
-    m, nv = J.shape
-    r1 = np.concatenate([*(c.position for c in cs), np.ones(1)])
-    key = (3, *[(c.link, c.model) for c in cs])
-    mask = hand._layouts[key].mask
-    Jw = hand.data.J
-    out = np.empty((m, nv)), np.empty((6, m)), np.empty((m, m)), np.empty((m, m))
-    N = np.empty((m, m - 6))
-    iso = grasp_module.DEFAULT_STIFFNESS.isotropic_coefficients(J)
+    rtol = linalg.RANK_RTOL
+    J = hand.contact_jacobian(q, cs)
+    G = ph.grasp_matrix(cs)
+    origin = np.zeros(3)
+    m = J.shape[0]
+    C, K_out, N = np.empty((m, m)), np.empty((m, m)), np.empty((m, m - 6))
+    iso = DEFAULT_STIFFNESS.isotropic_coefficients()
     assert iso is not None
     grasp = hand.grasp(q, cs)
     K, internal = grasp.K, grasp.internal
     model, data = hand.model, hand.data
+    z = hand.q_full(q)
+    screen, tiny = linalg.FULL_RANK_SCREEN, linalg.TINY
     return {
-        " J, G (_matrices)": lambda: hand._matrices(q, cs, True, None, True),
+        " J (contact_jacobian)": lambda: hand.contact_jacobian(q, cs),
         "  check_configuration": lambda: hand.check_configuration(q),
         "  computeJointJacobians": lambda: pin.computeJointJacobians(model, data, z),
-        "  J, G of the points (compiled)": lambda: kernel.point_contacts(Jw, r1, mask, *out[:2]),
         " K, E (Grasp.from_checked)": lambda: ph.Grasp.from_checked(cs, G, J, None, origin, rtol),
-        "  compiled kernel alone": lambda: kernel.run_isotropic(
-            G, J, *iso, rtol, screen, tiny, out[2], out[3], N
+        "  compiled kernel alone": lambda: internal_kernel.run_isotropic(
+            G, J, *iso, rtol, screen, tiny, C, K_out, N
         ),
-        "  N(G) (_nullspace)": lambda: inf._nullspace(G, rtol),
+        "  N(G) (linalg.nullspace)": lambda: linalg.nullspace(G, rtol),
         " Grasp(...)": lambda: ph.Grasp(cs, G, J, K, internal, origin, hand, z),
     }
 

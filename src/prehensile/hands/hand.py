@@ -127,7 +127,6 @@ class Hand:
             model, self.data, self.coupling, self._identity, self.frame_id
         )
         # The layouts of the contact sets seen (kept by the Jacobian assembly).
-        self._layouts = self._jacobians.layouts
 
     # ----------------------------------------------------------------- configuration
     @property
