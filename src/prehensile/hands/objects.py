@@ -231,10 +231,14 @@ class Box(GraspObject):
         return n
 
 
-class Cylinder(GraspObject):
-    """A solid cylinder of ``radius`` and ``length`` (m), centred, axis along the frame's z."""
+class _AxialShape(GraspObject):
+    """A shape of ``radius`` and ``length`` (m) about the frame's z axis, centred.
 
-    shape: ClassVar[str] = "cylinder"
+    The constructor and ``dimensions`` of :class:`Cylinder` and :class:`Capsule`, which
+    differ only in their coal geometry (:attr:`_coal_shape`) and their surface.
+    """
+
+    _coal_shape: ClassVar[type[coal.CollisionGeometry]]
 
     def __init__(
         self,
@@ -248,12 +252,19 @@ class Cylinder(GraspObject):
         label = name or self.shape
         self.radius = _positive(radius, "radius", label)
         self.length = _positive(length, "length", label)
-        super().__init__(coal.Cylinder(self.radius, self.length), position, rotation, name)
+        super().__init__(self._coal_shape(self.radius, self.length), position, rotation, name)
 
     @property
     def dimensions(self) -> dict[str, Any]:
-        """``{"radius": r, "length": l}``."""
+        """``{"radius": r, "length": l}`` (a capsule's ``length`` between its caps' centres)."""
         return {"radius": self.radius, "length": self.length}
+
+
+class Cylinder(_AxialShape):
+    """A solid cylinder of ``radius`` and ``length`` (m), centred, axis along the frame's z."""
+
+    shape: ClassVar[str] = "cylinder"
+    _coal_shape = coal.Cylinder
 
     def _contains_local(self, p: NDArray[np.float64]) -> NDArray[np.bool_]:
         radial = np.hypot(p[:, 0], p[:, 1]) <= self.radius
@@ -269,29 +280,11 @@ class Cylinder(GraspObject):
         return np.array([0.0, 0.0, np.sign(p[2])])
 
 
-class Capsule(GraspObject):
+class Capsule(_AxialShape):
     """A capsule: the points within ``radius`` of a z-axis segment of ``length`` (m), centred."""
 
     shape: ClassVar[str] = "capsule"
-
-    def __init__(
-        self,
-        radius: float,
-        length: float,
-        *,
-        position: ArrayLike | None = None,
-        rotation: ArrayLike | None = None,
-        name: str | None = None,
-    ) -> None:
-        label = name or self.shape
-        self.radius = _positive(radius, "radius", label)
-        self.length = _positive(length, "length", label)
-        super().__init__(coal.Capsule(self.radius, self.length), position, rotation, name)
-
-    @property
-    def dimensions(self) -> dict[str, Any]:
-        """``{"radius": r, "length": l}`` (``length`` between the centres of the caps)."""
-        return {"radius": self.radius, "length": self.length}
+    _coal_shape = coal.Capsule
 
     def _contains_local(self, p: NDArray[np.float64]) -> NDArray[np.bool_]:
         z = np.clip(p[:, 2], -0.5 * self.length, 0.5 * self.length)
