@@ -26,8 +26,7 @@ from .results import (
     BatchForceClosureResult,
     ForceClosureResult,
     Method,
-    blocking_labels,
-    reason_text,
+    exact_result,
 )
 from .settings import NewtonSettings, resolve_settings
 
@@ -162,13 +161,37 @@ def _solve_one(
     run: _Prepared,
 ) -> ForceClosureResult:
     """Algorithm 2 for one grasp (the compiled kernel on a batch of one)."""
-    y, ints, floats, dual, forces = _kernel_run(
+    y, ints, floats, kernel_dual, forces = _kernel_run(
         problem, None if y0 is None else y0[None], f_min, run
     )
     code, its = ints[0].tolist()
     lower, upper, V = floats[0].tolist()
-    lam = None if np.isnan(dual[0, 0, 0]) else dual[0]
-    return _one_result(problem, y[0], forces[0, :, -1], V, code, its, lower, upper, lam)
+    prehensile = code == 1
+    p = problem.E[0] @ y[0]
+    dual = None
+    normal_parts = None
+    if not prehensile and not np.isnan(kernel_dual[0, 0, 0]):
+        c = problem.cones
+        lam = kernel_dual[0]  # (n, k) cone coordinates
+        lam_p = lam * c.weights[0]
+        if lam.size == p.size:  # every contact has k components: rows of a fresh array
+            dual = tuple(lam_p)
+        else:
+            dual = tuple(lam_p[i, : s.stop - s.start] for i, s in enumerate(problem.slices))
+        normal_parts = (lam * c.axis[0]).sum(axis=1).tolist()
+    return exact_result(
+        problem,
+        0,
+        STATUS_CODES[code],
+        y[0],
+        p,
+        forces[0, :, -1],
+        dual,
+        normal_parts,
+        (lower, np.inf if prehensile else upper),
+        its,
+        V,
+    )
 
 
 def _kernel_run(
@@ -214,53 +237,6 @@ def _prepare(
     s = resolve_settings(settings, kappa, max_iterations, step, decrement_rtol, margin_tol)
     order = _newton_module().PARAMETERS
     return _Prepared(s, s.kernel_params(order, True), s.kernel_params(order, False))
-
-
-def _one_result(
-    problem: ForceClosureProblem,
-    y: FloatArray,
-    sigma_f: FloatArray,
-    V: float,
-    code: int,
-    iterations: int,
-    lower: float,
-    upper: float,
-    lam: FloatArray | None,
-) -> ForceClosureResult:
-    """The :class:`ForceClosureResult` of grasp 0 of ``problem`` from the kernel's outputs."""
-    c = problem.cones
-    status = STATUS_CODES[code]
-    prehensile = code == 1
-    full = bool(problem.full_rank[0])
-    p = problem.E[0] @ y
-    forces = tuple(p[s] for s in problem.slices)
-    dual = None
-    blocking: tuple[str, ...] = ()
-    if not prehensile and lam is not None:
-        lam_p = lam * c.weights[0]
-        if lam.size == p.size:  # every contact has k components: rows of a fresh array
-            dual = tuple(lam_p)
-        else:
-            dual = tuple(lam_p[i, : s.stop - s.start] for i, s in enumerate(problem.slices))
-        blocking = blocking_labels(problem.labels, (lam * c.axis[0]).sum(axis=1).tolist())
-    reason = reason_text(status, full, problem, sigma_f, blocking, lower, upper)
-    return ForceClosureResult(
-        status=status,
-        is_prehensile=prehensile,
-        is_force_closure=prehensile and full,
-        full_rank=full,
-        y=y,
-        contact_forces=forces,
-        friction_margins=sigma_f,
-        dual=dual,
-        margin_bounds=(lower, np.inf if prehensile else upper),
-        iterations=iterations,
-        V=V,
-        reason=reason,
-        blocking_contacts=blocking,
-        method="exact",
-        _data=(problem, 0),
-    )
 
 
 # ====================================================================== the iteration

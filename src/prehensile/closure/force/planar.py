@@ -10,7 +10,7 @@ from ...model.grasp_matrix import constraint_matrix
 from ..form_closure import FormClosureResult, form_closure, partial_form_closure
 from .certificates import dual_bound, friction_margins, primal_bound
 from .problem import ForceClosureProblem, rank_tol
-from .results import ForceClosureResult, Status
+from .results import ForceClosureResult, Status, grasp_result
 from .settings import DEFAULT_SETTINGS
 
 
@@ -97,19 +97,15 @@ def planar_force_closure(grasp: Grasp) -> ForceClosureResult:
         reason = f"the friction-sector edges are not form closure (Fig. 7): {fc.reason}"
     elif not full:
         reason = "prehensile but G has rank < 3: not force closure (Corollary 1)"
-    return ForceClosureResult(
-        status=status,
-        is_prehensile=prehensile,
-        is_force_closure=prehensile and full,
-        full_rank=full,
-        y=y,
-        contact_forces=forces,
-        friction_margins=sigma,
-        dual=dual,
-        margin_bounds=(lower, upper),
-        iterations=0,
-        V=float("nan"),
-        reason=reason,
+    return grasp_result(
+        status,
+        full,
+        y,
+        forces,
+        sigma,
+        dual,
+        (lower, upper),
+        reason,
+        data,
         method="planar_form_closure",
-        _data=data,
     )

@@ -15,7 +15,7 @@ from ...model.contact import normal_frame
 from ...numerics.proxqp import SolverSettings, solve_lp
 from .certificates import friction_margins, primal_bound
 from .problem import ForceClosureProblem
-from .results import ForceClosureResult, Status
+from .results import ForceClosureResult, Status, grasp_result
 from .settings import DEFAULT_SETTINGS
 
 FloatArray = NDArray[np.float64]
@@ -129,19 +129,6 @@ def pyramid_force_closure(problem: ForceClosureProblem, edges: int) -> ForceClos
         )
     elif not full:
         reason = "prehensile but G is rank-deficient: not force closure (Corollary 1)"
-    return ForceClosureResult(
-        status=status,
-        is_prehensile=prehensile,
-        is_force_closure=prehensile and full,
-        full_rank=full,
-        y=y,
-        contact_forces=forces,
-        friction_margins=sigma,
-        dual=None,
-        margin_bounds=(lower, np.inf),
-        iterations=0,
-        V=float("nan"),
-        reason=reason,
-        method="pyramid",
-        _data=data,
+    return grasp_result(
+        status, full, y, forces, sigma, None, (lower, np.inf), reason, data, method="pyramid"
     )

@@ -8,6 +8,7 @@ Both follow the protocol of :mod:`prehensile.results`: ``status``, ``check()`` r
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any, Literal, cast
@@ -211,46 +212,132 @@ class BatchForceClosureResult:
 
 
 def _single_result(batch: BatchForceClosureResult, b: int) -> ForceClosureResult:
-    """The full result of grasp b of a batch."""
+    """The full result of grasp b of a batch (copies: it shares no array with the batch)."""
     problem = batch.problem
-    status = cast(Status, str(batch.status[b]))
-    prehensile = bool(batch.is_prehensile[b])
-    full = bool(problem.full_rank[b])
-    p = batch.contact_forces[b]
-    forces = tuple(p[s].copy() for s in problem.slices)
     dual = None
-    blocking: tuple[str, ...] = ()
-    if not prehensile and np.all(np.isfinite(batch.dual[b])):
+    normal_parts = None
+    if not bool(batch.is_prehensile[b]) and np.all(np.isfinite(batch.dual[b])):
         lam = batch.dual[b]
         dual = tuple(lam[s].copy() for s in problem.slices)
-        blocking = _blocking(problem, b, lam)
-    reason = _reason(status, full, problem, batch.friction_margins[b], blocking, batch, b)
-    return ForceClosureResult(
-        status=status,
-        is_prehensile=prehensile,
-        is_force_closure=prehensile and full,
-        full_rank=full,
-        y=batch.y[b].copy(),
-        contact_forces=forces,
-        friction_margins=batch.friction_margins[b].copy(),
-        dual=dual,
-        margin_bounds=(float(batch.margin_lower[b]), float(batch.margin_upper[b])),
-        iterations=int(batch.iterations[b]),
-        V=float(batch.V[b]),
-        reason=reason,
-        blocking_contacts=blocking,
-        method="exact",
-        _data=(problem, b),
+        normal_parts = _normal_parts(problem, b, lam)
+    return exact_result(
+        problem,
+        b,
+        cast(Status, str(batch.status[b])),
+        batch.y[b].copy(),
+        batch.contact_forces[b].copy(),
+        batch.friction_margins[b].copy(),
+        dual,
+        normal_parts,
+        (float(batch.margin_lower[b]), float(batch.margin_upper[b])),
+        int(batch.iterations[b]),
+        float(batch.V[b]),
     )
 
 
-def _blocking(problem: ForceClosureProblem, b: int, lam: FloatArray) -> tuple[str, ...]:
+def _normal_parts(problem: ForceClosureProblem, b: int, lam: FloatArray) -> list[float]:
+    """n̄_iᵀλ_i in cone coordinates (λ_u = D⁻¹λ_p) of grasp b's stacked p-space dual."""
     c = problem.cones
     share = []
     for i, s in enumerate(problem.slices):
         lu = lam[s] / c.weights[b, i, : s.stop - s.start]
         share.append(float(c.axis[b, i, : s.stop - s.start] @ lu))
-    return blocking_labels(problem.labels, share)
+    return share
+
+
+def exact_result(
+    problem: ForceClosureProblem,
+    b: int,
+    status: Status,
+    y: FloatArray,
+    p: FloatArray,
+    sigma_f: FloatArray,
+    dual: tuple[FloatArray, ...] | None,
+    normal_parts: Sequence[float] | None,
+    margin_bounds: tuple[float, float],
+    iterations: int,
+    V: float,
+) -> ForceClosureResult:
+    """The :class:`ForceClosureResult` of Algorithm 2 for grasp ``b`` of ``problem``.
+
+    The one builder of an exact result, whether from the kernel's outputs for one grasp
+    (:func:`~prehensile.closure.force.force_closure`) or from a batch result's arrays
+    (``batch[b]``): the contact forces are views of ``p``, the blocking contacts
+    (:func:`blocking_labels`) and the reason (:func:`reason_text`) follow from the rest.
+
+    Args:
+        problem: The problem the grasp belongs to.
+        b: The grasp's index in ``problem``.
+        status: The verdict.
+        y: The internal-force coordinates reached.
+        p: The stacked contact forces E_b y, an array of the result's own.
+        sigma_f: σ_f,i of Eq. (11) per contact.
+        dual: The dual certificate λ_i (p-space, one per contact), or None.
+        normal_parts: n̄_iᵀλ_i per contact (cone coordinates), given with ``dual``.
+        margin_bounds: (t_lower, t_upper), inf above when prehensile.
+        iterations: Newton steps taken.
+        V: V(0, y).
+    """
+    full = bool(problem.full_rank[b])
+    blocking = () if normal_parts is None else blocking_labels(problem.labels, normal_parts)
+    lower, upper = margin_bounds
+    return grasp_result(
+        status,
+        full,
+        y,
+        tuple(p[s] for s in problem.slices),
+        sigma_f,
+        dual,
+        margin_bounds,
+        reason_text(status, full, problem, sigma_f, blocking, lower, upper),
+        (problem, b),
+        blocking=blocking,
+        iterations=iterations,
+        V=V,
+    )
+
+
+def grasp_result(
+    status: Status,
+    full: bool,
+    y: FloatArray,
+    forces: tuple[FloatArray, ...],
+    sigma_f: FloatArray,
+    dual: tuple[FloatArray, ...] | None,
+    margin_bounds: tuple[float, float],
+    reason: str | None,
+    data: ContactData | tuple[ForceClosureProblem, int],
+    *,
+    blocking: tuple[str, ...] = (),
+    iterations: int = 0,
+    V: float = math.nan,
+    method: Method = "exact",
+) -> ForceClosureResult:
+    """A :class:`ForceClosureResult`, whatever the method, its flags from the verdict.
+
+    Prehensile (Definition 6) exactly when ``status`` is ``"prehensile"``; force closure
+    when also ``full`` (rank G = d, Corollary 1). ``iterations`` and ``V`` are Algorithm 2's
+    (0 and NaN for the methods decided by one solve: the pyramid LP, the Fig. 7
+    reduction); ``data`` is what :meth:`ForceClosureResult.check` verifies against.
+    """
+    prehensile = status == "prehensile"
+    return ForceClosureResult(
+        status=status,
+        is_prehensile=prehensile,
+        is_force_closure=prehensile and full,
+        full_rank=full,
+        y=y,
+        contact_forces=forces,
+        friction_margins=sigma_f,
+        dual=dual,
+        margin_bounds=margin_bounds,
+        iterations=iterations,
+        V=V,
+        reason=reason,
+        blocking_contacts=blocking,
+        method=method,
+        _data=data,
+    )
 
 
 def blocking_labels(labels: Sequence[str], normal_parts: Sequence[float]) -> tuple[str, ...]:
@@ -267,19 +354,6 @@ def blocking_labels(labels: Sequence[str], normal_parts: Sequence[float]) -> tup
     return tuple(
         label for label, v in zip(labels, share, strict=True) if v > BLOCKING_SHARE * total
     )
-
-
-def _reason(
-    status: str,
-    full: bool,
-    problem: ForceClosureProblem,
-    sigma_f: FloatArray,
-    blocking: tuple[str, ...],
-    batch: BatchForceClosureResult,
-    b: int,
-) -> str | None:
-    lower, upper = float(batch.margin_lower[b]), float(batch.margin_upper[b])
-    return reason_text(status, full, problem, sigma_f, blocking, lower, upper)
 
 
 def reason_text(
