@@ -29,7 +29,7 @@ The LPs are :mod:`prehensile.closure.form_closure_lp`'s, the certificate checks
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -37,7 +37,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..errors import InvalidInputError, SolverError
 from ..model.grasp import Grasp
-from ..numerics.jsonable import jsonable
+from ..numerics.jsonable import result_dict
 from ..numerics.linalg import RANK_RTOL, norm2, range_basis, svd
 from ..numerics.lp import LPResult
 from ..numerics.validation import as_floats, require_finite
@@ -160,11 +160,7 @@ class FormClosureResult:
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-safe dictionary: ``status`` and the fields but ``lp`` (solver diagnostics)."""
-        out: dict[str, Any] = {"status": self.status}
-        for f in fields(self):
-            if f.name != "lp":
-                out[f.name] = getattr(self, f.name)
-        return dict(jsonable(out))
+        return result_dict(self, skip=("lp",))
 
 
 # ====================================================================== public functions

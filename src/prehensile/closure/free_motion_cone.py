@@ -10,7 +10,7 @@ from __future__ import annotations
 import itertools
 import math
 from collections.abc import Iterator
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -18,7 +18,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..errors import InvalidInputError
 from ..model.grasp import Grasp
-from ..numerics.jsonable import jsonable
+from ..numerics.jsonable import result_dict
 from ..numerics.linalg import RANK_RTOL, canonical_signs, norm2, rank, sorted_unit_columns
 from ..results import CertificateCheck
 from .certificates import CERTIFICATE_TOL, as_constraint_matrix, check_free_motion
@@ -167,10 +167,7 @@ class FreeMotionCone:
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-safe dictionary: ``status`` and the fields (a non-finite number becomes None)."""
-        out: dict[str, Any] = {"status": self.status}
-        for f in fields(self):
-            out[f.name] = getattr(self, f.name)
-        return dict(jsonable(out))
+        return result_dict(self)
 
 
 def free_motion_cone(

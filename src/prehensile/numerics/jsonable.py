@@ -38,3 +38,16 @@ def jsonable(value: Any) -> Any:
     if isinstance(value, (list, tuple)):
         return [jsonable(v) for v in value]
     return str(value)
+
+
+def result_dict(result: Any, skip: tuple[str, ...] = ()) -> dict[str, Any]:
+    """JSON-safe dictionary of a result dataclass: its ``status``, then its fields but ``skip``.
+
+    The ``to_dict`` of the results that export every field (solver diagnostics left out
+    through ``skip``); values go through :func:`jsonable`.
+    """
+    out: dict[str, Any] = {"status": result.status}
+    for f in dataclasses.fields(result):
+        if f.name not in skip:
+            out[f.name] = getattr(result, f.name)
+    return dict(jsonable(out))
