@@ -157,8 +157,8 @@ def basis_margin(
         free = u
     else:
         return None
-    result = _basis_result(
-        primal, z, stationarity, max(gap, 0.0) / n, sol.pivots, "SIMPLEX_OPTIMAL_BASIS"
+    result = _margin_result(
+        primal, z, 0.0, stationarity, max(gap, 0.0) / n, sol.pivots, "SIMPLEX_OPTIMAL_BASIS"
     )
     return result, x, free
 
@@ -195,7 +195,8 @@ def _line_margin(
             return None
         mult[i] = -1.0
         mult[n] = float(x[i])
-        result = _basis_result(np.array([sign / total, x[i]]), mult, 0.0, 0.0, 0, "NULLSPACE_LINE")
+        primal = np.array([sign / total, x[i]])
+        result = _margin_result(primal, mult, 0.0, 0.0, 0.0, 0, "NULLSPACE_LINE")
         return result, x, None
     j = int(z.argmax())
     lam = np.zeros(n)
@@ -212,27 +213,33 @@ def _line_margin(
     if free is None:
         return None
     mult[:n] = -lam
-    result = _basis_result(np.zeros(2), mult, abs(float(z @ lam)), 0.0, 0, "NULLSPACE_LINE")
+    result = _margin_result(np.zeros(2), mult, 0.0, abs(float(z @ lam)), 0.0, 0, "NULLSPACE_LINE")
     return result, np.zeros(n), free
 
 
-def _basis_result(
+def _margin_result(
     primal: NDArray[np.float64],
     z: NDArray[np.float64],
-    stationarity: float,
+    primal_residual: float,
+    dual_residual: float,
     gap: float,
-    pivots: int,
+    iterations: int,
     name: str,
 ) -> LPResult:
-    """The margin LP's :class:`LPResult` from an exact solve: (y, t) and multipliers z."""
+    """The margin LP's :class:`LPResult` of a checked answer: (y, t), multipliers z (rows).
+
+    An answer is ``SOLVED`` here only once its weak-duality bound has been checked: by
+    :func:`basis_margin` (an exact solve, no primal residual) or :func:`_certify_margin`
+    (ProxQP's).
+    """
     return LPResult(
         x=primal,
         status=LPStatus.SOLVED,
         objective=-float(primal[-1]),
-        primal_residual=0.0,
-        dual_residual=stationarity,
+        primal_residual=primal_residual,
+        dual_residual=dual_residual,
         duality_gap=gap,
-        iterations=pivots,
+        iterations=iterations,
         y=NO_MULTIPLIERS,
         z=z,
         z_bounds=NO_MULTIPLIERS,
@@ -325,18 +332,14 @@ def _certify_margin(
     if not gap <= MARGIN_GAP_TOL:  # written so that NaN fails too
         return None
     t = float(raw.x[k])
-    result = LPResult(
-        x=raw.x,
-        status=LPStatus.SOLVED,
-        objective=-t,
-        primal_residual=max(0.0, t - xmin, total - 1.0),
-        dual_residual=max(stationarity, abs(weight - 1.0)),
-        duality_gap=max(gap, 0.0) / n,
-        iterations=raw.iterations,
-        y=NO_MULTIPLIERS,
-        z=z,
-        z_bounds=NO_MULTIPLIERS,
-        solver_status=raw.solver_status,
+    result = _margin_result(
+        raw.x,
+        z,
+        max(0.0, t - xmin, total - 1.0),
+        max(stationarity, abs(weight - 1.0)),
+        max(gap, 0.0) / n,
+        raw.iterations,
+        raw.solver_status,
     )
     return result, x
 
