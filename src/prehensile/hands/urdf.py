@@ -110,15 +110,20 @@ def _where(element: Any) -> str:
     return f" (line {line})" if line else ""
 
 
+def _new_name(path: Path, el: Any, seen: Mapping[str, Any]) -> str:
+    """The name of a <link> or <joint> element, which it must have and share with none seen."""
+    name = el.get("name")
+    if not name:
+        raise URDFError(path, f"a <{el.tag}>{_where(el)} has no name")
+    if name in seen:
+        raise URDFError(path, f'{el.tag} "{name}"{_where(el)} is defined twice')
+    return str(name)
+
+
 def _read_links(path: Path, root: Any) -> dict[str, Any]:
     links: dict[str, Any] = {}
     for el in root.findall("link"):
-        name = el.get("name")
-        if not name:
-            raise URDFError(path, f"a <link>{_where(el)} has no name")
-        if name in links:
-            raise URDFError(path, f'link "{name}"{_where(el)} is defined twice')
-        links[name] = el
+        links[_new_name(path, el, links)] = el
     if not links:
         raise URDFError(path, "the robot has no <link>")
     return links
@@ -127,11 +132,7 @@ def _read_links(path: Path, root: Any) -> dict[str, Any]:
 def _read_joints(path: Path, root: Any, links: Mapping[str, Any]) -> dict[str, UrdfJoint]:
     joints: dict[str, UrdfJoint] = {}
     for el in root.findall("joint"):
-        name = el.get("name")
-        if not name:
-            raise URDFError(path, f"a <joint>{_where(el)} has no name")
-        if name in joints:
-            raise URDFError(path, f'joint "{name}"{_where(el)} is defined twice')
+        name = _new_name(path, el, joints)
         kind = el.get("type")
         if kind not in _JOINT_TYPES:
             raise URDFError(
