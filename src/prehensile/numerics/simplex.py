@@ -125,22 +125,10 @@ def solve_standard_lp(
         b_pert = W[:m, n + 1].tolist()
         r_now = W[m, :n].tolist()
         r_pert = W[m + 1, :n].tolist()
-        # μ at which the basis stops being optimal: max of −b_i/β_i and −r_j/γ_j over the
-        # β_i, γ_j > 0, clipped at 0 from below, which is all the test μ ≤ 0 needs
-        mu_b = 0.0
-        p = 0
-        for i in rows:
-            if b_pert[i] > tol:
-                ratio = -b_now[i] / b_pert[i]
-                if ratio > mu_b:
-                    mu_b, p = ratio, i
-        mu_r = 0.0
-        q = 0
-        for j in cols:
-            if r_pert[j] > tol:
-                ratio = -r_now[j] / r_pert[j]
-                if ratio > mu_r:
-                    mu_r, q = ratio, j
+        # μ at which the basis stops being optimal: the larger of the two, primal
+        # feasibility (b + μβ ≥ 0) and dual feasibility (r + μγ ≥ 0)
+        mu_b, p = _critical_mu(b_now, b_pert, tol)
+        mu_r, q = _critical_mu(r_now, r_pert, tol)
         if mu_b <= 0.0 and mu_r <= 0.0:
             status = LPStatus.SOLVED
             break
@@ -185,3 +173,20 @@ def solve_standard_lp(
         x[S] = W[:m, n]
         return BasisSolution(status, S, x, W[m, :n].copy(), None, pivots)
     return BasisSolution(status, S, x, np.zeros(n), ray, pivots)
+
+
+def _critical_mu(now: list[float], pert: list[float], tol: float) -> tuple[float, int]:
+    """The smallest μ ≥ 0 with now + μ·pert ≥ 0 on every entry of pert > tol, and its entry.
+
+    max of −now_i/pert_i over the pert_i > tol, clipped at 0 from below (which is all the
+    test μ ≤ 0 needs), with the first entry reaching it (0 if none does). On Python
+    floats: for these few entries a loop is cheaper than numpy calls on tiny arrays.
+    """
+    mu = 0.0
+    at = 0
+    for i in range(len(pert)):
+        if pert[i] > tol:
+            ratio = -now[i] / pert[i]
+            if ratio > mu:
+                mu, at = ratio, i
+    return mu, at
