@@ -373,11 +373,7 @@ class RowLP:
         objective = float(self._c @ x)
         scale = max(self._data_scale, float(np.abs(C).max()))
         tol = self._tol * (1.0 + scale)
-        # written so that a NaN anywhere fails too
-        if status is LPStatus.SOLVED and not (
-            primal <= tol and dual <= tol and gap <= tol and math.isfinite(objective)
-        ):
-            status = LPStatus.INACCURATE
+        status = _rechecked(status, math.isfinite(objective), primal, dual, gap, tol)
         return LPResult(
             x=x,
             status=status,
@@ -394,6 +390,21 @@ class RowLP:
 
 
 # ------------------------------------------------------------------------------ internals
+
+
+def _rechecked(
+    status: LPStatus, finite: bool, primal: float, dual: float, gap: float, tol: float
+) -> LPStatus:
+    """ProxQP's status after the recheck of :func:`solve_qp` and :meth:`RowLP.solve`.
+
+    A ``SOLVED`` stands only on a finite answer whose recomputed primal residual, dual
+    residual and duality gap are all within ``tol``; anything else ProxQP called ``SOLVED``
+    becomes ``INACCURATE`` (written so that a NaN residual fails too). Other statuses are
+    kept.
+    """
+    if status is LPStatus.SOLVED and not (finite and primal <= tol and dual <= tol and gap <= tol):
+        return LPStatus.INACCURATE
+    return status
 
 
 def _new_qp(problem: QPProblem, s: SolverSettings) -> object:
@@ -466,14 +477,12 @@ def _solve(
     x = np.array(res.x, dtype=float)
     y = np.array(res.y, dtype=float) if problem.n_eq else np.zeros(0)
     z_all = np.array(res.z, dtype=float)[: problem.n_in] if problem.n_in else np.zeros(0)
-    status = _STATUS.get(res.info.status, LPStatus.NOT_RUN)
     primal, dual, gap, objective = residuals(problem, x, y, z_all)
-    if not (np.isfinite(x).all() and np.isfinite(objective)):
-        status = LPStatus.INACCURATE if status is LPStatus.SOLVED else status
+    finite = bool(np.isfinite(x).all() and np.isfinite(objective))
     tol = s.residual_factor * s.eps * (1.0 + problem.scale)
-    # written so that a NaN residual fails too
-    if status is LPStatus.SOLVED and not (primal <= tol and dual <= tol and gap <= tol):
-        status = LPStatus.INACCURATE
+    status = _rechecked(
+        _STATUS.get(res.info.status, LPStatus.NOT_RUN), finite, primal, dual, gap, tol
+    )
     z_bounds = np.zeros(problem.n)
     z_bounds[problem.bounded] = z_all[problem.n_user_in :]
     return LPResult(
