@@ -273,52 +273,48 @@ def sphere_geometry(path: str, radius: float, segments: int) -> RawGeometry:
 
 def triangle_geometry(path: str, vertices: ArrayLike, faces: ArrayLike) -> RawGeometry:
     """A three.js BufferGeometry of triangles (vertices n x 3, faces k x 3)."""
-    import umsgpack
-
-    v = np.ascontiguousarray(np.asarray(vertices, dtype=np.float32))
-    f = np.ascontiguousarray(np.asarray(faces, dtype=np.uint32))
-    # meshcat.geometry.pack_numpy_array: typed arrays as msgpack extensions (three.js codes).
     return three_geometry(
         path,
         "BufferGeometry",
         data={
-            "attributes": {
-                "position": {
-                    "itemSize": 3,
-                    "type": "Float32Array",
-                    "array": umsgpack.Ext(0x17, v.tobytes()),
-                    "normalized": False,
-                }
-            },
-            "index": {
-                "itemSize": 1,
-                "type": "Uint32Array",
-                "array": umsgpack.Ext(0x16, f.reshape(-1).tobytes()),
-                "normalized": False,
-            },
+            "attributes": {"position": _typed_array(vertices, np.float32, 3)},
+            "index": _typed_array(faces, np.uint32, 1),
         },
     )
 
 
 def line_geometry(path: str, points: ArrayLike) -> RawGeometry:
     """A three.js BufferGeometry of points, for line segments or loops."""
-    import umsgpack
-
-    p = np.ascontiguousarray(np.asarray(points, dtype=np.float32))
     return three_geometry(
         path,
         "BufferGeometry",
-        data={
-            "attributes": {
-                "position": {
-                    "itemSize": 3,
-                    "type": "Float32Array",
-                    "array": umsgpack.Ext(0x17, p.tobytes()),
-                    "normalized": False,
-                }
-            }
-        },
+        data={"attributes": {"position": _typed_array(points, np.float32, 3)}},
     )
+
+
+# three.js typed arrays by numpy type: their name and msgpack extension code
+_TYPED_ARRAYS = {
+    np.dtype(np.float32): ("Float32Array", 0x17),
+    np.dtype(np.uint32): ("Uint32Array", 0x16),
+}
+
+
+def _typed_array(values: ArrayLike, dtype: type[np.generic], item_size: int) -> dict[str, Any]:
+    """A three.js buffer attribute: ``values`` as a typed array, ``item_size`` numbers an item.
+
+    As meshcat.geometry.pack_numpy_array packs it: the array's bytes as a msgpack
+    extension whose code is the three.js type's.
+    """
+    import umsgpack
+
+    a = np.ascontiguousarray(np.asarray(values, dtype=dtype))
+    kind, code = _TYPED_ARRAYS[a.dtype]
+    return {
+        "itemSize": item_size,
+        "type": kind,
+        "array": umsgpack.Ext(code, a.reshape(-1).tobytes()),
+        "normalized": False,
+    }
 
 
 class MeshcatScene:
