@@ -9,9 +9,7 @@ import argparse
 import csv
 import io
 import json
-import os
 import sys
-import tempfile
 import time
 from collections.abc import Sequence
 from importlib.metadata import version
@@ -23,8 +21,11 @@ import numpy as np
 from ..closure.force import force_closure
 from ..errors import PrehensileError, SpecError
 from ..hands.carried import carry_contacts
+from ..hands.urdf import mesh_files
 from ..quality.index import quality_index
 from .analysis import GraspReport, analyse
+from .configs import read_configs
+from .files import STDOUT, OutputFile, output_file, refuse_same, write_text
 from .grasp_builder import build_grasp
 from .grasp_file import GraspSpec, load_spec
 
@@ -116,31 +117,34 @@ def _parser() -> argparse.ArgumentParser:
 
 # ------------------------------------------------------------------------- commands
 def _cmd_analyse(args: argparse.Namespace) -> int:
-    _check_writable(args.json if args.json not in (None, "-") else None, "--json")
-    _check_writable(args.html, "--html")
+    inputs = [("the grasp file", args.file)]
+    json_out = None if args.json in (None, STDOUT) else output_file(args.json, "--json", inputs)
+    html_out = None if args.html is None else output_file(args.html, "--html", inputs)
+    refuse_same([json_out, html_out])
     t0 = time.perf_counter()
     spec = load_spec(args.file)
     grasp = build_grasp(spec)
+    _refuse_hand_files(grasp, json_out, html_out)
     report = analyse(grasp, **_quality_options(spec))
     elapsed = time.perf_counter() - t0
-    if args.json is not None:
-        text = json.dumps(report.to_dict(), indent=2, allow_nan=False)
-        if args.json == "-":
-            sys.stdout.write(text + "\n")
-        else:
-            _atomic_write(Path(args.json), text + "\n")
-    if args.html is not None:
-        _write_snapshot(report, args.html, spec)
-    if not args.quiet and args.json != "-":
+    if args.json == STDOUT:
+        sys.stdout.write(_report_json(report))
+    elif json_out is not None:
+        write_text(json_out, _report_json(report))
+    if html_out is not None:
+        _write_snapshot(report, html_out, spec)
+    if not args.quiet and args.json != STDOUT:
         sys.stdout.write(format_report(report, spec, elapsed))
     return EXIT_OK
 
 
 def _cmd_snapshot(args: argparse.Namespace) -> int:
-    _check_writable(args.out, "OUT")
+    out = output_file(args.out, "OUT", [("the grasp file", args.file)])
     spec = load_spec(args.file)
-    report = analyse(build_grasp(spec), **_quality_options(spec))
-    _write_snapshot(report, args.out, spec)
+    grasp = build_grasp(spec)
+    _refuse_hand_files(grasp, out)
+    report = analyse(grasp, **_quality_options(spec))
+    _write_snapshot(report, out, spec)
     print(f"wrote {args.out}")
     return EXIT_OK
 
@@ -166,11 +170,14 @@ def _cmd_batch(args: argparse.Namespace) -> int:
     suffix = args.out.suffix.lower()
     if suffix not in (".csv", ".jsonl"):
         raise SpecError(f"{args.out}: --out must end in .csv or .jsonl")
-    _check_writable(args.out, "--out")
+    out = output_file(
+        args.out, "--out", [("the grasp file", args.file), ("the configurations", args.configs)]
+    )
     spec = load_spec(args.file)
     reference = build_grasp(spec)
+    _refuse_hand_files(reference, out)
     hand = reference.hand
-    configs = _read_configs(args.configs, list(hand.joint_names))
+    configs = read_configs(args.configs, list(hand.joint_names))
     assert reference.q is not None  # build_grasp always grasps with the file's hand at q
     # Contacts ride with their links: fixed in the link frames at the file's q.
     carried = carry_contacts(hand, reference.q, reference.contacts, check_limits=False)
@@ -222,9 +229,9 @@ def _cmd_batch(args: argparse.Namespace) -> int:
         writer = csv.DictWriter(buffer, fieldnames=list(rows[0]), lineterminator="\n")
         writer.writeheader()
         writer.writerows(rows)
-        _atomic_write(args.out, buffer.getvalue())
+        write_text(out, buffer.getvalue())
     else:
-        _atomic_write(args.out, "".join(json.dumps(r) + "\n" for r in rows))
+        write_text(out, "".join(json.dumps(r) + "\n" for r in rows))
     n_fc = sum(r["force_closure"] for r in rows)
     print(f"{len(rows)} configurations, {n_fc} force closure; wrote {args.out}")
     return EXIT_OK
@@ -297,111 +304,26 @@ def _quality_options(spec: GraspSpec) -> dict[str, Any]:
     return dict(spec.quality)
 
 
-def _write_snapshot(report: GraspReport, path: Path, spec: GraspSpec) -> None:
-    from .snapshot import snapshot
-
-    with tempfile.TemporaryDirectory(dir=_parent(path)) as tmp:
-        scratch = Path(tmp) / path.name
-        snapshot(report, scratch, title=spec.name)
-        os.replace(scratch, path)
+def _report_json(report: GraspReport) -> str:
+    return json.dumps(report.to_dict(), indent=2, allow_nan=False) + "\n"
 
 
-def _check_writable(path: str | Path | None, what: str) -> None:
-    """Refuse an output path before any work: a folder, a missing folder, no permission."""
-    if path is None:
+def _write_snapshot(report: GraspReport, out: OutputFile, spec: GraspSpec) -> None:
+    from .snapshot import grasp_scene
+
+    write_text(out, grasp_scene(report, title=spec.name).html())
+
+
+def _refuse_hand_files(grasp: Any, *outputs: OutputFile | None) -> None:
+    """Refuse an output that is the grasp's URDF or one of its meshes (known once loaded)."""
+    hand = grasp.hand
+    if hand is None:
         return
-    p = Path(path)
-    parent = _parent(p)
-    if p.is_dir():
-        raise SpecError(f"{what}: {p} is a directory, not a file")
-    if not parent.is_dir():
-        raise SpecError(f"{what}: folder {parent} does not exist")
-    try:  # the honest test (root ignores permission bits; some file systems refuse files)
-        fd, probe = tempfile.mkstemp(dir=parent, prefix=f".{p.name}.", suffix=".probe")
-        os.close(fd)
-        os.unlink(probe)
-    except OSError as exc:
-        raise SpecError(f"{what}: cannot write {p} ({exc.strerror or exc})") from None
-    if p.exists() and not os.access(p, os.W_OK):
-        raise SpecError(f"{what}: cannot write {p} (permission denied)")
-
-
-def _parent(p: Path) -> Path:
-    return p.parent if str(p.parent) else Path(".")
-
-
-def _atomic_write(path: Path, text: str) -> None:
-    """Write all of ``text`` or nothing: a temporary file in the same folder, then rename."""
-    try:
-        fd, tmp = tempfile.mkstemp(dir=_parent(path), prefix=f".{path.name}.", suffix=".tmp")
-    except OSError as exc:
-        raise SpecError(f"cannot write {path} ({exc.strerror or exc})") from None
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
-            f.write(text)
-        os.replace(tmp, path)
-    except OSError as exc:
-        Path(tmp).unlink(missing_ok=True)
-        raise SpecError(f"cannot write {path} ({exc.strerror or exc})") from None
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-
-
-def _read_configs(path: Path, names: list[str]) -> list[np.ndarray]:
-    if not path.is_file():
-        raise SpecError(f"{path}: no such configurations file")
-    if path.suffix.lower() == ".npy":
-        try:
-            data = np.load(path, allow_pickle=False)
-        except (ValueError, OSError) as exc:
-            raise SpecError(f"{path}: not a .npy array ({exc})") from None
-        data = np.atleast_2d(np.asarray(data, dtype=float))
-    elif path.suffix.lower() == ".csv":
-        data = _read_csv(path, names)
-    else:
-        raise SpecError(f"{path}: --configs must be a .csv or .npy file")
-    if data.ndim != 2 or data.shape[1] != len(names):
-        raise SpecError(
-            f"{path}: each configuration needs {len(names)} values {names}, got shape {data.shape}"
-        )
-    bad = np.flatnonzero(~np.all(np.isfinite(data), axis=1))
-    if bad.size:
-        raise SpecError(f"{path}: row {int(bad[0])} has a non-finite value")
-    if data.shape[0] == 0:
-        raise SpecError(f"{path}: no configurations")
-    return list(data)
-
-
-def _read_csv(path: Path, names: list[str]) -> np.ndarray:
-    with path.open(newline="", encoding="utf-8") as f:
-        rows = [r for r in csv.reader(f) if r and not r[0].startswith("#")]
-    if not rows:
-        raise SpecError(f"{path}: no configurations")
-    header = rows[0]
-    order: list[int] | None = None
-    if not _is_number(header[0]):
-        missing = [n for n in names if n not in header]
-        if missing:
-            raise SpecError(f"{path}: header lacks joints {missing}")
-        order = [header.index(n) for n in names]
-        rows = rows[1:]
-    out = []
-    for k, r in enumerate(rows):
-        try:
-            values = [float(x) for x in r]
-        except ValueError:
-            raise SpecError(f"{path}: row {k} is not all numbers: {r}") from None
-        out.append([values[i] for i in order] if order is not None else values)
-    return np.array(out, dtype=float) if out else np.zeros((0, len(names)))
-
-
-def _is_number(text: str) -> bool:
-    try:
-        float(text)
-    except ValueError:
-        return False
-    return True
+    inputs: list[tuple[str, Any]] = [("the hand's URDF", hand.urdf_path)]
+    inputs += [("a mesh of the hand", m) for m in mesh_files(hand.urdf_path)]
+    for out in outputs:
+        if out is not None:
+            out.refuse_inputs(inputs)
 
 
 def _same_h(y: Any, grasp: Any) -> bool:
