@@ -1,10 +1,14 @@
 """URDF files read and checked before Pinocchio sees them, and the text Pinocchio gets.
 
-Checks, in order: well-formed XML, a connected tree of named links and joints, limits on
-revolute and prismatic joints, mimic leaders that exist (and no mimic cycle), every mesh file
-found, then yourdfpy's own validation. Each problem raises :class:`~prehensile.errors.URDFError`
-naming the file and the element. Every joint of a hand has one DoF (revolute, prismatic or
-continuous) or none (fixed).
+Checks, in order: a regular file (not a link loop), well-formed XML, every number of the
+links, joints and materials finite and of the right count (``<origin xyz>``, ``<axis>``,
+``<limit>``, ...), a connected tree of named links and joints, limits on revolute and prismatic
+joints, a non-zero axis on every movable joint, mimic leaders that exist (and no mimic cycle),
+every mesh file found and looking like a mesh of its format, then yourdfpy's own validation.
+Each problem raises :class:`~prehensile.errors.URDFError` naming the file and the element (a
+mesh file that is not a mesh: :class:`~prehensile.errors.MeshError` naming the mesh file; the
+value checks are in :mod:`prehensile.hands.urdf_checks`). Every joint of a hand has one DoF
+(revolute, prismatic or continuous) or none (fixed).
 
 :func:`subtree` keeps the part of a URDF below one link (a hand on an arm);
 :func:`pinocchio_xml` drops the ``<mimic>`` tags (the coupling carries them, see
@@ -24,6 +28,7 @@ from lxml import etree
 
 from ..errors import NameNotFoundError, URDFError
 from .catalogue import package_dirs
+from .urdf_checks import check_axis, check_mesh_file, check_numbers
 
 #: Joint types that carry one DoF.
 MOVABLE = ("revolute", "prismatic", "continuous")
@@ -85,9 +90,7 @@ def read_urdf(path: str | Path, extra_package_dirs: Sequence[str | Path] = ()) -
     Raises:
         URDFError: naming the file and the offending element.
     """
-    path = Path(path).expanduser().resolve()
-    if not path.is_file():
-        raise URDFError(path, "file not found")
+    path = _regular_file(Path(path).expanduser())
     try:
         tree = etree.parse(str(path), etree.XMLParser(remove_comments=True))
     except etree.XMLSyntaxError as exc:
@@ -95,6 +98,7 @@ def read_urdf(path: str | Path, extra_package_dirs: Sequence[str | Path] = ()) -
     root = tree.getroot()
     if root.tag != "robot":
         raise URDFError(path, f"the root element is <{root.tag}>, expected <robot>")
+    check_numbers(path, root)
     links = _read_links(path, root)
     joints = _read_joints(path, root, links)
     root_link = _check_tree(path, links, joints)
@@ -103,6 +107,19 @@ def read_urdf(path: str | Path, extra_package_dirs: Sequence[str | Path] = ()) -
     meshes = _resolve_meshes(path, links, dirs)
     _yourdfpy_validate(path)
     return CheckedUrdf(path, root, links, joints, root_link, meshes)
+
+
+def _regular_file(path: Path) -> Path:
+    """The absolute path of an existing regular file: not a link loop, a folder or a FIFO."""
+    try:
+        resolved = path.resolve(strict=True)
+    except FileNotFoundError:
+        raise URDFError(path.absolute(), "file not found") from None
+    except (RuntimeError, OSError) as exc:  # Python 3.11 raises RuntimeError on a loop
+        raise URDFError(path.absolute(), f"cannot resolve the path ({exc})") from None
+    if not resolved.is_file():
+        raise URDFError(resolved, "not a regular file")
+    return resolved
 
 
 def _where(element: Any) -> str:
@@ -156,6 +173,8 @@ def _read_joints(path: Path, root: Any, links: Mapping[str, Any]) -> dict[str, U
                     path, f'joint "{name}"{_where(el)}: {end} link "{link}" is not defined'
                 )
             ends[end] = link
+        if kind in MOVABLE:
+            check_axis(path, el, name)
         lower, upper = -math.inf, math.inf
         if kind in ("revolute", "prismatic"):
             limit = el.find("limit")
@@ -269,8 +288,36 @@ def _resolve_meshes(path: Path, links: Mapping[str, Any], dirs: Sequence[Path]) 
                         f'link "{link_name}"{_where(el)}: {kind} mesh "{filename}" not found '
                         f"(looked for {looked})",
                     )
+                check_mesh_file(hit, f'link "{link_name}" {kind} mesh of {path}{_where(el)}')
                 found[filename] = str(hit)
     return found
+
+
+def mesh_files(path: str | Path, extra_package_dirs: Sequence[str | Path] = ()) -> list[Path]:
+    """The mesh files a URDF names that exist, found as :func:`read_urdf` finds them.
+
+    A cheap look (the XML only, nothing checked) for a caller that must not write over them.
+
+    Args:
+        path: The URDF file.
+        extra_package_dirs: As for :func:`read_urdf`.
+
+    Returns:
+        The existing mesh files; empty for a file that is not readable XML.
+    """
+    urdf = Path(path)
+    try:
+        root = etree.parse(str(urdf), etree.XMLParser(remove_comments=True)).getroot()
+    except (OSError, etree.XMLSyntaxError):
+        return []
+    dirs = [Path(d) for d in extra_package_dirs] + package_dirs()
+    out = []
+    for el in root.iterfind("link/*/geometry/mesh"):
+        candidates = _mesh_candidates(el.get("filename", ""), urdf, dirs)
+        hit = next((c for c in candidates if c.is_file()), None)
+        if hit is not None:
+            out.append(hit)
+    return out
 
 
 def _mesh_candidates(filename: str, urdf: Path, dirs: Sequence[Path]) -> list[Path]:

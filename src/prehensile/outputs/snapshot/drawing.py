@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ...errors import InvalidInputError
+from ...errors import InvalidInputError, MeshError
 from ...model.contact import Contact
 from .recorder import (
     FloatArray,
@@ -96,7 +96,10 @@ def hand_geometry(hand: Any, q: Any, which: str) -> list[tuple[Any, FloatArray]]
     if q is None:
         raise InvalidInputError(f'the grasp has hand "{hand.name}" but no configuration q')
     model = hand.model
-    gmodel = hand.visual_model if which == "visual" else hand.collision_model
+    try:
+        gmodel = hand.visual_model if which == "visual" else hand.collision_model
+    except (ValueError, RuntimeError) as exc:  # the mesh loader's many-line message
+        raise _mesh_error(hand, which, exc) from None
     data = model.createData()  # not the hand's own: a snapshot leaves the hand untouched
     gdata = pin.GeometryData(gmodel)
     pin.forwardKinematics(model, data, hand.q_full(q))
@@ -105,6 +108,19 @@ def hand_geometry(hand: Any, q: Any, which: str) -> list[tuple[Any, FloatArray]]
         (go, np.asarray(gdata.oMg[i].homogeneous, dtype=float))
         for i, go in enumerate(gmodel.geometryObjects)
     ]
+
+
+def _mesh_error(hand: Any, which: str, exc: Exception) -> MeshError:
+    """One line for a mesh the loader cannot read: the file, and the loader's reason."""
+    text = str(exc)
+    found = re.search(r"Could not load resource (\S+)", text)
+    skip = ("From ", "in function", "at line", "message:", "Hint:")
+    lines = [line.strip() for line in text.splitlines() if line.strip()]
+    reason = next((line for line in lines if not line.startswith(skip)), type(exc).__name__)
+    where = found.group(1) if found else hand.urdf_path
+    return MeshError(
+        where, f"the mesh loader cannot read the hand's {which} geometry ({reason[:200]})"
+    )
 
 
 def draw_hand(s: MeshcatScene, geometry: list[tuple[Any, FloatArray]]) -> None:
