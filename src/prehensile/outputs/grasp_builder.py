@@ -24,7 +24,7 @@ from ..model.contact import Contact
 from ..model.grasp import Grasp
 from ..model.stiffness import Stiffness
 from .grasp_file import ContactSpec, GraspSpec, ObjectSpec
-from .spec_validator import SpecValidator
+from .spec_validator import SpecValidator, describe, shorten
 
 
 def build_grasp(spec: GraspSpec, hand: Any = None) -> Grasp:
@@ -45,6 +45,8 @@ def build_grasp(spec: GraspSpec, hand: Any = None) -> Grasp:
             hand = load_hand(spec.hand)
         except HandNotFoundError as exc:
             raise v.error("hand", str(exc)) from exc
+        except OSError as exc:  # a path the system refuses (too long, a loop of links)
+            raise v.error("hand", f"cannot read {describe(spec.hand)} ({exc.strerror})") from None
     q = _resolve_q(v, spec, hand)
     obj = make_object(spec.obj, v) if spec.obj is not None else None
     contacts: list[Contact] = []
@@ -53,7 +55,7 @@ def build_grasp(spec: GraspSpec, hand: Any = None) -> Grasp:
         if cs.link is not None and cs.link not in hand.links:
             known = ", ".join(hand.fingertips) or ", ".join(hand.links[:20])
             raise v.error(
-                f"{path}.link", f'"{cs.link}" is not a link of {hand.name} (e.g. {known})'
+                f"{path}.link", f'"{shorten(cs.link)}" is not a link of {hand.name} (e.g. {known})'
             )
         if cs.position is None or cs.normal is None:
             contacts.append(_found_contact(v, spec, hand, q, cs, path))
@@ -62,8 +64,20 @@ def build_grasp(spec: GraspSpec, hand: Any = None) -> Grasp:
             contacts.append(_contact(cs, cs.position, cs.normal, path))
         except ContactError as exc:
             raise v.error(path, str(exc)) from exc
+    for i, c in enumerate(contacts):
+        if c.dim != contacts[0].dim:
+            raise v.error(
+                f"contacts[{i}]", f"{c.dim}-D, but contacts[0] is {contacts[0].dim}-D (a contact "
+                "found on the object is 3-D)")  # fmt: skip
     stiffness = None
     if spec.stiffness is not None:
+        joint = spec.stiffness.get("joint")
+        if isinstance(joint, tuple) and len(joint) != len(hand.joint_names):
+            raise v.error(
+                "stiffness.joint",
+                f"{hand.name} has {len(hand.joint_names)} actuated DoF, got {len(joint)} "
+                "values (give one number, or one per DoF)",
+            )
         try:
             stiffness = Stiffness(**spec.stiffness)
         except InvalidInputError as exc:
@@ -71,6 +85,11 @@ def build_grasp(spec: GraspSpec, hand: Any = None) -> Grasp:
     origin = spec.object_origin
     if origin is None and spec.obj is not None:
         origin = spec.obj.position[: contacts[0].dim]
+    elif origin is not None and len(origin) != contacts[0].dim:
+        raise v.error(
+            "object_origin",
+            f"expected {contacts[0].dim} numbers like the contacts' positions, got {len(origin)}",
+        )
     try:
         return hand.grasp(
             q,

@@ -29,26 +29,36 @@ Schema (every field but ``hand``, ``q`` and ``contacts`` is optional)::
     quality: {f_min: 0.1, f_max: 100.0, kappa: 1.0e-5}
     check_limits: true
 
-Every validation error is a :class:`~prehensile.SpecError` that names the file, the field path
-(``contacts[2].normal``) and what was expected. This module parses and validates;
+Every validation error is a :class:`~prehensile.SpecError` whose one-line message names the
+file, the field path (``contacts[2].normal``) and what was expected. The file is read by
+:func:`prehensile.outputs.document_loader.read_document`, which bounds its size, nesting and
+lengths, refuses YAML anchors, aliases and repeated keys, and reads numbers as YAML 1.2 and
+JSON do (``1e-5`` is a number); numbers are bounded as
+:mod:`prehensile.outputs.spec_validator` documents. This module parses and validates;
 :func:`prehensile.outputs.grasp_builder.build_grasp` turns a :class:`GraspSpec` into a
 :class:`~prehensile.Grasp`.
 """
 
 from __future__ import annotations
 
-import json
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import yaml
-
-from ..errors import SpecError
 from ..model.contact import CONTACT_MODELS
-from .spec_validator import SpecValidator, describe
+from ..quality.index import QualitySettings
+from .document_loader import read_document
+from .spec_validator import (
+    FORCE_RANGE,
+    MAX_FRICTION,
+    MAX_STIFFNESS_RATIO,
+    STIFFNESS_RANGE,
+    SpecValidator,
+    describe,
+    number,
+)
 
 OBJECT_SHAPES = ("sphere", "box", "cylinder", "capsule", "convex_hull")
 _TOP_FIELDS = {
@@ -131,22 +141,11 @@ def load_spec(path: str | Path) -> GraspSpec:
     """Read and validate a grasp file (``.yaml``, ``.yml`` or ``.json``).
 
     Raises:
-        SpecError: if the file is missing, unreadable, not YAML/JSON, or breaks the schema.
+        SpecError: if the file is missing, unreadable, not YAML/JSON, breaks a limit of
+            :mod:`~prehensile.outputs.document_loader` or the schema.
     """
     p = Path(path)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise SpecError(f"{p}: no such grasp file") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise SpecError(f"{p}: cannot read the grasp file ({exc})") from None
-    try:
-        data = json.loads(text) if p.suffix.lower() == ".json" else yaml.safe_load(text)
-    except (json.JSONDecodeError, yaml.YAMLError) as exc:
-        detail = str(exc).replace("\n", " ")
-        kind = "JSON" if p.suffix.lower() == ".json" else "YAML"
-        raise SpecError(f"{p}: not valid {kind}: {detail}") from None
-    return parse_spec(data, source=p)
+    return parse_spec(read_document(p), source=p)
 
 
 def parse_spec(data: Any, source: Path | None = None) -> GraspSpec:
@@ -155,13 +154,14 @@ def parse_spec(data: Any, source: Path | None = None) -> GraspSpec:
     Args:
         data: The mapping (as YAML or JSON gives it).
         source: The file it came from; relative hand paths resolve against its folder.
+
+    Raises:
+        SpecError: naming the file and the field for anything that breaks the schema.
     """
     v = SpecValidator(source)
     if not isinstance(data, Mapping):
         raise v.error("", f"the top level must be a mapping of fields, got {describe(data)}")
-    unknown = sorted(set(data) - _TOP_FIELDS)
-    if unknown:
-        raise v.error(unknown[0], f"unknown field; expected one of {sorted(_TOP_FIELDS)}")
+    v.fields(data, _TOP_FIELDS)
     hand = v.string(data, "hand", required=True)
     assert hand is not None
     if hand.endswith(".urdf") or "/" in hand:
@@ -170,8 +170,8 @@ def parse_spec(data: Any, source: Path | None = None) -> GraspSpec:
     q = _parse_q(v, data)
     q_unit = v.string(data, "q_unit") or "rad"
     if q_unit not in ("rad", "deg"):
-        raise v.error("q_unit", f'expected "rad" or "deg", got "{q_unit}"')
-    friction = v.number(data, "friction", default=0.5, minimum=0.0)
+        raise v.error("q_unit", f'expected "rad" or "deg", got {describe(q_unit)}')
+    friction = v.number(data, "friction", default=0.5, minimum=0.0, limit=MAX_FRICTION)
     model = v.choice(data, "model", CONTACT_MODELS, default="point_with_friction")
     torsional = v.number(data, "torsional_friction", default=0.0, minimum=0.0)
     raw_contacts = data.get("contacts")
@@ -183,13 +183,26 @@ def parse_spec(data: Any, source: Path | None = None) -> GraspSpec:
         _parse_contact(v, item, f"contacts[{i}]", friction, model, torsional)
         for i, item in enumerate(raw_contacts)
     )
+    dims = [(i, len(c.position)) for i, c in enumerate(contacts) if c.position is not None]
+    for i, dim in dims[1:]:
+        if dim != dims[0][1]:
+            raise v.error(
+                f"contacts[{i}].position",
+                f"{dim} numbers, but contacts[{dims[0][0]}] has {dims[0][1]}; a grasp is "
+                "planar (2) or spatial (3)",
+            )
     obj = _parse_object(v, data["object"]) if data.get("object") is not None else None
     origin = v.vector(data, "object_origin", None, path="object_origin")
+    if origin is not None and dims and len(origin) != dims[0][1]:
+        raise v.error(
+            "object_origin",
+            f"expected {dims[0][1]} numbers like the contacts' positions, got {len(origin)}",
+        )
     stiffness = _parse_stiffness(v, data.get("stiffness"))
     quality = _parse_quality(v, data.get("quality"))
     check_limits = data.get("check_limits", True)
     if not isinstance(check_limits, bool):
-        raise v.error("check_limits", f"expected true or false, got {check_limits!r}")
+        raise v.error("check_limits", f"expected true or false, got {describe(check_limits)}")
     name = v.string(data, "name") or (source.stem if source is not None else "grasp")
     return GraspSpec(
         source=source,
@@ -214,7 +227,7 @@ def _parse_q(v: SpecValidator, data: Mapping[str, Any]) -> tuple[float, ...] | d
         out = {}
         for key, value in raw.items():
             if not isinstance(key, str):
-                raise v.error("q", f"joint names must be strings, got {key!r}")
+                raise v.error("q", f"joint names must be strings, got {describe(key)}")
             out[key] = v.finite(value, f"q.{key}")
         return out
     if isinstance(raw, (int, float)) and not isinstance(raw, bool):
@@ -231,9 +244,7 @@ def _parse_contact(
 ) -> ContactSpec:
     if not isinstance(item, Mapping):
         raise v.error(path, f"expected a mapping with link, position, normal; got {describe(item)}")
-    unknown = sorted(set(item) - _CONTACT_FIELDS)
-    if unknown:
-        raise v.error(f"{path}.{unknown[0]}", f"unknown field; expected {sorted(_CONTACT_FIELDS)}")
+    v.fields(item, _CONTACT_FIELDS, path)
     link = v.string(item, "link", path=f"{path}.link")
     position = v.vector(item, "position", None, path=f"{path}.position")
     normal = v.vector(item, "normal", None, path=f"{path}.normal")
@@ -251,7 +262,8 @@ def _parse_contact(
         link=link,
         position=position,
         normal=normal,
-        friction=v.number(item, "friction", default=friction, minimum=0.0, path=f"{path}.friction"),
+        friction=v.number(item, "friction", default=friction, minimum=0.0,
+                          path=f"{path}.friction", limit=MAX_FRICTION),
         model=v.choice(item, "model", CONTACT_MODELS, default=model, path=f"{path}.model"),
         torsional_friction=v.number(
             item, "torsional_friction", default=torsional, minimum=0.0,
@@ -265,9 +277,7 @@ def _parse_object(v: SpecValidator, raw: Any) -> ObjectSpec:
     if not isinstance(raw, Mapping):
         raise v.error("object", f"expected a mapping with shape and size, got {describe(raw)}")
     allowed = {"shape", "size", "radius", "length", "vertices", "position", "rpy", "rpy_deg"}
-    unknown = sorted(set(raw) - allowed)
-    if unknown:
-        raise v.error(f"object.{unknown[0]}", f"unknown field; expected {sorted(allowed)}")
+    v.fields(raw, allowed, "object")
     shape = v.choice(raw, "shape", OBJECT_SHAPES, default=None, path="object.shape")
     if shape is None:
         raise v.error("object.shape", f"required; one of {list(OBJECT_SHAPES)}")
@@ -314,35 +324,55 @@ def _parse_object(v: SpecValidator, raw: Any) -> ObjectSpec:
 
 
 def _parse_stiffness(v: SpecValidator, raw: Any) -> dict[str, Any] | None:
+    """The stiffness keywords, each in STIFFNESS_RANGE, within MAX_STIFFNESS_RATIO together."""
     if raw is None:
         return None
     if not isinstance(raw, Mapping):
         raise v.error(
             "stiffness", f"expected a mapping (normal, tangential, ...), got {describe(raw)}"
         )
+    v.fields(raw, ("normal", "tangential", "torsional", "joint"), "stiffness")
     out: dict[str, Any] = {}
-    for key in raw:
-        if key not in ("normal", "tangential", "torsional", "joint"):
-            raise v.error(f"stiffness.{key}", "unknown field; expected normal, tangential, "
-                          "torsional, joint")  # fmt: skip
-        value = raw[key]
+    values: list[tuple[str, float]] = []  # every value with its field path
+    for key, value in raw.items():
         if key == "joint" and isinstance(value, list):
-            out[key] = tuple(v.positive(x, f"stiffness.joint[{i}]") for i, x in enumerate(value))
+            if not value:
+                raise v.error("stiffness.joint", "expected a number or one per actuated DoF")
+            joint = [(f"stiffness.joint[{i}]", x) for i, x in enumerate(value)]
+            out[key] = tuple(v.positive(x, where, STIFFNESS_RANGE) for where, x in joint)
+            values.extend(zip((w for w, _ in joint), out[key], strict=True))
         else:
-            out[key] = v.positive(value, f"stiffness.{key}")
+            out[key] = v.positive(value, f"stiffness.{key}", STIFFNESS_RANGE)
+            values.append((f"stiffness.{key}", out[key]))
+    unset = [k for k in ("normal", "tangential", "torsional", "joint") if k not in out]
+    if unset:
+        values.append((f"stiffness.{unset[0]} (default)", 1.0))
+    low = min(values, key=lambda item: item[1])
+    high = max(values, key=lambda item: item[1])
+    if high[1] > MAX_STIFFNESS_RATIO * low[1]:
+        (where, x), (other, y) = (low, high) if high[0].endswith("(default)") else (high, low)
+        raise v.error(
+            where,
+            f"{number(x)} against {number(y)} ({other}): the stiffnesses may differ by a factor "
+            f"of at most {MAX_STIFFNESS_RATIO:g} (MAX_STIFFNESS_RATIO), or K is singular",
+        )
     return out
 
 
 def _parse_quality(v: SpecValidator, raw: Any) -> dict[str, float]:
+    """f_min, f_max and kappa, each in FORCE_RANGE, with f_min < f_max (defaults counted)."""
     if raw is None:
         return {}
     if not isinstance(raw, Mapping):
         raise v.error("quality", f"expected a mapping (f_min, f_max, kappa), got {describe(raw)}")
-    out = {}
-    for key in raw:
-        if key not in ("f_min", "f_max", "kappa"):
-            raise v.error(f"quality.{key}", "unknown field; expected f_min, f_max, kappa")
-        out[key] = v.positive(raw[key], f"quality.{key}")
-    if "f_min" in out and "f_max" in out and out["f_min"] >= out["f_max"]:
-        raise v.error("quality.f_max", f"must exceed f_min = {out['f_min']}")
+    v.fields(raw, ("f_min", "f_max", "kappa"), "quality")
+    out = {key: v.positive(value, f"quality.{key}", FORCE_RANGE) for key, value in raw.items()}
+    defaults = QualitySettings()
+    f_min = out.get("f_min", defaults.f_min)
+    f_max = out.get("f_max", defaults.f_max)
+    if f_min >= f_max:
+        if "f_max" in out:
+            given = "" if "f_min" in out else " (the default)"
+            raise v.error("quality.f_max", f"must exceed f_min = {number(f_min)}{given}")
+        raise v.error("quality.f_min", f"must be below f_max = {number(f_max)} (the default)")
     return out
