@@ -7,6 +7,12 @@ defective* when h = dim F_hc < h0 = dim N(G). The stiffness K is
 :mod:`prehensile.model.stiffness`'s; the compiled kernel
 (:mod:`prehensile.numerics.internal_kernel`) forms K and E for the usual grasp, and what it
 does not certify is finished here by the SVD.
+
+Every rank and null space of G is decided on G normalised
+(:func:`~prehensile.numerics.linalg.normalised_wrenches`: moments about the grasp's central
+point, force and moment rows scaled to unit size), a left multiplication by an invertible
+matrix: N(G), F_hc and E are those of G itself, and rank G, h0 and h do not depend on the
+choice of origin or of the length unit.
 """
 
 from __future__ import annotations
@@ -24,6 +30,7 @@ from ..numerics.linalg import (
     canonical_signs,
     internal_kernel_module,
     norm_fro,
+    normalised_wrenches,
     nullspace,
     range_basis,
     rank,
@@ -162,7 +169,7 @@ def checked_internal_forces(
         The same :class:`InternalForces` as :func:`controllable_internal_forces`.
     """
     if J is None:
-        basis, rank_G = nullspace(G, rank_rtol)
+        basis, rank_G = nullspace(normalised_wrenches(G)[0], rank_rtol)
         return InternalForces(basis, basis, rank_G, None, rank_rtol)
     return _solve(G, J, C, rank_rtol, False)[1]
 
@@ -204,8 +211,11 @@ def _solve(
 
     The kernel certifies rank G = d and rank NᵀJ = h0 (the usual grasp: E = N(G)) and
     inverts C; whatever it does not certify is decided here by the SVD, so the ranks are
-    always the SVD's. With ``isotropic`` = (a, b) the kernel forms C = a J Jᵀ + b I.
+    always the SVD's. With ``isotropic`` = (a, b) the kernel forms C = a J Jᵀ + b I. G is
+    first normalised (:func:`~prehensile.numerics.linalg.normalised_wrenches`): the same
+    N(G), ranks free of origin and unit.
     """
+    G = normalised_wrenches(G)[0]
     d, m = G.shape
     N = np.empty((m, max(m - d, 0)))
     if isotropic is not None:

@@ -17,7 +17,9 @@ SVD path of :mod:`prehensile.model.internal_forces`, so every rank decision stay
 Entry points: :func:`run` (K, N, E from G, J and C), :func:`run_isotropic` (C = a J Jᵀ + b I
 formed here) and :func:`point_contacts` (J and G of 3-D point contacts from Pinocchio's joint
 twists), each writing into arrays the caller allocates and checking their shapes first;
-:func:`nullspace` and :func:`full_row_rank` on their own.
+:func:`nullspace` and :func:`full_row_rank` on their own; :func:`normalise_wrenches`, the
+origin- and unit-free frame in which every rank of a wrench matrix is decided
+(:func:`prehensile.numerics.linalg.normalised_wrenches`).
 
 Tolerances arrive as arguments so that their names and defaults stay in
 :mod:`prehensile.numerics.linalg`.
@@ -327,3 +329,128 @@ def point_contacts(Jw: F, r1: F, mask: F, J: F, G: F) -> None:
         G[4, row + 2] = -x
         G[5, row] = -y
         G[5, row + 1] = x
+
+
+@njit(cache=True)
+def normalise_wrenches(M: F, ridge: float, floor: float, Mn: F, W: F) -> None:
+    """Mn = W M / c: the wrench matrix M (d x n, d = 6 or 3) in a frame free of origin and unit.
+
+    c = max |M|. Moments are taken about the point p that minimises their Frobenius norm
+    (a 3 x 3, or 2 x 2, least-squares problem: the contacts' centroid for point contacts with
+    friction), then the force rows are divided by their Frobenius norm a and the moment rows
+    by theirs, b = max(‖M_p‖, ``floor`` · ‖M_o‖) (M_o the moments about the given origin):
+    cancellation beyond that factor is round-off. W = [I/a 0; C/b I/b] with C M_f the change
+    of moments (C = −S(p), or (p_y, −p_x) in the plane) is invertible, so N(Mn) = N(M).
+    ``ridge`` · a² on the normal matrix's diagonal keeps p finite when every force is
+    parallel. A zero M gives Mn = 0 and W = I.
+
+    Args:
+        M: d x n matrix, rows (force; moment), finite.
+        ridge: Relative regularisation of the least-squares point.
+        floor: The least size of the moments about p, relative to those about the origin.
+        Mn: d x n output.
+        W: d x d output.
+    """
+    d, n = M.shape
+    if (d != 6 and d != 3) or Mn.shape != (d, n) or W.shape != (d, d):
+        raise ValueError("normalise_wrenches: M must be 6 x n or 3 x n, Mn like M, W d x d")
+    k = 3 if d == 6 else 2
+    c = 0.0
+    for i in range(d):
+        for j in range(n):
+            c = max(c, abs(M[i, j]))
+    W[:, :] = 0.0
+    if not c > 0.0:
+        for i in range(d):
+            W[i, i] = 1.0
+        Mn[:, :] = 0.0
+        return
+    inv_c = 1.0 / c
+    # scaled sums: FF = F Fᵀ, P = F Moᵀ, b0 = ‖Mo‖²
+    FF = np.zeros((k, k))
+    P = np.zeros((k, d - k))
+    b0 = 0.0
+    for j in range(n):
+        for r in range(k):
+            f = M[r, j] * inv_c
+            for t in range(k):
+                FF[r, t] += f * M[t, j] * inv_c
+            for t in range(d - k):
+                P[r, t] += f * M[k + t, j] * inv_c
+        for t in range(d - k):
+            m = M[k + t, j] * inv_c
+            b0 += m * m
+    a2 = 0.0
+    for r in range(k):
+        a2 += FF[r, r]
+    C = np.zeros((d - k, k))
+    if a2 > 0.0:
+        w = 1.0 / a2
+        if k == 3:
+            # (a² I − F Fᵀ) p = Σ f_j × m_j, divided by a²
+            h00 = 1.0 + ridge - FF[0, 0] * w
+            h11 = 1.0 + ridge - FF[1, 1] * w
+            h22 = 1.0 + ridge - FF[2, 2] * w
+            h01 = -FF[0, 1] * w
+            h02 = -FF[0, 2] * w
+            h12 = -FF[1, 2] * w
+            r0 = (P[1, 2] - P[2, 1]) * w
+            r1 = (P[2, 0] - P[0, 2]) * w
+            r2 = (P[0, 1] - P[1, 0]) * w
+            c00 = h11 * h22 - h12 * h12
+            c01 = h02 * h12 - h01 * h22
+            c02 = h01 * h12 - h02 * h11
+            det = h00 * c00 + h01 * c01 + h02 * c02
+            if det > 0.0:
+                c11 = h00 * h22 - h02 * h02
+                c12 = h01 * h02 - h00 * h12
+                c22 = h00 * h11 - h01 * h01
+                p0 = (c00 * r0 + c01 * r1 + c02 * r2) / det
+                p1 = (c01 * r0 + c11 * r1 + c12 * r2) / det
+                p2 = (c02 * r0 + c12 * r1 + c22 * r2) / det
+                # moments about p: m − p × f = m + C f, C = −S(p)
+                C[0, 1] = p2
+                C[0, 2] = -p1
+                C[1, 0] = -p2
+                C[1, 2] = p0
+                C[2, 0] = p1
+                C[2, 1] = -p0
+        else:
+            # min Σ (m_j − p_x f_yj + p_y f_xj)²: [[Σfy², −Σfxfy], [−Σfxfy, Σfx²]] p = (Σfy m, −Σfx m)
+            h00 = FF[1, 1] * w + ridge
+            h11 = FF[0, 0] * w + ridge
+            h01 = -FF[0, 1] * w
+            r0 = P[1, 0] * w
+            r1 = -P[0, 0] * w
+            det = h00 * h11 - h01 * h01
+            if det > 0.0:
+                p0 = (h11 * r0 - h01 * r1) / det
+                p1 = (h00 * r1 - h01 * r0) / det
+                C[0, 0] = p1
+                C[0, 1] = -p0
+    # moments about p (scaled), and their size
+    b2 = 0.0
+    for j in range(n):
+        for t in range(d - k):
+            m = M[k + t, j] * inv_c
+            for r in range(k):
+                m += C[t, r] * M[r, j] * inv_c
+            Mn[k + t, j] = m
+            b2 += m * m
+    a = math.sqrt(a2) if a2 > 0.0 else 1.0
+    b = max(math.sqrt(b2), floor * math.sqrt(b0))
+    if not b > 0.0:
+        b = 1.0  # no moments at all: any scale leaves them zero
+    inv_a = 1.0 / a
+    inv_b = 1.0 / b
+    for j in range(n):
+        for r in range(k):
+            Mn[r, j] = M[r, j] * inv_c * inv_a
+        for t in range(d - k):
+            Mn[k + t, j] *= inv_b
+    for r in range(k):
+        W[r, r] = inv_a
+    for t in range(d - k):
+        W[k + t, k + t] = inv_b
+        for r in range(k):
+            W[k + t, r] = C[t, r] * inv_b

@@ -5,6 +5,13 @@ so that a rank means the same thing everywhere: the number of singular values ab
 ``rtol`` times σ_max (or times a larger reference ``scale`` where one is given), with
 :data:`RANK_RTOL` the default ``rtol``.
 
+Ranks of wrench matrices (G, the constraint matrix GN) are decided on
+:func:`normalised_wrenches`, so that they do not depend on the choice of origin or of the
+length unit: moments about the grasp's own central point (the contacts' centroid for point
+contacts with friction), force and moment rows each scaled to unit size. That is a left
+multiplication by an invertible W, which leaves N(G) (hence E of Eq. 10 and the form-closure
+margin) unchanged; motions map back by Wᵀ.
+
 These calls sit in planners' inner loops on matrices of a few dozen entries, where numpy's
 wrappers cost more than the work: LAPACK is called directly (``gesdd``, ``posv``), a nonzero
 ``info`` (no convergence, not positive definite) falls back to numpy, identities are made
@@ -30,6 +37,14 @@ RANK_RTOL = 1e-9
 #: :func:`prehensile.numerics.internal_kernel.full_row_rank`); closer calls go to the SVD.
 #: It changes no decision.
 FULL_RANK_SCREEN = 1e-8
+#: :func:`normalised_wrenches` scales the moments about the grasp's central point to unit size,
+#: but by no more than 1/MOMENT_FLOOR times the moments about the given origin: below that
+#: they are round-off of the cancellation (origins more than ~10⁴ grasp sizes away). It also
+#: bounds the condition of the map W back to the user's frame.
+MOMENT_FLOOR = 1e-4
+#: Relative ridge of the least-squares central point of :func:`normalised_wrenches` (finite
+#: when every force is parallel; it moves the point by a negligible fraction otherwise).
+CENTRE_RIDGE = 1e-12
 #: The smallest positive normal float: the floor of every rank threshold's reference, so
 #: that a zero matrix has rank 0.
 TINY = float(np.finfo(float).tiny)
@@ -59,6 +74,41 @@ def identity(n: int) -> NDArray[np.float64]:
     eye = np.asfortranarray(np.eye(n))
     eye.setflags(write=False)
     return eye
+
+
+def normalised_wrenches(
+    M: NDArray[np.float64],
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """M (d x n) in a frame free of the origin and of the length unit: (Mn, W), Mn = W M / c.
+
+    For a wrench matrix (d = 6 rows force; moment, or 3 in the plane) the moments are taken
+    about the point p that minimises their Frobenius norm — the contacts' centroid for point
+    contacts with friction, in general the least-squares point of the contact force lines —
+    and the force rows and moment rows are each divided by their Frobenius norm (the ratio
+    of the two is the grasp's characteristic length; the moment rows by no more than
+    1/:data:`MOMENT_FLOOR` times the moments about the given origin). c = max |M|, so any
+    finite M is safe from overflow. Other row counts are only divided by c (W = I).
+
+    W (d x d) is invertible: N(Mn) = N(M), and a motion u' of the normalised frame
+    (Mnᵀu' ≥ 0, = 0) is the motion u = Wᵀu' of the user's frame (Aᵀu has the sign of
+    Mnᵀu'); u' = W⁻ᵀu back. Computed by the compiled kernel
+    (:func:`prehensile.numerics.internal_kernel.normalise_wrenches`).
+    """
+    d, n = M.shape
+    if d not in (3, 6) or n == 0:
+        c = float(np.abs(M).max()) if M.size else 0.0
+        return (M / c if c > 0 else M.copy()), identity(d).copy()
+    Mn = np.empty((d, n))
+    W = np.empty((d, d))
+    internal_kernel_module().normalise_wrenches(
+        np.ascontiguousarray(M, dtype=np.float64), CENTRE_RIDGE, MOMENT_FLOOR, Mn, W
+    )
+    return Mn, W
+
+
+def wrench_rank(M: NDArray[np.float64], rtol: float = RANK_RTOL) -> int:
+    """:func:`rank` of a wrench matrix decided on :func:`normalised_wrenches` (origin-free)."""
+    return rank(normalised_wrenches(M)[0], rtol) if M.size else 0
 
 
 def norm_fro(M: NDArray[np.float64]) -> float:
