@@ -52,7 +52,9 @@ def load_hand(
 
     Raises:
         HandNotFoundError: if ``name_or_path`` is neither a catalogue name nor a URDF path.
-        URDFError: if the URDF is missing or broken (message names the file and element).
+        URDFError: if the URDF is missing, not a regular file or broken: a non-finite or
+            miscounted number, a zero joint axis, ... (message names the file and element).
+        MeshError: for a mesh file that is not a mesh of its format (names the mesh file).
         NameNotFoundError: for fingertip names that are not links of the hand.
         InvalidInputError: for a coupling, offset or base of the wrong shape or value.
     """

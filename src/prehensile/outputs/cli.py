@@ -1,6 +1,9 @@
 """prehensile: what a robot grasp can and cannot do, after Bicchi (IJRR 1995).
 
-Exit codes: 0 success, 2 bad input (file, schema, URDF, q), 1 internal error.
+Exit codes: 0 success, 2 bad input (file, schema, URDF, q, output path), 1 internal error.
+An output (--json, --html, OUT, --out) is a new file or a regular one (a symbolic link to one
+is written through), never an input, a directory or a device; it is written whole or not at
+all, keeping the permissions of the file it replaces.
 """
 
 from __future__ import annotations
@@ -169,7 +172,7 @@ def _cmd_hands(args: argparse.Namespace) -> int:
 def _cmd_batch(args: argparse.Namespace) -> int:
     suffix = args.out.suffix.lower()
     if suffix not in (".csv", ".jsonl"):
-        raise SpecError(f"{args.out}: --out must end in .csv or .jsonl")
+        raise SpecError(f"--out: {args.out} must end in .csv or .jsonl")
     out = output_file(
         args.out, "--out", [("the grasp file", args.file), ("the configurations", args.configs)]
     )
