@@ -10,6 +10,12 @@ A certificate is checked from A alone, without the solver that produced it:
 The ``*_check`` variants say what failed and measure it (a
 :class:`~prehensile.results.CertificateCheck`), for the results' ``check()``;
 :func:`unit_free_motion` turns a candidate motion from LP multipliers into a checked one.
+
+Both tests are relative, and relative to A normalised
+(:func:`~prehensile.numerics.linalg.normalised_wrenches`: moments about the contacts'
+central point, force and moment rows of unit size), so that a certificate passes or fails
+whatever the choice of origin and of the length unit: Aᵀu has the sign of Anᵀu' with
+u' = W⁻ᵀu, and N(A) = N(An).
 """
 
 from __future__ import annotations
@@ -22,7 +28,7 @@ from numpy.typing import ArrayLike, NDArray
 from ..errors import InvalidInputError
 from ..model.grasp import Grasp
 from ..model.grasp_matrix import constraint_matrix
-from ..numerics.linalg import RANK_RTOL, norm2
+from ..numerics.linalg import RANK_RTOL, norm2, normalised_wrenches, range_basis
 from ..numerics.validation import as_floats
 from ..results import CertificateCheck
 
@@ -54,6 +60,30 @@ def as_constraint_matrix(A_or_grasp: ArrayLike | Grasp) -> NDArray[np.float64]:
         i, j = (int(v) for v in np.argwhere(~np.isfinite(A))[0])
         raise InvalidInputError(f"A[{i}, {j}] = {A[i, j]} is not finite (contact {j})")
     return A
+
+
+def normalised_frame(
+    A: NDArray[np.float64], U: NDArray[np.float64] | None, rank_rtol: float = RANK_RTOL
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64] | None]:
+    """A normalised, its map W, and the motions U in the normalised frame: (An, W, Q).
+
+    An = W A / c (:func:`~prehensile.numerics.linalg.normalised_wrenches`); Q is an
+    orthonormal basis of W⁻ᵀ span U (None when U is None), so that the partial closure of A
+    in span U is the form closure of QᵀAn: UᵀA x = 0 iff QᵀAn x = 0, and u = Wᵀ Q v is a
+    free motion in span U iff v is one of QᵀAn. The rank of U is decided there too.
+    """
+    An, W = normalised_wrenches(A)
+    if U is None:
+        return An, W, None
+    return An, W, range_basis(np.linalg.solve(W.T, U), rank_rtol)
+
+
+def normalised_constraints(
+    A: NDArray[np.float64], U: NDArray[np.float64] | None, rank_rtol: float = RANK_RTOL
+) -> tuple[NDArray[np.float64], float]:
+    """B = An (or QᵀAn in a subspace, see :func:`normalised_frame`) and ‖An‖, for the checks."""
+    An, _, Q = normalised_frame(A, U, rank_rtol)
+    return (An if Q is None else Q.T @ An), norm2(An)
 
 
 def check_null_vector(
@@ -211,7 +241,11 @@ def _free_motion_failure(
     subspace: NDArray[np.float64] | None,
     allow_zero: bool,
 ) -> tuple[str, float]:
-    """What fails in the free-motion test ("" if nothing), and min Aᵀu / (‖A‖ ‖u‖)."""
+    """What fails in the free-motion test ("" if nothing), and min Anᵀu' / (‖An‖ ‖u'‖).
+
+    An = W A / c and u' = W⁻ᵀu (:func:`normalised_frame`): the test and the slack do not
+    depend on the origin or the unit.
+    """
     d = A.shape[0]
     u = np.asarray(u, dtype=float)
     if u.shape != (d,) or not np.isfinite(u).all():
@@ -223,11 +257,14 @@ def _free_motion_failure(
         return "u is not in the subspace U of motions considered", math.nan
     if A.shape[1] == 0:
         return "", math.inf
-    scale = norm2(A)
-    worst = float((A.T @ u).min())
-    slack = worst / (scale * norm) if scale > 0 else math.inf
+    An, W = normalised_wrenches(A)
+    u = np.linalg.solve(W.T, u)
+    norm = math.sqrt(float(u @ u))
+    scale = norm2(An)
+    worst = float((An.T @ u).min())
+    slack = worst / (scale * norm) if scale * norm > 0 else math.inf
     if not worst >= -tol * scale * norm:
-        return "u violates a contact constraint: aᵢᵀu < −tol · ‖A‖ ‖u‖", slack
+        return "u violates a contact constraint: aᵢᵀu < −tol · ‖A‖ ‖u‖ (A normalised)", slack
     return "", slack
 
 

@@ -22,6 +22,13 @@ but changes the margin.
   the accessibility classification of Definition 3 / Proposition 6. It lives in
   :mod:`prehensile.closure.free_motion_cone`.
 
+Every rank, null space and LP is computed on A normalised
+(:func:`~prehensile.numerics.linalg.normalised_wrenches`: moments about the contacts'
+central point, force and moment rows scaled to unit size, An = W A / c with W invertible), so
+that verdicts do not depend on the choice of origin or of the length unit: N(An) = N(A),
+hence the same null vectors and margin, and a free motion u' of An is the motion u = Wᵀu' of
+the user's frame, in which certificates are returned.
+
 The LPs are :mod:`prehensile.closure.form_closure_lp`'s, the certificate checks
 :mod:`prehensile.closure.certificates`'.
 """
@@ -38,7 +45,7 @@ from numpy.typing import ArrayLike, NDArray
 from ..errors import InvalidInputError, SolverError
 from ..model.grasp import Grasp
 from ..numerics.jsonable import result_dict
-from ..numerics.linalg import RANK_RTOL, norm2, range_basis, svd
+from ..numerics.linalg import RANK_RTOL, norm2, svd
 from ..numerics.lp import LPResult
 from ..numerics.validation import as_floats, require_finite
 from ..results import MARGINAL, CertificateCheck
@@ -47,6 +54,8 @@ from .certificates import (
     CERTIFICATE_TOL,
     as_constraint_matrix,
     free_motion_check,
+    normalised_constraints,
+    normalised_frame,
     null_vector_check,
     null_vector_ok,
 )
@@ -140,7 +149,8 @@ class FormClosureResult:
         For a form closure: B = A (or UᵀA) has full row rank, x > 0, ‖B x‖ ≤ tol‖B‖‖x‖, and
         min x exceeds ‖B x‖/σ_min(B), so that the exact projection of x onto N(B) is still
         strictly positive. Otherwise: u is finite, non-zero, in span U for partial closure,
-        and Aᵀu ≥ −tol‖A‖‖u‖.
+        and Aᵀu ≥ −tol‖A‖‖u‖. Both on A normalised (B = An, or QᵀAn with Q spanning
+        W⁻ᵀ span U; u' = W⁻ᵀu), like the decision: whatever the origin and unit.
 
         Args:
             tol: Relative tolerance, see :data:`CERTIFICATE_TOL`.
@@ -154,8 +164,8 @@ class FormClosureResult:
             :func:`~prehensile.closure.certificates.free_motion_check`.
         """
         if self.is_form_closure:
-            B = self.A if self.subspace is None else self.subspace.T @ self.A
-            return null_vector_check(B, self.certificate, tol, rank_rtol, norm2(self.A))
+            B, scale = normalised_constraints(self.A, self.subspace, rank_rtol)
+            return null_vector_check(B, self.certificate, tol, rank_rtol, scale)
         return free_motion_check(self.A, self.certificate, tol, self.subspace)
 
     def to_dict(self) -> dict[str, Any]:
@@ -210,6 +220,7 @@ def form_closure(
             two retries with tighter settings: the verdict is then undecided.
     """
     A = as_constraint_matrix(A_or_grasp)
+    _check_tolerances(margin_tol, rank_rtol, certificate_tol)
     return _closure(A, None, margin_tol, rank_rtol, certificate_tol)
 
 
@@ -243,6 +254,7 @@ def partial_form_closure(
         SolverError: see :func:`form_closure`.
     """
     A = as_constraint_matrix(A_or_grasp)
+    _check_tolerances(margin_tol, rank_rtol, certificate_tol)
     d = A.shape[0]
     U_arr = as_floats(U, "U", "a matrix")
     if U_arr.ndim == 1:
@@ -250,10 +262,23 @@ def partial_form_closure(
     if U_arr.ndim != 2 or U_arr.shape[0] != d:
         raise InvalidInputError(f"U must be {d} x m (one motion per column), got {U_arr.shape}")
     require_finite(U_arr, "U")
-    basis = range_basis(U_arr, rank_rtol)
-    if basis.shape[1] == 0:
-        raise InvalidInputError("U spans only the zero motion; give at least one direction")
-    return _closure(A, basis, margin_tol, rank_rtol, certificate_tol)
+    return _closure(A, U_arr, margin_tol, rank_rtol, certificate_tol)
+
+
+def _check_tolerances(margin_tol: float, rank_rtol: float, certificate_tol: float) -> None:
+    """Refuse a tolerance that is not a finite number in its range, naming the argument."""
+    for name, value, low_open in (
+        ("margin_tol", margin_tol, False),
+        ("rank_rtol", rank_rtol, True),
+        ("certificate_tol", certificate_tol, True),
+    ):
+        ok = isinstance(value, int | float | np.floating | np.integer) and not isinstance(
+            value, bool
+        )
+        v = float(value) if ok else math.nan
+        if not (ok and (0.0 < v < 1.0 if low_open else 0.0 <= v < 1.0)):
+            interval = "(0, 1)" if low_open else "[0, 1)"
+            raise InvalidInputError(f"{name} must be a number in {interval}, got {value!r:.40}")
 
 
 # ====================================================================== the decision
@@ -261,13 +286,23 @@ def partial_form_closure(
 
 def _closure(
     A: NDArray[np.float64],
-    basis: NDArray[np.float64] | None,
+    U: NDArray[np.float64] | None,
     margin_tol: float,
     rank_rtol: float,
     certificate_tol: float,
 ) -> FormClosureResult:
-    """Form closure of B = A (basis None) or B = UᵀA, certificates mapped back to R^d."""
-    B = A if basis is None else basis.T @ A
+    """Form closure of A (U None) or in span U, on A normalised; certificates in R^d.
+
+    B = An, or QᵀAn with Q an orthonormal basis of W⁻ᵀ span U (:func:`normalised_frame`);
+    a motion v of B is the motion u = Wᵀ v (Wᵀ Q v) of the user's frame.
+    """
+    An, Wn, Q = normalised_frame(A, U, rank_rtol)
+    basis = None
+    if Q is not None:
+        if Q.shape[1] == 0:
+            raise InvalidInputError("U spans only the zero motion; give at least one direction")
+        basis = np.linalg.qr(Wn.T @ Q)[0]  # span U, orthonormal in the user's frame
+    B = An if Q is None else Q.T @ An
     m, n = B.shape
     what = "form closure" if basis is None else f"partial form closure in the {m}-D subspace U"
     prop = "Proposition 1" if basis is None else "Proposition 4"
@@ -280,7 +315,7 @@ def _closure(
         )
 
     def lift(v: NDArray[np.float64]) -> NDArray[np.float64]:
-        u = v if basis is None else basis @ v
+        u = Wn.T @ (v if Q is None else Q @ v)
         return u / math.sqrt(float(u @ u))
 
     def not_closed(
@@ -301,7 +336,7 @@ def _closure(
     except np.linalg.LinAlgError as exc:
         raise SolverError(f"the SVD of the {B.shape} constraint matrix failed") from exc
     # rank relative to ‖A‖: a UᵀA that is zero to round-off has rank 0, not 1
-    ref = float(s[0]) if basis is None else max(float(s[0]), norm2(A))
+    ref = float(s[0]) if basis is None else max(float(s[0]), norm2(An))
     r = int((s > rank_rtol * ref).sum()) if ref > 0 else 0
     if r < m:
         # Proposition 3: N(Bᵀ) is free, both ways (and Proposition 2 needs full row rank)

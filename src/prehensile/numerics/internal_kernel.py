@@ -332,15 +332,16 @@ def point_contacts(Jw: F, r1: F, mask: F, J: F, G: F) -> None:
 
 
 @njit(cache=True)
-def normalise_wrenches(M: F, ridge: float, floor: float, Mn: F, W: F) -> None:
+def normalise_wrenches(M: F, ridge: float, floor: float, length: float, Mn: F, W: F) -> None:
     """Mn = W M / c: the wrench matrix M (d x n, d = 6 or 3) in a frame free of origin and unit.
 
     c = max |M|. Moments are taken about the point p that minimises their Frobenius norm
     (a 3 x 3, or 2 x 2, least-squares problem: the contacts' centroid for point contacts with
     friction), then the force rows are divided by their Frobenius norm a and the moment rows
-    by theirs, b = max(‖M_p‖, ``floor`` · ‖M_o‖) (M_o the moments about the given origin):
-    cancellation beyond that factor is round-off. W = [I/a 0; C/b I/b] with C M_f the change
-    of moments (C = −S(p), or (p_y, −p_x) in the plane) is invertible, so N(Mn) = N(M).
+    by theirs, b = max(‖M_p‖, ``floor`` · ‖M_o‖, ``length`` · a) (M_o the moments about the
+    given origin): cancellation beyond that factor is round-off, and a grasp shorter than
+    ``length`` (a single point) has moments of its own size, not round-off blown up.
+    W = [I/a 0; C/b I/b] with C M_f the change of moments (C = −S(p), or (p_y, −p_x) in the plane) is invertible, so N(Mn) = N(M).
     ``ridge`` · a² on the normal matrix's diagonal keeps p finite when every force is
     parallel. A zero M gives Mn = 0 and W = I.
 
@@ -348,6 +349,7 @@ def normalise_wrenches(M: F, ridge: float, floor: float, Mn: F, W: F) -> None:
         M: d x n matrix, rows (force; moment), finite.
         ridge: Relative regularisation of the least-squares point.
         floor: The least size of the moments about p, relative to those about the origin.
+        length: The least characteristic length b / a.
         Mn: d x n output.
         W: d x d output.
     """
@@ -416,7 +418,8 @@ def normalise_wrenches(M: F, ridge: float, floor: float, Mn: F, W: F) -> None:
                 C[2, 0] = p1
                 C[2, 1] = -p0
         else:
-            # min Σ (m_j − p_x f_yj + p_y f_xj)²: [[Σfy², −Σfxfy], [−Σfxfy, Σfx²]] p = (Σfy m, −Σfx m)
+            # min Σ (m_j − p_x f_yj + p_y f_xj)²:
+            # [[Σfy², −Σfxfy], [−Σfxfy, Σfx²]] p = (Σfy m, −Σfx m)
             h00 = FF[1, 1] * w + ridge
             h11 = FF[0, 0] * w + ridge
             h01 = -FF[0, 1] * w
@@ -438,7 +441,7 @@ def normalise_wrenches(M: F, ridge: float, floor: float, Mn: F, W: F) -> None:
             Mn[k + t, j] = m
             b2 += m * m
     a = math.sqrt(a2) if a2 > 0.0 else 1.0
-    b = max(math.sqrt(b2), floor * math.sqrt(b0))
+    b = max(math.sqrt(b2), floor * math.sqrt(b0), length * a)
     if not b > 0.0:
         b = 1.0  # no moments at all: any scale leaves them zero
     inv_a = 1.0 / a

@@ -42,6 +42,11 @@ FULL_RANK_SCREEN = 1e-8
 #: they are round-off of the cancellation (origins more than ~10⁴ grasp sizes away). It also
 #: bounds the condition of the map W back to the user's frame.
 MOMENT_FLOOR = 1e-4
+#: The least characteristic length of :func:`normalised_wrenches`, in the length unit (a
+#: micrometre in SI): a grasp shorter than this is taken as one point. Moments that are
+#: round-off of size ε·|c| (contact lines through the origin, at distance |c| ≲ 10⁴ units)
+#: then stay below the rank threshold.
+LENGTH_FLOOR = 1e-6
 #: Relative ridge of the least-squares central point of :func:`normalised_wrenches` (finite
 #: when every force is parallel; it moves the point by a negligible fraction otherwise).
 CENTRE_RIDGE = 1e-12
@@ -85,8 +90,9 @@ def normalised_wrenches(
     about the point p that minimises their Frobenius norm — the contacts' centroid for point
     contacts with friction, in general the least-squares point of the contact force lines —
     and the force rows and moment rows are each divided by their Frobenius norm (the ratio
-    of the two is the grasp's characteristic length; the moment rows by no more than
-    1/:data:`MOMENT_FLOOR` times the moments about the given origin). c = max |M|, so any
+    of the two is the grasp's characteristic length, at least :data:`LENGTH_FLOOR`; the
+    moment rows by no more than 1/:data:`MOMENT_FLOOR` times the moments about the given
+    origin). c = max |M|, so any
     finite M is safe from overflow. Other row counts are only divided by c (W = I).
 
     W (d x d) is invertible: N(Mn) = N(M), and a motion u' of the normalised frame
@@ -101,7 +107,7 @@ def normalised_wrenches(
     Mn = np.empty((d, n))
     W = np.empty((d, d))
     internal_kernel_module().normalise_wrenches(
-        np.ascontiguousarray(M, dtype=np.float64), CENTRE_RIDGE, MOMENT_FLOOR, Mn, W
+        np.ascontiguousarray(M, dtype=np.float64), CENTRE_RIDGE, MOMENT_FLOOR, LENGTH_FLOOR, Mn, W
     )
     return Mn, W
 
