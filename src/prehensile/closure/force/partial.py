@@ -12,7 +12,7 @@ from ...errors import InvalidInputError
 from ...model.contact import Contact
 from ...model.grasp import Grasp
 from ...numerics.jsonable import jsonable
-from ...numerics.linalg import RANK_RTOL
+from ...numerics.linalg import RANK_RTOL, normalised_wrenches
 from ...results import CertificateCheck
 from .certificates import CHECK_RTOL
 from .exact import force_closure
@@ -162,10 +162,12 @@ def partial_force_closure(
     """
     G = grasp.G
     d = G.shape[0]
-    U = np.linalg.svd(G)[0]
+    # R(G) = W⁻¹ R(Gn) from G normalised (its rank is grasp.rank_G, decided there too)
+    Gn, Wg = normalised_wrenches(G)
     rank = grasp.rank_G
+    rg = np.linalg.qr(np.linalg.solve(Wg, np.linalg.svd(Gn)[0][:, :rank]))[0]
     if W is None:
-        basis = U[:, :rank].copy()
+        basis = rg.copy()
     else:
         W_arr = np.array(W, dtype=float)
         if W_arr.ndim == 1:
@@ -179,7 +181,7 @@ def partial_force_closure(
         else:
             Uw, sw, _ = np.linalg.svd(W_arr, full_matrices=False)
             basis = Uw[:, sw > RANK_RTOL * sw[0]]
-    rest = basis - U[:, :rank] @ (U[:, :rank].T @ basis)
+    rest = basis - rg @ (rg.T @ basis)
     if rest.size and np.any(rest):
         Ur, sr, _ = np.linalg.svd(rest, full_matrices=False)
         unresisted = Ur[:, sr > RANGE_TOL * max(1.0, float(sr[0]))]

@@ -7,9 +7,10 @@ import numpy as np
 from ...errors import InvalidInputError
 from ...model.grasp import Grasp
 from ...model.grasp_matrix import constraint_matrix
+from ...numerics.linalg import RANK_RTOL, normalised_wrenches, svd
 from ..form_closure import FormClosureResult, form_closure, partial_form_closure
 from .certificates import dual_bound, friction_margins, primal_bound
-from .problem import ForceClosureProblem, rank_tol
+from .problem import ForceClosureProblem
 from .results import ForceClosureResult, Status, grasp_result
 from .settings import DEFAULT_SETTINGS
 
@@ -56,15 +57,16 @@ def planar_force_closure(grasp: Grasp) -> ForceClosureResult:
             dirs.append(e / np.linalg.norm(e))
             owner.append(i)
     A = constraint_matrix(np.array(points), np.array(dirs), grasp.object_origin)
-    rank = int(np.linalg.matrix_rank(A, tol=rank_tol(A)))
+    # the rank and R(A) on A normalised (origin- and unit-free); R(A) back to the user's
+    # motions by Wᵀ (any complement of N(Aᵀ) gives the same verdict)
+    An, W = normalised_wrenches(A)
+    Ua, sa, _ = svd(An)
+    rank = int(np.count_nonzero(sa > RANK_RTOL * max(float(sa[0]), np.finfo(float).tiny)))
     fc: FormClosureResult
-    if rank == 3:
-        fc = form_closure(A)
-    elif rank == 0:
+    if rank in (0, 3):
         fc = form_closure(A)
     else:
-        Ua = np.linalg.svd(A)[0]
-        fc = partial_form_closure(A, Ua[:, :rank])
+        fc = partial_form_closure(A, W.T @ Ua[:, :rank])
     full = grasp.rank_G == 3
     m = grasp.m
     tol = DEFAULT_SETTINGS

@@ -21,7 +21,7 @@ from numpy.typing import ArrayLike, NDArray
 from ...errors import InvalidInputError
 from ...model.contact import CONTACT_MODELS, Contact, cone_cosine
 from ...model.grasp import Grasp
-from ...numerics.linalg import RANK_RTOL
+from ...numerics.linalg import wrench_rank
 from ..barrier import ConeArrays
 from .layout import component_count, layout
 
@@ -192,7 +192,8 @@ class ForceClosureProblem:
             friction: μ per grasp and contact, (B, n), (n,) or a scalar.
             models: One contact model for all contacts, or one per contact.
             torsional_friction: μ_t of soft fingers, broadcast like ``friction``.
-            G: (B, d, m) grasp matrices, used for rank G = d and by ``check()``.
+            G: (B, d, m) grasp matrices, used for rank G = d (decided on G normalised,
+                whatever the origin and unit) and by ``check()``.
             full_rank: (B,) or scalar: whether rank G = d, when G is not given.
             labels: Names of the contacts, for messages.
 
@@ -241,7 +242,7 @@ class ForceClosureProblem:
             G_arr = _batch_array(G, "G", 3)
             if G_arr.shape != (B, d, m):
                 raise InvalidInputError(f"G must be {(B, d, m)}, got {G_arr.shape}")
-            full = np.array([np.linalg.matrix_rank(g, tol=rank_tol(g)) == d for g in G_arr])
+            full = np.array([wrench_rank(g) == d for g in G_arr])
         elif full_rank is not None:
             full = np.broadcast_to(np.asarray(full_rank, dtype=bool), (B,)).copy()
         else:
@@ -475,9 +476,3 @@ def _broadcast(value: ArrayLike, shape: tuple[int, int], name: str) -> FloatArra
     if not np.all(np.isfinite(out)):
         raise InvalidInputError(f"{name} has non-finite entries")
     return out
-
-
-def rank_tol(G: FloatArray) -> float:
-    """The numerical-rank threshold of a matrix: RANK_RTOL times its largest singular value."""
-    s = np.linalg.svd(G, compute_uv=False)
-    return float(RANK_RTOL * max(s[0] if s.size else 0.0, np.finfo(float).tiny))
