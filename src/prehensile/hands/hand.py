@@ -28,10 +28,11 @@ import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
 from ..errors import ConfigurationError, NameNotFoundError
-from ..model.contact import Contact
+from ..model.contact import Contact, checked_contacts
 from ..model.grasp import Grasp
 from ..model.stiffness import Stiffness
 from ..numerics.linalg import RANK_RTOL
+from ..numerics.validation import as_floats
 from .closing import CloseResult, close_hand
 from .contact_detection import ContactReport, find_contacts
 from .coupling import LIMIT_TOL, derived_limits
@@ -199,10 +200,7 @@ class Hand:
         Raises:
             ConfigurationError: naming the entry, its joint, its value and its limits.
         """
-        try:
-            z = np.array(q, dtype=float)
-        except (TypeError, ValueError):
-            raise ConfigurationError(f"q is not a vector of numbers: {q!r}") from None
+        z = as_floats(q, "q", "a vector", error=ConfigurationError)  # real numbers only
         if z.shape != self._shape:
             raise ConfigurationError(
                 f'q has shape {z.shape}; hand "{self.name}" has {self.nq} actuated DoF: '
@@ -303,9 +301,10 @@ class Hand:
         Raises:
             ConfigurationError: for a bad q.
             NameNotFoundError: for a contact whose link is not a link of the hand.
-            ContactError: for an empty or mixed (planar and 3-D) contact set.
+            ContactError: for an empty or mixed (planar and 3-D) contact set, or contacts
+                that are not a sequence of :class:`~prehensile.Contact`.
         """
-        return self._matrices(q, tuple(contacts), check_limits, None, with_G=False)[0]
+        return self._matrices(q, checked_contacts(contacts), check_limits, None, with_G=False)[0]
 
     def grasp(
         self,
@@ -333,9 +332,12 @@ class Hand:
         Raises:
             ConfigurationError: for a bad q.
             NameNotFoundError: for a contact whose link is not a link of the hand.
-            ContactError: for an empty or mixed (planar and 3-D) contact set.
+            ContactError: for an empty or mixed (planar and 3-D) contact set, or contacts
+                that are not a sequence of :class:`~prehensile.Contact`.
+            InvalidInputError: for an ``object_origin`` that is not a finite point within
+                ``MAX_COORDINATE``, or a bad ``stiffness``.
         """
-        contacts = tuple(contacts)
+        contacts = checked_contacts(contacts)
         J, G, z, origin = self._matrices(q, contacts, check_limits, object_origin, with_G=True)
         z.setflags(write=False)
         # G and J are d x m and m x nq and finite here (a checked q, checked contacts).

@@ -30,7 +30,15 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..errors import ContactError
-from ..numerics.validation import as_coordinates, as_scalar
+from ..numerics.validation import (
+    MAX_COORDINATE,
+    MAX_FRICTION,
+    MIN_FRICTION,
+    as_coordinates,
+    as_scalar,
+    summary,
+    unit_vector,
+)
 
 ContactModel = Literal["frictionless", "point_with_friction", "soft_finger"]
 CONTACT_MODELS: tuple[str, ...] = get_args(ContactModel)
@@ -40,6 +48,7 @@ MIN_NORMAL_NORM = 1e-9
 #: A rotation matrix (a hand's base, an object's pose) must be orthonormal with determinant
 #: +1 to this tolerance.
 ROTATION_TOL = 1e-6
+_LARGEST_FLOAT = float(np.finfo(float).max)
 
 
 @dataclass(frozen=True, eq=False)
@@ -47,14 +56,20 @@ class Contact:
     """One contact between a hand link and the object.
 
     Attributes:
-        position: Contact point in the world frame (m), shape (3,) or (2,) for a planar grasp.
+        position: Contact point in the world frame (m), shape (3,) or (2,) for a planar grasp;
+            every |coordinate| at most :data:`~prehensile.numerics.validation.MAX_COORDINATE`.
         normal: Unit normal pointing INTO the object, same shape as ``position``. A non-unit
-            normal is normalised; a zero or non-finite one is refused.
-        friction: Coulomb coefficient μ ≥ 0 (not the paper's α = 1/√(1+μ²), see ``alpha``).
+            normal is normalised (without overflow: ``[1e200, 0, 0]`` is ``[1, 0, 0]``); a
+            zero or non-finite one is refused.
+        friction: Coulomb coefficient μ ≥ 0 (not the paper's α = 1/√(1+μ²), see ``alpha``):
+            0, or between ``MIN_FRICTION`` and ``MAX_FRICTION`` (1e-30 and 1e30). A number
+            is required (``int``, ``float``, a numpy integer or floating scalar); a string,
+            ``bool`` or complex value is refused.
         model: ``"frictionless"``, ``"point_with_friction"`` or ``"soft_finger"``.
         link: Name of the hand link that touches the object (``None`` for a hand-less grasp).
         torsional_friction: μ_t (m) of a soft finger, ``|m_n| ≤ μ_t f_n``; must be > 0 for
-            ``soft_finger`` and is ignored by the other models.
+            ``soft_finger`` (and within the range of ``friction``) and is ignored by the
+            other models.
         name: Optional label used in messages and reports (defaults to the link name).
     """
 
@@ -76,26 +91,41 @@ class Contact:
         torsional_friction: float = 0.0,
         name: str | None = None,
     ) -> None:
+        if not (link is None or isinstance(link, str)):
+            raise ContactError(f"link must be a link name (a string), got {summary(link)}")
+        if not (name is None or isinstance(name, str)):
+            raise ContactError(f"name must be a string, got {summary(name)}")
         label = name or link or "contact"
         pos = as_coordinates(position, f"{label}: position", error=ContactError)
-        nrm = as_coordinates(normal, f"{label}: normal", error=ContactError)
+        nrm = as_coordinates(normal, f"{label}: normal", error=ContactError, limit=_LARGEST_FLOAT)
         if pos.shape != nrm.shape:
             raise ContactError(
                 f"{label}: position has {pos.size} coordinates but normal has {nrm.size}"
             )
-        norm = float(np.linalg.norm(nrm))
-        if norm < MIN_NORMAL_NORM:
-            raise ContactError(f"{label}: normal {nrm.tolist()} is zero; give a unit vector")
-        if model not in CONTACT_MODELS:
+        nrm = unit_vector(nrm, f"{label}: normal", MIN_NORMAL_NORM, error=ContactError)
+        if not (isinstance(model, str) and model in CONTACT_MODELS):
             raise ContactError(
-                f'{label}: unknown contact model "{model}"; expected one of {list(CONTACT_MODELS)}'
+                f'{label}: unknown contact model "{_shown(model)}"; expected one of '
+                f"{list(CONTACT_MODELS)}"
             )
-        mu = as_scalar(friction, f"{label}: friction", error=ContactError)
+        mu = as_scalar(friction, f"{label}: friction", error=ContactError, limit=MAX_FRICTION)
         if mu < 0:
             raise ContactError(f"{label}: friction coefficient μ = {mu} is negative")
-        mu_t = as_scalar(torsional_friction, f"{label}: torsional_friction", error=ContactError)
+        mu_t = as_scalar(
+            torsional_friction,
+            f"{label}: torsional_friction",
+            error=ContactError,
+            limit=MAX_COORDINATE,
+        )
         if mu_t < 0:
             raise ContactError(f"{label}: torsional_friction μ_t = {mu_t} is negative")
+        for value, what in ((mu, "friction"), (mu_t if model == "soft_finger" else 0.0, "")):
+            if 0 < value < MIN_FRICTION:
+                what = what or "torsional_friction"
+                raise ContactError(
+                    f"{label}: {what} = {value:.3g} is below {MIN_FRICTION:.0e}, the smallest "
+                    "accepted (give 0 for none)"
+                )
         if model == "soft_finger":
             if pos.size != 3:
                 raise ContactError(f"{label}: a soft finger contact needs 3-D position and normal")
@@ -105,7 +135,6 @@ class Contact:
                     f"(got μ = {mu}, μ_t = {mu_t}); use point_with_friction otherwise"
                 )
         pos.setflags(write=False)
-        nrm = nrm / norm
         nrm.setflags(write=False)
         object.__setattr__(self, "position", pos)
         object.__setattr__(self, "normal", nrm)
@@ -188,6 +217,36 @@ class Contact:
             f"Contact({link}position={self.position.tolist()}, normal={self.normal.tolist()}, "
             f"friction={self.friction}, model={self.model!r})"
         )
+
+
+def _shown(value: object) -> str:
+    """A string as it is (cut to a line), anything else as its bounded repr."""
+    return value[:60] if isinstance(value, str) else summary(value)
+
+
+def checked_contacts(contacts: object, what: str = "contacts") -> tuple[Contact, ...]:
+    """``contacts`` as a tuple of :class:`Contact`, or a :class:`ContactError` naming the item.
+
+    Any iterable of contacts is accepted (a list, a tuple, a generator); a string, None, or
+    an item that is not a Contact is refused.
+    """
+    if isinstance(contacts, (list, tuple)):
+        out = tuple(contacts)
+        if all(type(c) is Contact for c in out):
+            return out
+    elif isinstance(contacts, (str, bytes, Contact)) or contacts is None:
+        raise ContactError(f"{what} must be a sequence of Contact, got {summary(contacts)}")
+    else:
+        try:
+            out = tuple(contacts)  # type: ignore[arg-type]
+        except TypeError:
+            raise ContactError(
+                f"{what} must be a sequence of Contact, got {summary(contacts)}"
+            ) from None
+    for i, c in enumerate(out):
+        if not isinstance(c, Contact):
+            raise ContactError(f"{what}[{i}] is not a Contact: {summary(c)}")
+    return out
 
 
 def cone_cosine(mu: ArrayLike) -> NDArray[np.float64]:

@@ -12,8 +12,8 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..errors import InvalidInputError
 from ..numerics.linalg import RANK_RTOL, canonical_signs, nullspace, range_basis, spd_inverse
-from ..numerics.validation import as_matrix
-from .contact import Contact
+from ..numerics.validation import as_matrix, as_scalar
+from .contact import Contact, checked_contacts
 from .grasp_matrix import as_origin, checked_grasp_matrix, contact_dimension
 from .internal_forces import (
     InternalForces,
@@ -97,10 +97,15 @@ class Grasp:
             obj: The grasped object's geometry, kept for reports.
 
         Raises:
-            InvalidInputError: on shapes that do not match, non-finite entries, both J and E,
-                or an E that is not in N(G).
+            ContactError: if ``contacts`` is not a sequence of :class:`~prehensile.Contact`.
+            InvalidInputError: on shapes that do not match, entries that are not real
+                numbers, not finite or above ``MAX_MATRIX_ENTRY``, both J and E, an E that is
+                not in N(G), a ``rank_rtol`` outside [0, 1), or a compliance too ill-conditioned
+                for floating point (see :meth:`from_checked`).
         """
-        contacts = tuple(contacts)
+        contacts = checked_contacts(contacts)
+        if rank_rtol != RANK_RTOL:
+            rank_rtol = _checked_rtol(rank_rtol)
         d = contact_dimension(contacts)
         origin = as_origin(object_origin, 3 if d == 6 else 2)
         if G is None:
@@ -155,7 +160,34 @@ class Grasp:
             hand: The hand the matrices come from, kept for reports.
             q: The hand's configuration, kept for reports.
             obj: The grasped object's geometry, kept for reports.
+
+        Raises:
+            InvalidInputError: if the compliance K⁻¹ = Ks⁻¹ + J Kq⁻¹ Jᵀ is singular to
+                working precision (the joint compliance |J|²/k_joint some 1e16 times the
+                contact compliance or more): K does not exist in floating point.
         """
+        try:
+            return cls._from_checked(contacts, G, J, K, origin, rank_rtol, hand, q, obj)
+        except np.linalg.LinAlgError as exc:
+            raise InvalidInputError(
+                "the grasp compliance K⁻¹ = Ks⁻¹ + J Kq⁻¹ Jᵀ is singular in floating point "
+                f"({exc}): J Kq⁻¹ Jᵀ outweighs the contact compliance by more than 1/eps; "
+                "rescale J (lengths) or the stiffnesses"
+            ) from exc
+
+    @classmethod
+    def _from_checked(
+        cls,
+        contacts: tuple[Contact, ...],
+        G: NDArray[np.float64],
+        J: NDArray[np.float64] | None,
+        K: ArrayLike | Stiffness | None,
+        origin: NDArray[np.float64],
+        rank_rtol: float,
+        hand: Any,
+        q: NDArray[np.float64] | None,
+        obj: Any,
+    ) -> Grasp:
         iso = isotropic_coefficients(K)
         if iso is not None and J is not None:
             # the default model: C = a J Jᵀ + b I, K = C⁻¹ and E in one compiled call
@@ -289,3 +321,11 @@ class Grasp:
             f"Grasp({hand}contacts={len(self.contacts)}, d={self.d}, m={self.m}, "
             f"rank_G={self.rank_G}, h0={self.h0}, h={self.h}, defective={self.is_defective})"
         )
+
+
+def _checked_rtol(value: object) -> float:
+    """A relative rank tolerance: a number in [0, 1)."""
+    rtol = as_scalar(value, "rank_rtol")
+    if not 0 <= rtol < 1:
+        raise InvalidInputError(f"rank_rtol = {rtol} must be in [0, 1)")
+    return rtol

@@ -6,6 +6,7 @@ control (Eq. 10, :mod:`prehensile.model.internal_forces`).
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -14,7 +15,15 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..errors import InvalidInputError
 from ..numerics.linalg import block_diag, spd_inverse
-from ..numerics.validation import as_matrix
+from ..numerics.validation import (
+    MAX_STIFFNESS,
+    MIN_STIFFNESS,
+    as_floats,
+    as_matrix,
+    is_real_number,
+    require_range,
+    summary,
+)
 from .contact import Contact
 
 
@@ -26,6 +35,9 @@ class Stiffness:
     ``tangential`` across it, ``torsional`` for a soft finger's moment) and Kq = ``joint`` I
     (a scalar, or one value per actuated DoF). ``joint=inf`` means rigid joints (K = Ks).
     Only ratios matter for E; the default is isotropic, which gives E = J in Example 6.
+    Every value is a number (``int``, ``float``, a numpy scalar; ``joint`` also a sequence or
+    array of them) between ``MIN_STIFFNESS`` and ``MAX_STIFFNESS`` (1e-30 and 1e30; the
+    compliances are their reciprocals), ``joint`` also ``inf``.
 
     Attributes:
         normal: Contact stiffness along the normal (N/m).
@@ -42,11 +54,20 @@ class Stiffness:
     def __post_init__(self) -> None:
         for name in ("normal", "tangential", "torsional"):
             value = getattr(self, name)
-            if not (np.isfinite(value) and value > 0):
+            if not is_real_number(value):
+                raise InvalidInputError(f"Stiffness.{name} is not a number: {summary(value)}")
+            if not (math.isfinite(value) and value > 0):
                 raise InvalidInputError(f"Stiffness.{name} = {value} must be finite and > 0")
-        joint = np.atleast_1d(np.asarray(self.joint, dtype=float))
-        if not np.all(joint > 0) or np.any(np.isnan(joint)):
+            require_range(float(value), f"Stiffness.{name}", MIN_STIFFNESS, MAX_STIFFNESS)
+        joint = self.joint
+        if is_real_number(joint):
+            values = [float(joint)]  # type: ignore[arg-type]
+        else:
+            values = as_floats(joint, "Stiffness.joint", "a number or a sequence").ravel().tolist()
+        if not all(v > 0 for v in values):
             raise InvalidInputError(f"Stiffness.joint = {self.joint} must be > 0 (inf: rigid)")
+        for v in values:
+            require_range(v, "Stiffness.joint", MIN_STIFFNESS, MAX_STIFFNESS, infinite=True)
 
     def contact_compliance(self, contacts: Sequence[Contact]) -> NDArray[np.float64]:
         """Ks⁻¹, the m x m block-diagonal contact compliance."""
@@ -94,7 +115,13 @@ class Stiffness:
         else:
             C = self.contact_compliance(contacts)
         if J is not None and joints:
-            kq = np.broadcast_to(np.asarray(self.joint, dtype=float), (J.shape[1],))
+            joint = np.asarray(self.joint, dtype=float)
+            if joint.size not in (1, J.shape[1]):
+                raise InvalidInputError(
+                    f"Stiffness.joint has {joint.size} values for a hand with {J.shape[1]} "
+                    "actuated DoF: give one value, or one per DoF"
+                )
+            kq = np.broadcast_to(joint.reshape(-1), (J.shape[1],))
             C = C + (J / kq) @ J.T
         return C
 
@@ -142,4 +169,10 @@ def stiffness_and_compliance(
         raise InvalidInputError("K must be symmetric")
     if np.linalg.eigvalsh(K_arr).min() <= 0:
         raise InvalidInputError("K must be positive definite")
-    return K_arr, np.asarray(np.linalg.inv(K_arr), dtype=np.float64)
+    C = np.asarray(np.linalg.inv(K_arr), dtype=np.float64)
+    if not float(np.abs(C).max()) <= 1.0 / MIN_STIFFNESS:
+        raise InvalidInputError(
+            f"K is too nearly singular: its inverse, the compliance, has entries above "
+            f"{1.0 / MIN_STIFFNESS:.0e} (the reciprocal of MIN_STIFFNESS)"
+        )
+    return K_arr, C

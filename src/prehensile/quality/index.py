@@ -35,12 +35,23 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..closure import barrier as _barrier
+from ..closure.force.exact import one_grasp_problem
 from ..closure.force.problem import ContactData, ForceClosureProblem, per_contact, warm_start
 from ..closure.force.settings import DEFAULT_SETTINGS as NEWTON
 from ..errors import InvalidInputError
 from ..model.contact import cone_cosine
 from ..model.grasp import Grasp
 from ..numerics.jsonable import jsonable
+from ..numerics.validation import (
+    MAX_COUNT,
+    MAX_FORCE,
+    MIN_FORCE,
+    as_floats,
+    as_force_limit,
+    require_bounded,
+    require_number_fields,
+    summary,
+)
 from ..results import CertificateCheck
 
 FloatArray = NDArray[np.float64]
@@ -98,7 +109,14 @@ class QualitySettings:
     regularisation: float = NEWTON.regularisation
 
     def __post_init__(self) -> None:
-        """Reject settings the minimisation cannot run with."""
+        """Reject settings the minimisation cannot run with.
+
+        Every field must be a number; f_min, f_max and κ within [MIN_FORCE, MAX_FORCE], the
+        counts at most MAX_COUNT, the rest finite and at most REPRESENTABLE.
+        """
+        limits = (MIN_FORCE, MAX_FORCE)
+        counts = {"max_iterations": (1, MAX_COUNT), "max_backtracks": (0, MAX_COUNT)}
+        require_number_fields(self, {"f_min": limits, "f_max": limits, "kappa": limits, **counts})
         for name in ("kappa", "step", "decrement_rtol"):
             value = getattr(self, name)
             if not (np.isfinite(value) and value > 0):
@@ -269,21 +287,23 @@ def quality_index(
         The :class:`QualityResult`.
 
     Raises:
-        InvalidInputError: on non-positive or inconsistent f_min / f_max, a bad κ or y0.
+        InvalidInputError: on something that is not a Grasp or a one-grasp problem,
+            non-positive or inconsistent f_min / f_max or out of [MIN_FORCE, MAX_FORCE], a
+            bad κ or settings, or a y0 not finite, of the wrong size or above MAX_FORCE.
     """
-    problem = (
-        grasp if isinstance(grasp, ForceClosureProblem) else ForceClosureProblem.from_grasp(grasp)
-    )
+    problem = one_grasp_problem(grasp, "quality_index")
     if problem.batch_size != 1:
         raise InvalidInputError("quality_index takes one grasp; use sweep for a sequence")
+    if not (settings is None or isinstance(settings, QualitySettings)):
+        raise InvalidInputError(f"settings must be a QualitySettings, got {summary(settings)}")
     base = DEFAULT_QUALITY if settings is None else settings
     named: dict[str, Any] = {"kappa": kappa, "max_iterations": max_iterations, "step": step}
     named["decrement_rtol"] = decrement_rtol
     given = {k: v for k, v in named.items() if v is not None}
     s = replace(base, **given) if given else base
     n = problem.n_contacts
-    fmin = per_contact(s.f_min if f_min is None else f_min, 1, n, "f_min")
-    fmax = per_contact(s.f_max if f_max is None else f_max, 1, n, "f_max")
+    fmin = per_contact(s.f_min if f_min is None else as_force_limit(f_min, "f_min"), 1, n, "f_min")
+    fmax = per_contact(s.f_max if f_max is None else as_force_limit(f_max, "f_max"), 1, n, "f_max")
     bad = np.flatnonzero(fmax[0] <= fmin[0])
     if bad.size:
         i = int(bad[0])
@@ -293,6 +313,8 @@ def quality_index(
     c = problem.cones
     if problem.h == 0:
         return _result(problem, np.zeros(0), fmin, fmax, s, 0, True)
+    if y0 is not None and not hasattr(y0, "contact_forces"):
+        y0 = require_bounded(as_floats(y0, "y0"), "y0", MAX_FORCE)
     warm = None if y0 is None else warm_start(problem, y0)
     y = _start(c, fmin, fmax) if warm is None else warm[None, :]
     eps2 = (s.norm_smoothing * fmin) ** 2

@@ -19,6 +19,16 @@ from numpy.typing import ArrayLike, NDArray
 
 from ...errors import InvalidInputError
 from ...model.grasp import Grasp
+from ...numerics.validation import (
+    MAX_COUNT,
+    MAX_FORCE,
+    as_floats,
+    as_force_limit,
+    is_real_number,
+    require_bounded,
+    require_range,
+    summary,
+)
 from .problem import ForceClosureProblem, per_contact, warm_start
 from .pyramid import DEFAULT_EDGES, pyramid_force_closure
 from .results import (
@@ -82,22 +92,28 @@ def force_closure(
         The :class:`ForceClosureResult`; its ``check()`` verifies the certificate.
 
     Raises:
-        InvalidInputError: on a batch problem, bad parameters or a y0 of the wrong size.
+        InvalidInputError: on something that is not a Grasp or a one-grasp problem, bad
+            parameters (not numbers, out of their ranges: ``f_min`` and ``kappa`` within
+            [MIN_FORCE, MAX_FORCE], ``max_iterations`` from 1 to MAX_COUNT), or a y0 of the
+            wrong size, not finite or with an entry above MAX_FORCE. A y0 longer than
+            ``warm_start_limit`` · min f_min is scaled down to that length.
     """
-    problem = (
-        grasp if isinstance(grasp, ForceClosureProblem) else ForceClosureProblem.from_grasp(grasp)
-    )
+    problem = one_grasp_problem(grasp, "force_closure")
     if problem.batch_size != 1:
         raise InvalidInputError(
             f"force_closure takes one grasp; this problem holds {problem.batch_size}: "
             "use force_closure_batch"
         )
     if method == "pyramid":
-        return pyramid_force_closure(problem, edges)
+        if not (is_real_number(edges) and float(edges).is_integer()):
+            raise InvalidInputError(f"edges must be an integer, got {summary(edges)}")
+        return pyramid_force_closure(problem, int(require_range(edges, "edges", 0, MAX_COUNT)))
     if method != "exact":
         raise InvalidInputError(f'method must be "exact" or "pyramid", got "{method}"')
-    y_start = None if y0 is None else warm_start(problem, y0)
-    run = _prepare(settings, kappa, max_iterations, step, decrement_rtol, margin_tol)
+    y_start = None if y0 is None else warm_start(problem, _checked_start(y0))
+    run = _prepared(settings, kappa, max_iterations, step, decrement_rtol, margin_tol)
+    if f_min is not None:
+        f_min = as_force_limit(f_min, "f_min")
     if problem.h == 0:
         return _run(problem, None, f_min, run)[0]
     return _solve_one(problem, y_start, f_min, run)
@@ -136,22 +152,86 @@ def force_closure_batch(
 
     Returns:
         The :class:`BatchForceClosureResult`.
+
+    Raises:
+        InvalidInputError: as :func:`force_closure`, and for grasps that are not a sequence
+            of :class:`~prehensile.Grasp` with one contact layout.
     """
-    problem = (
-        grasps
-        if isinstance(grasps, ForceClosureProblem)
-        else ForceClosureProblem.from_grasps(grasps)
-    )
+    if isinstance(grasps, ForceClosureProblem):
+        problem = grasps
+    else:
+        if isinstance(grasps, (str, bytes, Grasp)) or grasps is None:
+            raise InvalidInputError(
+                f"grasps must be a sequence of Grasp or a ForceClosureProblem, got "
+                f"{summary(grasps)}"
+            )
+        try:
+            items = list(grasps)
+        except TypeError:
+            raise InvalidInputError(
+                f"grasps must be a sequence of Grasp or a ForceClosureProblem, got "
+                f"{summary(grasps)}"
+            ) from None
+        for b, g in enumerate(items):
+            if not isinstance(g, Grasp):
+                raise InvalidInputError(f"grasps[{b}] is not a Grasp: {summary(g)}")
+        problem = ForceClosureProblem.from_grasps(items)
     y_start = None
     if y0 is not None:
-        y_start = np.array(y0, dtype=float)
+        y_start = as_floats(y0, "y0")
         if y_start.shape != (problem.batch_size, problem.h) or not np.all(np.isfinite(y_start)):
             raise InvalidInputError(
                 f"y0 must be a finite {(problem.batch_size, problem.h)} array, got shape "
                 f"{y_start.shape}"
             )
-    run = _prepare(settings, kappa, max_iterations, step, decrement_rtol, margin_tol)
+        require_bounded(y_start, "y0", MAX_FORCE)
+    run = _prepared(settings, kappa, max_iterations, step, decrement_rtol, margin_tol)
+    if f_min is not None:
+        f_min = as_force_limit(f_min, "f_min")
     return _run(problem, y_start, f_min, run)
+
+
+def one_grasp_problem(grasp: object, caller: str) -> ForceClosureProblem:
+    """The problem of a Grasp (or the problem given), or a typed error naming ``caller``.
+
+    Raises:
+        InvalidInputError: if ``grasp`` is neither a Grasp nor a ForceClosureProblem.
+    """
+    if isinstance(grasp, ForceClosureProblem):
+        return grasp
+    if not isinstance(grasp, Grasp):
+        raise InvalidInputError(
+            f"{caller} takes a Grasp or a ForceClosureProblem, got {summary(grasp)}"
+        )
+    return ForceClosureProblem.from_grasp(grasp)
+
+
+def _checked_start(y0: Any) -> Any:
+    """y0 itself if it is a previous result, else checked: finite numbers up to MAX_FORCE."""
+    if hasattr(y0, "contact_forces"):
+        return y0
+    return require_bounded(as_floats(y0, "y0"), "y0", MAX_FORCE)
+
+
+def _prepared(
+    settings: NewtonSettings | None,
+    kappa: float | None,
+    max_iterations: int | None,
+    step: float | None,
+    decrement_rtol: float | None,
+    margin_tol: float | None,
+) -> _Prepared:
+    """:func:`_prepare`, memoised; unhashable arguments go to the plain function.
+
+    An unhashable argument (a list where a number belongs) cannot be a memo key: the
+    unmemoised function runs, and the settings check names the argument.
+    """
+    try:
+        return _prepare(settings, kappa, max_iterations, step, decrement_rtol, margin_tol)
+    except TypeError:  # unhashable: not a number
+        return _prepare.__wrapped__(
+            settings, kappa, max_iterations, step, decrement_rtol, margin_tol
+        )
 
 
 def _solve_one(
@@ -210,6 +290,13 @@ def _kernel_run(
     fmin = per_contact(run.settings.f_min if f_min is None else f_min, B, n, "f_min")
     params = run.default_start if y0 is None else run.given_start
     y = np.zeros((B, h)) if y0 is None else np.array(y0, dtype=float, order="C")
+    if y0 is not None:
+        # only a start's direction matters: one beyond force_limit · f_min would end at once
+        cap = run.settings.warm_start_limit * float(fmin.min())
+        squares = np.einsum("bh,bh->b", y, y)  # entries <= MAX_FORCE: no overflow
+        if squares.max(initial=0.0) > cap * cap:
+            long = squares > cap * cap
+            y[long] *= (cap / np.sqrt(squares[long]))[:, None]
     return (y, *_newton_module().run(*problem.kernel_arrays, fmin, y, params))
 
 

@@ -11,13 +11,20 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import asdict, dataclass, replace
+from dataclasses import asdict, dataclass, fields, replace
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from ...errors import InvalidInputError
+from ...numerics.validation import (
+    MAX_COUNT,
+    MAX_FORCE,
+    MIN_FORCE,
+    is_real_number,
+    require_number_fields,
+)
 
 FloatArray = NDArray[np.float64]
 
@@ -76,6 +83,14 @@ class NewtonSettings:
             the kink at u = 0).
         initial_force: The default start y0 ∝ Eᵀ(stacked cone axes) is scaled so that its
             largest normal force is initial_force · f_min.
+        warm_start_limit: A given warm start y0 longer than warm_start_limit · min f_min is
+            scaled down to that length: only its direction matters to the verdict, and from
+            beyond force_limit · f_min the iteration would end at once, undecided.
+
+    Every field is a number (``int``, ``float`` or a numpy scalar; the counts integers
+    from 1 (``max_iterations``) or 0 up to ``MAX_COUNT``); ``f_min`` and ``kappa`` lie in
+    [``MIN_FORCE``, ``MAX_FORCE``] and the other values are at most ``REPRESENTABLE``
+    (:mod:`prehensile.numerics.validation`).
     """
 
     f_min: float = 1.0
@@ -98,9 +113,13 @@ class NewtonSettings:
     single_contact_after: int = 0
     norm_smoothing: float = 1e-9
     initial_force: float = 3.0
+    warm_start_limit: float = 1e6
 
     def __post_init__(self) -> None:
         """Reject settings Algorithm 2 cannot run with (typed, self-explaining errors)."""
+        for f in fields(self):
+            if not is_real_number(getattr(self, f.name)):
+                require_number_fields(self)  # raises, naming the field
         positive = ("f_min", "kappa", "step", "decrement_rtol")
         for name in positive:
             value = getattr(self, name)
@@ -108,10 +127,18 @@ class NewtonSettings:
                 raise InvalidInputError(f"{name} = {value} must be finite and > 0")
         if not (math.isfinite(self.margin_tol) and self.margin_tol >= 0):
             raise InvalidInputError(f"margin_tol = {self.margin_tol} must be finite and >= 0")
-        for name in ("max_iterations", "max_backtracks", "single_contact_after"):
+        for name, least in (
+            ("max_iterations", 1),
+            ("max_backtracks", 0),
+            ("single_contact_after", 0),
+        ):
             value = getattr(self, name)
-            if int(value) != value or value < 0:
-                raise InvalidInputError(f"{name} = {value} must be an integer >= 0")
+            if not math.isfinite(value) or int(value) != value or value < least:
+                raise InvalidInputError(f"{name} = {value} must be an integer >= {least}")
+        counts = {name: (0, MAX_COUNT) for name in ("max_backtracks", "single_contact_after")}
+        limits = (MIN_FORCE, MAX_FORCE)
+        ranges = {"f_min": limits, "kappa": limits, "max_iterations": (1, MAX_COUNT), **counts}
+        require_number_fields(self, ranges)
 
     def kernel_params(self, order: Sequence[str], default_start: bool) -> FloatArray:
         """The compiled kernel's read-only parameter vector, entries in the kernel's ``order``.
