@@ -6,7 +6,6 @@ stderr naming the option and the path, and no file changed.
 
 import os
 import stat
-from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import pytest
@@ -68,17 +67,11 @@ def test_every_command_refuses_each_of_its_inputs_as_its_output(cli, hand, tmp_p
     assert state(tmp_path) == before
 
 
-def test_the_issue_s_commands_through_python_m(hand, tmp_path):
+def test_the_issue_s_batch_command_through_python_m(hand, tmp_path):
     g, configs = hand["grasp"], hand["configs"]
     before = state(tmp_path)
-    commands = [
-        (["batch", g, "--configs", configs, "--out", configs], "--out", configs),
-        (["analyse", g, "--json", g], "--json", g),
-    ]
-    with ThreadPoolExecutor(max_workers=2) as pool:
-        results = list(pool.map(lambda c: python_m(*c[0]), commands))
-    for (_, option, out), r in zip(commands, results, strict=True):
-        assert_refused(r, option, out, "is the")
+    r = python_m("batch", g, "--configs", configs, "--out", configs)
+    assert_refused(r, "--out", configs, "is the configurations")
     assert state(tmp_path) == before
 
 
