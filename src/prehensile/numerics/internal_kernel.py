@@ -341,9 +341,11 @@ def normalise_wrenches(M: F, ridge: float, floor: float, length: float, Mn: F, W
     by theirs, b = max(‖M_p‖, ``floor`` · ‖M_o‖, ``length`` · a) (M_o the moments about the
     given origin): cancellation beyond that factor is round-off, and a grasp shorter than
     ``length`` (a single point) has moments of its own size, not round-off blown up.
-    W = [I/a 0; C/b I/b] with C M_f the change of moments (C = −S(p), or (p_y, −p_x) in the plane) is invertible, so N(Mn) = N(M).
+    W = [I/a 0; C/b I/b] with C M_f the change of moments (C = −S(p), or (p_y, −p_x) in the
+    plane) is invertible, so N(Mn) = N(M).
     ``ridge`` · a² on the normal matrix's diagonal keeps p finite when every force is
-    parallel. A zero M gives Mn = 0 and W = I.
+    parallel (one refinement step against the matrix without it removes its bias). A zero M
+    gives Mn = 0 and W = I.
 
     Args:
         M: d x n matrix, rows (force; moment), finite.
@@ -410,6 +412,14 @@ def normalise_wrenches(M: F, ridge: float, floor: float, length: float, Mn: F, W
                 p0 = (c00 * r0 + c01 * r1 + c02 * r2) / det
                 p1 = (c01 * r0 + c11 * r1 + c12 * r2) / det
                 p2 = (c02 * r0 + c12 * r1 + c22 * r2) / det
+                # one refinement step against the matrix without the ridge: its bias on p
+                # drops from ridge · |p| to ridge² · |p|
+                e0 = r0 - (h00 - ridge) * p0 - h01 * p1 - h02 * p2
+                e1 = r1 - h01 * p0 - (h11 - ridge) * p1 - h12 * p2
+                e2 = r2 - h02 * p0 - h12 * p1 - (h22 - ridge) * p2
+                p0 += (c00 * e0 + c01 * e1 + c02 * e2) / det
+                p1 += (c01 * e0 + c11 * e1 + c12 * e2) / det
+                p2 += (c02 * e0 + c12 * e1 + c22 * e2) / det
                 # moments about p: m − p × f = m + C f, C = −S(p)
                 C[0, 1] = p2
                 C[0, 2] = -p1
@@ -429,6 +439,10 @@ def normalise_wrenches(M: F, ridge: float, floor: float, length: float, Mn: F, W
             if det > 0.0:
                 p0 = (h11 * r0 - h01 * r1) / det
                 p1 = (h00 * r1 - h01 * r0) / det
+                e0 = r0 - (h00 - ridge) * p0 - h01 * p1
+                e1 = r1 - h01 * p0 - (h11 - ridge) * p1
+                p0 += (h11 * e0 - h01 * e1) / det
+                p1 += (h00 * e1 - h01 * e0) / det
                 C[0, 0] = p1
                 C[0, 1] = -p0
     # moments about p (scaled), and their size

@@ -1,0 +1,184 @@
+"""Verdicts that do not depend on the choice of origin or of the length unit.
+
+Every rank and null space of a wrench matrix is decided on the matrix normalised
+(prehensile.numerics.linalg.normalised_wrenches: moments about the grasp's central point,
+force and moment rows of unit size). The sweeps below move the origin of the wrenches
+1e-3 to 1e8 grasp sizes away and change the length unit by 1e-6 to 1e9, on Examples 1 and 6
+of the paper and on random grasps: the verdicts, ranks and margins stay the same and every
+certificate, returned in the user's frame, passes its check().
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from problems import example1_cube, example3_planar, example6, gn_matrix, random_contacts
+
+import prehensile as ph
+from prehensile.errors import InvalidInputError
+from prehensile.numerics.linalg import normalised_wrenches
+
+OFFSETS = (0.0, 1e-3, 1.0, 1e2, 1e4, 1e5, 1e6, 1e8)
+SCALES = (1e-6, 1e-3, 1.0, 1e3, 1e6, 1e9)
+# a fixed direction of the origin offset, not along any axis of the examples
+DIRECTION = np.array([0.6, -0.48, 0.64])
+
+
+def frames(k: int) -> list[tuple[float, float, np.ndarray]]:
+    """(offset, scale, origin in the scaled unit) for every offset and unit of the sweep."""
+    direction = DIRECTION[:k] / np.linalg.norm(DIRECTION[:k])
+    return [(o, s, o * s * direction) for o in OFFSETS for s in SCALES]
+
+
+def form_closure_in(points, normals, origin, scale):
+    A = ph.constraint_matrix(points * scale, normals, origin=origin)
+    return A, ph.form_closure(A)
+
+
+def test_example1_form_closure_in_every_frame():
+    points, normals = example1_cube()
+    for offset, scale, origin in frames(3):
+        A, r = form_closure_in(points, normals, origin, scale)
+        where = f"offset {offset:g}, unit {scale:g}"
+        assert r.is_form_closure and r.rank == 6, where
+        assert r.margin == pytest.approx(0.875, rel=1e-6), where
+        assert r.check().valid, where
+        # the certificate is the paper's x = [1 1 1 1 1 1 2] / 8 in every frame
+        np.testing.assert_allclose(r.certificate, np.array([1, 1, 1, 1, 1, 1, 2]) / 8, atol=1e-6)
+        # one contact fewer: Proposition 1, a free motion that is one in the user's frame
+        cut = ph.form_closure(A[:, :6])
+        assert not cut.is_form_closure and cut.check().valid, where
+
+
+def test_example1_extreme_magnitudes():
+    points, normals = example1_cube()
+    A = gn_matrix(points, normals)
+    for factor in (1e-200, 1e-100, 1e100, 1e200, 1e300):
+        r = ph.form_closure(A * factor)
+        assert r.is_form_closure and r.margin == pytest.approx(0.875), factor
+        assert r.check().valid, factor
+
+
+@pytest.mark.parametrize("theta, closed", [(60.0, True), (10.0, False)])
+def test_example6_force_closure_in_every_frame(theta, closed):
+    points, normals, J, _ = example6(theta)
+    for offset, scale, origin in frames(3):
+        contacts = [ph.Contact(p * scale, n, friction=1.0) for p, n in zip(points, normals)]
+        # prismatic fingers: J (contact velocity per joint velocity) has no length unit
+        g = ph.Grasp.from_matrices(contacts, J=J, object_origin=origin)
+        where = f"θ = {theta}, offset {offset:g}, unit {scale:g}"
+        assert (g.rank_G, g.h0, g.h) == (6, 3, 1), where
+        fc = ph.force_closure(g)
+        assert fc.is_force_closure is closed, where
+        # frictionless, three contacts: Proposition 1 in every frame
+        fm = ph.form_closure(g)
+        assert not fm.is_form_closure and fm.check().valid, where
+
+
+def test_example6_through_the_hand_at_far_origins():
+    hand = ph.load_hand("star_gripper")
+    a = 1 / (2 * np.sqrt(3))
+    tips = [(90, "finger_1_tip"), (210, "finger_2_tip"), (330, "finger_3_tip")]
+    contacts = [
+        ph.Contact(
+            link=link,
+            position=[a * np.cos(np.radians(t)), a * np.sin(np.radians(t)), 0],
+            normal=[-np.cos(np.radians(t)), -np.sin(np.radians(t)), 0],
+            friction=1.0,
+        )
+        for t, link in tips
+    ]
+    for offset in OFFSETS:
+        g = hand.grasp([0.8 - a], contacts, object_origin=offset * DIRECTION)
+        assert (g.rank_G, g.h0, g.h) == (6, 3, 1), offset
+        assert ph.force_closure(g).is_force_closure, offset
+
+
+def test_random_grasps_in_every_frame():
+    rng = np.random.default_rng(7)
+    for trial in range(12):
+        n = int(rng.integers(6, 12))
+        points, normals = random_contacts(rng, n, spread=0.4)
+        J = rng.normal(size=(3 * n, int(rng.integers(1, 3 * n))))
+        ref = None
+        for offset, scale, origin in frames(3):
+            _, r = form_closure_in(points, normals, origin, scale)
+            contacts = [ph.Contact(p * scale, q, friction=0.5) for p, q in zip(points, normals)]
+            # J's rows are contact velocities: they scale with the unit of length (K given:
+            # the default stiffness has units of its own)
+            g = ph.Grasp.from_matrices(contacts, J=J * scale, K=np.eye(3 * n), object_origin=origin)
+            got = (r.is_form_closure, r.rank, g.rank_G, g.h0, g.h)
+            where = f"trial {trial}, offset {offset:g}, unit {scale:g}"
+            assert r.check().valid, where
+            if ref is None:
+                ref, margin = got, r.margin
+            assert got == ref, where
+            assert r.margin == pytest.approx(margin, rel=1e-5, abs=1e-9), where
+
+
+def test_random_planar_form_closure_in_every_frame():
+    rng = np.random.default_rng(11)
+    verdicts = set()
+    for trial in range(12):
+        points, normals = random_contacts(rng, int(rng.integers(3, 7)), planar=True)
+        ref = None
+        for offset, scale, origin in frames(2):
+            _, r = form_closure_in(points, normals, origin, scale)
+            where = f"trial {trial}, offset {offset:g}, unit {scale:g}"
+            assert r.check().valid, where
+            got = (r.is_form_closure, r.rank)
+            ref = ref or got
+            assert got == ref, where
+        verdicts.add(ref[0])
+    assert verdicts == {True, False}  # both kinds were swept
+
+
+def test_partial_closure_and_free_motions_map_back_to_the_user_frame():
+    # Example 3: the normals meet at the origin; the rotation about it is free (Prop. 3)
+    points, normals = example3_planar()
+    for offset in (0.0, 1.0, 1e3, 1e6):
+        origin = -offset * DIRECTION[:2] / np.linalg.norm(DIRECTION[:2])
+        A = ph.constraint_matrix(points, normals, origin=origin)
+        # the rotation about the meeting point, in the user's frame: v = ω × (o − c)
+        c = -origin
+        u = np.array([c[1], -c[0], 1.0])
+        r = ph.partial_form_closure(A, u)
+        assert not r.is_form_closure and r.rank == 0 and r.check().valid, offset
+        full = ph.form_closure(A)
+        assert not full.is_form_closure and full.rank == 2 and full.check().valid, offset
+        assert full.free_motion is not None
+
+
+def test_normalised_wrenches_is_a_change_of_frame():
+    rng = np.random.default_rng(3)
+    points, normals = random_contacts(rng, 8)
+    A = gn_matrix(points, normals)
+    An, W = normalised_wrenches(A)
+    c = np.abs(A).max()
+    np.testing.assert_allclose(W @ A / c, An, atol=1e-14)
+    # the force rows and the moment rows have unit size
+    assert np.linalg.norm(An[:3]) == pytest.approx(1.0)
+    assert np.linalg.norm(An[3:]) == pytest.approx(1.0)
+    # moved (by less than 1e4 grasp sizes: MOMENT_FLOOR) and rescaled, the same matrix
+    for origin, scale in (([3e-4, -1e-4, 2e-4], 1e-4), ([1e9, 0, 0], 1e7), ([0, 50, 0], 1)):
+        Bn, _ = normalised_wrenches(ph.constraint_matrix(points * scale, normals, origin=origin))
+        np.testing.assert_allclose(Bn, An, atol=1e-10)
+    # point contacts with friction: moments about the contacts' centroid
+    G = ph.Grasp.from_matrices([ph.Contact(p, q, friction=0.5) for p, q in zip(points, normals)]).G
+    W = normalised_wrenches(G)[1]
+    p = np.array([W[4, 2], W[5, 0], W[3, 1]]) / W[5, 5]  # −S(p) / b below the diagonal
+    np.testing.assert_allclose(p, points.mean(axis=0), atol=1e-9)
+    # a single point: its moments stay zero (the length floor)
+    one = ph.Grasp.from_matrices([ph.Contact(points[0], normals[0], friction=0.5)] * 2).G
+    assert np.abs(normalised_wrenches(one)[0][3:]).max() < 1e-9
+    assert ph.Grasp.from_matrices([ph.Contact(points[0], normals[0], friction=0.5)] * 2).rank_G == 3
+
+
+@pytest.mark.parametrize("name", ["margin_tol", "rank_rtol", "certificate_tol"])
+@pytest.mark.parametrize("value", [np.nan, np.inf, -1.0, 1.0, "1e-9", None])
+def test_tolerances_are_refused_unless_finite_and_in_range(name, value):
+    A = gn_matrix(*example1_cube())
+    with pytest.raises(InvalidInputError, match=name):
+        ph.form_closure(A, **{name: value})
+    with pytest.raises(InvalidInputError, match=name):
+        ph.partial_form_closure(A, np.eye(6)[:, :2], **{name: value})
