@@ -53,6 +53,7 @@ from .document_loader import read_document
 from .spec_validator import (
     FORCE_RANGE,
     MAX_FRICTION,
+    MAX_MAGNITUDE,
     MAX_STIFFNESS_RATIO,
     STIFFNESS_RANGE,
     SpecValidator,
@@ -171,9 +172,9 @@ def parse_spec(data: Any, source: Path | None = None) -> GraspSpec:
     q_unit = v.string(data, "q_unit") or "rad"
     if q_unit not in ("rad", "deg"):
         raise v.error("q_unit", f'expected "rad" or "deg", got {describe(q_unit)}')
-    friction = v.number(data, "friction", default=0.5, minimum=0.0, limit=MAX_FRICTION)
+    friction = v.coefficient(data, "friction", 0.5, MAX_FRICTION)
     model = v.choice(data, "model", CONTACT_MODELS, default="point_with_friction")
-    torsional = v.number(data, "torsional_friction", default=0.0, minimum=0.0)
+    torsional = v.coefficient(data, "torsional_friction", 0.0, MAX_MAGNITUDE)
     raw_contacts = data.get("contacts")
     if not isinstance(raw_contacts, list) or len(raw_contacts) == 0:
         raise v.error(
@@ -258,19 +259,30 @@ def _parse_contact(
             raise v.error(f"{path}.normal", f"expected {len(position)} numbers like position")
         if math.fsum(x * x for x in normal) < 1e-18:
             raise v.error(f"{path}.normal", f"{list(normal)} is zero; give a unit vector")
-    return ContactSpec(
+    spec = ContactSpec(
         link=link,
         position=position,
         normal=normal,
-        friction=v.number(item, "friction", default=friction, minimum=0.0,
-                          path=f"{path}.friction", limit=MAX_FRICTION),
+        friction=v.coefficient(item, "friction", friction, MAX_FRICTION, f"{path}.friction"),
         model=v.choice(item, "model", CONTACT_MODELS, default=model, path=f"{path}.model"),
-        torsional_friction=v.number(
-            item, "torsional_friction", default=torsional, minimum=0.0,
-            path=f"{path}.torsional_friction",
+        torsional_friction=v.coefficient(
+            item, "torsional_friction", torsional, MAX_MAGNITUDE, f"{path}.torsional_friction"
         ),
         name=v.string(item, "name", path=f"{path}.name"),
-    )  # fmt: skip
+    )
+    if spec.model == "soft_finger":
+        if position is not None and len(position) != 3:
+            raise v.error(f"{path}.model", "a soft finger contact needs 3-D position and normal")
+        for key, value in (
+            ("friction", spec.friction),
+            ("torsional_friction", spec.torsional_friction),
+        ):
+            if value == 0:
+                raise v.error(
+                    f"{path}.{key}",
+                    f"a soft finger needs {key} > 0 (here or as the file's default)",
+                )
+    return spec
 
 
 def _parse_object(v: SpecValidator, raw: Any) -> ObjectSpec:

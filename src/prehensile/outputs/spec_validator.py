@@ -24,6 +24,9 @@ from ..errors import SpecError
 MAX_MAGNITUDE = 1e9
 #: Largest Coulomb coefficient μ; the cone's cosine α = 1/√(1 + μ²) stays above 1e-6.
 MAX_FRICTION = 1e6
+#: Smallest positive friction coefficient μ or μ_t (0 means no friction): 1/μ enters the
+#: cone's bounds.
+MIN_FRICTION = 1e-12
 #: Range of a stiffness (N/m, N·m/rad): every value of ``stiffness`` lies in it ...
 STIFFNESS_RANGE = (1e-12, 1e12)
 #: ... and the largest over the smallest (unset ones count as 1) is at most this, so that
@@ -48,14 +51,14 @@ class SpecValidator:
         self.source = source
 
     def error(self, path: str, problem: str) -> SpecError:
-        """The SpecError for a field path (``contacts[2].normal``) and what is wrong there.
+        r"""The SpecError for a field path (``contacts[2].normal``) and what is wrong there.
 
-        The message is one line: line breaks become spaces, and an overlong path or problem
-        is cut (with "…").
+        The message is one printable line: line breaks and other control characters are
+        escaped (``\n``), and an overlong path or problem is cut (with "…").
         """
         where = f"{self.source}: " if self.source is not None else ""
         field = f"{shorten(path, MAX_PATH_CHARS)}: " if path else ""
-        return SpecError(_flat(f"{where}{field}{shorten(problem, MAX_PROBLEM_CHARS)}"))
+        return SpecError(printable(f"{where}{field}{shorten(problem, MAX_PROBLEM_CHARS)}"))
 
     def fields(self, data: Mapping[Any, Any], allowed: Iterable[str], path: str = "") -> None:
         """Refuse keys that are not strings or not among ``allowed``, naming the first."""
@@ -119,6 +122,22 @@ class SpecValidator:
         if minimum is not None and x < minimum:
             raise self.error(path or key, f"must be ≥ {minimum}, got {number(x)}")
         return x
+
+    def coefficient(
+        self,
+        data: Mapping[str, Any],
+        key: str,
+        default: float,
+        limit: float,
+        path: str | None = None,
+    ) -> float:
+        """An optional friction coefficient: 0 or in [MIN_FRICTION, limit]; ``default`` if unset."""
+        x = self.number(data, key, default, minimum=0.0, path=path, limit=limit)
+        if 0 < x < MIN_FRICTION:
+            raise self.error(
+                path or key, f"{number(x)} is out of range (0, or at least {MIN_FRICTION:g})"
+            )
+        return float(x)
 
     def choice(
         self,
@@ -187,7 +206,7 @@ def describe(value: Any) -> str:
     if isinstance(value, (int, float)):
         return f"the number {number(value)}"
     if isinstance(value, str):
-        return f'the string "{_flat(shorten(value))}"'
+        return f'the string "{printable(shorten(value))}"'
     if isinstance(value, list):
         return f"a list of {len(value)}"
     if isinstance(value, Mapping):
@@ -195,6 +214,8 @@ def describe(value: Any) -> str:
     return type(value).__name__
 
 
-def _flat(text: str) -> str:
-    """One line: every line break (and other vertical space) becomes a space."""
-    return " ".join(text.splitlines())
+def printable(text: str) -> str:
+    r"""``text`` with control and other non-printable characters escaped (``\x1b``)."""
+    if text.isprintable():
+        return text
+    return "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
