@@ -75,7 +75,8 @@ def normalised_frame(
     An, W = normalised_wrenches(A)
     if U is None:
         return An, W, None
-    return An, W, range_basis(np.linalg.solve(W.T, U), rank_rtol)
+    motions = np.asarray(np.linalg.solve(W.T, U), dtype=np.float64)
+    return An, W, range_basis(motions, rank_rtol)
 
 
 def normalised_constraints(
@@ -258,7 +259,7 @@ def _free_motion_failure(
     if A.shape[1] == 0:
         return "", math.inf
     An, W = normalised_wrenches(A)
-    u = np.linalg.solve(W.T, u)
+    u = np.asarray(np.linalg.solve(W.T, u), dtype=np.float64)  # the motion of An
     norm = math.sqrt(float(u @ u))
     scale = norm2(An)
     worst = float((An.T @ u).min())
