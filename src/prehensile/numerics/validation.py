@@ -54,6 +54,7 @@ MAX_COUNT = 1_000_000
 SUMMARY_CHARS = 60
 
 _REAL_KINDS = "iuf"
+_INT_LIMIT = 2**1024  # the first integer float() refuses
 
 
 def summary(value: object) -> str:
@@ -74,15 +75,26 @@ def summary(value: object) -> str:
 
 
 def is_real_number(value: object) -> bool:
-    """True for a real number as the module docstring defines it (not bool, str, complex)."""
+    """True for a real number as the module docstring defines it (not bool, str, complex).
+
+    An integer (or other real) too large for a float is not one: it has no float value.
+    """
     t = type(value)
-    if t is float or t is int:
+    if t is float:
         return True
+    if t is int:
+        return -_INT_LIMIT < value < _INT_LIMIT  # type: ignore[operator]
     if isinstance(value, (bool, np.bool_)):
         return False
     if isinstance(value, np.ndarray):
         return value.ndim == 0 and value.dtype.kind in _REAL_KINDS
-    return isinstance(value, numbers.Real)
+    if not isinstance(value, numbers.Real):
+        return False
+    try:
+        float(value)
+    except (OverflowError, TypeError, ValueError):
+        return False
+    return True
 
 
 def require_bounded(
@@ -245,18 +257,18 @@ def unit_vector(
     """``v / ‖v‖`` for a finite vector, computed without overflow or underflow.
 
     ``math.hypot`` scales internally, so ``[1e200, 0, 0]`` has norm 1e200 (not inf, as
-    ``sqrt(v·v)`` would give); a norm beyond the float range is taken after dividing by the
-    largest |entry|.
+    ``sqrt(v·v)`` would give); a norm beyond the float range (``[1.7e308, 1.7e308]``) is
+    taken after dividing by the largest |entry|.
 
     Raises:
         error: ``"{what} {v} is zero; give a unit vector"`` when ‖v‖ < ``min_norm``.
     """
-    try:
-        norm = math.hypot(*v.tolist())
+    norm = math.hypot(*v.tolist())
+    if math.isinf(norm):  # beyond the float range: scale by the largest entry first
+        scaled = v / float(np.abs(v).max())
+        u: NDArray[np.float64] | None = scaled / math.hypot(*scaled.tolist())
+    else:
         u = v / norm if norm >= min_norm else None
-    except OverflowError:
-        u = v / float(np.abs(v).max())
-        u = u / math.hypot(*u.tolist())
     if u is None:
         raise error(f"{what} {v.tolist()} is zero; give a unit vector")
     return u
