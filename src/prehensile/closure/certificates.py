@@ -276,18 +276,22 @@ def unit_free_motion(
 
     Cleaned if need be: a motion from LP multipliers may push against a constraint by
     round-off; then the nearly active constraints are made exactly active (see
-    :data:`PURIFY_RTOL`) and the result checked again.
+    :data:`PURIFY_RTOL`), and the cleaned motion is taken if it pushes less (or by less than
+    a thousandth of the tolerance); else the motion itself if within the tolerance.
     """
     norm = math.sqrt(float(v @ v))
     if not math.isfinite(norm) or norm == 0.0:
         return None
     u = v / norm
-    if float((B.T @ u).min()) >= -tol * scale:
+    worst = float((B.T @ u).min())
+    if worst >= 0.0:
         return u
+    # pushing against a constraint by round-off: cleaned when that can be done, so that the
+    # motion stays free to round-off in any other frame it is mapped to (Wᵀ)
     u2 = _purify(B, u, scale)
-    if u2 is None or float((B.T @ u2).min()) < -tol * scale:
-        return None
-    return u2
+    if u2 is not None and float((B.T @ u2).min()) >= min(worst, -tol * scale * 1e-3):
+        return u2
+    return u if worst >= -tol * scale else None
 
 
 def _purify(
