@@ -407,3 +407,43 @@ def test_messages_summarise_values(tmp_path):
         message = str(info.value)
         assert len(message) < len(str(f)) + 600 and "\n" not in message, message
         assert len(message.splitlines()) == 1
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        (GOOD + "stiffness: {normal: 1e12, joint: 1e-6}\n",
+         r"stiffness.normal: 1e\+12 against 1e-06 \(stiffness.joint\): .*MAX_STIFFNESS_RATIO"),
+        (GOOD + "stiffness: {joint: 1e-13}\n", r"stiffness.joint: 1e-13 is out of range"),
+        (GOOD + "stiffness: {joint: []}\n", "stiffness.joint: expected a number or one per"),
+        (GOOD + "stiffness: {}\nname: 3\n", "name: expected a non-empty string"),
+        (GOOD + "stiffness: {tangential: 0.5, normal: 1e12}\n",
+         r"stiffness.normal: 1e\+12 against 0.5 \(stiffness.tangential\)"),
+        (GOOD.replace("friction: 1.0", "friction: 1e-13"), r"friction: 1e-13 is out of range"),
+        (GOOD + "torsional_friction: 2e9\n", r"torsional_friction: 2e\+09 is out of range"),
+        (GOOD + "model: soft_finger\n", r"contacts\[0\].torsional_friction: a soft finger"),
+        (GOOD.replace("friction: 1.0", "friction: 0\nmodel: soft_finger\ntorsional_friction: 1"),
+         r"contacts\[0\].friction: a soft finger needs friction > 0"),
+        (GOOD.replace("[0.25, -0.144337567, 0.0], normal: [-0.866025404, 0.5, 0.0]",
+                      "[0.25, -0.144337567], normal: [-0.866025404, 0.5]"),
+         r"contacts\[2\].position: 2 numbers, but contacts\[0\] has 3"),
+        (GOOD + "quality: {f_max: 0.05}\n", r"quality.f_max: must exceed f_min = 0.1 \(the def"),
+        (GOOD + "quality: {f_min: 1e-13}\n", r"quality.f_min: 1e-13 is out of range"),
+        (GOOD.replace("0.511324865", "1e10"), r"q\[0\]: 1e\+10 is out of range"),
+        (GOOD + "name: \"\\e[31mred\"\n", r'name: the string "\\x1b\[31mred" holds a control'),
+        (GOOD.replace("finger_1_tip", "\"tip\\e[2J\""),
+         r'contacts\[0\].link: the string "tip\\x1b\[2J" holds'),
+    ],
+)  # fmt: skip
+def test_bounds_and_consistency_name_the_field(tmp_path, text, message):
+    f = write(tmp_path, text)
+    with pytest.raises(ph.SpecError, match=message) as info:
+        build_grasp(load_spec(f))
+    assert str(info.value).isprintable()
+
+
+def test_object_origin_of_contacts_found_on_the_object(tmp_path):
+    text = (Path(__file__).parents[1] / "examples" / "grasps" / "allegro_sphere.yaml").read_text()
+    f = write(tmp_path, text + "object_origin: [0.088, 0.0]\n")
+    with pytest.raises(ph.SpecError, match="object_origin: expected 3 numbers like the cont"):
+        build_grasp(load_spec(f))

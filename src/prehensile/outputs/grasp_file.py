@@ -356,19 +356,21 @@ def _parse_stiffness(v: SpecValidator, raw: Any) -> dict[str, Any] | None:
         else:
             out[key] = v.positive(value, f"stiffness.{key}", STIFFNESS_RANGE)
             values.append((f"stiffness.{key}", out[key]))
-    unset = [k for k in ("normal", "tangential", "torsional", "joint") if k not in out]
-    if unset:
-        values.append((f"stiffness.{unset[0]} (default)", 1.0))
-    low = min(values, key=lambda item: item[1])
-    high = max(values, key=lambda item: item[1])
-    if high[1] > MAX_STIFFNESS_RATIO * low[1]:
-        (where, x), (other, y) = (low, high) if high[0].endswith("(default)") else (high, low)
+    if not values:
+        return out
+    # the defaults (1) are within MAX_STIFFNESS_RATIO of every value in STIFFNESS_RANGE
+    (low_at, low), (high_at, high) = min(values, key=_second), max(values, key=_second)
+    if high > MAX_STIFFNESS_RATIO * low:
         raise v.error(
-            where,
-            f"{number(x)} against {number(y)} ({other}): the stiffnesses may differ by a factor "
-            f"of at most {MAX_STIFFNESS_RATIO:g} (MAX_STIFFNESS_RATIO), or K is singular",
+            high_at,
+            f"{number(high)} against {number(low)} ({low_at}): the stiffnesses may differ by a "
+            f"factor of at most {MAX_STIFFNESS_RATIO:g} (MAX_STIFFNESS_RATIO), or K is singular",
         )
     return out
+
+
+def _second(item: tuple[str, float]) -> float:
+    return item[1]
 
 
 def _parse_quality(v: SpecValidator, raw: Any) -> dict[str, float]:

@@ -29,7 +29,8 @@ MAX_FRICTION = 1e6
 MIN_FRICTION = 1e-12
 #: Range of a stiffness (N/m, N·m/rad): every value of ``stiffness`` lies in it ...
 STIFFNESS_RANGE = (1e-12, 1e12)
-#: ... and the largest over the smallest (unset ones count as 1) is at most this, so that
+#: ... and the largest given over the smallest given is at most this (the default 1 is within
+#: it of any value in the range), so that
 #: the composed K = (Ks⁻¹ + J Kq⁻¹ Jᵀ)⁻¹ stays invertible in double precision.
 MAX_STIFFNESS_RATIO = 1e12
 #: Range of the quality index's forces f_min, f_max and margin κ (N).
