@@ -232,7 +232,10 @@ def checked_contacts(contacts: object, what: str = "contacts") -> tuple[Contact,
     """
     if isinstance(contacts, (list, tuple)):
         out = tuple(contacts)
-        if all(type(c) is Contact for c in out):
+        for c in out:  # a plain loop: the check costs ~0.1 µs a contact in hand.grasp
+            if type(c) is not Contact:
+                break
+        else:
             return out
     elif isinstance(contacts, (str, bytes, Contact)) or contacts is None:
         raise ContactError(f"{what} must be a sequence of Contact, got {summary(contacts)}")
