@@ -178,11 +178,6 @@ def test_a_urdf_symlink_loop(tmp_path):
         ph.load_hand(loop)
 
 
-@pytest.mark.xfail(
-    reason="outputs/grasp_file.py resolves the hand path with Path.resolve(), which raises "
-    "RuntimeError on a symlink loop before load_hand sees it",
-    strict=False,
-)
 def test_a_urdf_symlink_loop_through_the_cli(cli, tmp_path):
     small_hand(tmp_path)
     (tmp_path / "loop.urdf").symlink_to(tmp_path / "loop.urdf")

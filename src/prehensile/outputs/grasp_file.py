@@ -42,6 +42,7 @@ JSON do (``1e-5`` is a number); numbers are bounded as
 from __future__ import annotations
 
 import math
+import os
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -167,7 +168,11 @@ def parse_spec(data: Any, source: Path | None = None) -> GraspSpec:
     assert hand is not None
     if hand.endswith(".urdf") or "/" in hand:
         base = source.parent if source is not None else Path.cwd()
-        hand = str((base / hand).resolve())
+        try:
+            hand = str((base / hand).resolve())
+        except (OSError, RuntimeError):
+            # a link loop: the path as written, for load_hand to refuse with its own message
+            hand = os.path.abspath(base / hand)
     q = _parse_q(v, data)
     q_unit = v.string(data, "q_unit") or "rad"
     if q_unit not in ("rad", "deg"):
