@@ -200,7 +200,10 @@ class Hand:
         Raises:
             ConfigurationError: naming the entry, its joint, its value and its limits.
         """
-        z = as_floats(q, "q", "a vector", error=ConfigurationError)  # real numbers only
+        if type(q) is np.ndarray and q.dtype.kind in "fiu":  # the planners' case, inline
+            z = np.array(q, dtype=float)
+        else:
+            z = as_floats(q, "q", "a vector", error=ConfigurationError)  # real numbers only
         if z.shape != self._shape:
             raise ConfigurationError(
                 f'q has shape {z.shape}; hand "{self.name}" has {self.nq} actuated DoF: '
@@ -304,7 +307,7 @@ class Hand:
             ContactError: for an empty or mixed (planar and 3-D) contact set, or contacts
                 that are not a sequence of :class:`~prehensile.Contact`.
         """
-        return self._matrices(q, checked_contacts(contacts), check_limits, None, with_G=False)[0]
+        return self._checked_matrices(q, contacts, check_limits, None, False)[0]
 
     def grasp(
         self,
@@ -337,8 +340,8 @@ class Hand:
             InvalidInputError: for an ``object_origin`` that is not a finite point within
                 ``MAX_COORDINATE``, or a bad ``stiffness``.
         """
-        contacts = checked_contacts(contacts)
-        J, G, z, origin = self._matrices(q, contacts, check_limits, object_origin, with_G=True)
+        contacts = _contact_tuple(contacts)
+        J, G, z, origin = self._checked_matrices(q, contacts, check_limits, object_origin, True)
         z.setflags(write=False)
         # G and J are d x m and m x nq and finite here (a checked q, checked contacts).
         return Grasp.from_checked(
@@ -356,6 +359,26 @@ class Hand:
         prepared = self._jacobians.prepare(contacts)
         z = self.check_configuration(q, check_limits)
         return prepared, z, self._jacobians.joint_jacobians(self._q_full(z))
+
+    def _checked_matrices(
+        self,
+        q: ArrayLike,
+        contacts: Sequence[Contact],
+        check_limits: bool,
+        object_origin: ArrayLike | None,
+        with_G: bool,
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+        """:meth:`_matrices`; an item that is not a Contact is named, not an AttributeError.
+
+        The type of each contact is checked only when the kinematics fail to read it, so the
+        valid path pays nothing for the check.
+        """
+        cs = _contact_tuple(contacts)
+        try:
+            return self._matrices(q, cs, check_limits, object_origin, with_G)
+        except AttributeError:
+            checked_contacts(cs)  # raises ContactError naming the item that is not a Contact
+            raise
 
     def _matrices(
         self,
@@ -409,6 +432,16 @@ class Hand:
             f"Hand({self.name!r}, nq={self.nq}, joints={len(self.full_joint_names)}, "
             f"fingertips={list(self.fingertips)})"
         )
+
+
+def _contact_tuple(contacts: object) -> tuple[Contact, ...]:
+    """A list or tuple as a tuple, anything else through :func:`checked_contacts`.
+
+    The items of a list or tuple are checked where they are read (:meth:`Hand._checked_matrices`).
+    """
+    if type(contacts) is tuple or type(contacts) is list:
+        return tuple(contacts)
+    return checked_contacts(contacts)
 
 
 def _frozen(a: ArrayLike) -> NDArray[np.float64]:
