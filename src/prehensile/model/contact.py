@@ -57,7 +57,7 @@ class Contact:
 
     Attributes:
         position: Contact point in the world frame (m), shape (3,) or (2,) for a planar grasp;
-            every |coordinate| at most :data:`~prehensile.numerics.validation.MAX_COORDINATE`.
+            every coordinate at most :data:`~prehensile.numerics.validation.MAX_COORDINATE`.
         normal: Unit normal pointing INTO the object, same shape as ``position``. A non-unit
             normal is normalised (without overflow: ``[1e200, 0, 0]`` is ``[1, 0, 0]``); a
             zero or non-finite one is refused.

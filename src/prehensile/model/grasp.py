@@ -163,7 +163,7 @@ class Grasp:
 
         Raises:
             InvalidInputError: if the compliance K⁻¹ = Ks⁻¹ + J Kq⁻¹ Jᵀ is singular to
-                working precision (the joint compliance |J|²/k_joint some 1e16 times the
+                working precision (the joint compliance ‖J‖²/k_joint some 1e16 times the
                 contact compliance or more): K does not exist in floating point.
         """
         try:
