@@ -198,3 +198,26 @@ def test_a_missing_folder_and_a_read_only_file_are_refused(tmp_path):
         ro.chmod(0o444)
         with pytest.raises(InvalidInputError, match="permission denied"):
             files.output_file(ro, "--json")
+
+
+def test_library_snapshots_write_like_the_command_line(tmp_path):
+    """ph.snapshot keeps a target's mode, writes through a link, and refuses device nodes."""
+    from problems import example6
+
+    import prehensile as ph
+
+    points, normals, J, _ = example6(60.0)
+    g = ph.Grasp.from_matrices(
+        [ph.Contact(p, n, friction=1.0) for p, n in zip(points, normals)], J=J
+    )
+    target = tmp_path / "page.html"
+    target.write_text("old")
+    target.chmod(0o640)
+    link = tmp_path / "link.html"
+    link.symlink_to(target)
+    ph.snapshot(g, link)
+    assert link.is_symlink() and "<!DOCTYPE html>" in target.read_text()
+    assert stat.S_IMODE(target.stat().st_mode) == 0o640
+    with pytest.raises(ph.InvalidInputError, match="/dev/full"):
+        ph.snapshot(g, "/dev/full")
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".page")]

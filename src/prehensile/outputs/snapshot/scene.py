@@ -47,6 +47,7 @@ from numpy.typing import ArrayLike
 
 from ...errors import InvalidInputError
 from ...model.contact import Contact
+from ..files import output_file, write_text
 from .drawing import (
     draw_contacts,
     draw_forces,
@@ -109,21 +110,22 @@ class GraspScene:
         return head + self.legend + sep + tail
 
     def write(self, path: str | os.PathLike[str]) -> Path:
-        """Write :meth:`html` to ``path`` (UTF-8) and return the path.
+        """Write :meth:`html` to ``path`` (UTF-8), atomically, and return the path.
+
+        The path is checked as the command line checks its outputs
+        (:func:`prehensile.outputs.files.output_file`): a new file in an existing folder, or
+        a regular file (a symbolic link to one is written through); the write goes to a
+        temporary file beside it, renamed onto it with the target's permission bits.
 
         Raises:
-            InvalidInputError: if the folder of ``path`` does not exist or ``path`` is a
-                folder.
+            InvalidInputError: if ``path`` is a folder, a device node, a FIFO, in a folder
+                that does not exist, or cannot be written.
         """
-        out = Path(path)
-        if out.is_dir():
-            raise InvalidInputError(f"snapshot path {str(out)!r} is a folder; give a file name")
-        if not out.parent.is_dir():
-            raise InvalidInputError(
-                f"snapshot path {str(out)!r}: folder {str(out.parent)!r} does not exist"
-            )
-        out.write_text(self.html(), encoding="utf-8")
-        return out
+        if Path(path).is_dir():
+            raise InvalidInputError(f"snapshot path {str(path)!r} is a folder; give a file name")
+        out = output_file(path, "snapshot path")
+        write_text(out, self.html())
+        return Path(path)
 
 
 def snapshot(
