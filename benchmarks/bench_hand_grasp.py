@@ -6,12 +6,19 @@ Side by side in one run, interleaved so that machine load hits all of them alike
   four fingertip links;
 * ``hand.contact_jacobian``: J of the four contacts (checks q, shifts to the contact points);
 * ``Grasp.from_matrices``: G, K and E (Eq. 10) from a given J, no kinematics;
-* ``hand.grasp``: all of it, the Grasp a planner gets.
+* ``hand.grasp``: all of it, the Grasp a planner gets;
+* the other call shapes of the same general path, each its own row: ``object_origin``
+  given, soft-finger and frictionless contacts, a user stiffness (anisotropic contacts and
+  per-joint springs), a coupled hand (``panda_hand``, one DoF drives both fingers), a
+  planar hand (``planar_three_finger``), and ``Grasp.from_matrices`` with an origin and
+  with soft fingers.
 
 Prints medians (µs) and the ratios to the floor. ``--steps`` adds the cost of each step of
 ``hand.grasp`` on its own (private functions, called on the inputs ``hand.grasp`` gives them),
 interleaved with the floor the same way. Run:
-``python benchmarks/bench_hand_grasp.py [--repeats N] [--steps]``.
+``python benchmarks/bench_hand_grasp.py [--repeats N] [--steps] [--no-shapes]``.
+
+Only public API outside ``--steps``: the same script times an older checkout.
 """
 
 from __future__ import annotations
@@ -26,10 +33,11 @@ import pinocchio as pin
 import prehensile as ph
 
 
-def measure(repeats: int = 20000, steps: bool = False) -> dict[str, float]:
+def measure(repeats: int = 20000, steps: bool = False, shapes: bool = True) -> dict[str, float]:
     """Median seconds per call of each case, by name (the floor first).
 
-    With ``steps``, also each step of ``hand.grasp`` alone (names indented by depth).
+    With ``shapes``, also the other call shapes (:func:`_shapes`); with ``steps``, each
+    step of ``hand.grasp`` alone (names indented by depth).
     """
     hand = ph.load_hand("allegro_right")
     q = hand.neutral()
@@ -56,6 +64,8 @@ def measure(repeats: int = 20000, steps: bool = False) -> dict[str, float]:
         "Grasp.from_matrices": lambda: ph.Grasp.from_matrices(contacts, J=J),
         "hand.grasp": lambda: hand.grasp(q, contacts),
     }
+    if shapes:
+        cases |= _shapes(hand, q, contacts, centre)
     if steps:
         cases |= _steps(hand, q, contacts)
     times: dict[str, list[float]] = {name: [] for name in cases}
@@ -69,6 +79,48 @@ def measure(repeats: int = 20000, steps: bool = False) -> dict[str, float]:
             times[name].append(clock() - t0)
 
     return {name: float(np.median(ts)) for name, ts in times.items()}
+
+
+def _shapes(
+    hand: ph.Hand, q: np.ndarray, contacts: list[ph.Contact], centre: np.ndarray
+) -> dict[str, Callable[[], object]]:
+    """The other call shapes of ``hand.grasp`` and ``Grasp.from_matrices``, by row name."""
+
+    def remodel(model: str) -> list[ph.Contact]:
+        return [
+            ph.Contact(c.position, c.normal, 0.5, model, c.link, torsional_friction=0.1)
+            for c in contacts
+        ]
+
+    soft, frictionless = remodel("soft_finger"), remodel("frictionless")
+    stiffness = ph.Stiffness(normal=2.0, tangential=1.0, torsional=0.5, joint=tuple(range(1, 17)))
+    J_soft = hand.contact_jacobian(q, soft)
+    J = hand.contact_jacobian(q, contacts)
+
+    panda = ph.load_hand("panda_hand")
+    qp = panda.neutral()
+    tips = [panda.link_placement(qp, t)[:3, 3] for t in panda.fingertips]
+    mid = np.mean(tips, axis=0)
+    two = [ph.Contact(p, mid - p, friction=0.5, link=t) for t, p in zip(panda.fingertips, tips)]
+
+    planar = ph.load_hand("planar_three_finger")
+    qs = planar.neutral()
+    flat = {t: planar.link_placement(qs, t)[:2, 3] for t in planar.fingertips}
+    middle = np.mean(list(flat.values()), axis=0)
+    three = [ph.Contact(p, middle - p, friction=0.5, link=t) for t, p in flat.items()]
+
+    return {
+        "hand.grasp object_origin": lambda: hand.grasp(q, contacts, object_origin=centre),
+        "hand.grasp soft_finger": lambda: hand.grasp(q, soft),
+        "hand.grasp frictionless": lambda: hand.grasp(q, frictionless),
+        "hand.grasp user stiffness": lambda: hand.grasp(q, contacts, stiffness=stiffness),
+        "hand.grasp panda (coupled)": lambda: panda.grasp(qp, two),
+        "hand.grasp planar 3-finger": lambda: planar.grasp(qs, three),
+        "from_matrices object_origin": lambda: ph.Grasp.from_matrices(
+            contacts, J=J, object_origin=centre
+        ),
+        "from_matrices soft_finger": lambda: ph.Grasp.from_matrices(soft, J=J_soft),
+    }
 
 
 def _steps(
@@ -114,8 +166,9 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--repeats", type=int, default=20000)
     parser.add_argument("--steps", action="store_true", help="time each step of hand.grasp")
+    parser.add_argument("--no-shapes", action="store_true", help="the Allegro rows only")
     args = parser.parse_args()
-    medians = measure(args.repeats, args.steps)
+    medians = measure(args.repeats, args.steps, not args.no_shapes)
     base = medians["pinocchio floor"]
     print("Allegro right hand, 4 point contacts with friction, nq = 16")
     print(f"{'':28s} {'median µs':>10s} {'x floor':>8s}")
