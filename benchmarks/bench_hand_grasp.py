@@ -129,8 +129,8 @@ def _steps(
     """The steps of ``hand.grasp`` one by one, on the arguments it passes them.
 
     Through public entry points: the hand's J (with its checks), the model's
-    ``Grasp.from_checked`` on that J and G, the compiled Eq. (10) kernel alone, N(G), and the
-    Grasp constructor.
+    ``Grasp.from_checked`` on that J and G, the compiled Eq. (10) kernel alone (G normalised,
+    K, N(G) and E in one call), N(G), and the Grasp constructor.
     """
     from prehensile.model.stiffness import DEFAULT_STIFFNESS
     from prehensile.numerics import internal_kernel, linalg
@@ -141,21 +141,28 @@ def _steps(
     G = ph.grasp_matrix(cs)
     origin = np.zeros(3)
     m = J.shape[0]
-    C, K_out, N = np.empty((m, m)), np.empty((m, m)), np.empty((m, m - 6))
+    K_out, N = np.empty((m, m)), np.empty((m, m - 6))
     iso = DEFAULT_STIFFNESS.isotropic_coefficients()
     assert iso is not None
     grasp = hand.grasp(q, cs)
     K, internal = grasp.K, grasp.internal
     model, data = hand.model, hand.data
     z = hand.q_full(q)
-    screen, tiny = linalg.FULL_RANK_SCREEN, linalg.TINY
+    tolerances = (
+        rtol,
+        linalg.FULL_RANK_SCREEN,
+        linalg.TINY,
+        linalg.CENTRE_RIDGE,
+        linalg.MOMENT_FLOOR,
+        linalg.LENGTH_FLOOR,
+    )
     return {
         " J (contact_jacobian)": lambda: hand.contact_jacobian(q, cs),
         "  check_configuration": lambda: hand.check_configuration(q),
         "  computeJointJacobians": lambda: pin.computeJointJacobians(model, data, z),
         " K, E (Grasp.from_checked)": lambda: ph.Grasp.from_checked(cs, G, J, None, origin, rtol),
         "  compiled kernel alone": lambda: internal_kernel.run_isotropic(
-            G, J, *iso, rtol, screen, tiny, C, K_out, N
+            G, J, *iso, *tolerances, K_out, N
         ),
         "  N(G) (linalg.nullspace)": lambda: linalg.nullspace(G, rtol),
         " Grasp(...)": lambda: ph.Grasp(cs, G, J, K, internal, origin, hand, z),

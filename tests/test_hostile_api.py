@@ -421,11 +421,6 @@ def test_controllable_internal_forces(G_scale, J_scale):
         assert finite(f.E)
 
 
-@pytest.mark.xfail(
-    reason="model/internal_forces.py converts G and J with np.ascontiguousarray unchecked: "
-    "G=[] gives IndexError, G=[10**400] OverflowError (reported to its owner)",
-    strict=False,
-)
 @SETTINGS
 @given(G=st.one_of(vectors(), st.just("G")), J=st.one_of(st.none(), vectors()))
 def test_controllable_internal_forces_of_non_matrices(G, J):

@@ -256,12 +256,20 @@ def test_collinear_point_contacts_are_rank_deficient_through_the_qr_screen(rng):
 def kernel_run(G, J, C):
     """The compiled kernel with the library's tolerances: K, k_ok, N, g_ok, E, e_ok."""
     from prehensile.numerics import internal_kernel as _internal_kernel
-    from prehensile.numerics.linalg import FULL_RANK_SCREEN, RANK_RTOL
+    from prehensile.numerics.linalg import (
+        CENTRE_RIDGE,
+        FULL_RANK_SCREEN,
+        LENGTH_FLOOR,
+        MOMENT_FLOOR,
+        RANK_RTOL,
+    )
     from prehensile.numerics.linalg import TINY as _TINY
 
     d, m = G.shape
     K, N = np.empty(C.shape), np.empty((m, max(m - d, 0)))
-    flags = _internal_kernel.run(G, J, C, RANK_RTOL, FULL_RANK_SCREEN, _TINY, K, N)
+    flags = _internal_kernel.run(
+        G, J, C, RANK_RTOL, FULL_RANK_SCREEN, _TINY, CENTRE_RIDGE, MOMENT_FLOOR, LENGTH_FLOOR, K, N
+    )
     k_ok, g_ok, e_ok = bool(flags & 1), bool(flags & 2), bool(flags & 4)
     if not g_ok:
         N = np.zeros((m, 0))  # not written

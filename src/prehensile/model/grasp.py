@@ -11,7 +11,15 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..errors import InvalidInputError
-from ..numerics.linalg import RANK_RTOL, canonical_signs, nullspace, range_basis, spd_inverse
+from ..numerics.linalg import (
+    RANK_RTOL,
+    TINY,
+    canonical_signs,
+    normalised_wrenches,
+    nullspace,
+    range_basis,
+    spd_inverse,
+)
 from ..numerics.validation import as_matrix, as_scalar
 from .contact import Contact, checked_contacts
 from .grasp_matrix import as_origin, checked_grasp_matrix, contact_dimension
@@ -28,8 +36,12 @@ from .stiffness import (
 )
 
 __all__ = ["DEFAULT_STIFFNESS", "E_IN_NULLSPACE_TOL", "Grasp"]
-#: A given E is accepted when max |G E| (orthonormalised E) is below this times max |G|.
+#: A given E is accepted when max |Gn E| (orthonormalised E, Gn = G normalised: origin- and
+#: unit-free, :func:`~prehensile.numerics.linalg.normalised_wrenches`) is below this times
+#: max |Gn|.
 E_IN_NULLSPACE_TOL = 1e-7
+#: (a, b) of the default stiffness's compliance C = a J Jᵀ + b I (it is immutable).
+_DEFAULT_ISOTROPIC = isotropic_coefficients(None)
 
 
 @dataclass(frozen=True, eq=False)
@@ -188,7 +200,7 @@ class Grasp:
         q: NDArray[np.float64] | None,
         obj: Any,
     ) -> Grasp:
-        iso = isotropic_coefficients(K)
+        iso = _DEFAULT_ISOTROPIC if K is None else isotropic_coefficients(K)
         if iso is not None and J is not None:
             # the default model: C = a J Jᵀ + b I, K = C⁻¹ and E in one compiled call
             K_iso, internal = stiffness_and_internal_forces(G, J, None, rank_rtol, iso)
@@ -239,13 +251,17 @@ class Grasp:
         origin: NDArray[np.float64],
         rank_rtol: float,
     ) -> Grasp:
-        basis, rank_G = nullspace(G, rank_rtol)
+        # Ranks and N(G) on G normalised (origin- and unit-free), as everywhere.
+        Gn = normalised_wrenches(G)[0]
+        basis, rank_G = nullspace(Gn, rank_rtol)
         E_orth = canonical_signs(range_basis(E, rank_rtol))
-        # E's orthonormal columns must lie in N(G), relative to the size of G.
-        residual = float(np.abs(G @ E_orth).max()) if E_orth.size else 0.0
-        if residual > E_IN_NULLSPACE_TOL * max(float(np.abs(G).max()), 1.0):
+        # E's orthonormal columns must lie in N(G) = N(Gn), relative to the size of Gn (the
+        # same test whatever the origin and the length unit).
+        residual = float(np.abs(Gn @ E_orth).max()) if E_orth.size else 0.0
+        if residual > E_IN_NULLSPACE_TOL * max(float(np.abs(Gn).max()), TINY):
             raise InvalidInputError(
-                f"E is not a set of internal forces: max |G E| = {residual:.3g} (it must be 0)"
+                "E is not a set of internal forces: max |G E| (G normalised) = "
+                f"{residual:.3g} (it must be 0)"
             )
         internal = InternalForces(E_orth, basis, rank_G, None, rank_rtol)
         return cls(contacts, G, None, None, internal, origin)

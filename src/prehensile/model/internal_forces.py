@@ -24,20 +24,24 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..errors import InvalidInputError
 from ..numerics.linalg import (
+    CENTRE_RIDGE,
     FULL_RANK_SCREEN,
+    LENGTH_FLOOR,
+    MOMENT_FLOOR,
     RANK_RTOL,
     TINY,
     canonical_signs,
     internal_kernel_module,
     norm_fro,
     normalised_wrenches,
-    nullspace,
     range_basis,
     rank,
     spd_solve,
     svd_nullspace,
     svd_u,
 )
+from ..numerics.validation import MAX_MATRIX_ENTRY, as_floats, as_matrix, require_bounded
+from .stiffness import stiffness_and_compliance
 
 __all__ = [
     "InternalForces",
@@ -47,7 +51,7 @@ __all__ = [
     "stiffness_and_internal_forces",
 ]
 
-_EMPTY = np.zeros((0, 0))  # "no compliance": the kernel skips K
+_EMPTY = np.zeros((0, 0))  # "no compliance": the kernel skips K (nothing is written to it)
 
 
 class InternalForces:
@@ -131,24 +135,28 @@ def controllable_internal_forces(
     Returns:
         The bases, ranks and dimensions, with E's columns signed so that their largest
         entry is positive (a reproducible choice).
+
+    Raises:
+        InvalidInputError: naming the argument, for a G that is not a matrix of real numbers
+            (at least one row and one column), entries that are not finite or above
+            ``MAX_MATRIX_ENTRY``, shapes that do not match, or a K that is not symmetric
+            positive definite.
     """
-    # C-contiguous float arrays: the compiled kernel's one specialisation.
-    G = np.ascontiguousarray(G, dtype=float)
-    m = G.shape[1]
+    G_arr = as_floats(G, "G", "a matrix")
+    if G_arr.ndim != 2 or not G_arr.size:
+        raise InvalidInputError(f"G must be a d x m matrix (d, m ≥ 1), got shape {G_arr.shape}")
+    require_bounded(G_arr, "G", MAX_MATRIX_ENTRY)
+    m = G_arr.shape[1]
     if J is None:
-        return checked_internal_forces(G, None, None, rank_rtol)
-    J = np.ascontiguousarray(J, dtype=float)
-    if J.ndim != 2 or J.shape[0] != m:
-        raise InvalidInputError(f"J must have {m} rows (the columns of G), got shape {J.shape}")
+        return checked_internal_forces(G_arr, None, None, rank_rtol)
+    J_arr = as_matrix(J, "J", (m, None), context="the columns of G")
     if compliance is not None:
-        C = np.ascontiguousarray(compliance, dtype=float)
+        C = as_matrix(compliance, "compliance", (m, m), context="the columns of G")
     elif K is not None:
-        C = np.linalg.inv(np.asarray(K, dtype=float))
+        C = stiffness_and_compliance(as_matrix(K, "K", (m, m), context="G"), (), J_arr, m)[1]
     else:
-        C = np.eye(m)
-    if C.shape != (m, m):
-        raise InvalidInputError(f"K must be {m} x {m}, got {C.shape}")
-    return checked_internal_forces(G, J, C, rank_rtol)
+        C = None
+    return checked_internal_forces(G_arr, J_arr, C, rank_rtol)
 
 
 def checked_internal_forces(
@@ -159,8 +167,10 @@ def checked_internal_forces(
 ) -> InternalForces:
     """:func:`controllable_internal_forces` on inputs already checked (no validation).
 
+    One compiled call (G normalised, N(G) and E certified), the SVD where it abstains.
+
     Args:
-        G: d x m float grasp matrix.
+        G: d x m float grasp matrix, finite.
         J: m x q float hand Jacobian, or None (non-defective hand).
         C: m x m compliance K⁻¹ (used only when the hand is defective); identity if None.
         rank_rtol: Relative singular-value threshold for ranks and bases.
@@ -168,10 +178,21 @@ def checked_internal_forces(
     Returns:
         The same :class:`InternalForces` as :func:`controllable_internal_forces`.
     """
+    d, m = G.shape
+    N = np.empty((m, m - d if m > d else 0))
+    flags = internal_kernel_module().run(
+        G, np.empty((m, 0)) if J is None else J, _EMPTY, rank_rtol, FULL_RANK_SCREEN, TINY,
+        CENTRE_RIDGE, MOMENT_FLOOR, LENGTH_FLOOR, _EMPTY, N,
+    )  # fmt: skip
     if J is None:
-        basis, rank_G = nullspace(normalised_wrenches(G)[0], rank_rtol)
+        # every internal force is controllable: E = N(G) (unsigned, the basis as it comes)
+        if flags & 2:
+            return InternalForces(N, N, d, None, rank_rtol)
+        basis, rank_G = svd_nullspace(normalised_wrenches(G)[0], rank_rtol)
         return InternalForces(basis, basis, rank_G, None, rank_rtol)
-    return _solve(G, J, C, rank_rtol, False)[1]
+    if flags & 4:
+        return InternalForces(N, N, d, J, rank_rtol)
+    return _from_kernel(G, J, C, None, N, flags, rank_rtol, None)[1]
 
 
 def stiffness_and_internal_forces(
@@ -183,9 +204,13 @@ def stiffness_and_internal_forces(
 ) -> tuple[NDArray[np.float64], InternalForces]:
     """K = C⁻¹ and :func:`checked_internal_forces` of (G, J, C), from one call of the kernel.
 
+    The kernel normalises G, certifies rank G = d and rank NᵀJ = h0 (the usual grasp:
+    E = N(G)) and inverts C; whatever it does not certify is decided by the SVD
+    (:func:`_from_kernel`), so the ranks are always the SVD's on G normalised.
+
     Args:
-        G: d x m float grasp matrix.
-        J: m x q float hand Jacobian.
+        G: d x m float grasp matrix, finite.
+        J: m x q float hand Jacobian, finite.
         C: m x m symmetric positive-definite compliance, or None with ``isotropic``.
         rank_rtol: Relative singular-value threshold for ranks and bases.
         isotropic: (a, b) of an isotropic model's C = a J Jᵀ + b I
@@ -194,40 +219,25 @@ def stiffness_and_internal_forces(
     Returns:
         K (m x m) and the :class:`InternalForces`.
     """
-    K, internal = _solve(G, J, C, rank_rtol, True, isotropic)
-    assert K is not None
-    return K, internal
-
-
-def _solve(
-    G: NDArray[np.float64],
-    J: NDArray[np.float64],
-    C: NDArray[np.float64] | None,
-    rank_rtol: float,
-    with_K: bool,
-    isotropic: tuple[float, float] | None = None,
-) -> tuple[NDArray[np.float64] | None, InternalForces]:
-    """K (if with_K) and the internal forces: the compiled kernel, the SVD where it abstains.
-
-    The kernel certifies rank G = d and rank NᵀJ = h0 (the usual grasp: E = N(G)) and
-    inverts C; whatever it does not certify is decided here by the SVD, so the ranks are
-    always the SVD's. With ``isotropic`` = (a, b) the kernel forms C = a J Jᵀ + b I. G is
-    first normalised (:func:`~prehensile.numerics.linalg.normalised_wrenches`): the same
-    N(G), ranks free of origin and unit.
-    """
-    G = normalised_wrenches(G)[0]
     d, m = G.shape
-    N = np.empty((m, max(m - d, 0)))
+    K = np.empty((m, m))
+    N = np.empty((m, m - d if m > d else 0))
     if isotropic is not None:
-        C, K = np.empty((m, m)), np.empty((m, m))
         flags = internal_kernel_module().run_isotropic(
-            G, J, isotropic[0], isotropic[1], rank_rtol, FULL_RANK_SCREEN, TINY, C, K, N
-        )
+            G, J, isotropic[0], isotropic[1], rank_rtol, FULL_RANK_SCREEN, TINY,
+            CENTRE_RIDGE, MOMENT_FLOOR, LENGTH_FLOOR, K, N,
+        )  # fmt: skip
     else:
-        C_in = C if with_K and C is not None else _EMPTY
-        K = np.empty(C_in.shape)
-        flags = internal_kernel_module().run(G, J, C_in, rank_rtol, FULL_RANK_SCREEN, TINY, K, N)
-    return _from_kernel(G, J, C, K if with_K else None, N, flags, rank_rtol)
+        assert C is not None
+        flags = internal_kernel_module().run(
+            G, J, C, rank_rtol, FULL_RANK_SCREEN, TINY,
+            CENTRE_RIDGE, MOMENT_FLOOR, LENGTH_FLOOR, K, N,
+        )  # fmt: skip
+    if flags == 7:  # the usual grasp: K = C⁻¹, E = N(G), all certified
+        return K, InternalForces(N, N, d, J, rank_rtol)
+    K_out, internal = _from_kernel(G, J, C, K, N, flags, rank_rtol, isotropic)
+    assert K_out is not None
+    return K_out, internal
 
 
 def _from_kernel(
@@ -238,24 +248,30 @@ def _from_kernel(
     N: NDArray[np.float64],
     flags: int,
     rank_rtol: float,
+    isotropic: tuple[float, float] | None,
 ) -> tuple[NDArray[np.float64] | None, InternalForces]:
     """K and the internal forces from the kernel's outputs and flags (k_ok + 2 g_ok + 4 e_ok).
 
     What the kernel certified is used as it is; the rest is decided here: K by a general
-    inverse when C had no Cholesky factor, N(G) by the SVD when G was not certified, E by the
-    SVD of NᵀJ and the Eq. (10) solve when NᵀJ was not. K None (not wanted) stays None.
+    inverse when C had no Cholesky factor, N(G) by the SVD of G normalised when it was not
+    certified, E by the SVD of NᵀJ and the Eq. (10) solve when NᵀJ was not. K None (not
+    wanted) stays None. An ``isotropic`` compliance (the kernel's scratch) is formed again
+    where it is needed.
     """
-    m = G.shape[1]
+    d, m = G.shape
+    if isotropic is not None:
+        C = np.empty((m, m))
+        internal_kernel_module().isotropic_compliance(J, isotropic[0], isotropic[1], C)
     if K is not None and not flags & 1:
         assert C is not None
         K = np.asarray(np.linalg.inv(C), dtype=np.float64)  # not positive definite
     if flags & 4:
         # E = N(G), signed: one array for both bases, as for a hand without J.
-        return K, InternalForces(N, N, G.shape[0], J, rank_rtol)
+        return K, InternalForces(N, N, d, J, rank_rtol)
     if flags & 2:
-        rank_G = G.shape[0]
+        rank_G = d
     else:
-        N, rank_G = svd_nullspace(G, rank_rtol)
+        N, rank_G = svd_nullspace(normalised_wrenches(G)[0], rank_rtol)
     E = np.zeros((m, 0))
     if N.shape[1] and J.shape[1]:
         # Internal-force directions the joints reach, ranked against J's own size.

@@ -14,12 +14,14 @@ SVD path of :mod:`prehensile.model.internal_forces`, so every rank decision stay
 * N(G): the last m − d columns of Q in a Householder QR Gᵀ = Q R, Q = H_1 ⋯ H_d.
 * E: N with each column signed so that its largest-magnitude entry is positive.
 
-Entry points: :func:`run` (K, N, E from G, J and C), :func:`run_isotropic` (C = a J Jᵀ + b I
-formed here) and :func:`point_contacts` (J and G of 3-D point contacts from Pinocchio's joint
-twists), each writing into arrays the caller allocates and checking their shapes first;
-:func:`nullspace` and :func:`full_row_rank` on their own; :func:`normalise_wrenches`, the
-origin- and unit-free frame in which every rank of a wrench matrix is decided
-(:func:`prehensile.numerics.linalg.normalised_wrenches`).
+Entry points: :func:`run` (G normalised, then K, N, E from G, J and C: one call for all of
+Eq. 10), :func:`run_isotropic` (C = a J Jᵀ + b I formed inside, :func:`isotropic_compliance`)
+and :func:`point_contacts` (J and G of 3-D point contacts from Pinocchio's joint twists), each
+writing into arrays the caller allocates and checking their shapes first; :func:`nullspace`
+and :func:`full_row_rank` on their own; :func:`normalise_wrenches`, the origin- and unit-free
+frame in which every rank of a wrench matrix is decided
+(:func:`prehensile.numerics.linalg.normalised_wrenches`); :func:`within`, a bounds check of a
+configuration in one pass.
 
 Tolerances arrive as arguments so that their names and defaults stay in
 :mod:`prehensile.numerics.linalg`.
@@ -212,23 +214,43 @@ def nullspace(G: F, rtol: float, screen: float, scale: float, tiny: float) -> tu
 
 
 @njit(cache=True)
-def run(G: F, J: F, C: F, rtol: float, screen: float, tiny: float, K: F, N: F) -> int:
+def run(
+    G: F,
+    J: F,
+    C: F,
+    rtol: float,
+    screen: float,
+    tiny: float,
+    ridge: float,
+    floor: float,
+    length: float,
+    K: F,
+    N: F,
+) -> int:
     """K = C⁻¹, N(G) and E of Eq. (10) into the given arrays, with flags saying which hold.
 
+    G is normalised first (:func:`normalise_wrenches` with ``ridge``, ``floor`` and
+    ``length``, into scratch), and N(G) is certified and computed on G normalised: the same
+    null space, a rank free of origin and unit. One call does it all.
+
     Args:
-        G: d x m grasp matrix.
-        J: m x q hand Jacobian.
+        G: d x m grasp matrix, finite.
+        J: m x q hand Jacobian (q may be 0).
         C: m x m compliance K⁻¹, or a 0 x 0 array when K is not wanted.
         rtol: Relative singular-value threshold (RANK_RTOL).
         screen: The certificates' relative shift (FULL_RANK_SCREEN).
         tiny: The smallest positive float (a floor for scales).
+        ridge: :func:`normalise_wrenches`'s relative ridge (CENTRE_RIDGE).
+        floor: :func:`normalise_wrenches`'s moment floor (MOMENT_FLOOR).
+        length: :func:`normalise_wrenches`'s least length (LENGTH_FLOOR).
         K: Output, C's shape: K = C⁻¹ when C has a Cholesky factor.
         N: Output, m x (m − d): when G is certified of full row rank, an orthonormal basis
             of N(G); when NᵀJ is certified too, its columns signed so that N is E.
 
     Returns:
-        The flags k_ok + 2 g_ok + 4 e_ok: C had a Cholesky factor; G is certified of full
-        row rank; NᵀJ also is, against rtol · ‖J‖_F (F_hc = N(G), E = N).
+        The flags k_ok + 2 g_ok + 4 e_ok: C had a Cholesky factor; G (normalised) is
+        certified of full row rank; NᵀJ also is, against rtol · ‖J‖_F (F_hc = N(G), E = N).
+        With q = 0, e_ok only when N(G) = 0.
     """
     d, m = G.shape
     if J.shape[0] != m or (C.shape[0] and C.shape != (m, m)) or K.shape != C.shape:
@@ -236,7 +258,9 @@ def run(G: F, J: F, C: F, rtol: float, screen: float, tiny: float, K: F, N: F) -
     if N.shape != (m, max(m - d, 0)):
         raise ValueError("run: N must be m x (m - d)")
     k_ok = C.shape[0] > 0 and _spd_inverse(C, K)
-    basis, g_ok = nullspace(G, rtol, screen, 0.0, tiny)
+    Gn = np.empty((d, m))
+    _normalise(G, ridge, floor, length, Gn, np.empty((d, d)))
+    basis, g_ok = nullspace(Gn, rtol, screen, 0.0, tiny)
     if not g_ok:
         return int(k_ok)
     N[:, :] = basis
@@ -266,16 +290,11 @@ def run(G: F, J: F, C: F, rtol: float, screen: float, tiny: float, K: F, N: F) -
 
 
 @njit(cache=True)
-def run_isotropic(
-    G: F, J: F, a: float, b: float, rtol: float, screen: float, tiny: float, C: F, K: F, N: F
-) -> int:
-    """:func:`run` for an isotropic stiffness model, its compliance C = a J Jᵀ + b I formed here.
-
-    Writes C (m x m, for the caller's fallback), K and N, and returns :func:`run`'s flags.
-    """
+def isotropic_compliance(J: F, a: float, b: float, C: F) -> None:
+    """C = a J Jᵀ + b I (m x m, exactly symmetric), the compliance of an isotropic model."""
     m, q = J.shape
     if C.shape != (m, m):
-        raise ValueError("run_isotropic: C must be m x m (m = rows of J)")
+        raise ValueError("isotropic_compliance: C must be m x m (m = rows of J)")
     for i in range(m):
         for j in range(i + 1):
             acc = 0.0
@@ -284,7 +303,44 @@ def run_isotropic(
             C[i, j] = a * acc
             C[j, i] = a * acc
         C[i, i] += b
-    return run(G, J, C, rtol, screen, tiny, K, N)
+
+
+@njit(cache=True)
+def run_isotropic(
+    G: F,
+    J: F,
+    a: float,
+    b: float,
+    rtol: float,
+    screen: float,
+    tiny: float,
+    ridge: float,
+    floor: float,
+    length: float,
+    K: F,
+    N: F,
+) -> int:
+    """:func:`run` for an isotropic stiffness model, its compliance C = a J Jᵀ + b I formed here.
+
+    C is scratch (:func:`isotropic_compliance` forms it again for a caller's fallback);
+    writes K (m x m) and N, and returns :func:`run`'s flags.
+    """
+    m = J.shape[0]
+    C = np.empty((m, m))
+    isotropic_compliance(J, a, b, C)
+    return run(G, J, C, rtol, screen, tiny, ridge, floor, length, K, N)
+
+
+@njit(cache=True)
+def within(z: F, lo: F, hi: F) -> bool:
+    """True iff lo[i] ≤ z[i] ≤ hi[i] for every i (NaN is outside); shapes must agree."""
+    n = z.shape[0]
+    if lo.shape[0] != n or hi.shape[0] != n:
+        raise ValueError("within: z, lo and hi must have one length")
+    for i in range(n):
+        if not (lo[i] <= z[i] <= hi[i]):
+            return False
+    return True
 
 
 @njit(cache=True)
@@ -335,6 +391,8 @@ def point_contacts(Jw: F, r1: F, mask: F, J: F, G: F) -> None:
 def normalise_wrenches(M: F, ridge: float, floor: float, length: float, Mn: F, W: F) -> None:
     """Mn = W M / c: the wrench matrix M (d x n, d = 6 or 3) in a frame free of origin and unit.
 
+    (Any other d: Mn = M / c and W = I.)
+
     c = max |M|. Moments are taken about the point p that minimises their Frobenius norm
     (a 3 x 3, or 2 x 2, least-squares problem: the contacts' centroid for point contacts with
     friction), then the force rows are divided by their Frobenius norm a and the moment rows
@@ -356,19 +414,28 @@ def normalise_wrenches(M: F, ridge: float, floor: float, length: float, Mn: F, W
         W: d x d output.
     """
     d, n = M.shape
-    if (d != 6 and d != 3) or Mn.shape != (d, n) or W.shape != (d, d):
-        raise ValueError("normalise_wrenches: M must be 6 x n or 3 x n, Mn like M, W d x d")
-    k = 3 if d == 6 else 2
+    if Mn.shape != (d, n) or W.shape != (d, d):
+        raise ValueError("normalise_wrenches: Mn must be shaped like M (d x n), W d x d")
+    _normalise(M, ridge, floor, length, Mn, W)
+
+
+@njit(cache=True)
+def _normalise(M: F, ridge: float, floor: float, length: float, Mn: F, W: F) -> None:
+    """:func:`normalise_wrenches` into outputs already of the right shapes."""
+    d, n = M.shape
     c = 0.0
     for i in range(d):
         for j in range(n):
             c = max(c, abs(M[i, j]))
     W[:, :] = 0.0
-    if not c > 0.0:
+    if not c > 0.0 or (d != 6 and d != 3):
         for i in range(d):
             W[i, i] = 1.0
-        Mn[:, :] = 0.0
+        for i in range(d):
+            for j in range(n):
+                Mn[i, j] = M[i, j] / c if c > 0.0 else M[i, j]
         return
+    k = 3 if d == 6 else 2
     inv_c = 1.0 / c
     # scaled sums: FF = F Fᵀ, P = F Moᵀ, b0 = ‖Mo‖²
     FF = np.zeros((k, k))

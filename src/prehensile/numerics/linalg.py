@@ -101,9 +101,6 @@ def normalised_wrenches(
     (:func:`prehensile.numerics.internal_kernel.normalise_wrenches`).
     """
     d, n = M.shape
-    if d not in (3, 6) or n == 0:
-        c = float(np.abs(M).max()) if M.size else 0.0
-        return (M / c if c > 0 else M.copy()), identity(d).copy()
     Mn = np.empty((d, n))
     W = np.empty((d, d))
     internal_kernel_module().normalise_wrenches(
