@@ -3,6 +3,13 @@
 Its lineality space N(Aᵀ) (Proposition 3) and its extreme rays (Proposition 5), with the
 accessibility classification of Definition 3 / Proposition 6: A.D. when some non-zero motion
 is free (the negation of form closure), S.A.D. when the free motions have interior points.
+
+Every rank, active set and extremality test is decided on A normalised
+(:func:`~prehensile.numerics.linalg.normalised_wrenches`: An = W A / c, moments about the
+grasp's central point, force and moment rows of unit size), so that the classification, the
+number of rays and the lineality dimension do not depend on the choice of origin or of the
+length unit: Aᵀu ≥ 0 iff Anᵀu' ≥ 0 with u = Wᵀu', so rays map to rays and N(Anᵀ) to N(Aᵀ).
+The lineality and the rays are returned, and checked, in the user's frame.
 """
 
 from __future__ import annotations
@@ -19,7 +26,14 @@ from numpy.typing import ArrayLike, NDArray
 from ..errors import InvalidInputError
 from ..model.grasp import Grasp
 from ..numerics.jsonable import result_dict
-from ..numerics.linalg import RANK_RTOL, canonical_signs, norm2, rank, sorted_unit_columns
+from ..numerics.linalg import (
+    RANK_RTOL,
+    canonical_signs,
+    norm2,
+    normalised_wrenches,
+    rank,
+    sorted_unit_columns,
+)
 from ..results import CertificateCheck
 from .certificates import CERTIFICATE_TOL, as_constraint_matrix, check_free_motion
 
@@ -28,6 +42,8 @@ CONE_TOL = 1e-9
 #: Algorithm 1 refuses to enumerate more than this many (d−h−1)-subsets of contacts.
 MAX_INTERSECTIONS = 5_000_000
 
+# two unit rays this close to parallel are one ray whatever their active sets
+_ROUND_OFF = 64 * float(np.finfo(float).eps)
 # subsets per vectorised batch in Algorithm 1 (bounds memory to a few tens of MB)
 _CHUNK = 16_384
 
@@ -51,6 +67,11 @@ class FreeMotionCone:
         rank: Rank of A (d − h).
         intersections: Number of constraint-hyperplane intersections Algorithm 1 formed.
         A: The constraint matrix (d x n).
+        normalised: The lineality (orthonormal) and unit rays of A normalised, An = T A / c
+            (:func:`~prehensile.numerics.linalg.normalised_wrenches`), of which ``lineality``
+            and ``rays`` are the images u = Tᵀu'; :meth:`check` verifies them on An and the
+            images from them. None for a cone built by hand (then the check maps ``rays``
+            and ``lineality`` themselves).
     """
 
     lineality: NDArray[np.float64]
@@ -60,6 +81,9 @@ class FreeMotionCone:
     rank: int
     intersections: int
     A: NDArray[np.float64] = field(repr=False)
+    normalised: tuple[NDArray[np.float64], NDArray[np.float64]] | None = field(
+        default=None, repr=False
+    )
 
     @property
     def d(self) -> int:
@@ -83,8 +107,22 @@ class FreeMotionCone:
 
     @property
     def dimension(self) -> int:
-        """Dimension of span CB(U_f) (d exactly when S.A.D., Proposition 6)."""
-        return self.h + (rank(self.rays, RANK_RTOL) if self.rays.size else 0)
+        """Dimension of span CB(U_f) (d exactly when S.A.D., Proposition 6).
+
+        Decided on A normalised, like the classification: h plus the rank of the rays
+        mapped there (u' = W⁻ᵀu), their lineality part removed.
+        """
+        rays = self._generators()[2]
+        return self.h + (rank(rays, RANK_RTOL) if rays.size else 0)
+
+    def _generators(
+        self,
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+        """(An, lineality', rays'): the normalised generators, or the user's mapped there."""
+        if self.normalised is None:
+            return _normalised_generators(self.A, self.lineality, self.rays)
+        An = normalised_wrenches(self.A)[0] if self.A.shape[1] else self.A
+        return An, *self.normalised
 
     def contains(self, u: ArrayLike, tol: float = CERTIFICATE_TOL) -> bool:
         """Whether the motion u is free: Aᵀu ≥ −tol‖A‖‖u‖."""
@@ -107,7 +145,16 @@ class FreeMotionCone:
         Checks that ``lineality`` is an orthonormal basis of N(Aᵀ) (its dimension d − rank A
         and ‖Aᵀ W‖ small), that each ray is a unit vector orthogonal to it with Aᵀr ≥ 0,
         that the active constraints of each ray have rank rank(A) − 1 (an extreme ray), that
-        no two rays coincide, and that the A.D. / S.A.D. flags follow from them.
+        no two rays coincide (nearly parallel ones must have active sets of rank rank(A)
+        together: distinct extreme rays), and that the A.D. / S.A.D. flags follow from them.
+
+        Orthonormality, unit length and orthogonality are properties of the returned
+        vectors, checked as given; ranks, residuals, slacks, active sets and coincidence on
+        A normalised (An = T A / c), like the decision, whatever the origin and unit: on
+        :attr:`normalised`, of which ``lineality`` and ``rays`` must be the images (to
+        within tol), or, for a cone built by hand, on the generators mapped by u' = T⁻ᵀu
+        (their lineality part removed and made unit there). A ray 10⁸ grasp sizes from the
+        origin holds its axis to ~1e-8 sizes only: mapped back it is checked to that.
 
         Args:
             tol: Relative tolerance, see :data:`CERTIFICATE_TOL`.
@@ -115,24 +162,33 @@ class FreeMotionCone:
 
         Returns:
             A ``"cone"`` check, valid when all of the above hold; its values are
-            ``lineality_residual`` (``max |Aᵀ W| / ‖A‖``) and ``min_ray_slack``
-            (min Aᵀr / ‖A‖ over the rays), NaN where not reached.
+            ``lineality_residual`` (``max |Anᵀ W'| / ‖An‖``, W' unit columns) and
+            ``min_ray_slack`` (min Anᵀr' / ‖An‖ over the rays), NaN where not reached.
         """
         A, W, R = self.A, self.lineality, self.rays
         d = self.d
-        scale = max(norm2(A), np.finfo(float).tiny)
         values = {"lineality_residual": math.nan, "min_ray_slack": math.nan}
 
         def failed(message: str) -> CertificateCheck:
             return CertificateCheck(False, "cone", message, values)
 
-        r = rank(A, rank_rtol)
-        if W.shape != (d, d - r) or R.shape[0] != d:
+        if W.ndim != 2 or R.ndim != 2 or W.shape[0] != d or R.shape[0] != d:
+            return failed(f"the generators are not vectors of {d} numbers")
+        if not (np.isfinite(W).all() and np.isfinite(R).all()):
+            return failed("a generator is not finite")
+        if self.normalised is not None and not _images_of_normalised(A, W, R, self.normalised, tol):
+            return failed("lineality and rays are not the images of the normalised generators")
+        An, Wn, Rn = self._generators()
+        if Wn.shape != W.shape or Rn.shape != R.shape:
+            return failed("the normalised generators do not match lineality and rays")
+        scale = max(norm2(An), np.finfo(float).tiny)
+        r = rank(An, rank_rtol)
+        if W.shape != (d, d - r):
             return failed(f"the lineality basis is not d x (d − rank A) = {d} x {d - r}")
-        residual = float(np.abs(A.T @ W).max(initial=0.0))
-        values["lineality_residual"] = residual / scale
         if W.size and not np.allclose(W.T @ W, np.eye(W.shape[1]), atol=tol):
             return failed("the lineality basis is not orthonormal")
+        residual = float(np.abs(An.T @ Wn).max(initial=0.0))
+        values["lineality_residual"] = residual / scale
         if W.size and residual > tol * scale:
             return failed("a lineality direction is not in N(Aᵀ)")
         if R.shape[1]:
@@ -140,22 +196,23 @@ class FreeMotionCone:
                 return failed("a ray is not a unit vector")
             if W.size and np.abs(W.T @ R).max() > tol:
                 return failed("a ray is not orthogonal to the lineality space")
-            S = A.T @ R
+            if not np.isfinite(Rn).all():
+                return failed("a ray lies in the lineality space")
+            S = An.T @ Rn
             values["min_ray_slack"] = float(S.min()) / scale
             if S.min() < -tol * scale:
                 return failed("a ray violates a contact constraint (Aᵀr < 0)")
-            col = np.maximum(np.linalg.norm(A, axis=0), np.finfo(float).tiny)
+            col = np.maximum(np.linalg.norm(An, axis=0), np.finfo(float).tiny)
             active = np.abs(S) <= tol * col[:, None]
             for j in range(R.shape[1]):
-                if rank(A[:, active[:, j]], rank_rtol) != r - 1:
+                if rank(An[:, active[:, j]], rank_rtol) != r - 1:
                     return failed(
                         f"ray {j} is not extreme: its active constraints lack rank {r - 1}"
                     )
-            gram = R.T @ R - np.eye(R.shape[1])
-            if not gram.max(initial=-1.0) < 1.0 - tol:
+            if _coincident(An, Rn, active, r, tol, rank_rtol):
                 return failed("two rays coincide")
         accessible = W.shape[1] > 0 or R.shape[1] > 0
-        strongly = W.shape[1] + (rank(R, rank_rtol) if R.size else 0) == d
+        strongly = W.shape[1] + (rank(Rn, rank_rtol) if Rn.size else 0) == d
         if accessible != self.is_accessible or strongly != self.is_strongly_accessible:
             return failed("the accessibility flags do not follow from the generators (Prop. 6)")
         return CertificateCheck(
@@ -167,7 +224,7 @@ class FreeMotionCone:
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-safe dictionary: ``status`` and the fields (a non-finite number becomes None)."""
-        return result_dict(self)
+        return result_dict(self, skip=("normalised",))
 
 
 def free_motion_cone(
@@ -197,6 +254,12 @@ def free_motion_cone(
     at w have rank d − h − 1 (duplicates share their active set and are merged). CB(U_f) is
     these rays together with ±(a basis of W).
 
+    All of it runs on A normalised, An = T A / c with T the invertible map of
+    :func:`~prehensile.numerics.linalg.normalised_wrenches`; its lineality and rays map back
+    by u = Tᵀu' (the rays made orthogonal to the lineality and unit in the user's frame), so
+    the classification, the number of rays and h do not depend on the origin or the length
+    unit.
+
     Cost: C(n, d − h − 1) intersections, each a small QR, done in vectorised batches of
     16384, some 3–4 µs each: C(20, 5) = 15 504 for 20 contacts in space (about 50 ms),
     C(30, 5) = 142 506 for 30 (about 0.4 s), C(40, 5) = 658 008 for 40 (about 3 s); in the plane
@@ -221,11 +284,12 @@ def free_motion_cone(
     d, n = A.shape
     if n == 0 or not np.any(A):
         return FreeMotionCone(np.eye(d), np.zeros((d, 0)), True, True, 0, 0, A)
-    Uf, s, _ = np.linalg.svd(A)
+    # decided on An = Wn A / c: Aᵀu ≥ 0 iff Anᵀu' ≥ 0 with u = Wnᵀu'
+    An, Wn = normalised_wrenches(A)
+    Uf, s, _ = np.linalg.svd(An)
     r = int(np.sum(s > rank_rtol * s[0]))
-    lineality = canonical_signs(Uf[:, r:].copy())  # Proposition 3: N(Aᵀ)
-    Q = Uf[:, :r]  # orthonormal basis of W⊥ = R(A)
-    B = Q.T @ A  # the constraints in W⊥ coordinates: aᵢᵀu = bᵢᵀ(Qᵀu)
+    Q = Uf[:, :r]  # orthonormal basis of W⊥ = R(An)
+    B = Q.T @ An  # the constraints in W⊥ coordinates: aᵢᵀu' = bᵢᵀ(Qᵀu')
     k = r - 1  # constraints per intersection: d − h − 1
     if k == 0:
         # limit case h = d − 1: the candidates are the constraints themselves
@@ -240,11 +304,102 @@ def free_motion_cone(
             )
         candidates = np.vstack([_sign_test(B, w, tol) for w in _intersections(B, k, rank_rtol)])
     rays_w = _minimal(B, candidates, tol, rank_rtol)
-    rays = sorted_unit_columns(Q @ rays_w.T) if rays_w.size else np.zeros((d, 0))
+    rays_n = Q @ rays_w.T  # unit rays of An, orthogonal to N(Anᵀ)
     h = d - r
-    accessible = h > 0 or rays.shape[1] > 0
-    strongly = h + (rank(rays, rank_rtol) if rays.size else 0) == d
-    return FreeMotionCone(lineality, rays, accessible, strongly, r, count, A)
+    accessible = h > 0 or rays_n.shape[1] > 0
+    strongly = h + (rank(rays_n, rank_rtol) if rays_n.size else 0) == d
+    lineality_n = Uf[:, r:].copy()
+    lineality, rays = _user_frame(Wn, lineality_n, rays_n)
+    return FreeMotionCone(lineality, rays, accessible, strongly, r, count, A, (lineality_n, rays_n))
+
+
+def _user_frame(
+    Wn: NDArray[np.float64], lineality_n: NDArray[np.float64], rays_n: NDArray[np.float64]
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """The generators of An's cone as those of A's: u = Wnᵀu'.
+
+    The lineality N(Anᵀ) maps onto N(Aᵀ), re-orthonormalised (and signed canonically); a ray
+    maps to a ray with the same active constraints, made orthogonal to the lineality (which
+    changes no Aᵀu) and unit in the user's frame: extreme and minimal still.
+    """
+    d = Wn.shape[0]
+    if lineality_n.shape[1]:
+        lineality = canonical_signs(np.linalg.qr(Wn.T @ lineality_n)[0])
+    else:
+        lineality = np.zeros((d, 0))
+    if not rays_n.shape[1]:
+        return lineality, np.zeros((d, 0))
+    rays = Wn.T @ rays_n
+    if lineality.shape[1]:
+        # twice: a ray mapped near span lineality keeps round-off of its lineality part
+        for _ in range(2):
+            rays = rays - lineality @ (lineality.T @ rays)
+    return lineality, sorted_unit_columns(rays)
+
+
+def _images_of_normalised(
+    A: NDArray[np.float64],
+    lineality: NDArray[np.float64],
+    rays: NDArray[np.float64],
+    normalised: tuple[NDArray[np.float64], NDArray[np.float64]],
+    tol: float,
+) -> bool:
+    """Whether lineality and rays are the images u = Tᵀu' of the normalised generators."""
+    Ln, Rn = normalised
+    if Ln.shape != lineality.shape or Rn.shape != rays.shape:
+        return False
+    if not (np.isfinite(Ln).all() and np.isfinite(Rn).all()):
+        return False
+    Wn = normalised_wrenches(A)[1] if A.shape[1] else np.eye(A.shape[0])
+    L, R = _user_frame(Wn, Ln, Rn)
+    if L.shape[1] and not np.allclose(L @ L.T, lineality @ lineality.T, atol=tol):
+        return False
+    return bool(np.allclose(R, rays, atol=tol))
+
+
+def _coincident(
+    An: NDArray[np.float64],
+    rays: NDArray[np.float64],
+    active: NDArray[np.bool_],
+    r: int,
+    tol: float,
+    rank_rtol: float,
+) -> bool:
+    """Whether two of the extreme rays (unit columns of An's frame) are one ray.
+
+    An extreme ray is fixed by its active constraints (rank r − 1), so two of them are one
+    exactly when their active sets together still have rank r − 1: decided so for every
+    pair within tol of parallel. (Far origins leave distinct rays that close: the moment
+    rows are scaled down there, see :data:`~prehensile.numerics.linalg.MOMENT_FLOOR`.)
+    """
+    gram = rays.T @ rays - np.eye(rays.shape[1])
+    for i, j in np.argwhere(np.triu(gram >= 1.0 - tol, 1)):
+        union = active[:, i] | active[:, j]
+        if rank(An[:, union], rank_rtol) < r:
+            return True
+    return False
+
+
+def _normalised_generators(
+    A: NDArray[np.float64], lineality: NDArray[np.float64], rays: NDArray[np.float64]
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """(An, lineality', rays') for checks: the user's generators mapped by u' = Wn⁻ᵀu.
+
+    The lineality columns are made unit; the rays have their component in span lineality'
+    removed and are made unit (a ray inside that span gives non-finite entries).
+    """
+    An, Wn = normalised_wrenches(A) if A.shape[1] else (A, np.eye(A.shape[0]))
+    L = np.asarray(np.linalg.solve(Wn.T, lineality) if lineality.size else lineality, float)
+    R = np.asarray(np.linalg.solve(Wn.T, rays) if rays.size else rays, float)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        if L.size:
+            L = L / np.linalg.norm(L, axis=0)
+            if R.size and np.isfinite(L).all():
+                Ql = np.linalg.qr(L)[0]
+                R = R - Ql @ (Ql.T @ R)
+        if R.size:
+            R = R / np.linalg.norm(R, axis=0)
+    return An, L, R
 
 
 def _subsets(n: int, k: int) -> Iterator[NDArray[np.intp]]:
@@ -321,11 +476,18 @@ def _minimal(
         M = B.T[None, :, :] * active[:, :, None]  # (N, n, r): only the active constraints
         sv = np.linalg.svd(M, compute_uv=False)
         extreme = np.sum(sv > rank_rtol * norm2(B), axis=1) == r - 1
-    W = W[extreme]
-    # merge numerically equal rays whose active sets differ by a borderline constraint
+    W, active = W[extreme], active[extreme]
+    # merge numerically equal rays whose active sets differ by a borderline constraint: equal
+    # to round-off, or within tol of parallel with active sets that fix one ray together
+    # (rank r − 1). Distinct rays come that close where moment rows are scaled down (origins
+    # beyond 1/MOMENT_FLOOR grasp sizes).
     gram = W @ W.T
     unique = np.ones(W.shape[0], dtype=bool)
     for i in range(W.shape[0]):
-        if unique[i]:
-            unique[i + 1 :] &= gram[i, i + 1 :] <= 1.0 - tol
+        if not unique[i]:
+            continue
+        for j in np.flatnonzero(gram[i, i + 1 :] > 1.0 - tol) + i + 1:
+            union = active[i] | active[j]
+            if gram[i, j] > 1.0 - _ROUND_OFF or rank(B[:, union], rank_rtol) < r:
+                unique[j] = False
     return W[unique]
