@@ -31,7 +31,7 @@ from ..errors import ConfigurationError, NameNotFoundError
 from ..model.contact import Contact, checked_contacts
 from ..model.grasp import Grasp
 from ..model.stiffness import Stiffness
-from ..numerics.linalg import RANK_RTOL
+from ..numerics.linalg import RANK_RTOL, internal_kernel_module
 from ..numerics.validation import as_floats
 from .closing import CloseResult, close_hand
 from .contact_detection import ContactReport, find_contacts
@@ -209,11 +209,10 @@ class Hand:
                 f'q has shape {z.shape}; hand "{self.name}" has {self.nq} actuated DoF: '
                 f"{', '.join(self.joint_names)}"
             )
-        # One pass for the common case: NaN and ±inf fail these bounds, as do values outside
-        # the (tolerance-widened) limits; the slow path below says which.
+        # One compiled pass for the common case: NaN and ±inf fail these bounds, as do values
+        # outside the (tolerance-widened) limits; the slow path below says which.
         lo, hi = self._bounds if check_limits else self._finite
-        inside = np.count_nonzero((lo <= z) & (z <= hi)) == z.size
-        if inside and not (check_limits and self._mixed):
+        if internal_kernel_module().within(z, lo, hi) and not (check_limits and self._mixed):
             return z
         if not np.isfinite(z).all():
             i = int(np.flatnonzero(~np.isfinite(z))[0])

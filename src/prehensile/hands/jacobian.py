@@ -148,7 +148,7 @@ class ContactJacobians:
             G0 = np.empty((6, 3 * nc))
             _kernels().point_contacts(Jw, r1, layout.mask, Jc, G0)
         else:  # planar contacts lie in the z = 0 plane
-            G0 = point_grasp_matrix(np.hstack([r1[:-1].reshape(nc, 2), np.zeros((nc, 1))]))
+            G0 = point_grasp_matrix(r1[:-1].reshape(nc, 2))
             np.dot(G0.T, Jw, out=Jc)
             Jc *= layout.mask
         G = _EMPTY
@@ -160,7 +160,7 @@ class ContactJacobians:
             else:
                 origin = as_origin(object_origin, 3)
                 if with_G:
-                    G = point_grasp_matrix(r1[:-1].reshape(nc, 3) - origin)
+                    G = point_grasp_matrix(r1[:-1].reshape(nc, 3), origin)
         else:
             origin = as_origin(object_origin, dim)
             if with_G:

@@ -9,6 +9,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..errors import ContactError, InvalidInputError
+from ..numerics.linalg import internal_kernel_module
 from ..numerics.validation import as_point, as_points
 from .contact import Contact
 
@@ -57,67 +58,32 @@ def checked_grasp_matrix(
         The d x m grasp matrix of Eq. (7).
     """
     if d == 6 and all(c.model == "point_with_friction" for c in contacts):
-        return point_grasp_matrix(np.array([c.position for c in contacts]) - o)
+        return point_grasp_matrix(np.array([c.position for c in contacts]), o)
     return np.hstack([c.wrench_basis(o) for c in contacts])
 
 
-# G = [I ... I; S(r_1) ... S(r_n)] is affine in the stacked points: G.flat = r.flat @ A + B.
-# The (A, B) pair by number of contacts, up to _G_MAPS_UP_TO contacts (A is 3n x 18n).
-_G_MAPS: dict[int, tuple[NDArray[np.float64], NDArray[np.float64]]] = {}
-_G_MAPS_UP_TO = 16
-# S(r)[a, b] = sign · r[component] for the six off-diagonal entries (a, b, component, sign).
-_S_ENTRIES = (
-    (0, 1, 2, -1.0),
-    (0, 2, 1, 1.0),
-    (1, 0, 2, 1.0),
-    (1, 2, 0, -1.0),
-    (2, 0, 1, -1.0),
-    (2, 1, 0, 1.0),
-)
+_ORIGINS = {k: np.zeros(k) for k in (2, 3)}  # the world origin, read only by the kernel
 
 
-def _g_map(n: int) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    cols = 3 * n
-    A = np.zeros((cols, 6 * cols))
-    B = np.zeros((6, cols))
-    for i in range(n):
-        B[:3, 3 * i : 3 * i + 3] = np.eye(3)
-        for a, b, comp, sign in _S_ENTRIES:
-            A[3 * i + comp, (3 + a) * cols + 3 * i + b] = sign
-    flat = B.reshape(-1)
-    A.setflags(write=False)
-    flat.setflags(write=False)
-    return A, flat
+def point_grasp_matrix(
+    r: NDArray[np.float64], origin: NDArray[np.float64] | None = None
+) -> NDArray[np.float64]:
+    """G of Eq. (7) for point contacts with friction at r, moments about ``origin``.
 
-
-def point_grasp_matrix(r: NDArray[np.float64]) -> NDArray[np.float64]:
-    """G of Eq. (7) for 3-D point contacts with friction at r (n x 3, from the origin).
-
-    The common case, [I ... I; S(r_1) ... S(r_n)], as one product with a cached linear map
-    (a loop over the contacts beyond a few).
+    The common case, [I ... I; S(r_1 − o) ... S(r_n − o)], in one compiled pass
+    (:func:`prehensile.numerics.internal_kernel.point_grasp_matrix`).
 
     Args:
-        r: n x 3 contact points relative to the origin of the wrenches.
+        r: n x 3 float contact points, or n x 2 points of the z = 0 plane.
+        origin: The reference point of the moments (r's width); the world origin if None.
 
     Returns:
         6 x 3n grasp matrix.
     """
-    n = r.shape[0]
-    if n > _G_MAPS_UP_TO:
-        return np.hstack([np.vstack([np.eye(3), _cross(v)]) for v in r])
-    maps = _G_MAPS.get(n)
-    if maps is None:
-        maps = _G_MAPS.setdefault(n, _g_map(n))
-    A, B = maps
-    G = r.reshape(-1) @ A
-    G += B
-    return G.reshape(6, 3 * n)
-
-
-def _cross(v: NDArray[np.float64]) -> NDArray[np.float64]:
-    """S(v), the cross-product matrix: S(v) x = v × x."""
-    x, y, z = v
-    return np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
+    G = np.empty((6, 3 * r.shape[0]))
+    o = _ORIGINS[r.shape[1]] if origin is None else origin
+    internal_kernel_module().point_grasp_matrix(r, o, G)
+    return G
 
 
 def constraint_matrix(

@@ -18,7 +18,8 @@ Entry points: :func:`run` (G normalised, then K, N, E from G, J and C: one call 
 Eq. 10), :func:`run_isotropic` (C = a J Jᵀ + b I formed inside, :func:`isotropic_compliance`)
 and :func:`point_contacts` (J and G of 3-D point contacts from Pinocchio's joint twists), each
 writing into arrays the caller allocates and checking their shapes first; :func:`nullspace`
-and :func:`full_row_rank` on their own; :func:`normalise_wrenches`, the origin- and unit-free
+and :func:`full_row_rank` on their own; :func:`point_grasp_matrix`, G of point contacts
+about any origin; :func:`normalise_wrenches`, the origin- and unit-free
 frame in which every rank of a wrench matrix is decided
 (:func:`prehensile.numerics.linalg.normalised_wrenches`); :func:`within`, a bounds check of a
 configuration in one pass.
@@ -376,15 +377,39 @@ def point_contacts(Jw: F, r1: F, mask: F, J: F, G: F) -> None:
             J[row, k] = (Jw[0, k] + z * wy - y * wz) * mask[row, k]
             J[row + 1, k] = (Jw[1, k] - z * wx + x * wz) * mask[row + 1, k]
             J[row + 2, k] = (Jw[2, k] + y * wx - x * wy) * mask[row + 2, k]
-        for r in range(3):
-            G[r, row + r] = 1.0
-        # S(c) = [[0, −z, y], [z, 0, −x], [−y, x, 0]]
-        G[3, row + 1] = -z
-        G[3, row + 2] = y
-        G[4, row] = z
-        G[4, row + 2] = -x
-        G[5, row] = -y
-        G[5, row + 1] = x
+        _point_block(G, row, x, y, z)
+
+
+@njit(cache=True)
+def _point_block(G: F, row: int, x: float, y: float, z: float) -> None:
+    """G's column block [I; S(c)] of a point contact at c = (x, y, z), at column ``row``."""
+    for r in range(3):
+        G[r, row + r] = 1.0
+    # S(c) = [[0, −z, y], [z, 0, −x], [−y, x, 0]]
+    G[3, row + 1] = -z
+    G[3, row + 2] = y
+    G[4, row] = z
+    G[4, row + 2] = -x
+    G[5, row] = -y
+    G[5, row + 1] = x
+
+
+@njit(cache=True)
+def point_grasp_matrix(r: F, o: F, G: F) -> None:
+    """G of Eq. (7) (6 x 3 n) of n point contacts with friction at r, moments about o.
+
+    Args:
+        r: n x 3 points, or n x 2 points of the z = 0 plane.
+        o: The reference point, as many coordinates as r has columns.
+        G: 6 x 3 n output, [I ... I; S(r_1 − o) ... S(r_n − o)].
+    """
+    n, k = r.shape
+    if (k != 3 and k != 2) or o.shape[0] != k or G.shape != (6, 3 * n):
+        raise ValueError("point_grasp_matrix: r must be n x 3 (or n x 2), o of r's width, G 6 x 3n")
+    G[:, :] = 0.0
+    for i in range(n):
+        z = r[i, 2] - o[2] if k == 3 else 0.0
+        _point_block(G, 3 * i, r[i, 0] - o[0], r[i, 1] - o[1], z)
 
 
 @njit(cache=True)
