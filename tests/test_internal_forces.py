@@ -402,3 +402,22 @@ def test_explicit_K_matrix_gives_eq_10_with_that_K(rng):
     oracle = subspace_intersection(sla.null_space(G), np.hstack([K @ J, K @ G.T]))
     assert g.h == oracle.shape[1] == 3
     np.testing.assert_allclose(projector(g.E), projector(oracle), atol=1e-8)
+
+
+@pytest.mark.parametrize("dim", [3, 2])
+def test_compiled_grasp_matrix_is_the_contacts_wrench_bases(rng, dim):
+    """grasp_matrix (one compiled pass, every model) equals the stacked wrench_basis blocks."""
+    models = ["point_with_friction", "frictionless"] + (["soft_finger"] if dim == 3 else [])
+    for _ in range(20):
+        contacts = [
+            ph.Contact(
+                rng.normal(size=dim),
+                rng.normal(size=dim),
+                model=str(rng.choice(models)),
+                torsional_friction=0.1,
+            )
+            for _ in range(int(rng.integers(1, 6)))
+        ]
+        origin = rng.normal(size=dim)
+        G = ph.grasp_matrix(contacts, origin)
+        np.testing.assert_array_equal(G, np.hstack([c.wrench_basis(origin) for c in contacts]))

@@ -57,9 +57,16 @@ def checked_grasp_matrix(
     Returns:
         The d x m grasp matrix of Eq. (7).
     """
-    if d == 6 and all(c.model == "point_with_friction" for c in contacts):
-        return point_grasp_matrix(np.array([c.position for c in contacts]), o)
-    return np.hstack([c.wrench_basis(o) for c in contacts])
+    # One compiled pass for every contact model (the blocks of Contact.wrench_basis).
+    r = np.array([c.position for c in contacts])
+    nrm = np.array([c.normal for c in contacts])
+    codes = np.array([_MODEL_CODES[c.model] for c in contacts], dtype=np.int64)
+    G: NDArray[np.float64] = internal_kernel_module().grasp_matrix(r, nrm, codes, o)
+    return G
+
+
+#: The compiled grasp matrix's code of each contact model.
+_MODEL_CODES = {"point_with_friction": 0, "frictionless": 1, "soft_finger": 2}
 
 
 _ORIGINS = {k: np.zeros(k) for k in (2, 3)}  # the world origin, read only by the kernel

@@ -18,8 +18,8 @@ Entry points: :func:`run` (G normalised, then K, N, E from G, J and C: one call 
 Eq. 10), :func:`run_isotropic` (C = a J Jᵀ + b I formed inside, :func:`isotropic_compliance`)
 and :func:`point_contacts` (J and G of 3-D point contacts from Pinocchio's joint twists), each
 writing into arrays the caller allocates and checking their shapes first; :func:`nullspace`
-and :func:`full_row_rank` on their own; :func:`point_grasp_matrix`, G of point contacts
-about any origin; :func:`normalise_wrenches`, the origin- and unit-free
+and :func:`full_row_rank` on their own; :func:`grasp_matrix` (G of any contact models) and
+:func:`point_grasp_matrix` (of point contacts given as stacked points), about any origin; :func:`normalise_wrenches`, the origin- and unit-free
 frame in which every rank of a wrench matrix is decided
 (:func:`prehensile.numerics.linalg.normalised_wrenches`); :func:`within`, a bounds check of a
 configuration in one pass.
@@ -410,6 +410,81 @@ def point_grasp_matrix(r: F, o: F, G: F) -> None:
     for i in range(n):
         z = r[i, 2] - o[2] if k == 3 else 0.0
         _point_block(G, 3 * i, r[i, 0] - o[0], r[i, 1] - o[1], z)
+
+
+#: Contact model codes of :func:`grasp_matrix` (a point contact with friction, frictionless,
+#: soft finger).
+POINT, FRICTIONLESS, SOFT_FINGER = 0, 1, 2
+
+
+@njit(cache=True)
+def grasp_matrix(r: F, nrm: F, codes: NDArray[np.int64], o: F) -> F:
+    """G of Eq. (7) of n contacts of any model, moments about o: d x m, new.
+
+    Column blocks, with c = r_i − o: a point contact with friction [I; S(c)]; a
+    frictionless one (n; c × n); a soft finger [I 0; S(c) n]. In the plane (k = 2, d = 3:
+    fx, fy, mz) [I; (−c_y, c_x)] and (n; c_x n_y − c_y n_x).
+
+    Args:
+        r: n x k contact points (k = 3, or 2 in the plane).
+        nrm: n x k unit normals.
+        codes: n model codes (:data:`POINT`, :data:`FRICTIONLESS`, :data:`SOFT_FINGER`;
+            soft fingers only in 3-D).
+        o: The reference point (k coordinates).
+    """
+    n, k = r.shape
+    if (k != 3 and k != 2) or nrm.shape != (n, k) or codes.shape[0] != n or o.shape[0] != k:
+        raise ValueError("grasp_matrix: r and nrm must be n x 3 (or n x 2), codes n, o k")
+    m = 0
+    for i in range(n):
+        code = codes[i]
+        if code == FRICTIONLESS:
+            m += 1
+        elif code == SOFT_FINGER and k == 3:
+            m += 4
+        elif code == POINT:
+            m += k
+        else:
+            raise ValueError("grasp_matrix: unknown contact model code (or a planar soft finger)")
+    G = np.zeros((6 if k == 3 else 3, m))
+    col = 0
+    for i in range(n):
+        x = r[i, 0] - o[0]
+        y = r[i, 1] - o[1]
+        a = nrm[i, 0]
+        b = nrm[i, 1]
+        if k == 3:
+            z = r[i, 2] - o[2]
+            c = nrm[i, 2]
+            if codes[i] == FRICTIONLESS:
+                G[0, col] = a
+                G[1, col] = b
+                G[2, col] = c
+                G[3, col] = y * c - z * b
+                G[4, col] = z * a - x * c
+                G[5, col] = x * b - y * a
+                col += 1
+            else:
+                _point_block(G, col, x, y, z)
+                if codes[i] == SOFT_FINGER:
+                    G[3, col + 3] = a
+                    G[4, col + 3] = b
+                    G[5, col + 3] = c
+                    col += 4
+                else:
+                    col += 3
+        elif codes[i] == FRICTIONLESS:
+            G[0, col] = a
+            G[1, col] = b
+            G[2, col] = x * b - y * a
+            col += 1
+        else:
+            G[0, col] = 1.0
+            G[1, col + 1] = 1.0
+            G[2, col] = -y
+            G[2, col + 1] = x
+            col += 2
+    return G
 
 
 @njit(cache=True)
