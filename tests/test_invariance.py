@@ -86,6 +86,47 @@ def test_example6_force_closure_in_every_frame(theta, closed):
         assert not fm.is_form_closure and fm.check().valid, where
 
 
+def test_example6_force_certificates_and_partial_closure_in_every_frame():
+    points, normals, J, _ = example6(60.0)
+    rng = np.random.default_rng(2)
+    for offset, scale, origin in frames(3):
+        contacts = [ph.Contact(p * scale, n, friction=1.0) for p, n in zip(points, normals)]
+        g = ph.Grasp.from_matrices(contacts, J=J, object_origin=origin)
+        where = f"offset {offset:g}, unit {scale:g}"
+        fc = ph.force_closure(g)
+        check = fc.check()
+        assert fc.is_force_closure and check.valid, (where, check.message)
+        # the equilibrium residual is measured on G normalised too: tight in every frame
+        assert check.values["equilibrium_residual"] <= 1e-12, where
+        part = ph.partial_force_closure(g)
+        assert part.is_partial_force_closure and part.check().valid, where
+        w = g.G @ rng.normal(size=g.G.shape[1])  # a wrench the contacts can balance
+        p = np.concatenate(part.contact_forces(w))
+        np.testing.assert_allclose(g.G @ p, w, atol=1e-9 * np.abs(g.G).max() * np.abs(p).max())
+
+
+def test_equilibrium_residual_does_not_loosen_at_far_origins():
+    from prehensile.closure.force.certificates import equilibrium_residual
+
+    points, normals, _, _ = example6(60.0)
+    contacts = [ph.Contact(p, n, friction=1.0) for p, n in zip(points, normals)]
+    near = ph.Grasp.from_matrices(contacts).G
+    # p: an internal force plus a moment imbalance about the grasp's centre of 1e-6
+    p = np.random.default_rng(4).normal(size=near.shape[1])
+    p -= near.T @ np.linalg.lstsq(near.T, p, rcond=None)[0]
+    p += np.linalg.lstsq(near, np.r_[0, 0, 0, 0, 0, 1e-6 * np.linalg.norm(p)], rcond=None)[0]
+    ref = equilibrium_residual(near, p)
+    assert ref > 1e-8
+    for offset in (1e2, 1e3):
+        # the same residual (the user's frame alone divides it by the offset)
+        G = ph.Grasp.from_matrices(contacts, object_origin=offset * DIRECTION).G
+        assert equilibrium_residual(G, p) == pytest.approx(ref, rel=1e-3), offset
+    # beyond 1/MOMENT_FLOOR grasp sizes the moments are scaled down no more than the floor
+    G = ph.Grasp.from_matrices(contacts, object_origin=1e6 * DIRECTION).G
+    user = np.linalg.norm(G @ p) / (np.linalg.norm(G, 2) * np.linalg.norm(p))
+    assert user < 1e-11 and equilibrium_residual(G, p) > 1e-3 * ref
+
+
 def test_example6_through_the_hand_at_far_origins():
     hand = ph.load_hand("star_gripper")
     a = 1 / (2 * np.sqrt(3))

@@ -13,6 +13,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ...model.contact import cone_cosine
+from ...numerics.linalg import norm2, normalised_wrenches
 from ...results import UNDECIDED, CertificateCheck
 from .problem import ContactData
 from .settings import DEFAULT_SETTINGS
@@ -150,7 +151,7 @@ def check_certificate(
 
     Returns:
         A :class:`~prehensile.results.CertificateCheck` whose ``values`` are
-        ``equilibrium_residual`` (‖G p‖ / (‖G‖ ‖p‖), 0 when G is unknown),
+        ``equilibrium_residual`` (:func:`equilibrium_residual`, 0 when G is unknown),
         ``span_residual`` (‖p − E Eᵀp‖ / ‖p‖), ``margin_lower`` (the lower bound on t*
         proven by p, −inf if none) and ``margin_upper`` (the upper bound proven by λ, inf if
         none).
@@ -160,7 +161,7 @@ def check_certificate(
     p = data.E @ y[: data.E.shape[1]] if data.E.shape[1] else np.zeros(data.E.shape[0])
     eq_res = 0.0
     if data.G is not None and np.linalg.norm(p) > 0:
-        eq_res = float(np.linalg.norm(data.G @ p) / (np.linalg.norm(data.G, 2) * np.linalg.norm(p)))
+        eq_res = equilibrium_residual(data.G, p)
     span_res = 0.0
     if np.linalg.norm(p) > 0:
         span_res = float(np.linalg.norm(p - data.E @ (data.E.T @ p)) / np.linalg.norm(p))
@@ -191,6 +192,26 @@ def check_certificate(
         ok = bool(upper <= margin_tol and lower >= -margin_tol and base_ok)
         return CertificateCheck(ok, "both", f"{lower:.3g} ≤ t* ≤ {upper:.3g}", values)
     return CertificateCheck(False, "none", f"{UNDECIDED}: no certificate", values)
+
+
+def equilibrium_residual(G: FloatArray, p: FloatArray) -> float:
+    """‖G p‖ / (‖G‖ ‖p‖) in the user's frame and on G normalised, the larger of the two.
+
+    On Gn = T G / c (:func:`~prehensile.numerics.linalg.normalised_wrenches`: moments about
+    the grasp's central point, force and moment rows of unit size) the residual does not
+    depend on the origin or the length unit; the user's frame alone weighs the moment
+    imbalance about the central point by 1/(distance to the origin), so it loosens at far
+    origins. Taking the larger keeps the test at least as strict as either, in every frame.
+    """
+    pn = float(np.linalg.norm(p))
+    scale = norm2(G) * pn
+    if not scale > 0:
+        return 0.0
+    user = float(np.linalg.norm(G @ p)) / scale
+    Gn = normalised_wrenches(G)[0]
+    scale_n = norm2(Gn) * pn
+    normalised = float(np.linalg.norm(Gn @ p)) / scale_n if scale_n > 0 else 0.0
+    return max(user, normalised)
 
 
 def _values(eq_res: float, span_res: float, lower: float, upper: float) -> dict[str, float]:

@@ -58,11 +58,12 @@ class PartialForceClosureResult:
     def check(self) -> CertificateCheck:
         """Verify the verdict from G, E and the contacts alone, without the solver.
 
-        Partially force closure: W ⊂ R(G) (``range_residual`` = max ‖(I − G G⁺) w‖ over the
-        columns of W, ≤ RANGE_TOL) and the prehensility certificate holds. Not, because
-        of R(G): some column of W has a component outside R(G) above RANGE_TOL and the
-        ``unresisted`` directions satisfy Gᵀu ≈ 0 (no contact force does work against
-        them, ``unresisted_residual``). Not, because not prehensile: the prehensility's
+        Partially force closure: W ⊂ R(G) (``range_residual`` = max ‖(I − P) w‖ over the
+        columns of W, ≤ RANGE_TOL, P the projector on R(G) = T⁻¹ R(Gn) with its rank decided
+        on G normalised, Gn = T G / c, as the verdict is) and the prehensility certificate
+        holds. Not, because of R(G): some column of W has a component outside R(G) above
+        RANGE_TOL and the ``unresisted`` directions satisfy Gᵀu ≈ 0 (no contact force does
+        work against them, ``unresisted_residual``). Not, because not prehensile: the prehensility's
         dual certificate (Proposition 7).
 
         Returns:
@@ -72,7 +73,8 @@ class PartialForceClosureResult:
         inner = self.prehensility.check()
         G = self._G
         scale = max(float(np.linalg.norm(G, 2)), np.finfo(float).tiny)
-        outside = self.W - G @ (np.linalg.pinv(G, rcond=RANK_RTOL) @ self.W)
+        rg = _range_of_G(G)  # R(G) = T⁻¹ R(Gn), its rank decided on Gn
+        outside = self.W - rg @ (rg.T @ self.W)
         range_res = float(np.linalg.norm(outside, axis=0).max(initial=0.0))
         unres = float(np.linalg.norm(G.T @ self.unresisted, axis=0).max(initial=0.0)) / scale
         values = {**inner.values, "range_residual": range_res, "unresisted_residual": unres}
@@ -107,7 +109,9 @@ class PartialForceClosureResult:
     def contact_forces(self, w: ArrayLike) -> tuple[FloatArray, ...]:
         """Contact forces resisting w ∈ span W strictly inside the cones (proof of Prop. 7).
 
-        p = G⁺w + k E ȳ with ȳ the prehensility certificate, δ_i = −σ_f,i(0, ȳ) > 0 and
+        p = G⁺w + k E ȳ (G⁺w the least-norm solution of G p = w, taken as that of
+        Gn p = T w / c on G normalised) with ȳ the prehensility certificate,
+        δ_i = −σ_f,i(0, ȳ) > 0 and
         k = 1 + 2 max_i (α_i‖D_i P_i w‖ − n̄_iᵀP_i w)⁺/δ_i, where P_i w are the rows of G⁺w:
         then σ_f,i(w, kȳ) ≤ (α_i‖D_iP_iw‖ − n̄_iᵀP_iw) − kδ_i < 0 for every contact.
 
@@ -125,7 +129,12 @@ class PartialForceClosureResult:
         if np.linalg.norm(off) > CHECK_RTOL * max(1.0, float(np.linalg.norm(w_arr))):
             raise InvalidInputError("w is not in the span of W")
         g = self._grasp
-        particular = np.linalg.pinv(self._G, rcond=RANK_RTOL) @ w_arr
+        # G p = w iff Gn p = T w / c (Gn = T G / c, c = max |G|): the least-norm p there
+        Gn, T = normalised_wrenches(self._G)
+        top = float(np.abs(self._G).max())
+        particular = (
+            np.linalg.pinv(Gn, rcond=RANK_RTOL) @ (T @ w_arr) / top if top > 0 else 0.0 * w_arr
+        )
         ybar = self.prehensility.y
         pin = g.E @ ybar
         k_needed = 0.0
@@ -163,9 +172,7 @@ def partial_force_closure(
     G = grasp.G
     d = G.shape[0]
     # R(G) = W⁻¹ R(Gn) from G normalised (its rank is grasp.rank_G, decided there too)
-    Gn, Wg = normalised_wrenches(G)
-    rank = grasp.rank_G
-    rg = np.linalg.qr(np.linalg.solve(Wg, np.linalg.svd(Gn)[0][:, :rank]))[0]
+    rg = _range_of_G(G, grasp.rank_G)
     if W is None:
         basis = rg.copy()
     else:
@@ -198,6 +205,15 @@ def partial_force_closure(
     elif not result.is_prehensile:
         reason = f"Proposition 7: partial force closure needs prehensility; {result.reason}"
     return PartialForceClosureResult(ok, result, basis, unresisted, reason, G, grasp)
+
+
+def _range_of_G(G: FloatArray, rank: int | None = None) -> FloatArray:
+    """Orthonormal basis of R(G) = T⁻¹ R(Gn) (Gn = T G / c), its rank decided on Gn if None."""
+    Gn, T = normalised_wrenches(G)
+    U, s, _ = np.linalg.svd(Gn)
+    if rank is None:
+        rank = int(np.sum(s > RANK_RTOL * max(float(s[0]), np.finfo(float).tiny))) if s.size else 0
+    return np.asarray(np.linalg.qr(np.linalg.solve(T, U[:, :rank]))[0], dtype=np.float64)
 
 
 def _sigma(c: Contact, p: FloatArray) -> float:
