@@ -19,10 +19,10 @@ Eq. 10), :func:`run_isotropic` (C = a J Jᵀ + b I formed inside, :func:`isotrop
 and :func:`point_contacts` (J and G of 3-D point contacts from Pinocchio's joint twists), each
 writing into arrays the caller allocates and checking their shapes first; :func:`nullspace`
 and :func:`full_row_rank` on their own; :func:`grasp_matrix` (G of any contact models) and
-:func:`point_grasp_matrix` (of point contacts given as stacked points), about any origin; :func:`normalise_wrenches`, the origin- and unit-free
-frame in which every rank of a wrench matrix is decided
-(:func:`prehensile.numerics.linalg.normalised_wrenches`); :func:`within`, a bounds check of a
-configuration in one pass.
+:func:`point_grasp_matrix` (of point contacts given as stacked points), about any origin;
+:func:`normalise_wrenches`, the origin- and unit-free frame in which every rank of a wrench
+matrix is decided (:func:`prehensile.numerics.linalg.normalised_wrenches`); :func:`within`, a
+bounds check of a configuration in one pass.
 
 Tolerances arrive as arguments so that their names and defaults stay in
 :mod:`prehensile.numerics.linalg`.
