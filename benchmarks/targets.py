@@ -229,9 +229,9 @@ def hand_rows(quick: bool = False) -> list[Row]:
         rows.append(
             Row(
                 "hand.grasp",
-                f"Allegro: {name}",
+                name,
                 seconds,
-                "floor (fingertip frames)",
+                "Allegro floor (fingertip frames)",
                 base,
                 note="bench_hand_grasp.py",
                 relation="floor",
