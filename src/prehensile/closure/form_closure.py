@@ -267,6 +267,15 @@ def partial_form_closure(
 
 def _check_tolerances(margin_tol: float, rank_rtol: float, certificate_tol: float) -> None:
     """Refuse a tolerance that is not a finite number in its range, naming the argument."""
+    if (
+        type(margin_tol) is float
+        and type(rank_rtol) is float
+        and type(certificate_tol) is float
+        and 0.0 <= margin_tol < 1.0
+        and 0.0 < rank_rtol < 1.0
+        and 0.0 < certificate_tol < 1.0
+    ):
+        return  # plain floats in range (NaN fails every comparison): nothing to name
     for name, value, low_open in (
         ("margin_tol", margin_tol, False),
         ("rank_rtol", rank_rtol, True),
