@@ -192,3 +192,17 @@ def test_link_that_does_not_touch_is_named(tmp_path):
     del data["object"]
     with pytest.raises(ph.SpecError, match=r"contacts\[0\]: give position and normal, or an"):
         build_grasp(load_spec(write(tmp_path, data)))
+
+
+def test_a_contact_refused_by_the_model_is_named_once():
+    """The library's ContactError names the contact; the grasp-file message names it once."""
+    import dataclasses
+
+    spec = load_spec(GRASPS / "star_gripper_example6.yaml")
+    bad = dataclasses.replace(spec.contacts[0], normal=(0.0, 0.0, 0.0))
+    spec = dataclasses.replace(spec, contacts=(bad, *spec.contacts[1:]))
+    with pytest.raises(ph.SpecError) as info:
+        build_grasp(spec)
+    message = str(info.value)
+    assert "contacts[0]: " in message and "is zero" in message
+    assert message.count("contacts[0]") == 1, message

@@ -63,7 +63,10 @@ def build_grasp(spec: GraspSpec, hand: Any = None) -> Grasp:
         try:
             contacts.append(_contact(cs, cs.position, cs.normal, path))
         except ContactError as exc:
-            raise v.error(path, str(exc)) from exc
+            # the message starts with the contact's label, which the field path already names
+            label = f"{_label(cs, path)}: "
+            text = str(exc)
+            raise v.error(path, text[len(label) :] if text.startswith(label) else text) from exc
     for i, c in enumerate(contacts):
         if c.dim != contacts[0].dim:
             raise v.error(
@@ -180,8 +183,13 @@ def _contact(cs: ContactSpec, position: Any, normal: Any, path: str) -> Contact:
         model=cs.model,
         link=cs.link,
         torsional_friction=cs.torsional_friction,
-        name=cs.name or (f"{path}:{cs.link}" if cs.link else path),
+        name=_label(cs, path),
     )
+
+
+def _label(cs: ContactSpec, path: str) -> str:
+    """A contact's name: its own, else its place in the file and its link."""
+    return cs.name or (f"{path}:{cs.link}" if cs.link else path)
 
 
 def _resolve_q(v: SpecValidator, spec: GraspSpec, hand: Any) -> list[float]:
