@@ -221,3 +221,13 @@ def test_library_snapshots_write_like_the_command_line(tmp_path):
     with pytest.raises(ph.InvalidInputError, match="/dev/full"):
         ph.snapshot(g, "/dev/full")
     assert not [p for p in tmp_path.iterdir() if p.name.startswith(".page")]
+
+
+def test_refused_outputs_are_output_errors(tmp_path):
+    """Every refusal of an output path is an OutputError, which is an InvalidInputError."""
+    import prehensile as ph
+
+    for path in (tmp_path, "/dev/full", tmp_path / "missing" / "out.json"):
+        with pytest.raises(ph.OutputError):
+            files.output_file(path, "--json")
+    assert issubclass(ph.OutputError, ph.InvalidInputError)

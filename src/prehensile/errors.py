@@ -74,6 +74,14 @@ class MeshError(InvalidInputError):
         super().__init__(f"{self.path}: {problem}")
 
 
+class OutputError(InvalidInputError):
+    """An output path is refused or cannot be written; the message names the option and path.
+
+    Refused: one of the command's inputs, a directory, a device node, a FIFO, a socket, a
+    link loop, a missing or unwritable folder (see :mod:`prehensile.outputs.files`).
+    """
+
+
 class PenetrationError(InvalidInputError):
     """The hand penetrates the object where it must not, e.g. at the pose a close starts from."""
 

@@ -7,7 +7,7 @@ An output path is accepted when it is
   target gets the new content, the link stays a link), or
 - ``-`` (standard output), where the command offers it (``analyse --json -``).
 
-It is refused with an :class:`~prehensile.errors.InvalidInputError` (exit 2), naming the option
+It is refused with an :class:`~prehensile.errors.OutputError` (exit 2), naming the option
 and the path, when it is a directory, a device node (character or block: ``/dev/null`` and
 ``/dev/full`` included, since a write there cannot be atomic and the rename would replace the
 node), a FIFO, a socket, a symbolic link loop, in a folder that does not exist or cannot be
@@ -31,7 +31,7 @@ import tempfile
 from collections.abc import Iterable
 from pathlib import Path
 
-from ..errors import InvalidInputError
+from ..errors import OutputError
 
 #: The output path that means standard output.
 STDOUT = "-"
@@ -59,7 +59,7 @@ class OutputFile:
                 grasp file"``); paths that do not exist are skipped.
 
         Raises:
-            InvalidInputError: naming the option, the path and the input it would overwrite.
+            OutputError: naming the option, the path and the input it would overwrite.
         """
         try:
             mine = os.stat(self.target)
@@ -71,7 +71,7 @@ class OutputFile:
             except OSError:
                 continue
             if (mine.st_dev, mine.st_ino) == (theirs.st_dev, theirs.st_ino):
-                raise InvalidInputError(
+                raise OutputError(
                     f"{self.option}: {self.path} is {what} {path}; an output must not "
                     "overwrite an input"
                 )
@@ -94,7 +94,7 @@ def output_file(
         The checked :class:`OutputFile`.
 
     Raises:
-        InvalidInputError: one line naming the option and the path, for every refused path
+        OutputError: one line naming the option and the path, for every refused path
             (see the module's docstring).
     """
     given = Path(path)
@@ -104,29 +104,27 @@ def output_file(
         st = None  # a new file, or a link to one
     except OSError as exc:
         if exc.errno == errno.ELOOP:
-            raise InvalidInputError(f"{option}: {given} is a symbolic link loop") from None
-        raise InvalidInputError(f"{option}: cannot write {given} ({_reason(exc)})") from None
+            raise OutputError(f"{option}: {given} is a symbolic link loop") from None
+        raise OutputError(f"{option}: cannot write {given} ({_reason(exc)})") from None
     target = Path(os.path.realpath(given))
     out = OutputFile(option, given, target)
     if st is not None:
         kind = _kind(st.st_mode)
         if kind == "a directory":
-            raise InvalidInputError(f"{option}: {given} is a directory, not a file")
+            raise OutputError(f"{option}: {given} is a directory, not a file")
         if kind is not None:
-            raise InvalidInputError(
-                f"{option}: {given} is {kind}, not a regular file; write to a file"
-            )
+            raise OutputError(f"{option}: {given} is {kind}, not a regular file; write to a file")
     folder = target.parent
     if not folder.is_dir():
-        raise InvalidInputError(f"{option}: folder {_parent(given)} does not exist")
+        raise OutputError(f"{option}: folder {_parent(given)} does not exist")
     try:  # the honest test (root ignores permission bits; some file systems refuse files)
         fd, probe = tempfile.mkstemp(dir=folder, prefix=f".{target.name}.", suffix=".probe")
         os.close(fd)
         os.unlink(probe)
     except OSError as exc:
-        raise InvalidInputError(f"{option}: cannot write {given} ({_reason(exc)})") from None
+        raise OutputError(f"{option}: cannot write {given} ({_reason(exc)})") from None
     if st is not None and not os.access(target, os.W_OK):
-        raise InvalidInputError(f"{option}: cannot write {given} (permission denied)")
+        raise OutputError(f"{option}: cannot write {given} (permission denied)")
     out.refuse_inputs(inputs)
     return out
 
@@ -135,7 +133,7 @@ def refuse_same(outputs: Iterable[OutputFile | None]) -> None:
     """Refuse two outputs of one command that are the same file (one would overwrite the other).
 
     Raises:
-        InvalidInputError: naming both options and the path.
+        OutputError: naming both options and the path.
     """
     seen: dict[Path, OutputFile] = {}
     for out in outputs:
@@ -143,7 +141,7 @@ def refuse_same(outputs: Iterable[OutputFile | None]) -> None:
             continue
         other = seen.get(out.target)
         if other is not None:
-            raise InvalidInputError(
+            raise OutputError(
                 f"{out.option}: {out.path} is also the {other.option} output; give two files"
             )
         seen[out.target] = out
@@ -156,14 +154,14 @@ def write_text(out: OutputFile, text: str) -> None:
     bits; the target is checked again (a regular file or absent) and then replaced.
 
     Raises:
-        InvalidInputError: naming the option and the path if the write fails (a full disk,
+        OutputError: naming the option and the path if the write fails (a full disk,
             the target turned into something other than a regular file).
     """
     target = out.target
     try:
         fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=".tmp")
     except OSError as exc:
-        raise InvalidInputError(f"{out.option}: cannot write {out.path} ({_reason(exc)})") from None
+        raise OutputError(f"{out.option}: cannot write {out.path} ({_reason(exc)})") from None
     try:
         with os.fdopen(fd, "w", encoding="utf-8") as f:
             f.write(text)
@@ -173,7 +171,7 @@ def write_text(out: OutputFile, text: str) -> None:
         os.replace(tmp, target)
     except OSError as exc:
         Path(tmp).unlink(missing_ok=True)
-        raise InvalidInputError(f"{out.option}: cannot write {out.path} ({_reason(exc)})") from None
+        raise OutputError(f"{out.option}: cannot write {out.path} ({_reason(exc)})") from None
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise

@@ -45,7 +45,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ...errors import InvalidInputError
+from ...errors import InvalidInputError, OutputError
 from ...model.contact import Contact
 from ..files import output_file, write_text
 from .drawing import (
@@ -118,11 +118,11 @@ class GraspScene:
         temporary file beside it, renamed onto it with the target's permission bits.
 
         Raises:
-            InvalidInputError: if ``path`` is a folder, a device node, a FIFO, in a folder
+            OutputError: if ``path`` is a folder, a device node, a FIFO, in a folder
                 that does not exist, or cannot be written.
         """
         if Path(path).is_dir():
-            raise InvalidInputError(f"snapshot path {str(path)!r} is a folder; give a file name")
+            raise OutputError(f"snapshot path {str(path)!r} is a folder; give a file name")
         out = output_file(path, "snapshot path")
         write_text(out, self.html())
         return Path(path)
