@@ -3,7 +3,7 @@
 A certificate is checked from A alone, without the solver that produced it:
 
 * a null vector x > 0 with A x = 0 (B = UᵀA for partial closure) proves form closure
-  (Proposition 2), checked by :func:`check_null_vector`;
+  (Proposition 2), checked by :func:`null_vector_check`;
 * a free motion u ≠ 0 with Aᵀu ≥ 0, a feasible point of Eq. (5) (Eq. 6 in a subspace),
   disproves it, checked by :func:`check_free_motion`.
 
@@ -87,17 +87,18 @@ def normalised_constraints(
     return (An if Q is None else Q.T @ An), norm2(An)
 
 
-def check_null_vector(
+def null_vector_check(
     B: NDArray[np.float64],
     x: NDArray[np.float64],
     tol: float = CERTIFICATE_TOL,
     rank_rtol: float = RANK_RTOL,
     scale: float | None = None,
-) -> bool:
+) -> CertificateCheck:
     """Whether x proves form closure of B (m x n): full row rank, x > 0, B x ≈ 0.
 
     The residual must be small (‖B x‖ ≤ tol‖B‖‖x‖) and smaller than min x · σ_min(B), so
-    the exact null vector x − B⁺(B x) is still strictly positive.
+    the exact null vector x − B⁺(B x) is still strictly positive. The check says what failed
+    and what it measured.
 
     Args:
         B: The constraint matrix (or UᵀA for partial closure).
@@ -106,21 +107,6 @@ def check_null_vector(
         rank_rtol: Relative singular-value threshold of the rank test.
         scale: Reference for the rank test, σ_max(B) if None; for partial closure pass
             ‖A‖, so that a B = UᵀA that is zero to round-off does not count as full rank.
-
-    Returns:
-        True when x is a valid certificate.
-    """
-    return bool(null_vector_check(B, x, tol, rank_rtol, scale))
-
-
-def null_vector_check(
-    B: NDArray[np.float64],
-    x: NDArray[np.float64],
-    tol: float = CERTIFICATE_TOL,
-    rank_rtol: float = RANK_RTOL,
-    scale: float | None = None,
-) -> CertificateCheck:
-    """:func:`check_null_vector`, saying what failed and what it measured.
 
     Returns:
         A ``"null_vector"`` check whose values are ``residual`` (‖B x‖ / (σ_max(B) ‖x‖)),
@@ -147,7 +133,7 @@ def null_vector_ok(
     rank_rtol: float,
     scale: float | None,
 ) -> bool:
-    """:func:`check_null_vector` given the singular values s of B (for the LP's inner loop)."""
+    """:func:`null_vector_check` given the singular values s of B (for the LP's inner loop)."""
     return not _null_vector_failure(B, x, s, tol, rank_rtol, scale)[0]
 
 
