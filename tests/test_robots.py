@@ -22,6 +22,16 @@ EXPECTED_DOF = {
     "allegro_left": 16,
     "panda_hand": 1,
 }
+# Grippers of whole robots in example-robot-data, cut at their root link: one motor each
+# (mimic-coupled linkage) but the G1's Dex3, a 3-joint thumb and two 2-joint fingers.
+ROBOT_HANDS = {
+    "talos_left_gripper": 1,
+    "talos_right_gripper": 1,
+    "pr2_gripper": 1,
+    "baxter_gripper": 1,
+    "g1_dex3_left": 7,
+    "g1_dex3_right": 7,
+}
 BUNDLED = ["star_gripper", "parallel_jaw", "planar_three_finger", "underactuated_gripper"]
 PRIMITIVES = {"box", "cylinder", "sphere"}
 
@@ -33,8 +43,8 @@ def hands() -> dict[str, ph.Hand]:
 
 def test_available_hands_lists_every_hand_with_its_dof() -> None:
     listing = ph.available_hands()
-    assert set(listing) == set(EXPECTED_DOF)
-    for name, dof in EXPECTED_DOF.items():
+    assert set(listing) == set(EXPECTED_DOF) | set(ROBOT_HANDS)
+    for name, dof in {**EXPECTED_DOF, **ROBOT_HANDS}.items():
         assert f"({dof} DoF, " in listing[name]
 
 

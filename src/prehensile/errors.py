@@ -82,6 +82,15 @@ class OutputError(InvalidInputError):
     """
 
 
+class PrehensileWarning(UserWarning):
+    """Input prehensile accepts but reads in a documented way the user may not expect.
+
+    For example a ``<mimic>`` on a fixed joint (ignored, as Pinocchio and ROS do), or mimic
+    limits that contradict the leader's range (see :func:`prehensile.load_hand`).
+    Filter them with ``warnings.simplefilter("ignore", prehensile.PrehensileWarning)``.
+    """
+
+
 class PenetrationError(InvalidInputError):
     """The hand penetrates the object where it must not, e.g. at the pose a close starts from."""
 

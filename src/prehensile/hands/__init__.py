@@ -1,7 +1,9 @@
 """The hands layer: URDF hands on Pinocchio, objects, contact detection, closing, carried contacts.
 
 Modules: ``urdf`` and ``urdf_checks`` (reading, and the checks of its numbers, axes and
-meshes), ``coupling`` (mimics, synergies, limits), ``hand`` (:class:`~prehensile.Hand`),
+meshes), ``subtree`` (the hand inside a robot: its subtree, locked joints), ``transmission``
+(joints sharing an actuator), ``coupling`` (mimics, synergies, limits), ``hand``
+(:class:`~prehensile.Hand`),
 ``jacobian`` (J of a contact set), ``loading`` (:func:`~prehensile.load_hand`),
 ``catalogue``, ``objects`` and ``geometry``, ``collision``, ``contact_detection``,
 ``closing``, ``detector``, ``contact_report``, ``hand_model`` (the protocol detection needs of

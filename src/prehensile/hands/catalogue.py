@@ -6,10 +6,12 @@ Two sources:
   repository, installed as ``prehensile/robots`` inside the wheel). Primitive geometry only,
   each with visual and collision elements.
 * ``example-robot-data``: hands from the example-robot-data package, whose ``share`` folder is
-  the ``package://`` root of their meshes.
+  the ``package://`` root of their meshes. Most are the gripper of a whole robot (TALOS, PR2,
+  Baxter, Unitree G1, the Panda): the entry names the link the hand's subtree starts from.
 
-Every entry names its fingertip links and a default closing direction in the space of the
-hand's actuated DoF (positive travel along it closes the hand).
+Every entry names its fingertip links (the pads that touch an object, not linkage bars, IMUs
+or camera frames) and a default closing direction in the space of the hand's actuated DoF
+(positive travel along it closes the hand: the fingertips approach each other).
 """
 
 from __future__ import annotations
@@ -43,6 +45,8 @@ class HandSpec:
             not move when the hand closes.
         root_link: If set, only the subtree rooted at this link is kept (an arm is removed and
             the link's frame becomes the hand's base frame).
+        mimic_limits: The policy for follower limits (see :func:`prehensile.load_hand`);
+            ``"leader"`` for a file whose follower limits are known to be wrong.
     """
 
     name: str
@@ -53,6 +57,52 @@ class HandSpec:
     fingertips: tuple[str, ...]
     closing: tuple[tuple[str, float], ...]
     root_link: str | None = None
+    mimic_limits: str = "auto"
+
+
+def _talos(side: Literal["left", "right"]) -> HandSpec:
+    pre = f"gripper_{side}"
+    return HandSpec(
+        name=f"talos_{side}_gripper",
+        description=(
+            f"PAL TALOS {side} gripper (robot removed): a two-pad finger against a one-pad "
+            "finger, one motor driving the six linkage joints"
+        ),
+        source="example-robot-data",
+        urdf="talos_data/robots/talos_full_v2.urdf",
+        dof=1,
+        fingertips=tuple(f"{pre}_fingertip_{i}_link" for i in (1, 2, 3)),
+        # The motor joint runs from 0 (open) to -0.96 rad (closed).
+        closing=((f"{pre}_joint", -1.0),),
+        root_link=f"{pre}_base_link",
+    )
+
+
+def _g1_dex3(side: Literal["left", "right"]) -> HandSpec:
+    pre = f"{side}_hand"
+    sign = 1.0 if side == "right" else -1.0  # the right hand mirrors the left
+    return HandSpec(
+        name=f"g1_dex3_{side}",
+        description=(
+            f"Unitree Dex3-1 {side} hand of the G1 humanoid (robot removed): a three-joint "
+            "thumb and two two-joint fingers"
+        ),
+        source="example-robot-data",
+        urdf="g1_description/urdf/g1_29dof_with_hand_rev_1_0.urdf",
+        dof=7,
+        fingertips=(f"{pre}_thumb_2_link", f"{pre}_index_1_link", f"{pre}_middle_1_link"),
+        # Fingers flex towards the thumb, the thumb towards them; its base rotation stays.
+        closing=(
+            *(
+                (f"{pre}_{finger}_{i}_joint", sign)
+                for finger in ("index", "middle")
+                for i in (0, 1)
+            ),
+            (f"{pre}_thumb_1_joint", -sign),
+            (f"{pre}_thumb_2_joint", -sign),
+        ),
+        root_link=f"{pre}_palm_link",
+    )
 
 
 def _allegro(side: Literal["right", "left"]) -> HandSpec:
@@ -133,6 +183,41 @@ HANDS: dict[str, HandSpec] = {
             closing=(("panda_finger_joint1", -1.0),),
             root_link="panda_hand",
         ),
+        _talos("left"),
+        _talos("right"),
+        HandSpec(
+            name="pr2_gripper",
+            description=(
+                "Willow Garage PR2 right gripper (robot removed): two mimic-coupled fingers "
+                "with parallel tips"
+            ),
+            source="example-robot-data",
+            urdf="pr2_description/urdf/pr2.urdf",
+            dof=1,
+            fingertips=("r_gripper_l_finger_tip_link", "r_gripper_r_finger_tip_link"),
+            # q runs from 0 (closed) to 0.548 rad (open).
+            closing=(("r_gripper_l_finger_joint", -1.0),),
+            root_link="r_gripper_palm_link",
+            # r_gripper_r_parallel_root_joint's mimic limits contradict its leader's (a sign
+            # error of the file); the leader's range is the gripper's.
+            mimic_limits="leader",
+        ),
+        HandSpec(
+            name="baxter_gripper",
+            description=(
+                "Rethink Baxter left electric gripper (robot removed): two mimic-coupled "
+                "prismatic fingers with paddle tips"
+            ),
+            source="example-robot-data",
+            urdf="baxter_description/urdf/baxter.urdf",
+            dof=1,
+            fingertips=("l_gripper_l_finger_tip", "l_gripper_r_finger_tip"),
+            # q runs from 0 (closed) to 0.0208 m (open).
+            closing=(("l_gripper_l_finger_joint", -1.0),),
+            root_link="left_gripper_base_link",
+        ),
+        _g1_dex3("left"),
+        _g1_dex3("right"),
     )
 }
 

@@ -63,6 +63,11 @@ class Hand:
         closing_direction: Direction in q that closes the hand (None if unknown).
         base: 4 x 4 placement of the hand's root link in the world frame.
         links: Names of all the hand's links.
+        effort_limits: Per actuated DoF, the effort limit (N or N·m) of the joint it drives
+            with rate 1 (its mimic leader, or the joint it is named after), read from the
+            URDF's ``<limit effort>``; inf where that joint has none, or 0, or the DoF has
+            no such joint (a synergy).
+        missing_effort_limits: Names of the DoF whose effort limit is inf.
     """
 
     def __init__(
@@ -80,6 +85,7 @@ class Hand:
         fingertips: Sequence[str],
         closing_direction: NDArray[np.float64] | None,
         base: NDArray[np.float64],
+        effort_limits: ArrayLike | None = None,
     ) -> None:
         self.name = name
         self.urdf_path = urdf_path
@@ -115,6 +121,11 @@ class Hand:
             self.frame_id(tip)
         self.fingertips: tuple[str, ...] = tuple(fingertips)
         self.closing_direction = None if closing_direction is None else _frozen(closing_direction)
+        efforts = np.full(self._shape, np.inf) if effort_limits is None else effort_limits
+        self.effort_limits = _frozen(efforts)
+        self.missing_effort_limits: tuple[str, ...] = tuple(
+            n for n, e in zip(self.joint_names, self.effort_limits, strict=True) if e == np.inf
+        )
         # The fast paths: all joints with nq = nv (no continuous joint), S = I, offset = 0.
         self._linear = model.nq == model.nv
         self._identity = (

@@ -3,15 +3,18 @@
 Checks, in order: a regular file (not a link loop), well-formed XML, every number of the
 links, joints and materials finite and of the right count (``<origin xyz>``, ``<axis>``,
 ``<limit>``, ...), a connected tree of named links and joints, limits on revolute and prismatic
-joints, a non-zero axis on every movable joint, mimic leaders that exist (and no mimic cycle),
-every mesh file found and looking like a mesh of its format, then yourdfpy's own validation.
+joints (and a non-negative effort), a non-zero axis on every movable joint, mimic leaders that
+exist (and no mimic cycle), every mesh file found and looking like a mesh of its format, then
+yourdfpy's own validation. A ``<mimic>`` on a fixed joint is dropped with a
+:class:`~prehensile.errors.PrehensileWarning`, as Pinocchio and ROS ignore it. The
+``<transmission>`` elements are read too (:mod:`prehensile.hands.transmission`).
 Each problem raises :class:`~prehensile.errors.URDFError` naming the file and the element (a
 mesh file that is not a mesh: :class:`~prehensile.errors.MeshError` naming the mesh file; the
 value checks are in :mod:`prehensile.hands.urdf_checks`). Every joint of a hand has one DoF
 (revolute, prismatic or continuous) or none (fixed).
 
-:func:`subtree` keeps the part of a URDF below one link (a hand on an arm);
-:func:`pinocchio_xml` drops the ``<mimic>`` tags (the coupling carries them, see
+:mod:`prehensile.hands.subtree` keeps the part of a URDF below one link (a hand on an arm)
+and locks joints; :func:`pinocchio_xml` drops the ``<mimic>`` tags (the coupling carries them, see
 :mod:`prehensile.hands.coupling`) and makes mesh paths absolute.
 """
 
@@ -19,6 +22,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import warnings
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -26,8 +30,9 @@ from typing import Any
 import yourdfpy
 from lxml import etree
 
-from ..errors import NameNotFoundError, URDFError
+from ..errors import PrehensileWarning, URDFError
 from .catalogue import package_dirs
+from .transmission import Transmission, read_transmissions
 from .urdf_checks import check_axis, check_mesh_file, check_numbers
 
 #: Joint types that carry one DoF.
@@ -47,6 +52,7 @@ class UrdfJoint:
         lower: Lower limit (rad or m); -inf without one.
         upper: Upper limit; inf without one.
         mimic: (leader, multiplier, offset) of a ``<mimic>`` tag, or None.
+        effort: The ``<limit effort>`` (N or N·m); inf without one.
     """
 
     name: str
@@ -56,6 +62,7 @@ class UrdfJoint:
     lower: float
     upper: float
     mimic: tuple[str, float, float] | None  # (leader, multiplier, offset)
+    effort: float = math.inf
 
 
 @dataclasses.dataclass
@@ -69,6 +76,7 @@ class CheckedUrdf:
         joints: Joint name -> :class:`UrdfJoint`.
         root_link: The root of the kinematic tree.
         meshes: Mesh filename as written -> resolved absolute path.
+        transmissions: The ``<transmission>`` elements.
     """
 
     path: Path
@@ -77,6 +85,7 @@ class CheckedUrdf:
     joints: dict[str, UrdfJoint]
     root_link: str
     meshes: dict[str, str]  # filename as written -> resolved absolute path
+    transmissions: tuple[Transmission, ...] = ()
 
 
 def read_urdf(path: str | Path, extra_package_dirs: Sequence[str | Path] = ()) -> CheckedUrdf:
@@ -86,6 +95,9 @@ def read_urdf(path: str | Path, extra_package_dirs: Sequence[str | Path] = ()) -
         path: The URDF file.
         extra_package_dirs: Folders searched for ``package://NAME/...`` meshes before
             example-robot-data's ``share`` folder.
+
+    Warns:
+        PrehensileWarning: for ``<mimic>`` tags on fixed joints, which are dropped.
 
     Raises:
         URDFError: naming the file and the offending element.
@@ -103,10 +115,11 @@ def read_urdf(path: str | Path, extra_package_dirs: Sequence[str | Path] = ()) -
     joints = _read_joints(path, root, links)
     root_link = _check_tree(path, links, joints)
     _check_mimics(path, joints)
+    transmissions = read_transmissions(path, root)
     dirs = [Path(d) for d in extra_package_dirs] + package_dirs()
     meshes = _resolve_meshes(path, links, dirs)
     _yourdfpy_validate(path)
-    return CheckedUrdf(path, root, links, joints, root_link, meshes)
+    return CheckedUrdf(path, root, links, joints, root_link, meshes, transmissions)
 
 
 def _regular_file(path: Path) -> Path:
@@ -175,9 +188,15 @@ def _read_joints(path: Path, root: Any, links: Mapping[str, Any]) -> dict[str, U
             ends[end] = link
         if kind in MOVABLE:
             check_axis(path, el, name)
-        lower, upper = -math.inf, math.inf
+        lower, upper, effort = -math.inf, math.inf, math.inf
+        limit = el.find("limit")
+        if limit is not None and limit.get("effort") is not None:
+            effort = _float(path, limit.get("effort"), f'joint "{name}" <limit effort>')
+            if effort < 0:
+                raise URDFError(
+                    path, f'joint "{name}"{_where(limit)}: <limit effort="{effort:g}"> is negative'
+                )
         if kind in ("revolute", "prismatic"):
-            limit = el.find("limit")
             if limit is None:
                 raise URDFError(path, f'joint "{name}"{_where(el)} ({kind}) has no <limit>')
             lower = _float(path, limit.get("lower", "0"), f'joint "{name}" <limit lower>')
@@ -195,7 +214,9 @@ def _read_joints(path: Path, root: Any, links: Mapping[str, Any]) -> dict[str, U
             mult = _float(path, mel.get("multiplier", "1"), f'joint "{name}" <mimic multiplier>')
             off = _float(path, mel.get("offset", "0"), f'joint "{name}" <mimic offset>')
             mimic = (leader, mult, off)
-        joints[name] = UrdfJoint(name, kind, ends["parent"], ends["child"], lower, upper, mimic)
+        joints[name] = UrdfJoint(
+            name, kind, ends["parent"], ends["child"], lower, upper, mimic, effort
+        )
     return joints
 
 
@@ -240,12 +261,21 @@ def _check_tree(path: Path, links: Mapping[str, Any], joints: Mapping[str, UrdfJ
     return roots[0]
 
 
-def _check_mimics(path: Path, joints: Mapping[str, UrdfJoint]) -> None:
+def _check_mimics(path: Path, joints: dict[str, UrdfJoint]) -> None:
+    """Check the mimics; drop (with one warning) those of fixed joints, which cannot move."""
+    fixed = [j.name for j in joints.values() if j.mimic is not None and j.type not in MOVABLE]
+    if fixed:
+        warnings.warn(
+            f"{path}: <mimic> ignored on the fixed joint(s) {', '.join(fixed)} (a fixed joint "
+            "cannot follow another; Pinocchio and ROS ignore it too)",
+            PrehensileWarning,
+            stacklevel=4,
+        )
+        for name in fixed:
+            joints[name] = dataclasses.replace(joints[name], mimic=None)
     for j in joints.values():
         if j.mimic is None:
             continue
-        if j.type not in MOVABLE:
-            raise URDFError(path, f'joint "{j.name}" is {j.type} and cannot mimic another')
         leader = joints.get(j.mimic[0])
         if leader is None:
             raise URDFError(
@@ -350,48 +380,14 @@ def _yourdfpy_validate(path: Path) -> None:
         raise URDFError(path, "yourdfpy validation failed: " + "; ".join(map(str, errors)))
 
 
-def subtree(urdf: CheckedUrdf, root_link: str) -> CheckedUrdf:
-    """The part of ``urdf`` below ``root_link`` (whose frame becomes the base frame)."""
-    if root_link not in urdf.links:
-        raise NameNotFoundError("link", root_link, list(urdf.links), str(urdf.path))
-    children: dict[str, list[UrdfJoint]] = {}
-    for j in urdf.joints.values():
-        children.setdefault(j.parent, []).append(j)
-    keep_links, keep_joints, stack = {root_link}, set(), [root_link]
-    while stack:
-        for j in children.get(stack.pop(), []):
-            keep_joints.add(j.name)
-            keep_links.add(j.child)
-            stack.append(j.child)
-    for name in keep_joints:
-        mimic = urdf.joints[name].mimic
-        if mimic is not None and mimic[0] not in keep_joints:
-            raise URDFError(
-                urdf.path,
-                f'joint "{name}" mimics "{mimic[0]}", which lies outside the subtree of '
-                f'"{root_link}"',
-            )
-    root = etree.Element("robot", name=f"{urdf.root.get('name', 'robot')}_{root_link}")
-    for el in urdf.root:
-        tag = el.tag
-        if (
-            tag == "material"
-            or (tag == "link" and el.get("name") in keep_links)
-            or (tag == "joint" and el.get("name") in keep_joints)
-        ):
-            root.append(_copy(el))
-    links = {name: el for name, el in urdf.links.items() if name in keep_links}
-    joints = {name: j for name, j in urdf.joints.items() if name in keep_joints}
-    return CheckedUrdf(urdf.path, root, links, joints, root_link, urdf.meshes)
-
-
-def _copy(el: Any) -> Any:
+def copy_element(el: Any) -> Any:
+    """A deep copy of an lxml element, detached from its tree."""
     return etree.fromstring(etree.tostring(el))
 
 
 def pinocchio_xml(urdf: CheckedUrdf) -> str:
     """The URDF text Pinocchio gets: no <mimic> tags, mesh paths made absolute."""
-    root = _copy(urdf.root)
+    root = copy_element(urdf.root)
     for mimic in root.iterfind("joint/mimic"):
         mimic.getparent().remove(mimic)
     for mesh in root.iter("mesh"):

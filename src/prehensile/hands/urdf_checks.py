@@ -179,9 +179,10 @@ def _stl_problem(mesh: Path, size: int) -> str | None:
 
 def _collada_problem(mesh: Path) -> str | None:
     try:
-        for _, el in etree.iterparse(str(mesh), events=("start",), resolve_entities=False):
-            tag = etree.QName(el).localname
-            return None if tag == "COLLADA" else f"the root element is <{tag}>, not <COLLADA>"
+        with mesh.open("rb") as f:  # closed here: iterparse leaves a file it opened open
+            for _, el in etree.iterparse(f, events=("start",), resolve_entities=False):
+                tag = etree.QName(el).localname
+                return None if tag == "COLLADA" else f"the root element is <{tag}>, not <COLLADA>"
     except etree.XMLSyntaxError as exc:
         return f"not a COLLADA mesh: not well-formed XML ({_shown(str(exc.msg))})"
     return "not a COLLADA mesh"
