@@ -32,6 +32,7 @@ from .hands.carried import CarriedContacts, carry_contacts
 from .hands.catalogue import available_hands
 from .hands.closing import close_hand
 from .hands.contact_detection import find_contacts
+from .hands.contact_options import ContactOptions
 from .hands.contact_report import CloseResult, ContactReport, DetectedContact, FingerOutcome
 from .hands.detector import ContactDetector
 from .hands.hand import Hand
@@ -77,6 +78,7 @@ __all__ = [
     "ContactDetector",
     "ContactError",
     "ContactModel",
+    "ContactOptions",
     "ContactReport",
     "ConvexHull",
     "Cylinder",

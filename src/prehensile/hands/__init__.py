@@ -5,7 +5,8 @@ meshes), ``subtree`` (the hand inside a robot: its subtree, locked joints), ``tr
 (joints sharing an actuator), ``coupling`` (mimics, synergies, limits), ``hand``
 (:class:`~prehensile.Hand`),
 ``jacobian`` (J of a contact set), ``loading`` (:func:`~prehensile.load_hand`),
-``catalogue``, ``objects`` and ``geometry``, ``collision``, ``contact_detection``,
+``catalogue``, ``objects`` and ``geometry``, ``collision``, ``contact_options`` (what
+contacts are found with), ``contact_detection``,
 ``closing``, ``detector``, ``contact_report``, ``hand_model`` (the protocol detection needs of
 a hand) and ``carried`` (contacts carried with their links).
 """

@@ -11,12 +11,15 @@ distance in [0, ``tolerance``].
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..errors import InvalidInputError, PenetrationError
 from .collision import HandCollision
-from .contact_detection import DEFAULT_TOLERANCE, check_tolerance, find_contacts
+from .contact_detection import detect, selected_geometries
+from .contact_options import ContactOptions
 from .contact_report import CloseResult, ContactReport, FingerOutcome, StopReason
 from .hand_model import HandModel
 from .objects import GraspObject
@@ -33,11 +36,11 @@ def close_hand(
     q_open: ArrayLike,
     obj: GraspObject,
     direction: ArrayLike | None = None,
-    tolerance: float = DEFAULT_TOLERANCE,
+    options: ContactOptions | None = None,
+    *,
     max_iterations: int = DEFAULT_MAX_ITERATIONS,
-    friction: float = 0.5,
-    model: str = "point_with_friction",
     detector: HandCollision | None = None,
+    **contact_options: Any,
 ) -> CloseResult:
     """Close the hand from ``q_open`` until its fingers touch the object (auto-grasp).
 
@@ -46,39 +49,53 @@ def close_hand(
     DoF of a finger stop when its tip touches) or when a joint it drives reaches a limit.
     The first contact is bracketed by conservative advancement and located by bisection on
     the signed distance, so each touching geometry ends at a distance in [0, tolerance].
+    The contacts reported are those of :func:`find_contacts` at the final configuration
+    with the same options: links that no DoF moves (a palm, a fixed jaw) included.
 
     Args:
         hand: The hand.
-        q_open: Start configuration, inside the joint limits and apart from the object.
+        q_open: Start configuration, apart from the object (and inside the joint limits
+            unless ``check_limits`` is False).
         obj: The object.
         direction: Closing direction in the actuated DoF (``hand.closing_direction`` if
             None); only its signs and ratios matter.
-        tolerance: Contact tolerance (m), as in :func:`find_contacts`.
+        options: A :class:`~prehensile.ContactOptions` (the defaults if None): the
+            tolerance, the contacts' friction and model, the links whose geometry counts,
+            and whether ``q_open`` may lie outside the joint limits.
         max_iterations: Bound on distance evaluations; DoF still moving when it runs out are
             reported as stopped by ``"iterations"``.
-        friction: Coulomb μ of the contacts reported.
-        model: Contact model of the contacts reported.
         detector: A :class:`~prehensile.ContactDetector` (or any
             :class:`~prehensile.hands.collision.HandCollision`) of this hand to reuse; one is
             made if None.
+        **contact_options: Fields of :class:`~prehensile.ContactOptions` given by keyword,
+            over ``options``, as for :func:`find_contacts`: ``tolerance``, ``friction``,
+            ``model``, ``torsional_friction``, ``links``, ``all_links``, ``check_limits``.
 
     Returns:
-        A :class:`CloseResult`: q at first contact, the contacts there, and which fingers
-        touched and which did not (and why).
+        A :class:`CloseResult`: q at first contact, the contacts there, which fingers
+        touched and which did not (and why), and the links in contact that no DoF moves.
 
     Raises:
         ConfigurationError: for a bad ``q_open``.
         PenetrationError: if the hand already penetrates the object deeper than
             ``tolerance`` at ``q_open`` (names the link and the depth).
-        InvalidInputError: for a missing, zero or mis-sized direction, a bad tolerance or
+        InvalidInputError: for a missing, zero or mis-sized direction, a bad option or
             iteration bound, or an object that is not a prehensile object.
+        ContactError: for a bad friction or contact model.
+        NameNotFoundError: for a name in ``links`` that is not a link of the hand.
     """
-    tol = check_tolerance(tolerance)
-    if not isinstance(max_iterations, int | np.integer) or max_iterations < 1:
+    opts = ContactOptions.of(options, contact_options)
+    tol = opts.tolerance
+    if (
+        isinstance(max_iterations, bool)
+        or not isinstance(max_iterations, int | np.integer)
+        or max_iterations < 1
+    ):
         raise InvalidInputError(f"max_iterations = {max_iterations!r} must be a positive integer")
-    z0 = hand.check_configuration(q_open)
+    z0 = hand.check_configuration(q_open, opts.check_limits)
     rate = _direction(hand, direction)
     scene = (detector or HandCollision(hand)).bind(hand, obj)
+    chosen = selected_geometries(hand, scene, opts.links)
     S = hand.coupling
     n_geom = len(scene.names)
 
@@ -90,25 +107,27 @@ def close_hand(
             moves[i] = (S[rows] != 0).any(axis=0)
 
     scene.place(hand.q_full(z0))
-    start = [scene.distance(i)[0] for i in range(n_geom)]
-    worst = int(np.argmin(start)) if n_geom else -1
-    if n_geom and start[worst] < -tol:
+    start = np.full(n_geom, np.inf)
+    for i in chosen:
+        start[i] = scene.distance(i)[0]
+    worst = int(np.argmin(start)) if chosen else -1
+    if chosen and start[worst] < -tol:
         raise PenetrationError(scene.links[worst], -start[worst], "at q_open, where closing starts")
 
     reasons: dict[int, StopReason] = {k: "not moved" for k in range(hand.nq) if rate[k] == 0}
     active = np.array([rate[k] != 0 for k in range(hand.nq)])
     # Geometries already touching at q_open stop the DoF that move them.
-    _stop_touching(np.array(start) <= tol, moves, active, reasons)
+    _stop_touching(start <= tol, moves, active, reasons)
     z = z0.copy()
     budget = [max_iterations - 1]
 
     while active.any():
         velocity_z = np.where(active, rate, 0.0)
         t_limit, limited = _limit_time(hand, z, velocity_z)
-        moving = [i for i in range(n_geom) if (moves[i] & active).any()]
+        moving = [i for i in chosen if (moves[i] & active).any()]
         if not moving:
             # Nothing an active DoF moves can touch: run to the limits.
-            z = z + t_limit * velocity_z
+            z = _advance(hand, z, t_limit, velocity_z)
             for k in limited:
                 reasons[k] = "limit"
                 active[k] = False
@@ -118,7 +137,7 @@ def close_hand(
             for dof in np.flatnonzero(active):
                 reasons[int(dof)] = "iterations"
             break
-        z = np.clip(z + t_hit * velocity_z, hand.lower, hand.upper)
+        z = _advance(hand, z, t_hit, velocity_z)
         touching = np.zeros(n_geom, dtype=bool)
         touching[[i for i, hit in zip(moving, near, strict=True) if hit]] = True
         if touching.any():
@@ -128,9 +147,12 @@ def close_hand(
                 reasons[k] = "limit"
                 active[k] = False
 
-    contacts = find_contacts(hand, z, obj, tol, friction=friction, model=model, detector=scene)
+    scene.place(hand.q_full(z))
+    contacts = detect(scene, chosen, opts)
     stopped_by = {hand.joint_names[k]: reasons.get(k, "limit") for k in range(hand.nq)}
     fingers = _fingers(hand, scene, moves, contacts, stopped_by)
+    unmoved = {scene.names[i] for i in range(n_geom) if not moves[i].any()}
+    static = tuple(dict.fromkeys(d.link for d in contacts if d.geometry in unmoved))
     z.setflags(write=False)
     z_open = z0.copy()
     z_open.setflags(write=False)
@@ -143,7 +165,19 @@ def close_hand(
         stopped_by=stopped_by,
         iterations=max_iterations - budget[0],
         tolerance=tol,
+        static_links=static,
+        options=opts,
     )
+
+
+def _advance(
+    hand: HandModel, z: NDArray[np.float64], t: float, velocity_z: NDArray[np.float64]
+) -> NDArray[np.float64]:
+    """Advance z by t v, within the limits it started within (the limit time's round-off).
+
+    A DoF already outside its range (``check_limits=False``) is not pulled back into it.
+    """
+    return np.clip(z + t * velocity_z, np.minimum(hand.lower, z), np.maximum(hand.upper, z))
 
 
 def _stop_touching(
@@ -276,8 +310,11 @@ def _fingers(
     for tip in hand.fingertips:
         tip_joint = model.frames[hand.frame_id(tip)].parentJoint
         chain = {int(s) for s in model.supports[tip_joint] if int(s) > 0}
+        # The links its joints move; a fingertip that no joint moves (a fixed jaw) alone.
         links = tuple(
-            link for link in hand.links if model.frames[hand.frame_id(link)].parentJoint in chain
+            link
+            for link in hand.links
+            if link == tip or model.frames[hand.frame_id(link)].parentJoint in chain
         )
         dofs = np.flatnonzero((hand.coupling[[j - 1 for j in sorted(chain)]] != 0).any(axis=0))
         reasons = {hand.joint_names[k]: stopped_by[hand.joint_names[k]] for k in dofs}

@@ -176,7 +176,8 @@ class HandCollision:
             if j == 0:
                 continue
             if j not in joint_twist:
-                J = pin.getJointJacobian(self.model, self.data, j, _LWA)
+                # A one-DoF model's Jacobian comes back as a 6-vector, not 6 x 1.
+                J = np.reshape(pin.getJointJacobian(self.model, self.data, j, _LWA), (6, -1))
                 twist = J @ velocity
                 joint_twist[j] = (twist[:3], twist[3:])
             v, w = joint_twist[j]

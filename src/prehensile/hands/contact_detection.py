@@ -6,19 +6,19 @@ from coal, :class:`~prehensile.hands.collision.HandCollision`) gives a
 normal pointing INTO the object (Eq. 1), the link, and the signed distance, negative when the
 hand penetrates the object (the depth is reported, never hidden). Its ``contact`` is a
 :class:`~prehensile.Contact` ready for :meth:`prehensile.Hand.grasp`. Self-collisions of the
-hand are not checked.
+hand are not checked. What the contacts are (friction, model) and which geometry may make
+them are :class:`~prehensile.ContactOptions`, shared with :func:`~prehensile.close_hand`.
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ..errors import InvalidInputError
-from ..model.contact import Contact
 from .collision import GJK_TOLERANCE, MIN_DIRECTION, HandCollision
+from .contact_options import DEFAULT_TOLERANCE, ContactOptions, check_tolerance
 from .contact_report import ContactReport, DetectedContact
 from .hand_model import HandModel
 from .objects import GraspObject
@@ -27,50 +27,43 @@ __all__ = [
     "DEFAULT_TOLERANCE",
     "GJK_TOLERANCE",
     "MIN_DIRECTION",
+    "ContactOptions",
     "ContactReport",
     "DetectedContact",
     "check_tolerance",
+    "detect",
     "find_contacts",
+    "selected_geometries",
 ]
-
-#: A hand geometry this close to the object (m) touches it.
-DEFAULT_TOLERANCE = 1e-4
 
 
 def find_contacts(
     hand: HandModel,
     q: ArrayLike,
     obj: GraspObject,
-    tolerance: float = DEFAULT_TOLERANCE,
-    links: Sequence[str] | None = None,
-    friction: float = 0.5,
-    model: str = "point_with_friction",
-    all_links: bool = False,
-    torsional_friction: float = 0.0,
-    check_limits: bool = True,
+    options: ContactOptions | None = None,
+    *,
     detector: HandCollision | None = None,
+    **contact_options: Any,
 ) -> ContactReport:
     """The contacts between a hand at configuration q and an object.
 
     Every collision geometry of the hand whose signed distance to the object is at most
     ``tolerance`` gives a contact at the witness point on the object's surface, with the
     unit normal into the object. Penetrating geometries are included, with their depth.
+    Links that no DoF moves (a palm, a fixed jaw) are geometry like any other.
 
     Args:
         hand: The hand.
         q: Actuated configuration (``hand.joint_names`` order).
         obj: The object (:class:`~prehensile.Sphere`, :class:`~prehensile.Box`, ...).
-        tolerance: A geometry within this distance (m) of the object touches it.
-        links: Only the geometry of these links is considered (all links if None).
-        friction: Coulomb μ of the contacts.
-        model: Contact model of the contacts (see :class:`~prehensile.Contact`).
-        all_links: One contact per touching collision geometry, instead of one per link
-            (the link's nearest geometry).
-        torsional_friction: μ_t (m) for ``soft_finger`` contacts.
-        check_limits: If False, a q outside the joint limits is accepted.
+        options: A :class:`~prehensile.ContactOptions` (the defaults if None).
         detector: A :class:`~prehensile.ContactDetector` (or any
             :class:`~prehensile.hands.collision.HandCollision`) of this hand to reuse; one is
             made if None.
+        **contact_options: Fields of :class:`~prehensile.ContactOptions` given by keyword,
+            over ``options``: ``tolerance``, ``friction``, ``model``,
+            ``torsional_friction``, ``links``, ``all_links``, ``check_limits``.
 
     Returns:
         A :class:`ContactReport` (a sequence of :class:`DetectedContact`; ``.contacts`` are
@@ -79,59 +72,53 @@ def find_contacts(
     Raises:
         ConfigurationError: for a bad q.
         NameNotFoundError: for a name in ``links`` that is not a link of the hand.
-        InvalidInputError: for a negative or non-finite tolerance, or an object that is not
-            a prehensile object.
+        InvalidInputError: for a bad option (an unknown name, a negative or non-finite
+            tolerance), or an object that is not a prehensile object.
         ContactError: for a bad friction or contact model.
     """
-    tol = check_tolerance(tolerance)
+    opts = ContactOptions.of(options, contact_options)
     scene = (detector or HandCollision(hand)).bind(hand, obj)
-    z = hand.check_configuration(q, check_limits)
-    keep = None if links is None else {hand.model.frames[hand.frame_id(n)].name for n in links}
+    z = hand.check_configuration(q, opts.check_limits)
+    chosen = selected_geometries(hand, scene, opts.links)
     scene.place(hand.q_full(z))
+    return detect(scene, chosen, opts)
+
+
+def detect(scene: HandCollision, chosen: list[int], opts: ContactOptions) -> ContactReport:
+    """The contacts of the geometries ``chosen`` of a placed, bound scene."""
+    tol = opts.tolerance
     found: list[tuple[float, int, NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]]
     found = []
-    for i, link in enumerate(scene.links):
-        if keep is not None and link not in keep:
-            continue
+    for i in chosen:
         d, p_obj, p_hand, n = scene.distance(i)
         if d <= tol:
             found.append((d, i, p_obj, p_hand, n))
-    if not all_links:
+    if not opts.all_links:
         nearest: dict[str, tuple[float, int]] = {}
         for d, i, *_ in found:
             link = scene.links[i]
             if link not in nearest or d < nearest[link][0]:
                 nearest[link] = (d, i)
-        chosen = {i for _, i in nearest.values()}
-        found = [f for f in found if f[1] in chosen]
+        kept = {i for _, i in nearest.values()}
+        found = [f for f in found if f[1] in kept]
     detected = []
     for d, i, p_obj, p_hand, n in found:
         link = scene.links[i]
-        name = scene.names[i] if all_links else link
-        contact = Contact(
-            p_obj,
-            n,
-            friction=friction,
-            model=model,
-            link=link,
-            torsional_friction=torsional_friction,
-            name=name,
-        )
+        contact = opts.contact(p_obj, n, link, scene.names[i] if opts.all_links else link)
         p_hand.setflags(write=False)
         detected.append(DetectedContact(contact, link, scene.names[i], d, p_hand))
     return ContactReport(tuple(detected), tol, tol)
 
 
-def check_tolerance(tolerance: float) -> float:
-    """A contact tolerance (m) as a float, checked.
+def selected_geometries(
+    hand: HandModel, scene: HandCollision, links: tuple[str, ...] | None
+) -> list[int]:
+    """Indices of the scene's collision geometries on ``links`` (all if None).
 
     Raises:
-        InvalidInputError: for a value that is not a positive, finite number.
+        NameNotFoundError: for a name that is not a link of the hand.
     """
-    try:
-        tol = float(tolerance)
-    except (TypeError, ValueError):
-        raise InvalidInputError(f"tolerance is not a number: {tolerance!r}") from None
-    if not np.isfinite(tol) or tol <= 0:
-        raise InvalidInputError(f"tolerance = {tol} must be a positive distance (m)")
-    return tol
+    if links is None:
+        return list(range(len(scene.names)))
+    keep = {hand.model.frames[hand.frame_id(n)].name for n in links}
+    return [i for i, link in enumerate(scene.links) if link in keep]

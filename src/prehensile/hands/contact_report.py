@@ -8,7 +8,7 @@ Plain frozen records (:class:`DetectedContact`, :class:`ContactReport`,
 from __future__ import annotations
 
 from collections.abc import Iterator, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Literal, overload
 
 import numpy as np
@@ -16,6 +16,7 @@ from numpy.typing import NDArray
 
 from ..model.contact import Contact
 from .collision import GJK_TOLERANCE
+from .contact_options import ContactOptions
 
 #: Why a DoF stopped in :func:`~prehensile.close_hand`.
 StopReason = Literal["contact", "limit", "iterations", "not moved"]
@@ -174,6 +175,9 @@ class CloseResult:
             budget ran out) or ``"not moved"`` (zero rate in ``direction``).
         iterations: Distance evaluations used (marching steps and bisection).
         tolerance: Every touching geometry ends at a distance in [0, tolerance] (m).
+        static_links: The links in contact that no actuated DoF moves (a palm, a fixed
+            jaw), in the order of ``contacts``; their contacts are in ``contacts`` too.
+        options: The :class:`~prehensile.ContactOptions` the contacts were found with.
     """
 
     q: NDArray[np.float64]
@@ -184,6 +188,8 @@ class CloseResult:
     stopped_by: dict[str, StopReason]
     iterations: int
     tolerance: float
+    static_links: tuple[str, ...] = ()
+    options: ContactOptions = field(default_factory=ContactOptions)
 
     @property
     def touched(self) -> tuple[str, ...]:
@@ -206,7 +212,7 @@ class CloseResult:
         return "iterations" not in self.stopped_by.values()
 
     def summary(self) -> str:
-        """A few lines saying which fingers touched, and why the others stopped."""
+        """A few lines saying which fingers touched, why the others stopped, and what else."""
         lines = [
             f"closed in {self.iterations} distance evaluations; "
             f"{len(self.touched)} of {len(self.fingers)} fingers touch the object"
@@ -217,4 +223,6 @@ class CloseResult:
             else:
                 why: list[str] = sorted(set(o.reasons.values())) or ["no DoF moves it"]
                 lines.append(f"  {tip}: does not touch (stopped by: {', '.join(why)})")
+        if self.static_links:
+            lines.append(f"  also touching, moved by no DoF: {', '.join(self.static_links)}")
         return "\n".join(lines)

@@ -26,9 +26,18 @@ class ContactDetector(HandCollision):
     """
 
     def find_contacts(self, q: ArrayLike, obj: GraspObject, **options: Any) -> ContactReport:
-        """:func:`~prehensile.find_contacts` for this detector's hand (same options)."""
+        """:func:`~prehensile.find_contacts` for this detector's hand (same options).
+
+        ``options`` are those of :func:`~prehensile.find_contacts`: a
+        :class:`~prehensile.ContactOptions` as ``options=``, or its fields by keyword.
+        """
         return find_contacts(self.hand, q, obj, detector=self, **options)
 
     def close(self, q_open: ArrayLike, obj: GraspObject, **options: Any) -> CloseResult:
-        """:func:`~prehensile.close_hand` for this detector's hand (same options)."""
+        """:func:`~prehensile.close_hand` for this detector's hand (same options).
+
+        ``options`` are those of :func:`~prehensile.close_hand`: ``direction``,
+        ``max_iterations``, and the contact options (a :class:`~prehensile.ContactOptions`
+        as ``options=``, or its fields by keyword).
+        """
         return close_hand(self.hand, q_open, obj, detector=self, **options)

@@ -417,8 +417,10 @@ class Hand:
     def find_contacts(self, q: ArrayLike, obj: Any, **options: Any) -> ContactReport:
         """The contacts of this hand at q with an object.
 
-        Same as :func:`prehensile.find_contacts` ``(self, q, obj, **options)``, which
-        documents the options (tolerance, links, friction, model, all_links, ...).
+        Same as :func:`prehensile.find_contacts` ``(self, q, obj, **options)``: the
+        options are a :class:`~prehensile.ContactOptions` given as ``options=``, or its
+        fields by keyword (tolerance, friction, model, torsional_friction, links, all_links,
+        check_limits).
 
         Returns:
             A :class:`~prehensile.ContactReport`; its ``contacts`` feed :meth:`grasp`.
@@ -428,8 +430,11 @@ class Hand:
     def close(self, q_open: ArrayLike, obj: Any, **options: Any) -> CloseResult:
         """Close this hand from q_open until it touches an object (auto-grasp).
 
-        Same as :func:`prehensile.close_hand` ``(self, q_open, obj, **options)``, which
-        documents the options (direction, tolerance, max_iterations, ...).
+        Same as :func:`prehensile.close_hand` ``(self, q_open, obj, **options)``: the
+        options are ``direction``, ``max_iterations`` and the contact options of
+        :meth:`find_contacts` (a :class:`~prehensile.ContactOptions`, or its fields by
+        keyword), so that a closing makes soft-finger contacts, starts outside the joint
+        limits, or considers only some links, as contact detection does.
 
         Returns:
             A :class:`~prehensile.CloseResult`: q at first contact, the contacts, and which
