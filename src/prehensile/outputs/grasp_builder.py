@@ -1,9 +1,10 @@
 """Building the :class:`~prehensile.Grasp` a grasp file describes: :func:`build_grasp`.
 
-The hand is loaded (or reused), q resolved (by name or in order, degrees converted), the
-object made, contacts given by their link alone found where the link touches the object, and
-``Hand.grasp`` called; every problem raises a :class:`~prehensile.SpecError` naming the file
-and the field.
+The hand is loaded (or reused) with the file's hand options (subtree, locked joints,
+coupling, closing direction, mesh folders), q resolved (by name or in order, degrees
+converted), the object made, contacts given by their link alone found where the link touches
+the object, and ``Hand.grasp`` called; every problem raises a :class:`~prehensile.SpecError`
+naming the file and the field.
 """
 
 from __future__ import annotations
@@ -16,6 +17,7 @@ from ..errors import (
     ContactError,
     HandNotFoundError,
     InvalidInputError,
+    NameNotFoundError,
     PrehensileError,
 )
 from ..hands.loading import load_hand
@@ -23,7 +25,7 @@ from ..hands.objects import Box, Capsule, ConvexHull, Cylinder, GraspObject, Sph
 from ..model.contact import Contact
 from ..model.grasp import Grasp
 from ..model.stiffness import Stiffness
-from .grasp_file import ContactSpec, GraspSpec, ObjectSpec
+from .grasp_file import ContactSpec, GraspSpec, HandOptions, ObjectSpec
 from .spec_validator import SpecValidator, describe, shorten
 
 
@@ -41,12 +43,7 @@ def build_grasp(spec: GraspSpec, hand: Any = None) -> Grasp:
     """
     v = SpecValidator(spec.source)
     if hand is None:
-        try:
-            hand = load_hand(spec.hand)
-        except HandNotFoundError as exc:
-            raise v.error("hand", str(exc)) from exc
-        except OSError as exc:  # a path the system refuses (too long, a loop of links)
-            raise v.error("hand", f"cannot read {describe(spec.hand)} ({exc.strerror})") from None
+        hand = _load(v, spec)
     q = _resolve_q(v, spec, hand)
     obj = make_object(spec.obj, v) if spec.obj is not None else None
     contacts: list[Contact] = []
@@ -106,6 +103,41 @@ def build_grasp(spec: GraspSpec, hand: Any = None) -> Grasp:
         raise v.error("q", str(exc)) from exc
     except InvalidInputError as exc:
         raise v.error("contacts", str(exc)) from exc
+
+
+def _load(v: SpecValidator, spec: GraspSpec) -> Any:
+    """The file's hand, loaded with its hand options; their errors named by field."""
+    options = spec.hand_options
+    try:
+        return load_hand(spec.hand, **options.keywords())
+    except HandNotFoundError as exc:
+        raise v.error("hand", str(exc)) from exc
+    except OSError as exc:  # a path the system refuses (too long, a loop of links)
+        raise v.error("hand", f"cannot read {describe(spec.hand)} ({exc.strerror})") from None
+    except NameNotFoundError as exc:
+        raise v.error(_field_of(options, exc), str(exc)) from exc
+    except InvalidInputError as exc:
+        text = str(exc)
+        field = next((f for f in _OPTION_FIELDS if text.startswith(f)), "hand")
+        raise v.error(field, text) from exc
+
+
+#: The hand options whose errors (from load_hand) start with their own name.
+_OPTION_FIELDS = ("locked_joints", "coupling", "closing_direction", "mimic_limits", "offset")
+
+
+def _field_of(options: HandOptions, exc: NameNotFoundError) -> str:
+    """The field of a hand option that names something the hand lacks."""
+    if exc.kind == "link":
+        return "root_link"
+    if exc.kind == "DoF":
+        return f"closing_direction.{exc.name}"
+    if exc.name in options.locked_joints:
+        return f"locked_joints.{exc.name}"
+    for dof, rates in (options.coupling or {}).items():
+        if exc.name in rates:
+            return f"coupling.{dof}.{exc.name}"
+    return "hand"
 
 
 def make_object(spec: ObjectSpec, v: SpecValidator | None = None) -> GraspObject:

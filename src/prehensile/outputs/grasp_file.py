@@ -4,6 +4,13 @@ Schema (every field but ``hand``, ``q`` and ``contacts`` is optional)::
 
     hand: star_gripper          # bundled name, example-robot-data name, or URDF path
                                 # (relative paths are relative to this file)
+    root_link: gripper_base     # keep only the hand below this link (of a whole robot)
+    locked_joints: {wrist_joint: 0.0}   # joints fixed at a value (rad or m; q_unit not applied)
+    coupling:                   # DoF by joint names: q_joint = sum of rate · z_dof
+      motor_a: {joint1: 1.0, joint2: 0.5}
+    closing_direction: {motor_a: 1.0}   # or one rate per DoF, in the hand's order
+    package_dirs: [meshes]      # folders for package:// meshes (relative to this file)
+    mimic_limits: auto          # auto | strict | leader (see prehensile.load_hand)
     q: [0.511]                  # actuated DoF in the hand's order, or {joint_name: value}
     q_unit: rad                 # rad (default) or deg; deg converts revolute joints only
     object_origin: [0, 0, 0]    # wrenches are taken about it (default: object position or 0);
@@ -48,6 +55,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from ..hands.coupling import MIMIC_LIMITS
 from ..model.contact import CONTACT_MODELS
 from ..quality.index import QualitySettings
 from .document_loader import read_document
@@ -78,6 +86,12 @@ _TOP_FIELDS = {
     "check_limits",
     "name",
     "description",
+    "root_link",
+    "locked_joints",
+    "coupling",
+    "closing_direction",
+    "package_dirs",
+    "mimic_limits",
 }
 _CONTACT_FIELDS = {"link", "position", "normal", "friction", "model", "torsional_friction", "name"}
 
@@ -109,6 +123,39 @@ class ObjectSpec:
 
 
 @dataclass(frozen=True)
+class HandOptions:
+    """How a grasp file loads its hand: the keyword arguments of :func:`prehensile.load_hand`.
+
+    Attributes:
+        root_link: Keep only the subtree below this link, if given.
+        locked_joints: Joint name -> value (rad or m) of the joints fixed.
+        coupling: A coupling by joint names, DoF -> {joint: rate}, if given.
+        closing_direction: One rate per DoF, or {DoF: rate}, if given.
+        package_dirs: Absolute folders searched for ``package://`` meshes.
+        mimic_limits: The policy for follower limits, if given.
+    """
+
+    root_link: str | None = None
+    locked_joints: dict[str, float] = field(default_factory=dict)
+    coupling: dict[str, dict[str, float]] | None = None
+    closing_direction: tuple[float, ...] | dict[str, float] | None = None
+    package_dirs: tuple[str, ...] = ()
+    mimic_limits: str | None = None
+
+    def keywords(self) -> dict[str, Any]:
+        """The keyword arguments of :func:`prehensile.load_hand` that are set."""
+        out: dict[str, Any] = {
+            "root_link": self.root_link,
+            "locked_joints": self.locked_joints or None,
+            "coupling": self.coupling,
+            "closing_direction": self.closing_direction,
+            "package_dirs": self.package_dirs,
+            "mimic_limits": self.mimic_limits,
+        }
+        return {key: value for key, value in out.items() if value not in (None, ())}
+
+
+@dataclass(frozen=True)
 class GraspSpec:
     """A validated grasp file.
 
@@ -124,6 +171,7 @@ class GraspSpec:
         quality: Keyword arguments of the quality index (f_min, f_max, kappa).
         check_limits: Refuse a q outside the joint limits.
         name: A label for reports (defaults to the file name).
+        hand_options: How the hand is loaded (subtree, locked joints, coupling, ...).
     """
 
     source: Path | None
@@ -137,6 +185,7 @@ class GraspSpec:
     quality: dict[str, float] = field(default_factory=dict)
     check_limits: bool = True
     name: str = "grasp"
+    hand_options: HandOptions = field(default_factory=HandOptions)
 
 
 def load_spec(path: str | Path) -> GraspSpec:
@@ -173,6 +222,7 @@ def parse_spec(data: Any, source: Path | None = None) -> GraspSpec:
         except (OSError, RuntimeError):
             # a link loop: the path as written, for load_hand to refuse with its own message
             hand = os.path.abspath(base / hand)
+    hand_options = _parse_hand_options(v, data, source)
     q = _parse_q(v, data)
     q_unit = v.string(data, "q_unit") or "rad"
     if q_unit not in ("rad", "deg"):
@@ -222,6 +272,57 @@ def parse_spec(data: Any, source: Path | None = None) -> GraspSpec:
         quality=quality,
         check_limits=check_limits,
         name=name,
+        hand_options=hand_options,
+    )
+
+
+def _parse_hand_options(
+    v: SpecValidator, data: Mapping[str, Any], source: Path | None
+) -> HandOptions:
+    """root_link, locked_joints, coupling, closing_direction, package_dirs, mimic_limits."""
+    coupling = None
+    raw = data.get("coupling")
+    if raw is not None:
+        if not isinstance(raw, Mapping) or not raw:
+            raise v.error(
+                "coupling",
+                f"expected a mapping of DoF names to {{joint: rate}} mappings, got {describe(raw)}",
+            )
+        coupling = {}
+        for dof, rates in raw.items():
+            if not isinstance(dof, str) or not dof:
+                raise v.error("coupling", f"DoF names must be strings, got {describe(dof)}")
+            table = v.number_map(rates, f"coupling.{dof}")
+            if not any(rate != 0 for rate in table.values()):
+                raise v.error(f"coupling.{dof}", "give at least one joint with a non-zero rate")
+            coupling[dof] = table
+    direction: tuple[float, ...] | dict[str, float] | None = None
+    raw = data.get("closing_direction")
+    if isinstance(raw, Mapping):
+        direction = v.number_map(raw, "closing_direction")
+    elif raw is not None:
+        if not isinstance(raw, list) or not raw:
+            raise v.error(
+                "closing_direction",
+                f"expected one rate per DoF or a {{DoF: rate}} mapping, got {describe(raw)}",
+            )
+        direction = tuple(v.finite(x, f"closing_direction[{i}]") for i, x in enumerate(raw))
+    raw = data.get("package_dirs")
+    if raw is not None and not isinstance(raw, list):
+        raise v.error("package_dirs", f"expected a list of folders, got {describe(raw)}")
+    base = source.parent if source is not None else Path.cwd()
+    folders = []
+    for i, item in enumerate(raw or []):
+        folder = v.string({"d": item}, "d", required=True, path=f"package_dirs[{i}]")
+        folders.append(os.path.abspath(base / str(folder)))
+    raw = data.get("locked_joints")
+    return HandOptions(
+        root_link=v.string(data, "root_link"),
+        locked_joints={} if raw is None else v.number_map(raw, "locked_joints"),
+        coupling=coupling,
+        closing_direction=direction,
+        package_dirs=tuple(folders),
+        mimic_limits=v.choice(data, "mimic_limits", MIMIC_LIMITS, default=None),
     )
 
 

@@ -172,6 +172,17 @@ class SpecValidator:
             raise self.error(where, f"expected {want} numbers, got {len(value)}")
         return tuple(self.finite(x, f"{where}[{i}]") for i, x in enumerate(value))
 
+    def number_map(self, value: Any, path: str) -> dict[str, float]:
+        """A non-empty mapping of names (strings) to finite numbers (``{joint: value}``)."""
+        if not isinstance(value, Mapping) or not value:
+            raise self.error(path, f"expected a mapping of names to numbers, got {describe(value)}")
+        out = {}
+        for key, x in value.items():
+            if not isinstance(key, str) or not key:
+                raise self.error(path, f"names must be strings, got {describe(key)}")
+            out[key] = self.finite(x, join_path(path, key))
+        return out
+
 
 def join_path(path: str, key: str) -> str:
     """The field path of ``key`` inside the mapping at ``path`` (``contacts[0]`` + ``normal``)."""
