@@ -167,26 +167,39 @@ def test_locked_at_zero_equals_the_joint_made_fixed_in_the_xml(tmp_path, rng) ->
             np.testing.assert_allclose(Ta[link], Tb[link], rtol=0, atol=SAME)
 
 
-def test_locked_at_a_value_equals_the_free_hand_there(rng) -> None:
-    # The Panda's wrist locked at 1.0 rad: the free hand with the joint at 1.0, its column gone.
-    free = ph.load_hand(PANDA, root_link="panda_link5", fingertips=["panda_leftfinger"])
-    locked = ph.load_hand(PANDA, root_link="panda_link5", locked_joints={"panda_joint6": 1.0},
-                          fingertips=["panda_leftfinger"])  # fmt: skip
-    assert free.joint_names == ("panda_joint6", "panda_joint7", "panda_finger_joint1")
-    assert locked.joint_names == ("panda_joint7", "panda_finger_joint1")
+#: Joints locked at a value: a revolute wrist (Panda), a continuous one (PR2), a prismatic
+#: finger leader (Baxter), each with the subtree it is the first joint of.
+LOCKS = {
+    "revolute": (PANDA, "panda_link5", "panda_joint6", 1.0),
+    "continuous": (PR2, "r_wrist_flex_link", "r_wrist_roll_joint", 0.7),
+    "prismatic": (ROBOTS / "baxter_description" / "urdf" / "baxter.urdf",
+                  "left_gripper_base_link", "l_gripper_l_finger_joint", 0.012),
+}  # fmt: skip
+
+
+@pytest.mark.parametrize("kind", list(LOCKS))
+def test_locked_at_a_value_equals_the_free_hand_there(kind, rng) -> None:
+    # The free hand with the joint at the value, its column gone, is the locked hand.
+    path, root, joint, value = LOCKS[kind]
+    free = quiet_load(path, root_link=root)
+    locked = quiet_load(path, root_link=root, locked_joints={joint: value})
+    assert free.joint_names[0] == joint and locked.joint_names == free.joint_names[1:]
+    tips = list(free.fingertips)
     for _ in range(3):
         z = inside(locked, rng)
-        q = np.array([1.0, *z])
-        contacts = contacts_on(free, q, ["panda_leftfinger", "panda_rightfinger"], "soft_finger")
-        np.testing.assert_allclose(
-            locked.contact_jacobian(z, contacts),
-            free.contact_jacobian(q, contacts)[:, 1:],
-            rtol=0,
-            atol=SAME,
-        )
+        q = np.array([value, *z])
         Ta, Tb = locked.link_placements(z), free.link_placements(q)
+        assert set(Ta) == set(Tb)
         for link in locked.links:
-            np.testing.assert_allclose(Ta[link], Tb[link], rtol=0, atol=SAME)
+            np.testing.assert_allclose(Ta[link], Tb[link], rtol=0, atol=SAME, err_msg=link)
+        if locked.nq:
+            contacts = contacts_on(free, q, tips, "soft_finger")
+            np.testing.assert_allclose(
+                locked.contact_jacobian(z, contacts),
+                free.contact_jacobian(q, contacts)[:, 1:],
+                rtol=0,
+                atol=SAME,
+            )
 
 
 def test_locking_a_leader_locks_its_mimic_followers() -> None:
