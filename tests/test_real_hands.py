@@ -279,6 +279,20 @@ def test_grasp_file_hand_options_are_parsed(tmp_path) -> None:
         build_grasp(load_spec(path))
 
 
+def test_a_hand_file_named_xml_is_found_beside_the_grasp_file(tmp_path, monkeypatch) -> None:
+    folder = tmp_path / "grasp"
+    folder.mkdir()
+    urdf = Path(__file__).parent / "data" / "one_joint.urdf"
+    (folder / "hand.xml").write_text(urdf.read_text())
+    contact = {"link": "tip", "position": [0, 0, 0.1], "normal": [0, 0, 1]}
+    data = {"hand": "hand.xml", "q": [0.0], "contacts": [contact]}
+    (folder / "g.yaml").write_text(yaml.safe_dump(data))
+    monkeypatch.chdir(tmp_path)  # not the grasp file's folder
+    spec = load_spec(folder / "g.yaml")
+    assert spec.hand == str(folder / "hand.xml")
+    assert build_grasp(spec).hand.joint_names == ("slide",)
+
+
 def assert_one_line(r: Completed, *fragments: str) -> None:
     assert r.returncode == 2, (r.returncode, r.stdout[-300:], r.stderr)
     assert "Traceback" not in r.stderr and r.stderr.count("\n") == 1, r.stderr

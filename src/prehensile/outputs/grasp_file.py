@@ -2,8 +2,8 @@
 
 Schema (every field but ``hand``, ``q`` and ``contacts`` is optional)::
 
-    hand: star_gripper          # bundled name, example-robot-data name, or URDF path
-                                # (relative paths are relative to this file)
+    hand: star_gripper          # bundled name, example-robot-data name, or a URDF (or MJCF
+                                # .xml) path, relative paths relative to this file
     root_link: gripper_base     # keep only the hand below this link (of a whole robot)
     locked_joints: {wrist_joint: 0.0}   # joints fixed at a value (rad or m; q_unit not applied)
     coupling:                   # DoF by joint names: q_joint = sum of rate · z_dof
@@ -215,7 +215,7 @@ def parse_spec(data: Any, source: Path | None = None) -> GraspSpec:
     v.fields(data, _TOP_FIELDS)
     hand = v.string(data, "hand", required=True)
     assert hand is not None
-    if hand.endswith(".urdf") or "/" in hand:
+    if hand.endswith((".urdf", ".xml")) or "/" in hand:  # a URDF or MJCF file
         base = source.parent if source is not None else Path.cwd()
         try:
             hand = str((base / hand).resolve())
