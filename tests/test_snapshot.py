@@ -10,6 +10,7 @@ Chromium's screenshot for what a reader sees.
 from __future__ import annotations
 
 import base64
+import json
 import math
 import os
 import re
@@ -549,3 +550,192 @@ def test_hand_meshes_placed_as_yourdfpy_places_them() -> None:
             assert np.allclose(transforms[f"/meshcat/hand/{name}_{k}"], expected, atol=1e-9)
             drawn += 1
     assert drawn == len(hand.visual_model.geometryObjects) > 0
+
+
+# ====================================================================== outside the limits
+
+STAR_URDF = Path(__file__).parents[1] / "robots" / "star_gripper.urdf"
+
+
+def star_limits() -> tuple[float, float]:
+    """finger_1_joint's limits, read from the URDF's XML."""
+    import xml.etree.ElementTree as ET
+
+    joint = next(
+        j for j in ET.parse(STAR_URDF).getroot().iter("joint") if j.get("name") == "finger_1_joint"
+    )
+    limit = joint.find("limit")
+    assert limit is not None
+    return float(limit.get("lower", "nan")), float(limit.get("upper", "nan"))
+
+
+#: How far past the upper limit the star gripper is closed (m).
+PAST_LIMIT = 0.02
+
+
+def star_past_its_limit(check: bool = False) -> ph.Grasp:
+    """The star gripper closed 2 cm past its upper limit onto a small ball (its fingertip
+    faces at radius 0.8 - q, the URDF's comment), analysed with check_limits=False."""
+    hand = ph.load_hand("star_gripper")
+    q = star_limits()[1] + PAST_LIMIT
+    r = 0.8 - q
+    contacts = []
+    for k, t in enumerate(np.radians([90.0, 210.0, 330.0])):
+        u = np.array([math.cos(t), math.sin(t), 0.0])
+        contacts.append(ph.Contact(r * u, -u, friction=0.5, link=f"finger_{k + 1}_tip"))
+    return hand.grasp([q], contacts, obj=Sphere(r), check_limits=check)
+
+
+def test_a_grasp_outside_the_limits_is_drawn_and_its_joints_named(tmp_path: Path) -> None:
+    lower, upper = star_limits()
+    g = star_past_its_limit()
+    q = upper + PAST_LIMIT
+    report = ph.analyse(g)
+    scene = grasp_scene(report)
+    (violation,) = scene.out_of_limits  # the one DoF; its mimics follow it
+    assert (violation.joint, violation.lower, violation.upper) == ("finger_1_joint", lower, upper)
+    assert violation.value == pytest.approx(q, abs=1e-15)
+    line = f"outside the joint limits: finger_1_joint = {q:.4g} (limits [{lower:.4g}, {upper:.4g}])"
+    assert line in scene.legend
+    # The hand is drawn where q puts it: finger 1's box (centred 0.2 beyond its face along
+    # the finger) at y = 1.0 - q.
+    transforms = transforms_by_path(decode(scene.recorder))
+    T = world_transform(transforms, "/meshcat/hand/finger_1_tip_0")
+    assert np.allclose(T[:3, 3], [0.0, 1.0 - q, 0.0], atol=1e-12)
+    # Through the public entry point and the report alike.
+    assert ph.snapshot(report, tmp_path / "past.html").is_file()
+    assert line in (tmp_path / "past.html").read_text()
+
+
+def test_a_grasp_within_the_limits_has_no_such_line() -> None:
+    scene = grasp_scene(example6(60.0))
+    assert scene.out_of_limits == () and "outside the joint limits" not in scene.legend
+
+
+def test_a_joint_two_dof_drive_is_checked_against_its_own_limits() -> None:
+    # The planar three-finger hand with finger 1's joints driven by two DoF: its distal
+    # joint is their sum, and has limits of its own (read from the URDF).
+    import xml.etree.ElementTree as ET
+
+    urdf = Path(__file__).parents[1] / "robots" / "planar_three_finger.urdf"
+    limits = {
+        j.get("name"): (float(j.find("limit").get("lower")), float(j.find("limit").get("upper")))
+        for j in ET.parse(urdf).getroot().iter("joint")
+        if j.find("limit") is not None
+    }
+    base = ph.load_hand("planar_three_finger")
+    rows = list(base.full_joint_names)
+    S = np.zeros((len(rows), 2))
+    S[rows.index("finger_1_proximal_joint"), 0] = 1.0
+    S[rows.index("finger_1_distal_joint"), :] = 1.0
+    hand = ph.load_hand("planar_three_finger", coupling=S)
+    lo, hi = limits["finger_1_distal_joint"]
+    lo0, hi0 = limits["finger_1_proximal_joint"]
+    z = [0.5 * (lo0 + hi0), 0.0]
+    z[1] = hi + 0.1 - z[0]  # the sum 0.1 past the distal joint's upper limit
+    tip = hand.link_placement(z, "finger_1_tip", check_limits=False)[:3, 3]
+    contact = ph.Contact(tip[:2], [1.0, 0.0], friction=0.5, link="finger_1_tip")
+    g = hand.grasp(z, [contact], check_limits=False)
+    scene = grasp_scene(g)
+    names = [v.joint for v in scene.out_of_limits]
+    assert "finger_1_distal_joint" in names
+    (distal,) = [v for v in scene.out_of_limits if v.joint == "finger_1_distal_joint"]
+    assert distal.value == pytest.approx(hi + 0.1) and (distal.lower, distal.upper) == (lo, hi)
+
+
+@pytest.fixture(scope="module")
+def cli() -> Any:
+    from cli_processes import CliProcesses
+
+    processes = CliProcesses()
+    yield processes
+    processes.close()
+
+
+def star_past_its_limit_file(folder: Path, check_limits: bool) -> Path:
+    g = star_past_its_limit()
+    lines = [
+        "name: star_past_its_limit",
+        "hand: star_gripper",
+        f"q: [{float(g.q[0])!r}]",
+        f"check_limits: {'true' if check_limits else 'false'}",
+        "friction: 0.5",
+        "contacts:",
+    ]
+    for c in g.contacts:
+        lines += [
+            f"  - link: {c.link}",
+            f"    position: {[float(x) for x in c.position]}",
+            f"    normal: {[float(x) for x in c.normal]}",
+        ]
+    path = folder / f"past_{check_limits}.yaml"
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+def test_the_command_line_snapshots_a_grasp_outside_the_limits(cli: Any, tmp_path: Path) -> None:
+    lower, upper = star_limits()
+    q = upper + PAST_LIMIT
+    line = f"outside the joint limits: finger_1_joint = {q:.4g} (limits [{lower:.4g}, {upper:.4g}])"
+    unchecked = star_past_its_limit_file(tmp_path, check_limits=False)
+    out = tmp_path / "out"
+    out.mkdir()
+    analysed, alone = cli.run_many(
+        [
+            ["analyse", unchecked, "--json", out / "r.json", "--html", out / "a.html", "--quiet"],
+            ["snapshot", unchecked, out / "s.html"],
+        ],
+        cwd=tmp_path,
+    )
+    assert analysed.returncode == 0, analysed.stderr
+    assert alone.returncode == 0, alone.stderr
+    assert json.loads((out / "r.json").read_text())["h0"] == 3  # three point contacts
+    for page in ("a.html", "s.html"):
+        assert line in (out / page).read_text()
+    # Checked against the limits, the same file is refused, and nothing is written.
+    checked = star_past_its_limit_file(tmp_path, check_limits=True)
+    refused = cli.run(
+        "analyse", checked, "--json", tmp_path / "no.json", "--html", tmp_path / "no.html"
+    )
+    assert refused.returncode == 2 and "finger_1_joint" in refused.stderr
+    assert not (tmp_path / "no.json").exists() and not (tmp_path / "no.html").exists()
+
+
+def test_the_browser_shows_the_hand_and_the_limits_line(tmp_path: Path) -> None:
+    """The out-of-limits line renders, in red, where the legend is; the hand is drawn."""
+    exe = _chromium()
+    scene = grasp_scene(ph.analyse(star_past_its_limit()))
+    pages = {"full": scene.html()}
+    # The same page with the line's text made transparent (layout unchanged), and with the
+    # scene emptied (legend unchanged).
+    marker = 'id="prehensile-limits" style="color:'
+    assert pages["full"].count(marker) == 1
+    head, tail = pages["full"].split(marker)
+    pages["no_line"] = head + marker + "transparent;x:" + tail
+    scene.recorder.visualizer.delete()
+    pages["empty"] = scene.html()
+    paths = {}
+    for name, text in pages.items():
+        paths[name] = tmp_path / f"{name}.html"
+        paths[name].write_text(text)
+    frames = "".join(
+        f'<iframe src="{p.name}" style="left:{k * WIDTH}px;top:0"></iframe>'
+        for k, p in enumerate(paths.values())
+    )
+    grid = tmp_path / "grid.html"
+    grid.write_text(
+        '<!DOCTYPE html><html><head><meta charset="utf-8"><style>body{margin:0;overflow:hidden}'
+        f"iframe{{position:absolute;width:{WIDTH}px;height:{HEIGHT}px;border:0}}</style>"
+        f"</head><body>{frames}</body></html>"
+    )
+    image = _screenshot(exe, grid, (3 * WIDTH, HEIGHT), tmp_path / "profile")
+    full, no_line, empty = (image[:, k * WIDTH : (k + 1) * WIDTH] for k in range(3))
+    line = _changed(full, no_line)
+    assert line.any(), "the out-of-limits line is not drawn"
+    rows, cols = np.nonzero(line)
+    # In the legend (top left), and red: the violated colour's channel dominates.
+    assert rows.max() < HEIGHT // 3 and cols.max() < WIDTH // 2
+    red = full[line]
+    assert np.mean((red[:, 0] > red[:, 1] + 40) & (red[:, 0] > red[:, 2] + 40)) > 0.5
+    # The hand and the object at the out-of-range q are drawn.
+    assert _changed(full, empty).mean() > 0.03

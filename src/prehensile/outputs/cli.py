@@ -129,13 +129,16 @@ def _cmd_analyse(args: argparse.Namespace) -> int:
     grasp = build_grasp(spec)
     _refuse_hand_files(grasp, json_out, html_out)
     report = analyse(grasp, **_quality_options(spec))
+    # The snapshot is drawn before anything is written: a grasp it cannot draw leaves no
+    # JSON behind either.
+    page = None if html_out is None else _snapshot_html(report, spec)
     elapsed = time.perf_counter() - t0
     if args.json == STDOUT:
         sys.stdout.write(_report_json(report))
     elif json_out is not None:
         write_text(json_out, _report_json(report))
-    if html_out is not None:
-        _write_snapshot(report, html_out, spec)
+    if html_out is not None and page is not None:
+        write_text(html_out, page)
     if not args.quiet and args.json != STDOUT:
         sys.stdout.write(format_report(report, spec, elapsed))
     return EXIT_OK
@@ -147,7 +150,7 @@ def _cmd_snapshot(args: argparse.Namespace) -> int:
     grasp = build_grasp(spec)
     _refuse_hand_files(grasp, out)
     report = analyse(grasp, **_quality_options(spec))
-    _write_snapshot(report, out, spec)
+    write_text(out, _snapshot_html(report, spec))
     print(f"wrote {args.out}")
     return EXIT_OK
 
@@ -311,10 +314,11 @@ def _report_json(report: GraspReport) -> str:
     return json.dumps(report.to_dict(), indent=2, allow_nan=False) + "\n"
 
 
-def _write_snapshot(report: GraspReport, out: OutputFile, spec: GraspSpec) -> None:
+def _snapshot_html(report: GraspReport, spec: GraspSpec) -> str:
+    """The snapshot page of an analysed grasp (its q outside the limits or not)."""
     from .snapshot import grasp_scene
 
-    write_text(out, grasp_scene(report, title=spec.name).html())
+    return grasp_scene(report, title=spec.name).html()
 
 
 def _refuse_hand_files(grasp: Any, *outputs: OutputFile | None) -> None:

@@ -8,7 +8,7 @@ importing meshcat).
 from .drawing import COLOURS, FORCE_LENGTH
 from .recorder import SceneRecorder
 from .scene import CAMERA_FOV, FRAME_MARGIN, GraspScene, grasp_scene, snapshot
-from .views import ContactView
+from .views import ContactView, LimitViolation
 
 __all__ = [
     "CAMERA_FOV",
@@ -17,6 +17,7 @@ __all__ = [
     "FRAME_MARGIN",
     "ContactView",
     "GraspScene",
+    "LimitViolation",
     "SceneRecorder",
     "grasp_scene",
     "snapshot",

@@ -9,7 +9,7 @@ from typing import Any
 import numpy as np
 
 from .drawing import COLOURS, force_vector
-from .views import ContactView
+from .views import ContactView, LimitViolation
 
 _STATUS_TEXT = {
     "inside": "inside its cone",
@@ -27,10 +27,12 @@ def legend_html(
     cone: Any,
     views: Sequence[ContactView],
     skipped: Sequence[str],
+    out_of_limits: Sequence[LimitViolation] = (),
 ) -> str:
     """The legend's HTML.
 
-    The hand and q, ranks and h, the verdicts, a colour key and the contacts.
+    The hand and q (and the joints q puts outside their limits), ranks and h, the verdicts,
+    a colour key and the contacts.
     """
     e = html.escape
     lines = [f'<div style="font-weight:bold;font-size:13px">{e(name)}</div>']
@@ -44,6 +46,12 @@ def legend_html(
         )
     else:
         lines.append("<div>no hand model (grasp from matrices)</div>")
+    if out_of_limits:
+        joints = "; ".join(v.text() for v in out_of_limits)
+        lines.append(
+            f'<div id="prehensile-limits" style="color:{_hex(COLOURS["violated"])}">'
+            f"outside the joint limits: {e(joints)}</div>"
+        )
     lines.append(
         f"<div>{len(grasp.contacts)} contacts · rank G = {grasp.rank_G}/{grasp.d} · "
         f"h = {grasp.h} of h₀ = {grasp.h0}{' (defective)' if grasp.is_defective else ''}</div>"

@@ -27,6 +27,9 @@ What a snapshot shows (paths under ``/meshcat`` in the viewer's scene tree):
   the velocity of the grasp centre, axes for rotations (right-hand rule);
 * ``world``: the world axes (x red, y green, z blue).
 
+A grasp analysed with ``check_limits=False`` is drawn at its q all the same; the legend names
+the joints outside their limits, with their values and limits.
+
 The camera looks at the grasp: the scene is shifted so that the centre of the contacts, the
 object and the fingertips sits at the viewer's orbit target, and the camera is placed far
 enough to see a sphere of :data:`FRAME_MARGIN` times the grasp's radius.
@@ -60,7 +63,16 @@ from .drawing import (
 )
 from .legend import legend_html
 from .recorder import FloatArray, MeshcatScene, SceneRecorder
-from .views import ContactView, ObjectView, contact_views, object_view, point3, unpack
+from .views import (
+    ContactView,
+    LimitViolation,
+    ObjectView,
+    contact_views,
+    limit_violations,
+    object_view,
+    point3,
+    unpack,
+)
 
 #: Grasps smaller than this (m) are framed as if they had this radius (a single contact).
 MIN_RADIUS = 1e-3
@@ -89,6 +101,8 @@ class GraspScene:
         camera: World position of the camera.
         contacts: How each contact is drawn.
         skipped: Hand geometries that could not be drawn (named in the legend too).
+        out_of_limits: The joints the grasp's q puts outside their limits (a grasp analysed
+            with ``check_limits=False``), named in the legend too.
     """
 
     recorder: SceneRecorder
@@ -99,6 +113,7 @@ class GraspScene:
     camera: FloatArray
     contacts: tuple[ContactView, ...] = ()
     skipped: tuple[str, ...] = ()
+    out_of_limits: tuple[LimitViolation, ...] = ()
 
     def html(self) -> str:
         """The standalone HTML page: meshcat's static page, titled, with the legend."""
@@ -224,9 +239,10 @@ def grasp_scene(
     draw_world_axes(s, radius)
 
     name = title or (getattr(hand, "name", None) if hand is not None else None) or "grasp"
-    legend = legend_html(name, grasp, report, force_closure, free_motion, views, s.skipped)
+    outside = limit_violations(hand, grasp.q) if hand is not None else ()
+    legend = legend_html(name, grasp, report, force_closure, free_motion, views, s.skipped, outside)
     return GraspScene(
-        recorder, name, legend, centre, radius, camera, tuple(views), tuple(s.skipped)
+        recorder, name, legend, centre, radius, camera, tuple(views), tuple(s.skipped), outside
     )
 
 
@@ -241,7 +257,8 @@ def _framing(
     if obj is not None:
         points.extend(obj.world_points())
     if hand is not None and q is not None and len(hand.fingertips):
-        tips = hand.link_placements(q, hand.fingertips)
+        # The grasp's q as analysed: outside the limits if it was grasped without checking.
+        tips = hand.link_placements(q, hand.fingertips, check_limits=False)
         points.extend(T[:3, 3] for T in tips.values())
     P = np.array(points)
     lo, hi = P.min(axis=0), P.max(axis=0)

@@ -3,7 +3,9 @@
 :func:`unpack` takes a Grasp or a report; :func:`contact_views` checks that a force-closure
 result belongs to the grasp and says how each contact is drawn (inside, marginal or violated,
 by its friction margin σ_f of Eq. (11)); :func:`object_view` reads an object's drawing
-interface; :func:`check_constraints` refuses a free-motion cone of another grasp.
+interface; :func:`check_constraints` refuses a free-motion cone of another grasp;
+:func:`limit_violations` names the joints a configuration puts outside their limits (a grasp
+analysed with ``check_limits=False``).
 """
 
 from __future__ import annotations
@@ -15,6 +17,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ...errors import InvalidInputError
+from ...hands.coupling import LIMIT_TOL
 from ...model.grasp import Grasp
 from ...model.grasp_matrix import constraint_matrix
 
@@ -176,6 +179,52 @@ def object_view(obj: Any) -> ObjectView | None:
     if pose.shape != (4, 4) or not np.isfinite(points).all():
         raise InvalidInputError(f"cannot draw the object {name!r}: its pose or size is not finite")
     return view
+
+
+@dataclass(frozen=True)
+class LimitViolation:
+    """A joint outside its limits at the grasp's configuration.
+
+    Attributes:
+        joint: The joint's name: an actuated DoF, or a joint several DoF drive together.
+        value: Its value there (rad or m).
+        lower: Its lower limit.
+        upper: Its upper limit.
+    """
+
+    joint: str
+    value: float
+    lower: float
+    upper: float
+
+    def text(self) -> str:
+        """``name = value (limits [lower, upper])``, four significant digits."""
+        return f"{self.joint} = {self.value:.4g} (limits [{self.lower:.4g}, {self.upper:.4g}])"
+
+
+def limit_violations(hand: Any, q: Any) -> tuple[LimitViolation, ...]:
+    """The joints that configuration q puts outside their limits, as the hand checks them.
+
+    The hand's test of ``check_limits``: each actuated DoF against the limits its joints
+    imply (``lower``, ``upper``), and each joint several DoF drive (``mixed_rows``) against
+    its own, both widened by :data:`~prehensile.hands.coupling.LIMIT_TOL`. A hand without
+    limits (a stand-in with no ``lower``) has none to violate.
+    """
+    lower, upper = getattr(hand, "lower", None), getattr(hand, "upper", None)
+    if q is None or lower is None or upper is None:
+        return ()
+    z = np.asarray(q, dtype=float).reshape(-1)
+    out = [
+        LimitViolation(name, float(v), float(lo), float(hi))
+        for name, v, lo, hi in zip(hand.joint_names, z, lower, upper, strict=True)
+        if v < lo - LIMIT_TOL or v > hi + LIMIT_TOL
+    ]
+    for r in np.asarray(getattr(hand, "mixed_rows", ()), dtype=np.intp):
+        v = float(hand.coupling[r] @ z + hand.offset[r])
+        lo, hi = float(hand.full_lower[r]), float(hand.full_upper[r])
+        if v < lo - LIMIT_TOL or v > hi + LIMIT_TOL:
+            out.append(LimitViolation(hand.full_joint_names[r], v, lo, hi))
+    return tuple(out)
 
 
 def point3(v: ArrayLike) -> FloatArray:
