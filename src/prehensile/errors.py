@@ -45,6 +45,16 @@ class URDFError(PrehensileError):
         super().__init__(f"{self.path}: {problem}")
 
 
+class MJCFError(URDFError):
+    """An MJCF file is malformed or uses a construct prehensile does not translate.
+
+    The message names the file and the element (its name and line): a ball or free joint
+    inside the hand, a closed kinematic loop (``<equality><connect>``), a nonlinear coupling, an
+    ellipsoid, an ``<include>`` whose file is missing, ... A URDFError, as both are robot
+    descriptions that cannot be loaded.
+    """
+
+
 class NameNotFoundError(InvalidInputError, LookupError):
     """A link, frame or joint name is not part of the hand."""
 

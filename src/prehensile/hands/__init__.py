@@ -1,7 +1,9 @@
-"""The hands layer: URDF hands on Pinocchio, objects, contact detection, closing, carried contacts.
+"""The hands layer: URDF and MJCF hands on Pinocchio, objects, contacts, closing, carried contacts.
 
 Modules: ``urdf`` and ``urdf_checks`` (reading, and the checks of its numbers, axes and
-meshes), ``subtree`` (the hand inside a robot: its subtree, locked joints), ``transmission``
+meshes), ``mjcf``, ``mjcf_document`` and ``mjcf_coupling`` (an MJCF hand as the URDF of the
+same kinematics),
+``subtree`` (the hand inside a robot: its subtree, locked joints), ``transmission``
 (joints sharing an actuator), ``coupling`` (mimics, synergies, limits), ``hand``
 (:class:`~prehensile.Hand`),
 ``jacobian`` (J of a contact set), ``loading`` (:func:`~prehensile.load_hand`),

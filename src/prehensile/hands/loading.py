@@ -38,6 +38,7 @@ from .coupling import (
     mimic_coupling,
 )
 from .hand import Hand
+from .mjcf import is_mjcf, read_mjcf
 from .subtree import lock_joints, subtree, with_mimics
 from .transmission import transmission_mimics
 from .urdf import MOVABLE, CheckedUrdf, leaf_links, pinocchio_xml, read_urdf
@@ -139,7 +140,7 @@ def load_hand(
             raise HandNotFoundError(text, sorted(HANDS))
         path = Path(text)
         name = path.stem
-    urdf = read_urdf(path, package_dirs)
+    urdf = read_mjcf(path) if is_mjcf(path) else read_urdf(path, package_dirs)
     root = root_link if root_link is not None else (spec.root_link if spec else None)
     if root is not None:
         urdf = subtree(urdf, root)
