@@ -187,6 +187,32 @@ def test_effort_limits_from_joints_and_actuators():
     assert efforts["finger_1_abduction"] == 0.0  # no actuator: none, written as zero
 
 
+def test_effort_limits_through_default_classes_equal_mujocos_actuators(tmp_path):
+    # A <motor> default shared by the class's actuators; forcerange on a <position>.
+    path = tmp_path / "defaults.xml"
+    path.write_text(
+        '<mujoco><default><motor gear="3" ctrlrange="-2 1.5"/><default class="weak">'
+        '<position forcerange="-0.5 0.4" kp="2"/></default></default><worldbody>'
+        '<body name="palm"><geom size="0.01"/><body name="a"><joint name="a" range="0 90"/>'
+        '<geom size="0.01"/></body><body name="b"><joint name="b" range="0 90"/>'
+        '<geom size="0.01"/></body></body></worldbody><actuator><motor joint="a"/>'
+        '<position class="weak" joint="b" gear="2"/></actuator></mujoco>'
+    )
+    model, _ = mujoco_model(path)
+    expected = {}
+    for i in range(model.nu):
+        joint = model.joint(model.actuator_trnid[i, 0]).name
+        gear = abs(model.actuator_gear[i, 0])
+        if model.actuator_forcelimited[i]:
+            expected[joint] = gear * np.abs(model.actuator_forcerange[i]).max()
+        else:  # the motor: force = ctrl
+            assert model.actuator_ctrllimited[i]
+            expected[joint] = gear * np.abs(model.actuator_ctrlrange[i]).max()
+    assert expected == {"a": 6.0, "b": 1.0}
+    efforts = {n: j.effort for n, j in read_mjcf(path).joints.items() if j.type != "fixed"}
+    assert efforts == pytest.approx(expected, abs=1e-15)
+
+
 def test_loaded_as_an_mjcf_file():
     hand = ph.load_hand(str(TWO))
     assert is_mjcf(TWO) and not is_mjcf(EQUIVALENT) and not is_mjcf(DATA)
@@ -301,7 +327,7 @@ def test_orientations_in_the_compiler_units_equal_mujoco(tmp_path, compiler, ori
     path.write_text(
         f'<mujoco><compiler {compiler}/><worldbody><body name="palm" pos="0.1 0.2 0.3" '
         f'{orientation}><geom size="0.01"/><body name="tip" pos="0 0 0.05" {orientation}>'
-        '<joint name="j" axis="0 1 0" range="-1 1"/><geom type="capsule" '
+        '<joint name="j" axis="0 1 0" range="-1 1" ref="10"/><geom type="capsule" '
         'fromto="0 0 0 0.01 0.02 0.03" size="0.005"/></body></body></worldbody></mujoco>'
     )
     hand = ph.load_hand(path)
