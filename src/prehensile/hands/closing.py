@@ -6,7 +6,10 @@ driven by one DoF, stop together, and a finger whose tip touches stops whole), o
 reaches a joint limit. Motion is advanced conservatively (the next step is the current
 clearance over a bound on the speed of the moving geometry) and the first contact is located
 by bisection on the signed distance, so that the hand stops with every touching geometry at a
-distance in [0, ``tolerance``].
+distance in [0, ``tolerance``]. Geometry that no DoF moves (a palm, a fixed jaw) stops nothing,
+but its contacts at the stop are reported with the others. The contacts' friction and model,
+the tolerance and the links whose geometry counts are :class:`~prehensile.ContactOptions`, the
+same as :func:`~prehensile.find_contacts` takes.
 """
 
 from __future__ import annotations

@@ -95,16 +95,15 @@ class ContactOptions:
                 f"contact options by keyword ({', '.join(option_names())}) or as one "
                 "ContactOptions"
             )
-        base = cls() if options is None else options
         if not overrides:
-            return base
+            return _DEFAULTS if options is None else options
         unknown = [name for name in overrides if name not in option_names()]
         if unknown:
             raise InvalidInputError(
                 f"unknown option {', '.join(map(repr, unknown))}; the contact options are "
                 f"{', '.join(option_names())}"
             )
-        return replace(base, **overrides)
+        return cls(**overrides) if options is None else replace(options, **overrides)
 
     def contact(self, point: ArrayLike, normal: ArrayLike, link: str, name: str) -> Contact:
         """A contact with these options' friction and model at ``point`` on ``link``."""
@@ -154,3 +153,7 @@ def _link_names(links: Sequence[str] | None) -> tuple[str, ...] | None:
         if not isinstance(name, str):
             raise InvalidInputError(f"links must be link names (strings), got {summary(name)}")
     return names
+
+
+#: The default options, made once (every call without options shares them).
+_DEFAULTS = ContactOptions()
