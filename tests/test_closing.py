@@ -149,7 +149,7 @@ def squeeze(g: ph.Grasp) -> np.ndarray:
 
 
 def test_point_contacts_on_the_vice_are_prehensile_not_force_closure(vice: ph.Hand) -> None:
-    g, _ = vice_grasp(vice, friction=0.5)
+    g, _ = vice_grasp(vice, friction=0.5, patches="point")
     # Two point contacts on one line: the rotation about the line is free, rank G = 5, and
     # the only internal force is the squeeze along it (dim N(G) = 6 - 5 = 1).
     assert g.rank_G == 5 and g.h0 == 1
@@ -162,7 +162,9 @@ def test_point_contacts_on_the_vice_are_prehensile_not_force_closure(vice: ph.Ha
 
 
 def test_soft_fingers_on_the_vice_are_force_closure(vice: ph.Hand) -> None:
-    g, result = vice_grasp(vice, model="soft_finger", friction=0.5, torsional_friction=0.005)
+    g, result = vice_grasp(
+        vice, model="soft_finger", friction=0.5, torsional_friction=0.005, patches="point"
+    )
     assert all(c.model == "soft_finger" for c in g.contacts)
     assert all(c.torsional_friction == 0.005 for c in result.contacts.contacts)
     # Torsion about the line now resists the rotation about it: rank G = 6; N(G) holds the
@@ -187,6 +189,9 @@ OPTION_SETS = [
     {"all_links": True},
     {"links": ["moving_jaw", "palm"]},
     {"check_limits": False},
+    {"patches": "point"},
+    {"patches": "soft_finger", "friction": 0.4},
+    {"patch_tolerance": 1e-3},
 ]
 
 
@@ -232,6 +237,8 @@ def test_the_options_are_defined_once() -> None:
             "links",
             "all_links",
             "check_limits",
+            "patches",
+            "patch_tolerance",
         }
     )
 
@@ -261,6 +268,11 @@ def test_keywords_override_an_options_object(vice: ph.Hand) -> None:
         ({"tolerance": True}, InvalidInputError, "tolerance"),
         ({"options": 1e-4}, InvalidInputError, "ContactOptions"),
         ({"max_iterations": True}, InvalidInputError, "max_iterations"),
+        ({"patches": "corners"}, InvalidInputError, "patches"),
+        ({"patches": None}, InvalidInputError, "patches"),
+        ({"patch_tolerance": -1e-3}, InvalidInputError, "patch_tolerance"),
+        ({"patch_tolerance": "1mm"}, InvalidInputError, "patch_tolerance"),
+        ({"slide_object": "yes"}, InvalidInputError, "slide_object"),
     ],
 )
 def test_bad_options_are_refused_before_anything_closes(
@@ -269,7 +281,7 @@ def test_bad_options_are_refused_before_anything_closes(
     far = ph.Sphere(0.01, position=[0.0, 1.0, 0.0])  # nothing would ever touch it
     with pytest.raises(error, match=culprit):
         vice.close([0.0], far, direction=[1.0], **options)
-    if "max_iterations" not in options:
+    if "max_iterations" not in options and "slide_object" not in options:
         with pytest.raises(error, match=culprit):
             vice.find_contacts([0.0], far, **options)
 

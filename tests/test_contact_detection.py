@@ -53,11 +53,12 @@ def panda():
 
 @pytest.mark.parametrize("clearance", [5e-5, 0.0, -2e-3])
 def test_flat_finger_on_box_face(star, clearance):
-    # Box top face at y = y0 + 0.1; finger 1's face at y = 0.8 - q.
+    # Box top face at y = y0 + 0.1; finger 1's face at y = 0.8 - q. One point of the face
+    # (patches="point"; tests/test_patches.py has the whole patch).
     q = 0.3
     top = STAR_RADIUS - q - clearance
     box = ph.Box([0.2, 0.2, 0.1], position=[0.0, top - 0.1, 0.0])
-    report = star.find_contacts([q], box)
+    report = star.find_contacts([q], box, patches="point")
     assert [d.link for d in report] == ["finger_1_tip"]
     d = report[0]
     assert d.distance == pytest.approx(clearance, abs=1e-9)
@@ -75,7 +76,7 @@ def test_gap_above_tolerance_is_no_contact(star):
     q = 0.3
     box = ph.Box([0.2, 0.2, 0.1], position=[0.0, STAR_RADIUS - q - 3 * TOL - 0.1, 0.0])
     report = star.find_contacts([q], box)
-    assert len(report) == 0 and report.contacts == []
+    assert len(report) == 0 and report.contacts == [] and report.patches == ()
     assert "no hand geometry" in report.summary()
     # A larger tolerance finds it, at the gap.
     wide = star.find_contacts([q], box, tolerance=5 * TOL)
@@ -130,11 +131,13 @@ def test_one_contact_per_link_unless_all(panda):
 
 def test_friction_and_model_reach_the_contact(star):
     box = ph.Box([0.2, 0.2, 0.1], position=[0.0, STAR_RADIUS - 0.3 - 0.1, 0.0])
-    (d,) = star.find_contacts(
+    report = star.find_contacts(
         [0.3], box, friction=0.8, model="soft_finger", torsional_friction=0.01
     )
-    assert d.contact.friction == 0.8 and d.contact.model == "soft_finger"
-    assert d.contact.torsional_friction == 0.01
+    assert len(report) == 4  # the corners of the finger's face on the box
+    for d in report:
+        assert d.contact.friction == 0.8 and d.contact.model == "soft_finger"
+        assert d.contact.torsional_friction == 0.01
 
 
 def test_non_convex_mesh_signs_the_inside(allegro, tmp_path):
@@ -331,7 +334,7 @@ def test_allegro_closes_four_fingertips_on_sphere(allegro):
 def test_panda_closes_two_parallel_contacts_on_box(panda):
     width = 0.04
     box = ph.Box([0.03, width, 0.03], position=[0.0, 0.0, 0.1])
-    result = panda.close([0.04], box)
+    result = panda.close([0.04], box, patches="point")
     assert sorted(result.touched) == ["panda_leftfinger", "panda_rightfinger"]
     assert result.stopped_by == {"panda_finger_joint1": "contact"}
     # The finger pads (panda_leftfinger_3: origin y 0.0076, half size 0.0076) have their
@@ -445,6 +448,8 @@ def test_palm_mesh_distance_is_signed(panda):
     for gap in (2e-3, 5e-5, -1e-3):
         # A wide slab whose lower face is `gap` above the palm's highest point.
         slab = ph.Box([0.5, 0.5, 0.02], position=[0.0, 0.0, top + gap + 0.01])
-        (d,) = panda.find_contacts([0.04], slab, links=["panda_hand"], tolerance=0.01)
+        (d,) = panda.find_contacts(
+            [0.04], slab, links=["panda_hand"], tolerance=0.01, patches="point"
+        )
         assert d.distance == pytest.approx(gap, abs=1e-7)
         assert np.allclose(d.normal, [0, 0, 1], atol=1e-7)  # into the slab, upwards

@@ -39,7 +39,7 @@ from .hands.detector import ContactDetector
 from .hands.hand import Hand
 from .hands.loading import load_hand
 from .hands.objects import Box, Capsule, ConvexHull, Cylinder, GraspObject, Mesh, Sphere
-from .model.contact import CONTACT_MODELS, Contact, ContactModel
+from .model.contact import CONTACT_MODELS, Contact, ContactModel, ContactPatch
 from .model.grasp import Grasp
 from .model.grasp_matrix import constraint_matrix, grasp_matrix
 from .model.internal_forces import InternalForces, controllable_internal_forces
@@ -80,6 +80,7 @@ __all__ = [
     "ContactError",
     "ContactModel",
     "ContactOptions",
+    "ContactPatch",
     "ContactReport",
     "ConvexHull",
     "Cylinder",

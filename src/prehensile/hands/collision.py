@@ -27,7 +27,12 @@ GJK_TOLERANCE = 1e-9
 #: Witness points closer than this (m) give no direction; the normal comes from elsewhere.
 MIN_DIRECTION = 1e-12
 
+#: Points coal samples on a curved edge (a cylinder's cap rim) for a contact patch.
+CURVED_SAMPLES = 12
+
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+#: The ball :meth:`HandCollision.surface_point` asks coal about.
+_PROBE = coal.Sphere(GJK_TOLERANCE)
 
 
 class HandCollision:
@@ -138,6 +143,67 @@ class HandCollision:
         if span > MIN_DIRECTION:
             return d, p_obj, p_hand, (-gap if d >= 0 else gap) / span
         return d, p_obj, p_hand, self._fallback_normal(p_obj, res)
+
+    def patch(
+        self, i: int, margin: float, depth: float
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]] | None:
+        """The contact patch coal finds between geometry i and the object, posed as "touching" is.
+
+        The collision query is inflated by ``margin`` along the normal (coal's security
+        margin), so that a geometry at a signed distance in (0, margin] counts as colliding
+        exactly as :func:`~prehensile.find_contacts` counts it as touching; the patch is then
+        the intersection of the two shapes' support sets within ``depth`` of the separating
+        plane (``coal.computeContactPatch``).
+
+        Returns:
+            (points on the object (k x 3), points on the hand geometry (k x 3), unit normal
+            from the object to the hand), world frame, corners in order around the polygon;
+            None when coal finds no collision within the margin or the object is not
+            convex (coal's patches are between convex shapes).
+        """
+        obj = self.obj
+        assert obj is not None  # set by bind
+        if not obj.is_convex:
+            return None
+        request = coal.CollisionRequest()
+        request.security_margin = margin
+        request.gjk_tolerance = GJK_TOLERANCE
+        request.epa_tolerance = GJK_TOLERANCE
+        request.num_max_contacts = 1
+        result = coal.CollisionResult()
+        M = self.gdata.oMg[i]
+        coal.collide(obj.geometry, obj.transform, self.geometries[i], M, request, result)
+        if not result.isCollision():
+            return None
+        patch_request = coal.ContactPatchRequest(1, CURVED_SAMPLES, depth)
+        found = coal.ContactPatchResult(patch_request)
+        coal.computeContactPatch(
+            obj.geometry, obj.transform, self.geometries[i], M, result, patch_request, found
+        )
+        if found.numContactPatches() == 0:
+            return None
+        p = found.getContactPatch(0)
+        k = p.size()
+        on_object = np.array([p.getPointShape1(j) for j in range(k)], dtype=float)
+        on_hand = np.array([p.getPointShape2(j) for j in range(k)], dtype=float)
+        return on_object, on_hand, np.array(p.getNormal(), dtype=float)
+
+    def surface_point(self, point: NDArray[np.float64]) -> NDArray[np.float64]:
+        """The object's surface point nearest to a world point near it (convex objects).
+
+        The witness on the object of coal's signed distance to a ball of radius
+        :data:`GJK_TOLERANCE` at the point: the nearest surface point, from outside or
+        inside alike; the point itself where coal finds no witness (a point on an edge or a
+        corner of the object, where the penetration query degenerates).
+        """
+        obj = self.obj
+        assert obj is not None  # set by bind
+        p = np.asarray(point, dtype=float)
+        result = coal.DistanceResult()
+        probe = coal.Transform3s(np.eye(3), p)
+        coal.distance(obj.geometry, obj.transform, _PROBE, probe, self.request, result)
+        nearest = np.array(result.getNearestPoint1(), dtype=float)
+        return nearest if np.isfinite(nearest).all() else p.copy()
 
     def _fallback_normal(
         self, p_obj: NDArray[np.float64], res: coal.DistanceResult

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, fields, replace
-from typing import Any
+from typing import Any, Literal, cast, get_args
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -22,6 +22,10 @@ from ..numerics.validation import summary
 
 #: A hand geometry this close to the object (m) touches it.
 DEFAULT_TOLERANCE = 1e-4
+
+#: How a flat contact region is reported (:attr:`ContactOptions.patches`).
+PatchMode = Literal["vertices", "point", "soft_finger"]
+PATCH_MODES: tuple[str, ...] = get_args(PatchMode)
 
 #: Where the options' friction and model are checked: a contact made with them.
 _PROBE = ([0.0, 0.0, 0.0], [0.0, 0.0, 1.0])
@@ -49,6 +53,19 @@ class ContactOptions:
             hands whose URDF limits exclude the configurations to analyse). A closing then
             starts from such a configuration too; a DoF still stops at the limit ahead of
             it, at once if it is already past it.
+        patches: What a touching geometry that meets the object along a face or an edge
+            gives (coal's contact patch, :mod:`prehensile.hands.patches`): ``"vertices"``
+            (the default) one contact of ``model`` at each corner of the patch polygon,
+            sharing the patch's name (:class:`~prehensile.ContactPatch`: the exact
+            first-order model of a flat patch with Coulomb friction); ``"point"`` one
+            contact at the distance query's witness point (a single, arbitrary point of the
+            patch); ``"soft_finger"`` one soft finger at the patch's centroid with
+            μ_t = μ ρ̄ from the patch size (:meth:`~prehensile.ContactPatch.soft_finger`).
+            Curved surfaces (a sphere, a cylinder's or a capsule's side) touch at one point
+            whatever the mode.
+        patch_tolerance: Points of a touching geometry within this distance (m) of the
+            object's surface belong to its patch (``tolerance`` if None): the depth over
+            which a pad is taken to conform to the object.
     """
 
     tolerance: float = DEFAULT_TOLERANCE
@@ -58,10 +75,27 @@ class ContactOptions:
     links: tuple[str, ...] | None = None
     all_links: bool = False
     check_limits: bool = True
+    patches: PatchMode = "vertices"
+    patch_tolerance: float | None = None
 
     def __post_init__(self) -> None:
         set_field = object.__setattr__
         set_field(self, "tolerance", check_tolerance(self.tolerance))
+        if self.patch_tolerance is not None:
+            set_field(
+                self, "patch_tolerance", check_tolerance(self.patch_tolerance, "patch_tolerance")
+            )
+        if not (isinstance(self.patches, str) and self.patches in PATCH_MODES):
+            raise InvalidInputError(
+                f"patches must be one of {', '.join(map(repr, PATCH_MODES))}, got "
+                f"{summary(self.patches)}"
+            )
+        set_field(self, "patches", cast(PatchMode, str(self.patches)))
+        if self.patches == "soft_finger" and self.friction == 0:
+            raise InvalidInputError(
+                'patches="soft_finger" needs friction > 0: the equivalent soft finger\'s '
+                "torsional friction is μ times the patch's mean radius"
+            )
         probe = Contact(
             *_PROBE,
             friction=self.friction,
@@ -105,7 +139,14 @@ class ContactOptions:
             )
         return cls(**overrides) if options is None else replace(options, **overrides)
 
-    def contact(self, point: ArrayLike, normal: ArrayLike, link: str, name: str) -> Contact:
+    @property
+    def patch_depth(self) -> float:
+        """The patch tolerance in use (m): ``patch_tolerance``, else ``tolerance``."""
+        return self.tolerance if self.patch_tolerance is None else self.patch_tolerance
+
+    def contact(
+        self, point: ArrayLike, normal: ArrayLike, link: str, name: str, patch: str | None = None
+    ) -> Contact:
         """A contact with these options' friction and model at ``point`` on ``link``."""
         return Contact(
             point,
@@ -115,6 +156,7 @@ class ContactOptions:
             link=link,
             torsional_friction=self.torsional_friction,
             name=name,
+            patch=patch,
         )
 
 
@@ -123,20 +165,20 @@ def option_names() -> tuple[str, ...]:
     return tuple(f.name for f in fields(ContactOptions))
 
 
-def check_tolerance(tolerance: float) -> float:
-    """A contact tolerance (m) as a float, checked.
+def check_tolerance(tolerance: float, what: str = "tolerance") -> float:
+    """A contact tolerance (m) as a float, checked (``what`` names it in messages).
 
     Raises:
         InvalidInputError: for a value that is not a positive, finite number.
     """
     if isinstance(tolerance, bool | np.bool_ | str | bytes):
-        raise InvalidInputError(f"tolerance is not a number: {tolerance!r}")
+        raise InvalidInputError(f"{what} is not a number: {tolerance!r}")
     try:
         tol = float(tolerance)
     except (TypeError, ValueError):
-        raise InvalidInputError(f"tolerance is not a number: {tolerance!r}") from None
+        raise InvalidInputError(f"{what} is not a number: {tolerance!r}") from None
     if not np.isfinite(tol) or tol <= 0:
-        raise InvalidInputError(f"tolerance = {tol} must be a positive distance (m)")
+        raise InvalidInputError(f"{what} = {tol} must be a positive distance (m)")
     return tol
 
 

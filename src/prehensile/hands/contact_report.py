@@ -14,9 +14,10 @@ from typing import Literal, overload
 import numpy as np
 from numpy.typing import NDArray
 
-from ..model.contact import Contact
+from ..model.contact import Contact, ContactPatch, contact_patches
 from .collision import GJK_TOLERANCE
 from .contact_options import ContactOptions
+from .objects import GraspObject
 
 #: Why a DoF stopped in :func:`~prehensile.close_hand`.
 StopReason = Literal["contact", "limit", "iterations", "not moved"]
@@ -89,6 +90,16 @@ class ContactReport(Sequence[DetectedContact]):
         return [d.contact for d in self.detected]
 
     @property
+    def patches(self) -> tuple[ContactPatch, ...]:
+        """The contact patches: the vertex contacts of each face or edge contact, together.
+
+        One :class:`~prehensile.ContactPatch` per touching geometry whose contact is a
+        polygon or a segment (``patches="vertices"``, the default); the contacts of a
+        single point belong to none.
+        """
+        return contact_patches(self.contacts)
+
+    @property
     def links(self) -> tuple[str, ...]:
         """The links in contact, without repeats, in order."""
         return tuple(dict.fromkeys(d.link for d in self.detected))
@@ -128,12 +139,24 @@ class ContactReport(Sequence[DetectedContact]):
         return iter(self.detected)
 
     def summary(self) -> str:
-        """One line per contact: link, distance or depth, point and normal."""
+        """One line per contact (a patch: one line, then its vertices): link, gap, point."""
         if not self.detected:
             return f"no hand geometry within {self.tolerance:g} m of the object"
         lines = []
+        patches = {p.name: p for p in self.patches}
         for d in self.detected:
             gap = f"penetrates by {d.depth:.3g} m" if d.penetrating else f"gap {d.distance:.3g} m"
+            patch = patches.pop(d.contact.patch, None) if d.contact.patch else None
+            if patch is not None:
+                centroid = (np.round(patch.centroid, 6) + 0.0).tolist()
+                lines.append(
+                    f"{d.link} ({d.geometry}): {gap}, patch of {len(patch)} vertices, area "
+                    f"{patch.area:.3g} m², centroid {centroid}, "
+                    f"normal {(np.round(patch.normal, 6) + 0.0).tolist()}"
+                )
+            if d.contact.patch:
+                lines.append(f"  vertex {d.contact.label}: {np.round(d.point, 6).tolist()}")
+                continue
             lines.append(
                 f"{d.link} ({d.geometry}): {gap}, point {np.round(d.point, 6).tolist()}, "
                 f"normal {np.round(d.normal, 6).tolist()}"
@@ -178,6 +201,10 @@ class CloseResult:
         static_links: The links in contact that no actuated DoF moves (a palm, a fixed
             jaw), in the order of ``contacts``; their contacts are in ``contacts`` too.
         options: The :class:`~prehensile.ContactOptions` the contacts were found with.
+        object_shift: How far the object slid (world translation, m): zero unless the
+            closing was asked to slide it (``slide_object=True``).
+        obj: The object where the closing left it (moved by ``object_shift``): the pose
+            ``contacts`` were found at, for :meth:`~prehensile.Hand.grasp`.
     """
 
     q: NDArray[np.float64]
@@ -190,6 +217,8 @@ class CloseResult:
     tolerance: float
     static_links: tuple[str, ...] = ()
     options: ContactOptions = field(default_factory=ContactOptions)
+    object_shift: NDArray[np.float64] = field(default_factory=lambda: np.zeros(3))
+    obj: GraspObject | None = None
 
     @property
     def touched(self) -> tuple[str, ...]:
@@ -225,4 +254,9 @@ class CloseResult:
                 lines.append(f"  {tip}: does not touch (stopped by: {', '.join(why)})")
         if self.static_links:
             lines.append(f"  also touching, moved by no DoF: {', '.join(self.static_links)}")
+        moved = float(np.linalg.norm(self.object_shift))
+        if moved > 0:
+            lines.append(
+                f"  the object slid {moved:.4g} m, by {np.round(self.object_shift, 9).tolist()}"
+            )
         return "\n".join(lines)

@@ -37,7 +37,7 @@ class ContactDetector(HandCollision):
         """:func:`~prehensile.close_hand` for this detector's hand (same options).
 
         ``options`` are those of :func:`~prehensile.close_hand`: ``direction``,
-        ``max_iterations``, and the contact options (a :class:`~prehensile.ContactOptions`
-        as ``options=``, or its fields by keyword).
+        ``max_iterations``, ``slide_object``, and the contact options (a
+        :class:`~prehensile.ContactOptions` as ``options=``, or its fields by keyword).
         """
         return close_hand(self.hand, q_open, obj, detector=self, **options)

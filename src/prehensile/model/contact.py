@@ -24,6 +24,7 @@ and Fig. 1 are planar grasps.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import Literal, cast, get_args
 
 import numpy as np
@@ -45,6 +46,10 @@ CONTACT_MODELS: tuple[str, ...] = get_args(ContactModel)
 
 #: Normals shorter than this are refused rather than normalised.
 MIN_NORMAL_NORM = 1e-9
+#: The vertices of one :class:`ContactPatch` have normals equal to this (unit-vector norm).
+PATCH_NORMAL_TOL = 1e-6
+#: A patch whose doubled area is below this times its extent squared is a segment.
+PATCH_DEGENERATE_RTOL = 1e-9
 #: A rotation matrix (a hand's base, an object's pose) must be orthonormal with determinant
 #: +1 to this tolerance.
 ROTATION_TOL = 1e-6
@@ -71,6 +76,9 @@ class Contact:
             ``soft_finger`` (and within the range of ``friction``) and is ignored by the
             other models.
         name: Optional label used in messages and reports (defaults to the link name).
+        patch: Name of the contact patch this contact is a vertex of (None for a contact
+            of its own): the vertices of one flat contact region, each a point contact at a
+            corner of its polygon, share it (see :class:`ContactPatch`).
     """
 
     position: NDArray[np.float64]
@@ -80,6 +88,7 @@ class Contact:
     link: str | None = None
     torsional_friction: float = 0.0
     name: str | None = field(default=None)
+    patch: str | None = field(default=None)
 
     def __init__(
         self,
@@ -90,11 +99,14 @@ class Contact:
         link: str | None = None,
         torsional_friction: float = 0.0,
         name: str | None = None,
+        patch: str | None = None,
     ) -> None:
         if not (link is None or isinstance(link, str)):
             raise ContactError(f"link must be a link name (a string), got {summary(link)}")
         if not (name is None or isinstance(name, str)):
             raise ContactError(f"name must be a string, got {summary(name)}")
+        if not (patch is None or isinstance(patch, str)):
+            raise ContactError(f"patch must be a patch name (a string), got {summary(patch)}")
         label = name or link or "contact"
         pos = as_coordinates(position, f"{label}: position", error=ContactError)
         nrm = as_coordinates(normal, f"{label}: normal", error=ContactError, limit=_LARGEST_FLOAT)
@@ -143,6 +155,7 @@ class Contact:
         object.__setattr__(self, "link", link)
         object.__setattr__(self, "torsional_friction", mu_t)
         object.__setattr__(self, "name", name)
+        object.__setattr__(self, "patch", patch)
 
     @property
     def label(self) -> str:
@@ -213,15 +226,196 @@ class Contact:
 
     def __repr__(self) -> str:
         link = f"link={self.link!r}, " if self.link else ""
+        patch = f", patch={self.patch!r}" if self.patch else ""
         return (
             f"Contact({link}position={self.position.tolist()}, normal={self.normal.tolist()}, "
-            f"friction={self.friction}, model={self.model!r})"
+            f"friction={self.friction}, model={self.model!r}{patch})"
         )
 
 
 def _shown(value: object) -> str:
     """A string as it is (cut to a line), anything else as its bounded repr."""
     return value[:60] if isinstance(value, str) else summary(value)
+
+
+@dataclass(frozen=True, eq=False)
+class ContactPatch:
+    """A flat contact region, as the point contacts at the corners of its polygon.
+
+    A planar patch with Coulomb friction at each of its points transmits exactly the
+    wrenches its vertices do as point contacts with friction: every point r of the polygon
+    is a convex combination Σ λ_j r_j of its vertices, and the wrench (f, r × f) of a force
+    f in the (common) friction cone is then Σ λ_j (f, r_j × f), a combination of vertex
+    wrenches; so the patch and its k vertices have the same wrench cone (the classic
+    first-order model of a planar contact). Torsion about the normal is carried by the
+    vertices' tangential forces. A segment (k = 2) is a line contact, a single vertex a
+    point.
+
+    :meth:`soft_finger` gives the documented alternative: one soft finger at the centroid
+    whose torsional friction comes from the patch size (:attr:`mean_radius`).
+
+    Args:
+        name: The patch's name (the ``patch`` of its vertex contacts).
+        contacts: The vertex contacts, in order around the polygon: 3-D, one link, normals
+            equal to :data:`PATCH_NORMAL_TOL`.
+
+    Raises:
+        ContactError: for no contacts, planar ones, or vertices on different links or with
+            different normals (the message names the patch).
+    """
+
+    name: str
+    contacts: tuple[Contact, ...]
+
+    def __post_init__(self) -> None:
+        cs = tuple(self.contacts)
+        object.__setattr__(self, "contacts", cs)
+        if not cs or not all(isinstance(c, Contact) for c in cs):
+            raise ContactError(f"patch {self.name}: needs one or more Contact vertices")
+        if any(c.dim != 3 for c in cs):
+            raise ContactError(f"patch {self.name}: vertices must be 3-D contacts")
+        if len({c.link for c in cs}) != 1:
+            raise ContactError(f"patch {self.name}: vertices on several links")
+        n = cs[0].normal
+        if max(float(np.abs(c.normal - n).max()) for c in cs) > PATCH_NORMAL_TOL:
+            raise ContactError(f"patch {self.name}: vertices with different normals")
+
+    def __len__(self) -> int:
+        return len(self.contacts)
+
+    @property
+    def link(self) -> str | None:
+        """The link the patch is on."""
+        return self.contacts[0].link
+
+    @property
+    def normal(self) -> NDArray[np.float64]:
+        """The unit normal into the object, common to the vertices."""
+        return self.contacts[0].normal
+
+    @property
+    def vertices(self) -> NDArray[np.float64]:
+        """The polygon's corners (k x 3, world frame), in order around it."""
+        return np.array([c.position for c in self.contacts])
+
+    @cached_property
+    def _plane(self) -> tuple[NDArray[np.float64], NDArray[np.float64], float]:
+        """Centroid (3,), the corners about it in the patch plane (k x 2), and the area."""
+        V = self.vertices
+        F = normal_frame(self.normal)[:, :2]
+        uv = (V - V[0]) @ F
+        # The corners' mean offset along the normal (0 for a polygon square to it).
+        lift = self.normal * float(np.mean((V - V[0]) @ self.normal))
+        if len(uv) >= 3:
+            x, y = uv[:, 0], uv[:, 1]
+            cross = x * np.roll(y, -1) - np.roll(x, -1) * y
+            area2 = float(cross.sum())
+            extent = float(np.ptp(uv, axis=0).max())
+            if abs(area2) > PATCH_DEGENERATE_RTOL * extent**2:
+                c = np.array(
+                    [((x + np.roll(x, -1)) * cross).sum(), ((y + np.roll(y, -1)) * cross).sum()]
+                ) / (3.0 * area2)
+                return V[0] + F @ c + lift, uv - c, 0.5 * abs(area2)
+        # A segment (or corners on one line): its ends are the extreme corners along it.
+        axis = uv[-1] - uv[0] if len(uv) > 1 else np.zeros(2)
+        if len(uv) > 2:
+            axis = np.linalg.svd(uv - uv.mean(axis=0))[2][0]
+        s = uv @ axis
+        ends = uv[[int(np.argmin(s)), int(np.argmax(s))]]
+        c = ends.mean(axis=0)
+        return V[0] + F @ c + lift, ends - c, 0.0
+
+    @property
+    def centroid(self) -> NDArray[np.float64]:
+        """The polygon's area centroid (a segment's midpoint; the point of a single vertex)."""
+        return self._plane[0]
+
+    @property
+    def area(self) -> float:
+        """The polygon's area (m²); 0 for a segment or a point."""
+        return self._plane[2]
+
+    @property
+    def mean_radius(self) -> float:
+        """ρ̄ (m): the mean distance of the patch's points from its centroid.
+
+        ρ̄ = (1/A) ∫ ``|r − c|`` dA over the polygon (exact: a fan of triangles from the
+        centroid, each in closed form, see :func:`fan_moment`), L/4 for a segment of length
+        L (the mean over its points), 0 for a point.
+        """
+        _, uv, area = self._plane
+        if area > 0:
+            # The fan's signed moments sum with the polygon's orientation.
+            moment = sum(fan_moment(p, q) for p, q in zip(uv, np.roll(uv, -1, axis=0), strict=True))
+            return abs(moment) / area
+        return 0.25 * float(np.linalg.norm(uv[-1] - uv[0]))
+
+    def soft_finger(self, friction: float | None = None, name: str | None = None) -> Contact:
+        """The soft-finger equivalent: one contact at the centroid with μ_t = μ ρ̄.
+
+        With a uniform pressure over the patch and every point's friction spent on torsion,
+        the moment about the normal it resists is μ ∫ ``|r − c|`` p dA = μ ρ̄ f_n, hence
+        ``torsional_friction`` μ_t = μ :attr:`mean_radius`; the soft finger's elliptic
+        limit (``|f_t|²/μ² + m_n²/μ_t² ≤ f_n²``) then stands for the patch's limit surface.
+        An approximation, unlike the vertex contacts themselves.
+
+        Args:
+            friction: μ (the vertices' smallest if None).
+            name: The contact's name (the patch's if None).
+
+        Raises:
+            ContactError: for a patch with no extent (a single point) or no friction.
+        """
+        mu = min(c.friction for c in self.contacts) if friction is None else friction
+        rho = self.mean_radius
+        if not rho > 0:
+            raise ContactError(f"patch {self.name}: a single point has no soft-finger equivalent")
+        return Contact(
+            self.centroid,
+            self.normal,
+            friction=mu,
+            model="soft_finger",
+            link=self.link,
+            torsional_friction=mu * rho,
+            name=name or self.name,
+        )
+
+
+def fan_moment(p: NDArray[np.float64], q: NDArray[np.float64]) -> float:
+    """∫ ``|r|`` dA over the plane triangle (0, p, q), signed by its orientation.
+
+    In polar coordinates about 0 with the edge pq at distance h, at abscissa s along it
+    (from the foot of the perpendicular), the integral is F(s_q) − F(s_p) with
+    F(s) = (h s √(h² + s²) + h³ asinh(s/h)) / 6.
+    """
+    d = q - p
+    length = float(np.hypot(d[0], d[1]))
+    if length == 0:
+        return 0.0
+    u = d / length
+    h = float(p[0] * u[1] - p[1] * u[0])
+    sign, h = (1.0 if h >= 0 else -1.0), abs(h)  # counter-clockwise (0, p, q): p × u > 0
+    if h == 0:
+        return 0.0
+
+    def F(s: float) -> float:
+        return (h * s * float(np.hypot(h, s)) + h**3 * float(np.arcsinh(s / h))) / 6.0
+
+    return sign * abs(F(float(q @ u)) - F(float(p @ u)))
+
+
+def contact_patches(contacts: object) -> tuple[ContactPatch, ...]:
+    """The patches of ``contacts``: those sharing a ``patch`` name, in order of appearance.
+
+    Raises:
+        ContactError: for contacts that are not Contact objects, or a patch whose vertices
+            are not one (see :class:`ContactPatch`).
+    """
+    groups: dict[str, list[Contact]] = {}
+    for c in checked_contacts(contacts):
+        if c.patch is not None:
+            groups.setdefault(c.patch, []).append(c)
+    return tuple(ContactPatch(name, tuple(cs)) for name, cs in groups.items())
 
 
 def checked_contacts(contacts: object, what: str = "contacts") -> tuple[Contact, ...]:
