@@ -60,8 +60,8 @@ class CarriedContacts:
     def at(self, q: ArrayLike, check_limits: bool = True) -> list[Contact]:
         """The contacts at actuated configuration q (world frame).
 
-        Each carried contact keeps its friction, model, link, torsional friction and name;
-        the others are returned as given.
+        Each carried contact keeps its friction, model, link, torsional friction, name and
+        patch; the others are returned as given.
 
         Args:
             q: Actuated configuration (the hand's ``joint_names`` order).
@@ -88,6 +88,7 @@ class CarriedContacts:
                     link=c.link,
                     torsional_friction=c.torsional_friction,
                     name=c.name,
+                    patch=c.patch,
                 )
             )
         return out

@@ -55,7 +55,7 @@ def build_grasp(spec: GraspSpec, hand: Any = None) -> Grasp:
                 f"{path}.link", f'"{shorten(cs.link)}" is not a link of {hand.name} (e.g. {known})'
             )
         if cs.position is None or cs.normal is None:
-            contacts.append(_found_contact(v, spec, hand, q, cs, path))
+            contacts.extend(_found_contacts(v, spec, hand, q, cs, path))
             continue
         try:
             contacts.append(_contact(cs, cs.position, cs.normal, path))
@@ -175,10 +175,14 @@ def _rpy_matrix(rpy: tuple[float, float, float]) -> list[list[float]]:
     ]
 
 
-def _found_contact(
+def _found_contacts(
     v: SpecValidator, spec: GraspSpec, hand: Any, q: list[float], cs: ContactSpec, path: str
-) -> Contact:
-    """A contact given by its link alone: the point where that link touches the object."""
+) -> list[Contact]:
+    """A contact given by its link alone: where that link touches the object.
+
+    One contact, or the corners of the link's contact patch (a pad on a face), each named
+    ``NAME[j]`` and sharing the patch name ``NAME``.
+    """
     if spec.obj is None:
         raise v.error(path, "give position and normal, or an object to find the contact on")
     obj = make_object(spec.obj, v)
@@ -203,7 +207,22 @@ def _found_contact(
             f'"{cs.link}" does not touch the object at this q; close the hand further or '
             "give position and normal",
         )
-    return _contact(cs, found[0].position, found[0].normal, path)
+    if found[0].patch is None:
+        return [_contact(cs, found[0].position, found[0].normal, path)]
+    label = _label(cs, path)
+    return [
+        Contact(
+            c.position,
+            c.normal,
+            friction=cs.friction,
+            model=cs.model,
+            link=cs.link,
+            torsional_friction=cs.torsional_friction,
+            name=f"{label}[{j}]",
+            patch=label,
+        )
+        for j, c in enumerate(c for c in found if c.patch == found[0].patch)
+    ]
 
 
 def _contact(cs: ContactSpec, position: Any, normal: Any, path: str) -> Contact:
