@@ -106,10 +106,10 @@ def test_one_module_per_backend():
                 users[target.split(".")[0]].add(module)
     assert users["proxsuite"] == {"prehensile.numerics.proxqp"}
     assert users["meshcat"] == {"prehensile.outputs.snapshot.recorder"}
-    assert users["numba"] == {
-        "prehensile.numerics.newton_kernel",
-        "prehensile.numerics.internal_kernel",
-    }
+    # numba only in the compiled kernels: the numerics modules named *_kernel
+    kernels = {m for m in users["numba"] if m.startswith("prehensile.numerics.")}
+    assert users["numba"] == {m for m in kernels if m.endswith("_kernel")}, users["numba"]
+    assert {"prehensile.numerics.newton_kernel", "prehensile.numerics.internal_kernel"} <= kernels
 
 
 def test_no_import_cycle():

@@ -7,6 +7,6 @@
 * :mod:`.linalg` — ranks, ranges, null spaces, sign conventions and their tolerances;
 * :mod:`.validation` — input checks shared by the layers below;
 * :mod:`.internal_kernel`, :mod:`.newton_kernel` — the compiled (numba) kernels of Eq. (10)
-  and of Algorithm 2's Newton iteration;
+  and of Algorithm 2's Newton iteration; :mod:`.index_kernel` — that of the Section 4 index;
 * :mod:`.jsonable` — results to JSON-safe values.
 """

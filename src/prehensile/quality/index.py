@@ -29,30 +29,28 @@ from __future__ import annotations
 
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field, replace
+from functools import lru_cache
 from typing import Any, Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ..closure import barrier as _barrier
+from ..closure.barrier import ConeArrays, barrier_value
 from ..closure.force.exact import one_grasp_problem
 from ..closure.force.problem import ContactData, ForceClosureProblem, per_contact, warm_start
-from ..closure.force.settings import DEFAULT_SETTINGS as NEWTON
 from ..errors import InvalidInputError
 from ..model.contact import cone_cosine
 from ..model.grasp import Grasp
 from ..numerics.jsonable import jsonable
 from ..numerics.validation import (
-    MAX_COUNT,
     MAX_FORCE,
-    MIN_FORCE,
     as_floats,
     as_force_limit,
     require_bounded,
-    require_number_fields,
     summary,
 )
 from ..results import CertificateCheck
+from .index_settings import DEFAULT_QUALITY, QualitySettings
 
 FloatArray = NDArray[np.float64]
 ConstraintKind = Literal["friction", "min_force", "max_force"]
@@ -63,74 +61,6 @@ ConstraintKind = Literal["friction", "min_force", "max_force"]
 CHECK_VALUE_RTOL = 1e-9
 CHECK_GRADIENT_RTOL = 1e-6
 
-
-@dataclass(frozen=True)
-class QualitySettings:
-    """Limits and tolerances of the Section 4 index and of its damped Newton (Eq. 24).
-
-    The line search is that of Algorithm 2: its fields default to those of
-    :class:`~prehensile.closure.force.NewtonSettings` (documented there).
-
-    Attributes:
-        f_min: Default minimum normal force of Eq. (13) (Example 6: 0.1 N).
-        f_max: Default maximum contact force ‖p_i‖ ≤ f_max (Example 6: 100 N).
-        kappa: κ of Eq. (15) (Example 6: 1e-5); here κ changes the index.
-        max_iterations: Newton steps allowed per κ stage.
-        step: ζ of Eq. (24): the first trial step of each line search.
-        decrement_rtol: Newton stops when the decrement ∇V̄ᵀH⁻¹∇V̄ is below this fraction
-            of V̄ (quadratic convergence makes the last step land at rounding level).
-        kappa_start: The κ continuation starts at kappa_start · min f_min (module
-            docstring).
-        kappa_factor: κ_work is divided by this factor per continuation stage.
-        stall_rtol: When no trial step decreases V̄ any more (rounding level), the iterate
-            counts as the minimiser if the decrement is below stall_rtol · V̄.
-        armijo: Armijo sufficient-decrease fraction.
-        backtrack: Step shrink factor of the line search.
-        max_backtracks: Backtracking steps before the line search gives up.
-        value_rtol: Rounding slack of the Armijo test, relative to V̄.
-        norm_smoothing: ε of the smoothed norm √(‖u‖² + ε²), as a fraction of f_min.
-        regularisation: Levenberg term of the Newton system, relative to ‖R‖.
-    """
-
-    f_min: float = 0.1
-    f_max: float = 100.0
-    kappa: float = 1e-5
-    max_iterations: int = 200
-    step: float = 1.0
-    decrement_rtol: float = 1e-14
-    kappa_start: float = 0.1
-    kappa_factor: float = 100.0
-    stall_rtol: float = 1e-8
-    armijo: float = NEWTON.armijo
-    backtrack: float = NEWTON.backtrack
-    max_backtracks: int = NEWTON.max_backtracks
-    value_rtol: float = NEWTON.value_rtol
-    norm_smoothing: float = NEWTON.norm_smoothing
-    regularisation: float = NEWTON.regularisation
-
-    def __post_init__(self) -> None:
-        """Reject settings the minimisation cannot run with.
-
-        Every field must be a number; f_min, f_max and κ within [MIN_FORCE, MAX_FORCE], the
-        counts at most MAX_COUNT, the rest finite and at most REPRESENTABLE.
-        """
-        limits = (MIN_FORCE, MAX_FORCE)
-        counts = {"max_iterations": (1, MAX_COUNT), "max_backtracks": (0, MAX_COUNT)}
-        require_number_fields(self, {"f_min": limits, "f_max": limits, "kappa": limits, **counts})
-        for name in ("kappa", "step", "decrement_rtol"):
-            value = getattr(self, name)
-            if not (np.isfinite(value) and value > 0):
-                raise InvalidInputError(f"{name} = {value} must be finite and > 0")
-        if int(self.max_iterations) != self.max_iterations or self.max_iterations < 1:
-            raise InvalidInputError(
-                f"max_iterations = {self.max_iterations} must be an integer >= 1"
-            )
-        if not self.kappa_factor > 1:
-            raise InvalidInputError(f"kappa_factor = {self.kappa_factor} must be > 1")
-
-
-#: The defaults of Example 6.
-DEFAULT_QUALITY = QualitySettings()
 
 _KINDS: tuple[ConstraintKind, ...] = ("friction", "min_force", "max_force")
 
@@ -310,27 +240,27 @@ def quality_index(
         raise InvalidInputError(
             f"{problem.labels[i]}: f_max = {fmax[0, i]} must exceed f_min = {fmin[0, i]}"
         )
-    c = problem.cones
     if problem.h == 0:
-        return _result(problem, np.zeros(0), fmin, fmax, s, 0, True)
+        return _result(problem, np.zeros(0), fmin, fmax, s, 0, True, None)
     if y0 is not None and not hasattr(y0, "contact_forces"):
         y0 = require_bounded(as_floats(y0, "y0"), "y0", MAX_FORCE)
     warm = None if y0 is None else warm_start(problem, y0)
-    y = _start(c, fmin, fmax) if warm is None else warm[None, :]
-    eps2 = (s.norm_smoothing * fmin) ** 2
-    kappa_work = max(s.kappa, s.kappa_start * float(fmin.min()))
-    total = 0
-    converged = False
-    while True:
-        y, its, converged = _minimise(c, y, fmin, fmax, kappa_work, eps2, s)
-        total += its
-        if kappa_work <= s.kappa:
-            break
-        pt = _barrier.evaluate(c, y, fmin, kappa_work, eps2, fmax)
-        if converged and float(pt.sigma.max()) < -kappa_work:
-            break  # every constraint inside Ω^κ_work: ȳ is also the minimiser at κ
-        kappa_work = max(s.kappa, kappa_work / s.kappa_factor)
-    return _result(problem, y[0], fmin, fmax, s, total, converged)
+    c = problem.cones
+    y = _start(c, fmin, fmax) if warm is None else np.array(warm, dtype=float)
+    eps2 = (s.norm_smoothing * fmin[0]) ** 2
+    fmask, soft = _force_parts(c, problem.models)
+    its, converged, V, sigma = _kernel().minimise(
+        np.ascontiguousarray(c.MN[0]),
+        np.ascontiguousarray(c.alpha[0]),
+        fmask,
+        soft,
+        fmin[0],
+        fmax[0],
+        eps2,
+        y,
+        _params(s),
+    )
+    return _result(problem, y, fmin, fmax, s, int(its), bool(converged), (float(V), sigma))
 
 
 def sweep(
@@ -380,48 +310,38 @@ def sweep(
 # ====================================================================== internals
 
 
-def _start(c: _barrier.ConeArrays, fmin: FloatArray, fmax: FloatArray) -> FloatArray:
+@lru_cache(maxsize=1)
+def _kernel() -> Any:
+    """The compiled kernel, imported on first use (numba's import is not free)."""
+    from ..numerics import index_kernel
+
+    return index_kernel
+
+
+@lru_cache(maxsize=16)
+def _params(s: QualitySettings) -> FloatArray:
+    """The kernel's parameter vector of the settings (memoised: defaults cost a look-up)."""
+    return s.kernel_params(_kernel().PARAMETERS)
+
+
+def _force_parts(c: ConeArrays, models: tuple[str, ...]) -> tuple[FloatArray, NDArray[np.bool_]]:
+    """(n, k) 1 for force components (0 for torsion and padding), and the soft fingers."""
+    n, k = c.M.shape[1:3]
+    fmask = np.ones((n, k)) if c.force_mask is None else c.force_mask.astype(float)
+    return fmask, np.array([m == "soft_finger" for m in models])
+
+
+def _start(c: ConeArrays, fmin: FloatArray, fmax: FloatArray) -> FloatArray:
     """y0 ∝ Eᵀ(stacked cone axes), normal forces scaled to √(f_min f_max)."""
-    y = c.N.sum(axis=1)
-    if not np.linalg.norm(y) > 1e-12 * np.linalg.norm(c.N):
-        y = np.einsum("bhn,bn->bh", np.linalg.pinv(c.N), np.ones(c.N.shape[:2]))
-    un = np.einsum("bnh,bh->bn", c.N, y)
+    N = c.N[0]
+    y = N.sum(axis=0)
+    if not np.linalg.norm(y) > 1e-12 * np.linalg.norm(N):
+        y = np.linalg.pinv(N) @ np.ones(N.shape[0])
+    un = N @ y
     target = float(np.sqrt(fmin * fmax).min())
     top = float(np.max(np.abs(un)))
     scale = target / top if top > 0 else 1.0
     return np.asarray(y * scale, dtype=float)
-
-
-def _minimise(
-    c: _barrier.ConeArrays,
-    y: FloatArray,
-    fmin: FloatArray,
-    fmax: FloatArray,
-    kappa: float,
-    eps2: FloatArray,
-    s: QualitySettings,
-) -> tuple[FloatArray, int, bool]:
-    """Damped Newton (Eq. 24) on V̄ at one κ; returns ȳ, the steps taken, convergence."""
-    pt = _barrier.evaluate(c, y, fmin, kappa, eps2, fmax)
-    for it in range(s.max_iterations):
-        der = _barrier.derivatives(c, pt, kappa)
-        direction, decrement, ok = _barrier.newton_step(der, s.regularisation)
-        if not (ok[0] and np.isfinite(pt.V[0])):
-            return pt.y, it, False
-        if decrement[0] <= s.decrement_rtol * pt.V[0]:
-            return pt.y, it, True
-        bound = pt.V[0] + s.value_rtol * abs(pt.V[0])
-        t = s.step
-        for _ in range(s.max_backtracks + 1):
-            trial = _barrier.evaluate(c, pt.y + t * direction, fmin, kappa, eps2, fmax)
-            if trial.V[0] <= bound - s.armijo * t * decrement[0]:
-                break
-            t *= s.backtrack
-        else:
-            # no decrease left at rounding level: at the minimiser to machine precision
-            return pt.y, it, bool(decrement[0] <= s.stall_rtol * pt.V[0])
-        pt = trial
-    return pt.y, s.max_iterations, False
 
 
 def _result(
@@ -432,20 +352,19 @@ def _result(
     s: QualitySettings,
     iterations: int,
     converged: bool,
+    minimum: tuple[float, FloatArray] | None,
 ) -> QualityResult:
-    c = problem.cones
+    """The result at ȳ; ``minimum`` is the kernel's (V̄(ȳ), its 3n σ), None when h = 0."""
     n = problem.n_contacts
     kappa = s.kappa
-    eps2 = (s.norm_smoothing * fmin) ** 2
-    if problem.h:
-        pt = _barrier.evaluate(c, y[None], fmin, kappa, eps2, fmax)
-        sigma = pt.sigma[0].reshape(3, n).T
-        V = float(pt.V[0])
+    if minimum is not None:
+        V, flat = minimum
+        sigma = flat.reshape(3, n).T
     else:
         # no internal force: p = 0, friction σ = 0, minimum-force σ = f_min, maximum σ < 0
         sigma = np.column_stack([np.zeros(n), fmin[0], -fmax[0]])
-        V = float(_barrier.barrier_value(sigma.T.ravel(), kappa).sum())
-    terms = _barrier.barrier_value(sigma, kappa)
+        V = float(barrier_value(sigma.T.ravel(), kappa).sum())
+    terms = barrier_value(sigma, kappa)
     i, j = np.unravel_index(int(np.argmax(terms)), terms.shape)
     dominant = DominantConstraint(
         contact=int(i),
