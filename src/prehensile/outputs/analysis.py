@@ -12,6 +12,7 @@ from ..closure.force import ForceClosureResult, force_closure
 from ..closure.form_closure import FormClosureResult, form_closure
 from ..closure.free_motion_cone import FreeMotionCone, free_motion_cone
 from ..errors import InvalidInputError
+from ..model.contact import Contact, contact_patches
 from ..model.grasp import Grasp
 from ..numerics.jsonable import jsonable
 from ..quality.index import DEFAULT_QUALITY, QualityResult, quality_index
@@ -91,6 +92,7 @@ class GraspReport:
                     "force": fc.contact_forces[i],
                     "friction_margin": fc.friction_margins[i],
                     "columns": [s.start, s.stop],
+                    "patch": c.patch,
                 }
             )
         out: dict[str, Any] = {
@@ -112,6 +114,7 @@ class GraspReport:
             "h": g.h,
             "is_defective": g.is_defective,
             "contacts": contacts,
+            "patches": patch_entries(g.contacts),
             "status": self.status,
             "form_closure": self.form_closure.to_dict(),
             "free_motion": None if self.free_motion is None else self.free_motion.to_dict(),
@@ -121,6 +124,28 @@ class GraspReport:
             "seconds": self.seconds,
         }
         return jsonable(out)
+
+
+def patch_entries(contacts: tuple[Contact, ...]) -> list[dict[str, Any]]:
+    """The report's ``patches``: each contact patch, its vertex contacts by index, its size.
+
+    A patch is the corners of one flat contact region (``Contact.patch`` names it); its
+    ``contacts`` index the report's ``contacts``, in order around the polygon.
+    """
+    out = []
+    for p in contact_patches(contacts):
+        out.append(
+            {
+                "name": p.name,
+                "link": p.link,
+                "contacts": [i for i, c in enumerate(contacts) if c.patch == p.name],
+                "normal": p.normal,
+                "centroid": p.centroid,
+                "area": p.area,
+                "mean_radius": p.mean_radius,
+            }
+        )
+    return out
 
 
 def analyse(

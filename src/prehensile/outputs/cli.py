@@ -25,6 +25,7 @@ from ..closure.force import force_closure
 from ..errors import PrehensileError, SpecError
 from ..hands.carried import carry_contacts
 from ..hands.urdf import mesh_files
+from ..model.contact import contact_patches
 from ..quality.index import quality_index
 from .analysis import GraspReport, analyse
 from .configs import read_configs
@@ -257,6 +258,11 @@ def format_report(report: GraspReport, spec: GraspSpec | None = None, seconds: f
         w(f"hand        {g.hand.name} ({g.hand.nq} actuated DoF)  {g.hand.urdf_path}\n")
         w(f"q           {q}\n")
     w(f"contacts    {len(g.contacts)} ({', '.join(sorted({c.model for c in g.contacts}))})\n")
+    for patch in contact_patches(g.contacts):
+        w(
+            f"patch       {patch.name}: {len(patch)} vertices, area {patch.area:.3g} m², "
+            f"mean radius {patch.mean_radius:.3g} m\n"
+        )
     rank_j = "-" if g.rank_J is None else str(g.rank_J)
     w(f"ranks       G {g.rank_G}/{g.d}   J {rank_j}\n")
     kind = "DEFECTIVE: the hand cannot apply every squeeze" if g.is_defective else "non-defective"
