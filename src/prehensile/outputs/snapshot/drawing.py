@@ -3,7 +3,8 @@
 The hand at q (its URDF visual or collision geometry: meshes embedded from their files, STL,
 DAE with its own materials, OBJ; primitives as meshcat primitives), the object, each
 contact's point, inward normal and friction cone with the true half-angle atan μ (a wedge for
-planar contacts; a soft finger's torsional limit as a ring of radius μ_t), the certificate
+planar contacts; a soft finger's torsional limit as a ring of radius μ_t), each contact
+patch's polygon (outline and fill, its vertices' cones drawn as contacts), the certificate
 contact forces, the free-motion cone's rays and lineality, and the world axes. Sizes are in
 grasp radii, so that a snapshot reads the same at any scale.
 """
@@ -20,7 +21,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ...errors import InvalidInputError, MeshError
-from ...model.contact import Contact
+from ...model.contact import Contact, contact_patches
 from .recorder import (
     FloatArray,
     MeshcatScene,
@@ -53,6 +54,9 @@ MAX_AXIS_DISTANCE = 3.0
 #: Opacity of the object and of the friction cones.
 OBJECT_OPACITY = 0.4
 CONE_OPACITY = 0.35
+#: Opacity of a contact patch's fill, and its depth inside the object (grasp radii).
+PATCH_OPACITY = 0.6
+PATCH_LIFT = 0.004
 
 #: Colours (0xRRGGBB) of the contact states and the other glyphs.
 COLOURS = {
@@ -63,6 +67,7 @@ COLOURS = {
     "force": 0x8E24AA,
     "motion": 0x00838F,
     "object": 0xFFCC80,
+    "patch": 0x3949AB,
 }
 #: Background gradient (top, bottom), RGB in [0, 1]: light, so that dark hands stand out.
 BACKGROUND = ((0.98, 0.98, 0.99), (0.78, 0.82, 0.88))
@@ -336,6 +341,25 @@ def draw_contacts(
                 f"{base}/torsion", mu_t, mu_t, 0.02 * radius, 64, open_ended=True
             )
             s.put(f"{base}/torsion", ring, three_material(f"{base}/torsion", colour))
+
+
+def draw_patches(s: MeshcatScene, contacts: Sequence[Contact], radius: float) -> None:
+    """Draw each contact patch: its polygon's outline and a translucent fill.
+
+    The patch's vertex contacts (point, normal, cone) are drawn by :func:`draw_contacts`;
+    the outline joins them in order, sunk :data:`PATCH_LIFT` grasp radii into the
+    (translucent) object: the pad in front of the patch hides anything outside it.
+    """
+    for k, patch in enumerate(contact_patches(tuple(contacts))):
+        base = f"patches/{k}"
+        lift = PATCH_LIFT * radius * patch.normal  # just inside the object's face
+        V = patch.vertices + lift
+        material = three_material(f"{base}/outline", COLOURS["patch"], kind="LineBasicMaterial")
+        s.put(f"{base}/outline", line_geometry(f"{base}/outline", V), material, "LineLoop")
+        if len(V) >= 3:
+            fan = [[0, j, j + 1] for j in range(1, len(V) - 1)]
+            fill = three_material(f"{base}/fill", COLOURS["patch"], PATCH_OPACITY)
+            s.put(f"{base}/fill", triangle_geometry(f"{base}/fill", V, fan), fill)
 
 
 def _rim(rho: float, h: float, k: int) -> FloatArray:

@@ -8,6 +8,7 @@ from typing import Any
 
 import numpy as np
 
+from ...model.contact import contact_patches
 from .drawing import COLOURS, force_vector
 from .views import ContactView, LimitViolation
 
@@ -108,6 +109,12 @@ def legend_html(
         for s in (("inside", "marginal", "violated") if fc is not None else ("contact",))
     ]
     key.append("cones: half-angle atan μ")
+    patches = contact_patches(tuple(grasp.contacts))
+    if patches:
+        key.append(
+            f'<span style="color:{_hex(COLOURS["patch"])}">&#9645;</span> contact patches '
+            "(a point contact at each corner)"
+        )
     if any(c.model == "soft_finger" for c in grasp.contacts):
         key.append("ring: torsion limit μ_t")
     if fc is not None:
@@ -121,6 +128,9 @@ def legend_html(
             "free motions (arrow: velocity of the centre; ringed axis: rotation)"
         )
     lines.append(f'<div style="margin-top:3px;color:#333">{" · ".join(key)}</div>')
+    if patches:
+        names = ", ".join(f"{p.name} ({len(p)} vertices, {p.area * 1e4:.3g} cm²)" for p in patches)
+        lines.append(f'<div id="prehensile-patches">{len(patches)} patches: {e(names)}</div>')
     if skipped:
         lines.append(f"<div>not drawn: {e(', '.join(skipped))}</div>")
     lines.append(

@@ -20,6 +20,8 @@ What a snapshot shows (paths under ``/meshcat`` in the viewer's scene tree):
   half-angle atan μ (a wedge for planar contacts; a soft finger's torsional limit drawn as a
   ring of radius μ_t in the tangent plane), coloured by its friction margin σ_f of Eq. (11)
   when a force-closure result is given: inside, marginal or violated;
+* ``patches/<k>``: each contact patch (contacts sharing a ``patch`` name), its polygon's
+  outline and a translucent fill through its vertex contacts, which are drawn as contacts;
 * ``forces``: the certificate contact forces of the force-closure result (the forces the
   hand applies to the object), arrows from the contact points, the largest
   :data:`FORCE_LENGTH` grasp radii long;
@@ -57,6 +59,7 @@ from .drawing import (
     draw_free_motions,
     draw_hand,
     draw_object,
+    draw_patches,
     draw_world_axes,
     hand_geometry,
     set_stage,
@@ -232,6 +235,7 @@ def grasp_scene(
     if obj is not None:
         draw_object(s, obj)
     draw_contacts(s, contacts, views, radius)
+    draw_patches(s, contacts, radius)
     if force_closure is not None:
         draw_forces(s, contacts, views, radius)
     if free_motion is not None:
