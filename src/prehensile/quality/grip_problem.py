@@ -1,0 +1,434 @@
+"""The exact-cone problem behind the optimal grip and the capacity, gathered once per grasp.
+
+A grip of the load w is p = p_w + E y (Eq. 9; p_w from the stiffness,
+:mod:`prehensile.quality.grasp_stiffness`) with every p_i − f_min n̄_i in its exact cone
+and every |J_jᵀp| ≤ τmax_j (:mod:`prehensile.quality.grip_certificates` states them). Here
+they become the rows of one second-order cone program in y, the form of the compiled
+kernel (:mod:`prehensile.numerics.grip_kernel`):
+
+* cone coordinates u_i = C_i (p_i − f_min n̄_i) ∈ Q^k, with C_i = (μ n̄ᵀ; t₁ᵀ; t₂ᵀ) for a
+  point contact in space (t₁, t₂, n an orthonormal frame), (μ nᵀ; tᵀ) in the plane,
+  (μ n̄ᵀ; t₁ᵀ; t₂ᵀ; (μ/μ_t) e_mᵀ) for a soft finger, (1) frictionless, each divided by the
+  largest of 1 and its entries (a positive scale keeps a cone); a point contact with μ = 0
+  gives the row n̄ᵀ (f_n ≥ f_min) and the equalities t₁ᵀp_i = t₂ᵀp_i = 0;
+* two rows (τmax_j ∓ J_jᵀp) / ‖J_j‖ ≥ 0 per joint with a finite positive limit; a zero
+  limit gives the equality J_jᵀp = 0; no row for an unbounded joint.
+
+So u = R (p_w + E y) + r₀ ∈ K. The equalities Q̃ (p_w + E y) = 0 (rows Q̃, Q = Q̃ E) are
+eliminated: y = y_p + Z z with y_p = Q⁺(−Q̃ p_w) and Z an orthonormal basis of N(Q); they
+are consistent unless the part of −Q̃ p_w outside R(Q), η, is nonzero, and then
+λ = Q̃ᵀη (tangential and zero-limit parts only) is a Farkas certificate on its own. The
+kernel works on z with A = R E Z and b = R (p_w + E y_p) + r₀; its duals λ_u ∈ K map back to
+p-space as v = Rᵀλ_u + Q̃ᵀη = λ − J(ν⁺ − ν⁻), the form the certificates take.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import cached_property
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..errors import InvalidInputError
+from ..model.grasp import Grasp
+from ..numerics.linalg import RANK_RTOL, norm2, svd
+from ..numerics.validation import MAX_FORCE, as_floats, summary
+from .grasp_stiffness import ParticularForces
+from .grip_certificates import GripData, dual_margins
+from .grip_settings import GripSettings
+from .kernels import kernels
+
+FloatArray = NDArray[np.float64]
+
+#: A grip returned is inside every cone and limit row by at least this fraction of its rows'
+#: largest |entry| (else it is moved toward a strictly feasible point, :meth:`GripProblem.
+#: retreat`): far above the rounding of recomputing p.
+STRICT_MARGIN = 1e-12
+#: The equalities Q̃ (p_w + E y) = 0 are consistent when the part of Q̃ p_w outside R(Q) is
+#: below this fraction of ‖Q̃‖ ‖p_w‖ + ‖Q̃ p_w‖.
+EQUALITY_RTOL = 1e-10
+
+
+def effort_limits_of(grasp: Grasp, effort_limits: Any) -> FloatArray:
+    """The effort limits τmax (q,), inf where unbounded, checked.
+
+    None: the grasp's hand's ``effort_limits`` if it has that attribute, else unbounded.
+
+    Raises:
+        InvalidInputError: naming ``effort_limits`` for a wrong length, NaN or a negative
+            entry, or limits given for a grasp without a Jacobian.
+    """
+    q = 0 if grasp.J is None else int(grasp.J.shape[1])
+    if effort_limits is None:
+        effort_limits = getattr(grasp.hand, "effort_limits", None)
+        if effort_limits is None:
+            return np.full(q, np.inf)
+    arr = as_floats(effort_limits, "effort_limits", "a vector").reshape(-1)
+    if arr.size == 1 and q > 1:
+        arr = np.full(q, arr[0])
+    if arr.size != q:
+        what = "no Jacobian J (no joints)" if grasp.J is None else f"{q} actuated DoF"
+        raise InvalidInputError(
+            f"effort_limits has {arr.size} entries but the grasp has {what}; give one "
+            "limit per actuated DoF (inf: unbounded)"
+        )
+    bad = np.flatnonzero(np.isnan(arr) | (arr < 0))
+    if bad.size:
+        j = int(bad[0])
+        raise InvalidInputError(
+            f"effort_limits[{j}] = {arr[j]} must be >= 0 (inf for an unbounded joint)"
+        )
+    big = np.flatnonzero(np.isfinite(arr) & (arr > MAX_FORCE))
+    if big.size:
+        j = int(big[0])
+        raise InvalidInputError(f"effort_limits[{j}] = {arr[j]:.3g} is above {MAX_FORCE:.0e}")
+    return arr
+
+
+@dataclass(frozen=True, eq=False)
+class LoadRows:
+    """One load's data in the problem's coordinates (from :meth:`GripProblem.rows_for`).
+
+    Attributes:
+        w: The wrench.
+        p_w: The particular contact forces.
+        outside: Relative size of w's part outside R(G) (see ``ParticularForces``).
+        motion: The motion u with Gᵀu = 0, uᵀw > 0 (meaningful when ``outside`` is large).
+        b: The kernel's b = R (p_w + E y_p) + r₀.
+        y_p: The particular solution of the equalities.
+        eta: The equalities' inconsistency η (zeros when consistent).
+        consistent: Whether the equalities hold for some y.
+    """
+
+    w: FloatArray
+    p_w: FloatArray
+    outside: float
+    motion: FloatArray
+    b: FloatArray
+    y_p: FloatArray
+    eta: FloatArray
+    consistent: bool
+
+
+class GripProblem:
+    """The rows, objective and dual maps of the grip problem of one grasp (module docstring).
+
+    Args:
+        grasp: The grasp.
+        effort_limits: τmax (q,), already checked (:func:`effort_limits_of`).
+        effort: ``"torque"`` or ``"force"``.
+        settings: The settings (f_min, the torque effort's force weight).
+    """
+
+    def __init__(
+        self, grasp: Grasp, effort_limits: FloatArray, effort: str, settings: GripSettings
+    ) -> None:
+        E = grasp.E
+        m, h = E.shape
+        J = grasp.J
+        f_min = float(settings.min_normal_force)
+        self.grasp = grasp
+        self.effort = effort
+        self.f_min = f_min
+        self.limits = effort_limits
+        self.particular = ParticularForces(grasp)
+        R_c, starts_c, eq_rows = cone_rows(grasp)
+        nc = R_c.shape[0]
+        self.n_cone_rows = nc
+        self.axes = _axes(grasp)
+        q = 0 if J is None else J.shape[1]
+        finite = np.isfinite(effort_limits)
+        self.limited = np.flatnonzero(finite & (effort_limits > 0))
+        self.zero_limit = np.flatnonzero(finite & (effort_limits == 0))
+        L = self.limited.size
+        self.R = np.empty((nc + 2 * L, m))
+        self.r0 = np.empty(nc + 2 * L)
+        self.row_scale = np.empty(q)
+        kernels().cone.torque_rows(
+            R_c, self.axes, f_min, np.zeros((m, 0)) if J is None else J, effort_limits,
+            self.R, self.r0, self.row_scale, self.limited,
+        )  # fmt: skip
+        if L:
+            self.starts = np.concatenate([starts_c, np.arange(nc, nc + 2 * L, dtype=np.int64)])
+            self.sizes = np.concatenate(
+                [np.diff(np.append(starts_c, nc)), np.ones(2 * L, np.int64)]
+            )
+        else:
+            self.starts = starts_c
+            self.sizes = np.diff(np.append(starts_c, nc))
+        if self.zero_limit.size:
+            assert J is not None
+            eq_rows.append((J[:, self.zero_limit] / self.row_scale[self.zero_limit]).T)
+        self.E = E
+        self.A_y = self.R @ E
+        self.Qt = np.vstack(eq_rows) if eq_rows else np.zeros((0, m))
+        Q = self.Qt @ E
+        if Q.shape[0] and h:
+            U, sv, Vt = svd(Q, True)
+            r = int(np.count_nonzero(sv > RANK_RTOL * max(sv[0], 1e-300)))
+            self.Z = np.ascontiguousarray(Vt[r:].T)
+            self.Q_pinv = (Vt[:r].T / sv[:r]) @ U[:, :r].T
+            self.A = np.ascontiguousarray(self.A_y @ self.Z)
+        else:
+            self.Z = np.eye(h)
+            self.Q_pinv = np.zeros((h, Q.shape[0]))
+            self.A = self.A_y
+        self.Q = Q
+        if effort == "torque":
+            assert J is not None
+            self.force_weight = float(settings.torque_force_weight) * float(np.vdot(J, J))
+            self.M = J @ J.T
+            self.M.flat[:: m + 1] += self.force_weight
+        else:
+            self.force_weight = 0.0
+            self.M = np.eye(m)
+        self.H_y = E.T @ self.M @ E
+        self.H = (
+            self.H_y
+            if self.Z.shape[0] == self.Z.shape[1] and not Q.shape[0]
+            else (np.ascontiguousarray(self.Z.T @ self.H_y @ self.Z))
+        )
+
+    @cached_property
+    def data(self) -> GripData:
+        """The plain data of the certificate checks (:class:`GripData`)."""
+        g = self.grasp
+        return GripData(
+            g.G, self.E, g.J, self.limits, g.slices,
+            tuple(c.cone_axis for c in g.contacts),
+            tuple(c.norm_weights for c in g.contacts),
+            np.array([c.friction for c in g.contacts], dtype=float),
+            tuple(c.model for c in g.contacts),
+            tuple(c.name or c.link or f"contact {i}" for i, c in enumerate(g.contacts)),
+            self.f_min, self.effort, self.force_weight,
+        )  # fmt: skip
+
+    # ------------------------------------------------------------------ a load
+    def rows_for(
+        self, w: FloatArray, p_w: FloatArray, outside: float, motion: FloatArray
+    ) -> LoadRows:
+        """The kernel's b and the elimination of the equalities for the load w."""
+        y_p = np.zeros(self.E.shape[1])
+        eta = np.zeros(self.Qt.shape[0])
+        consistent = True
+        if self.Qt.shape[0]:
+            d = -(self.Qt @ p_w)
+            y_p = self.Q_pinv @ d
+            eta = d - self.Q @ y_p
+            size = norm2(self.Qt) * float(np.linalg.norm(p_w)) + float(np.linalg.norm(d))
+            consistent = float(np.linalg.norm(eta)) <= EQUALITY_RTOL * max(size, 1e-300)
+            if consistent:
+                eta = np.zeros_like(eta)
+        b = self.R @ (p_w + self.E @ y_p) + self.r0
+        return LoadRows(w, p_w, outside, motion, b, y_p, eta, consistent)
+
+    def objective(self, rows: LoadRows) -> tuple[FloatArray, float]:
+        """(g, c) of the effort in z: f = ½ zᵀH z + gᵀz + c (H is :attr:`H`)."""
+        p0 = rows.p_w + self.E @ rows.y_p
+        Mp = self.M @ p0
+        return self.Z.T @ (self.E.T @ Mp), 0.5 * float(p0 @ Mp)
+
+    def forces(self, rows: LoadRows, z: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """(y, p) of z: y = y_p + Z z, p = p_w + E y."""
+        y = rows.y_p + self.Z @ z
+        return y, rows.p_w + self.E @ y
+
+    # ------------------------------------------------------------------ duals
+    def split(self, v_u: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """(λ, ν⁺, ν⁻) in p-space of a dual λ_u of the kernel's rows (no equality part)."""
+        m = self.E.shape[0]
+        q = 0 if self.grasp.J is None else int(self.grasp.J.shape[1])
+        nc = self.n_cone_rows
+        lam = self.R[:nc].T @ v_u[:nc] if nc else np.zeros(m)
+        nu_plus, nu_minus = np.zeros(q), np.zeros(q)
+        L = self.limited.size
+        if L:
+            scale = self.row_scale[self.limited]
+            nu_plus[self.limited] = v_u[nc : nc + L] / scale
+            nu_minus[self.limited] = v_u[nc + L : nc + 2 * L] / scale
+        return lam, nu_plus, nu_minus
+
+    def add_equalities(
+        self, dual: tuple[FloatArray, FloatArray, FloatArray], eta: FloatArray
+    ) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """The dual with the equalities' multipliers η added (v += Q̃ᵀη).
+
+        The tangential rows of μ = 0 contacts go to λ (free in K*), the zero-limit joints'
+        rows to ν (ν⁺ − ν⁻ = −η_j / ‖J_j‖, split by sign).
+        """
+        if not eta.size:
+            return dual
+        lam, nu_plus, nu_minus = (x.copy() for x in dual)
+        zl = self.zero_limit.size
+        nt = eta.size - zl
+        if nt:
+            lam += self.Qt[:nt].T @ eta[:nt]
+        if zl:
+            nu = -eta[nt:] / self.row_scale[self.zero_limit]
+            nu_plus[self.zero_limit] = np.maximum(nu, 0.0)
+            nu_minus[self.zero_limit] = np.maximum(-nu, 0.0)
+        return lam, nu_plus, nu_minus
+
+    def equality_multipliers(self, residual: FloatArray) -> FloatArray:
+        """η minimising ‖Qᵀη − residual‖ (least squares; zeros when there are no equalities)."""
+        if not self.Q.shape[0]:
+            return np.zeros(0)
+        return self.Q_pinv.T @ residual
+
+    def combined(self, dual: tuple[FloatArray, FloatArray, FloatArray]) -> FloatArray:
+        """The combination v = λ − J(ν⁺ − ν⁻) of a p-space dual."""
+        lam, nu_plus, nu_minus = dual
+        J = self.grasp.J
+        return lam if J is None else lam - J @ (nu_plus - nu_minus)
+
+    def project(
+        self, dual: tuple[FloatArray, FloatArray, FloatArray]
+    ) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """The dual with Eᵀv made zero: η fitted, then λ −= E Eᵀv (E has orthonormal columns)."""
+        v = self.combined(dual)
+        eta = self.equality_multipliers(-(self.E.T @ v))
+        dual = self.add_equalities(dual, eta)
+        lam, nu_plus, nu_minus = dual
+        r = self.E.T @ self.combined(dual)
+        return lam - self.E @ r, nu_plus, nu_minus
+
+    def repair(
+        self, dual: tuple[FloatArray, FloatArray, FloatArray]
+    ) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """The dual with each λ_i moved into K_i* along n̄_i where rounding left it outside.
+
+        n̄_i is inside K_i*, and adding δ n̄_i raises the dual margin n̄ᵀλ_i − μ‖D⁻¹λ_t‖ by δ;
+        it changes Eᵀv by δ Eᵀn̄_i, a residual the certificate checks (a projection first,
+        :meth:`project`, leaves only such rounding-size moves).
+        """
+        lam = dual[0]
+        margins = dual_margins(self.data, lam)
+        if margins.min(initial=0.0) >= 0:
+            return dual
+        lam = lam.copy()
+        size = float(np.abs(lam).max(initial=0.0))
+        for i in np.flatnonzero(margins < 0):
+            sl = self.grasp.slices[i]
+            lam[sl] += (-float(margins[i]) * (1 + 1e-9) + 1e-15 * size) * self.data.axes[i]
+        return lam, dual[1], dual[2]
+
+    def retreat(self, A: FloatArray, b: FloatArray, x: FloatArray, inner: FloatArray) -> FloatArray:
+        """The point x moved toward a strictly feasible ``inner``, if needed.
+
+        Moved until u = A x + b is inside K by at least STRICT_MARGIN · ``max |u|``, so that
+        the forces recomputed from x stay strictly inside the cones and limits despite
+        rounding (the margin is concave along the segment).
+        """
+        K = kernels().cone
+        u = A @ x + b
+        need = STRICT_MARGIN * float(np.abs(u).max(initial=0.0))
+        have = float(K.margin(u, self.starts, self.sizes))
+        if have >= need:
+            return x
+        inside = float(K.margin(A @ inner + b, self.starts, self.sizes))
+        if not inside > need:
+            return x
+        theta = min(1.0, (need - have) / (inside - have))
+        return (1.0 - theta) * x + theta * inner
+
+    def __repr__(self) -> str:
+        return (
+            f"GripProblem(rows={self.R.shape[0]}, y={self.E.shape[1]}, z={self.Z.shape[1]}, "
+            f"equalities={self.Qt.shape[0]}, effort={self.effort!r})"
+        )
+
+
+def checked_effort(grasp: Grasp, effort: Any) -> str:
+    """``effort`` checked: ``"torque"`` (the default when the grasp has a J) or ``"force"``.
+
+    Raises:
+        InvalidInputError: for another value, or ``"torque"`` without a Jacobian.
+    """
+    if effort is None:
+        return "torque" if grasp.J is not None else "force"
+    if effort not in ("torque", "force"):
+        raise InvalidInputError(f'effort = {summary(effort)} must be "torque" or "force"')
+    if effort == "torque" and grasp.J is None:
+        raise InvalidInputError(
+            'effort = "torque" needs the grasp\'s Jacobian J; this grasp has none (give J, '
+            'or effort="force")'
+        )
+    return str(effort)
+
+
+def _axes(grasp: Grasp) -> FloatArray:
+    """The stacked cone axes n̄ (m,): each contact's normal in its components ([1] frictionless)."""
+    return np.concatenate([c.cone_axis for c in grasp.contacts])
+
+
+def _tangents(N: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """Unit tangents t₁, t₂ of unit normals N (n x 3), (t₁, t₂, n) right-handed.
+
+    As :func:`~prehensile.model.contact.normal_frame`: t₁ = a × n / ‖a × n‖ with a = e_x
+    (e_y when |n_x| ≥ 0.9), t₂ = n × t₁, written out for all rows at once.
+    """
+    x, y, z = N[:, 0], N[:, 1], N[:, 2]
+    use_x = np.abs(x) < 0.9
+    # e_x × n = (0, −z, y); e_y × n = (z, 0, −x)
+    t1 = np.where(
+        use_x[:, None],
+        np.column_stack([np.zeros_like(x), -z, y]),
+        np.column_stack([z, np.zeros_like(x), -x]),
+    )
+    t1 /= np.sqrt(np.einsum("ij,ij->i", t1, t1))[:, None]
+    a, b, c = t1[:, 0], t1[:, 1], t1[:, 2]
+    t2 = np.column_stack([y * c - z * b, z * a - x * c, x * b - y * a])
+    return t1, t2
+
+
+def cone_rows(grasp: Grasp) -> tuple[FloatArray, NDArray[np.int64], list[FloatArray]]:
+    """(R_c, block starts, equality rows) of the contacts' cone coordinates (module docstring).
+
+    R_c maps the stacked forces p to the cone coordinates C_i p_i, block after block; the
+    equality rows are the tangential rows of the point contacts with μ = 0.
+    """
+    contacts = grasp.contacts
+    m = grasp.m
+    n = len(contacts)
+    models = {c.model for c in contacts}
+    if models == {"point_with_friction"} and contacts[0].dim == 3:
+        mu = np.array([c.friction for c in contacts], dtype=float)
+        if mu.min() > 0:
+            N = np.array([c.normal for c in contacts], dtype=float)
+            R_c = np.zeros((3 * n, m))
+            kernels().cone.point_cone_rows(N, mu, R_c)
+            return R_c, np.arange(0, 3 * n, 3, dtype=np.int64), []
+    rows, starts, eq_rows = [], [], []
+    row = 0
+    for c, s in zip(contacts, grasp.slices, strict=True):
+        k = c.n_components
+        mu_i = float(c.friction)
+        if c.model == "frictionless":
+            C = np.ones((1, 1))
+        else:
+            nrm = c.normal
+            if c.dim == 3:
+                t1, t2 = _tangents(nrm[None, :])
+                T = np.vstack([t1, t2])
+            else:
+                T = np.array([[-nrm[1], nrm[0]]])
+            if mu_i == 0.0:
+                tang = np.zeros((T.shape[0], m))
+                tang[:, s.start : s.start + c.dim] = T
+                eq_rows.append(tang)
+                C = c.cone_axis[None, :]
+            else:
+                C = np.zeros((k, k))
+                C[0] = mu_i * c.cone_axis
+                C[1 : 1 + T.shape[0], : c.dim] = T
+                if c.model == "soft_finger":
+                    C[3, 3] = mu_i / c.torsional_friction
+                C /= max(1.0, float(np.abs(C).max()))
+        full = np.zeros((C.shape[0], m))
+        full[:, s] = C
+        rows.append(full)
+        starts.append(row)
+        row += C.shape[0]
+    return np.vstack(rows), np.array(starts, dtype=np.int64), eq_rows

@@ -1,0 +1,39 @@
+"""The compiled kernels of the grip problems, imported on first use (numba's import is not free).
+
+:func:`kernels` returns :mod:`prehensile.numerics.cone_kernel` (the cones' primitives and the
+problem's rows), :mod:`prehensile.numerics.barrier_kernel` (phase one, capacity) and
+:mod:`prehensile.numerics.pd_kernel` (the optimal grip); :func:`kernel_params` the parameter
+vector of a :class:`~prehensile.quality.grip_settings.GripSettings`.
+"""
+
+from __future__ import annotations
+
+from functools import lru_cache
+from typing import Any, NamedTuple
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .grip_settings import GripSettings
+
+
+class Kernels(NamedTuple):
+    """The compiled modules: cone primitives, the barrier method and the primal-dual one."""
+
+    cone: Any
+    barrier: Any
+    pd: Any
+
+
+@lru_cache(maxsize=1)
+def kernels() -> Kernels:
+    """The three compiled modules, imported (and, on a fresh install, compiled) once."""
+    from ..numerics import barrier_kernel, cone_kernel, pd_kernel
+
+    return Kernels(cone_kernel, barrier_kernel, pd_kernel)
+
+
+@lru_cache(maxsize=8)
+def kernel_params(settings: GripSettings) -> NDArray[np.float64]:
+    """The kernels' parameter vector of ``settings`` (memoised per settings object)."""
+    return settings.kernel_params(kernels().barrier.PARAMETERS)
