@@ -33,6 +33,8 @@ CURVED_SAMPLES = 12
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 #: The ball :meth:`HandCollision.surface_point` asks coal about.
 _PROBE = coal.Sphere(GJK_TOLERANCE)
+#: Half a turn about x: a cylinder's own symmetry, which turns its z axis over.
+_FLIP = np.diag([1.0, -1.0, -1.0])
 
 
 class HandCollision:
@@ -172,13 +174,23 @@ class HandCollision:
         request.num_max_contacts = 1
         result = coal.CollisionResult()
         M = self.gdata.oMg[i]
-        coal.collide(obj.geometry, obj.transform, self.geometries[i], M, request, result)
+        shapes = [obj.geometry, self.geometries[i]]
+        poses = [obj.transform, coal.Transform3s(np.asarray(M.rotation), M.translation)]
+        coal.collide(shapes[0], poses[0], shapes[1], poses[1], request, result)
         if not result.isCollision():
             return None
+        outward = np.array(result.getContact(0).normal, dtype=float)
+        # coal 3.0 finds a cylinder's cap only when the normal runs along the cylinder's +z:
+        # a cylinder turned half a turn about its x axis is the same cylinder, with +z there.
+        for k, shape in enumerate(shapes):
+            if isinstance(shape, coal.Cylinder) and poses[k].getRotation()[:, 2] @ outward < 0:
+                poses[k] = coal.Transform3s(
+                    poses[k].getRotation() @ _FLIP, poses[k].getTranslation()
+                )
         patch_request = coal.ContactPatchRequest(1, CURVED_SAMPLES, depth)
         found = coal.ContactPatchResult(patch_request)
         coal.computeContactPatch(
-            obj.geometry, obj.transform, self.geometries[i], M, result, patch_request, found
+            shapes[0], poses[0], shapes[1], poses[1], result, patch_request, found
         )
         if found.numContactPatches() == 0:
             return None
