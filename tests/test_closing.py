@@ -314,3 +314,72 @@ def test_a_dof_past_its_limit_ahead_stops_where_it_is(vice: ph.Hand) -> None:
     # Opening: it moves back through its range, to the lower limit.
     back = vice.close([q_open], far, direction=[-1.0], check_limits=False)
     assert back.stopped_by == {"jaw_joint": "limit"} and back.q[0] == Q_RANGE[0]
+
+
+# ---------------------------------------------------------------- coupled jaws, object free
+
+#: robots/parallel_jaw.urdf: each jaw's inner face at x = ∓(JAW_OPEN - q) (a mimic joint).
+JAW_OPEN = 0.1
+
+
+@pytest.mark.parametrize("offset", [0.005, -0.005])
+def test_coupled_jaws_centre_a_box_placed_off_their_midline(offset: float) -> None:
+    """The parallel jaw on a 6 cm box centred at x = offset.
+
+    Fixed (the default): the nearer jaw touches at q = JAW_OPEN - 0.03 - |offset| (within
+    TOL) and stops the one DoF; the other jaw is 2 |offset| away. Free to slide: both jaws
+    end within [0, TOL] of the box's faces, x_b - 0.03 - (-(JAW_OPEN - q)) and
+    (JAW_OPEN - q) - (x_b + 0.03), so their difference bounds the box's centre,
+    |x_b| ≤ TOL / 2, and q ∈ [JAW_OPEN - 0.03 - TOL, JAW_OPEN - 0.03]: the box slid by
+    -offset along x (the jaws' normals), to TOL / 2.
+    """
+    hand = ph.load_hand("parallel_jaw")
+    box = ph.Box([0.06, 0.04, 0.04], position=[offset, 0.0, 0.0])
+    near = "right_jaw" if offset > 0 else "left_jaw"
+    fixed = hand.close([0.0], box)
+    assert fixed.touched == (near,)
+    q_touch = JAW_OPEN - 0.03 - abs(offset)
+    assert q_touch - TOL <= fixed.q[0] <= q_touch + COAL_EPS
+    assert np.array_equal(fixed.object_shift, np.zeros(3)) and fixed.obj is box
+    assert "slid" not in fixed.summary()
+
+    free = hand.close([0.0], box, slide_object=True)
+    assert free.all_touched and free.stopped_by == {"left_jaw_joint": "contact"}
+    assert abs(free.object_shift[0] + offset) <= TOL / 2 + COAL_EPS
+    assert np.array_equal(free.object_shift[1:], [0.0, 0.0])
+    assert JAW_OPEN - 0.03 - TOL - COAL_EPS <= free.q[0] <= JAW_OPEN - 0.03 + COAL_EPS
+    assert np.allclose(free.obj.position, box.position + free.object_shift, atol=0.0)
+    assert box.position[0] == offset  # the caller's object is left where it was
+    # The contacts are those at the box's new place: two full faces, 4 cm x 4 cm.
+    for patch in free.contacts.patches:
+        assert len(patch) == 4 and patch.area == pytest.approx(0.04 * 0.04, rel=1e-9)
+        assert patch.centroid[0] == pytest.approx(
+            free.obj.position[0] - 0.03 * patch.normal[0], abs=COAL_EPS
+        )
+    assert f"the object slid {abs(free.object_shift[0]):.4g} m" in free.summary()
+
+
+def test_talos_pads_all_touch_a_box_off_the_midline_when_it_may_slide() -> None:
+    """TALOS's two-pad finger against its one-pad finger, one motor: a box 5 mm towards the
+    two pads is touched by them alone; free to slide, it is pushed 5 mm back (the pads sit
+    symmetrically about y = 0 at this closing: tests/test_patches.py) and all three touch."""
+    hand = ph.load_hand("talos_left_gripper")
+    q_open = np.array([-0.2])
+    pads = hand.fingertips
+    box = ph.Box([0.1, 0.04, 0.02], position=[0.0, 0.005, -0.1453])
+    fixed = hand.close(q_open, box)
+    assert set(fixed.contacts.links) == set(pads[:2])
+    free = hand.close(q_open, box, slide_object=True)
+    assert set(free.contacts.links) == set(pads) and free.all_touched
+    y, z = free.object_shift[1:]
+    assert abs(y + 0.005) <= TOL and abs(z) <= 0.02 * abs(y)  # along the pads' normals
+    assert len(free.contacts.patches) == 3
+
+
+def test_sliding_leaves_hands_without_coupled_jaws_alone(vice: ph.Hand) -> None:
+    """The vice's one DoF moves one jaw (the other is fixed): nothing to centre."""
+    box = box_between(-0.03, 0.01, 0.005, 0.035)
+    fixed = vice.close([0.0], box, direction=[1.0])
+    free = vice.close([0.0], box, direction=[1.0], slide_object=True)
+    assert free.q[0] == fixed.q[0] and np.array_equal(free.object_shift, np.zeros(3))
+    assert free.touched == ("moving_jaw",)

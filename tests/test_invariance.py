@@ -342,3 +342,75 @@ def test_tolerances_are_refused_unless_finite_and_in_range(name, value):
         ph.form_closure(A, **{name: value})
     with pytest.raises(InvalidInputError, match=name):
         ph.partial_form_closure(A, np.eye(6)[:, :2], **{name: value})
+
+
+# ---------------------------------------------------------------- a pad sliding on a face
+
+#: Quality indices of one patch, its object moved, agree to this (relative): the same
+#: Newton problem up to the order of the contacts and the origin of the wrenches.
+INDEX_RTOL = 1e-9
+
+
+def jaw_on_box(hand: ph.Hand, size, position, mu: float = 0.5):
+    box = ph.Box(size, position=position)
+    closed = hand.close([0.0], box, friction=mu)
+    g = hand.grasp(closed.q, closed.contacts.contacts, object_origin=box.position, obj=box)
+    return closed.contacts.patches, ph.force_closure(g), ph.quality_index(g).value
+
+
+@pytest.mark.parametrize(
+    "size, shift",
+    [
+        ([0.06, 0.04, 0.03], [0.0, 0.005, 0.0]),  # the box face inside the pad, moved in y
+        ([0.06, 0.04, 0.03], [0.0, 0.0, -0.005]),  # ... and in z
+        ([0.06, 0.04, 0.03], [0.0, 0.0, 0.01]),  # now overhanging the pad's top edge
+        ([0.06, 0.1, 0.05], [0.0, 0.0, 0.005]),  # the pad inside the box face
+    ],
+)
+def test_a_box_sliding_along_the_jaws_keeps_its_verdict_and_index(size, shift):
+    """The parallel jaw on a box slid along its pads, through detection, G, Eq. (10), the
+    Newton test and the index.
+
+    Each jaw's patch is the overlap rectangle of its face and the box's; the two are one
+    rectangle translated along x (tests/test_patches.py checks them). Whatever that
+    rectangle, the one squeeze of the jaw is p* = the unit normal at each of the 8 vertices
+    (Corollary 1, derived in tests/test_patches.py), so E = p*/‖p*‖, and the index, which
+    depends on E, the normals, μ and the force bounds alone, is the same for every slide:
+    the overlap shrinking (third case) changes the patch, not the index.
+    """
+    hand = ph.load_hand("parallel_jaw")
+    _, fc, index = jaw_on_box(hand, size, [0.0, 0.0, 0.0])
+    moved_patches, moved_fc, moved_index = jaw_on_box(hand, size, shift)
+    assert fc.is_force_closure and moved_fc.is_force_closure and moved_fc.check()
+    assert moved_index == pytest.approx(index, rel=INDEX_RTOL)
+    pad_z = (-0.02, 0.02)  # robots/parallel_jaw.urdf: the jaws' boxes are 4 cm tall
+    lo, hi = max(pad_z[0], shift[2] - size[2] / 2), min(pad_z[1], shift[2] + size[2] / 2)
+    for p in moved_patches:
+        assert len(p) == 4 and np.ptp(p.vertices[:, 2]) == pytest.approx(hi - lo, abs=1e-9)
+
+
+def test_a_box_sliding_along_the_pr2_pads_keeps_its_verdict_and_index():
+    """PR2's pads on a box face that contains them: slid 5 mm along the face (x, then z),
+    the box leaves both patches where they are (the pads do not move), so the grasp is the
+    same but for the origin of its wrenches (the box's centre): same verdict, same index."""
+    from test_patches import GAP, pad_meshes
+
+    hand = ph.load_hand("pr2_gripper")
+    q = np.array([0.3])
+    meshes = pad_meshes(hand, q)
+    half = min(float(np.abs(W[:, 1]).min()) for W in meshes.values()) - GAP
+    every = np.vstack(list(meshes.values()))
+    centre = np.array([every[:, 0].mean(), 0.0, every[:, 2].mean()])
+    results = []
+    for shift in ([0.0, 0.0, 0.0], [0.005, 0.0, 0.0], [0.0, 0.0, 0.005]):
+        box = ph.Box([0.2, 2 * half, 0.2], position=centre + shift)
+        found = hand.find_contacts(q, box, links=list(hand.fingertips), friction=0.1)
+        g = hand.grasp(q, found.contacts, object_origin=box.position)
+        fc = ph.force_closure(g)
+        assert fc.is_force_closure and fc.check()
+        results.append((found.patches, ph.quality_index(g).value))
+    (patches, index), *moved = results
+    for other_patches, other_index in moved:
+        assert other_index == pytest.approx(index, rel=INDEX_RTOL)
+        for a, b in zip(patches, other_patches, strict=True):
+            assert np.allclose(a.vertices, b.vertices, atol=1e-12)
