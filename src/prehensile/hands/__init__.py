@@ -8,7 +8,8 @@ same kinematics),
 (:class:`~prehensile.Hand`),
 ``jacobian`` (J of a contact set), ``loading`` (:func:`~prehensile.load_hand`),
 ``catalogue``, ``objects`` and ``geometry``, ``collision``, ``contact_options`` (what
-contacts are found with), ``contact_detection``,
-``closing``, ``detector``, ``contact_report``, ``hand_model`` (the protocol detection needs of
+contacts are found with), ``contact_detection``, ``patches`` (coal's contact patches: a pad
+on a face), ``closing`` with ``marching`` (the motion) and ``sliding`` (coupled jaws on an
+object that slides), ``detector``, ``contact_report``, ``hand_model`` (the protocol detection needs of
 a hand) and ``carried`` (contacts carried with their links).
 """
