@@ -25,13 +25,13 @@ nearest surface point and the normal coal's (the pad's).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import coal
 import numpy as np
 from numpy.typing import NDArray
 
-from ..model.contact import normal_frame
 from .collision import GJK_TOLERANCE, HandCollision
 
 __all__ = ["AXIS_TOL", "MERGE_RTOL", "TouchRegion", "touching_region"]
@@ -39,6 +39,9 @@ __all__ = ["AXIS_TOL", "MERGE_RTOL", "TouchRegion", "touching_region"]
 #: Patch corners closer than this fraction of the patch's extent are one corner; a corner
 #: this close (relative) to the line through its neighbours is on an edge and dropped.
 MERGE_RTOL = 1e-6
+
+#: Shapes whose support set is always one point: they touch at the witness point.
+_STRICTLY_CONVEX = (coal.Sphere, coal.Ellipsoid)
 
 #: A cylinder or cone touches with its flat cap when its axis is this close (1 − ``|cos|``)
 #: to the normal; otherwise with its curved side.
@@ -88,6 +91,12 @@ def touching_region(
     """
     p_obj, p_hand, n = witness
     point = TouchRegion(p_obj[None], p_hand[None], n)
+    obj = scene.obj
+    assert obj is not None  # bound
+    if isinstance(obj.geometry, _STRICTLY_CONVEX) or isinstance(
+        scene.geometries[i], _STRICTLY_CONVEX
+    ):
+        return point  # touches at one point whatever the other shape: no query
     raw = scene.patch(i, tolerance + GJK_TOLERANCE, depth)
     if raw is None:
         return point
@@ -96,8 +105,6 @@ def touching_region(
     if len(keep) <= 1:
         return point
     on_object, on_hand = on_object[keep], on_hand[keep]
-    obj = scene.obj
-    assert obj is not None  # bound
     rotation = np.asarray(scene.gdata.oMg[i].rotation)
     if _curved(obj.geometry, obj.rotation, outward) or _curved(
         scene.geometries[i], rotation, outward
@@ -123,31 +130,51 @@ def touching_region(
 
 def _corners(points: NDArray[np.float64], normal: NDArray[np.float64]) -> list[int]:
     """Indices of the polygon's corners: duplicates merged, corners on an edge dropped."""
-    F = normal_frame(normal / np.linalg.norm(normal))[:, :2]
-    uv = (points - points[0]) @ F
-    extent = float(np.ptp(uv, axis=0).max()) if len(uv) else 0.0
+    uv = [(float(u), float(v)) for u, v in (points - points[0]) @ _plane_axes(normal)]
+    if not uv:
+        return []
+    us, vs = [u for u, _ in uv], [v for _, v in uv]
+    extent = max(max(us) - min(us), max(vs) - min(vs))
     if extent <= 0:
-        return [0] if len(uv) else []
+        return [0]
     tol = MERGE_RTOL * extent
     keep: list[int] = []
-    for j in range(len(uv)):
-        if not keep or np.linalg.norm(uv[j] - uv[keep[-1]]) > tol:
+    for j, (u, v) in enumerate(uv):
+        if not keep or math.hypot(u - uv[keep[-1]][0], v - uv[keep[-1]][1]) > tol:
             keep.append(j)
-    if len(keep) > 1 and np.linalg.norm(uv[keep[0]] - uv[keep[-1]]) <= tol:
+    if len(keep) > 1 and math.dist(uv[keep[0]], uv[keep[-1]]) <= tol:
         keep.pop()
     changed = len(keep) > 2
     while changed and len(keep) > 2:
         changed = False
         for k in range(len(keep)):
-            a, b, c = (uv[keep[(k + s) % len(keep)]] for s in (-1, 0, 1))
-            ac = c - a
-            span = float(np.linalg.norm(ac))
-            off = abs(float(ac[0] * (b - a)[1] - ac[1] * (b - a)[0])) / span if span else 0.0
-            if off <= tol and (b - a) @ ac >= 0 and (b - c) @ -ac >= 0:
+            (ax, ay), (bx, by), (cx, cy) = (uv[keep[(k + s) % len(keep)]] for s in (-1, 0, 1))
+            acx, acy = cx - ax, cy - ay
+            span = math.hypot(acx, acy)
+            off = abs(acx * (by - ay) - acy * (bx - ax)) / span if span else 0.0
+            between = (bx - ax) * acx + (by - ay) * acy >= 0 and (cx - bx) * acx + (
+                cy - by
+            ) * acy >= 0
+            if off <= tol and between:
                 del keep[k]
                 changed = True
                 break
     return keep
+
+
+def _plane_axes(normal: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Two orthonormal axes (3 x 2) of the plane normal to ``normal`` (plain floats)."""
+    x, y, z = (float(c) for c in normal)
+    r = math.sqrt(x * x + y * y + z * z)
+    x, y, z = x / r, y / r, z / r
+    # t1: the axis least along n, made normal to it; t2 = n × t1.
+    if abs(x) < 0.9:
+        a, b, c = 1.0 - x * x, -x * y, -x * z
+    else:
+        a, b, c = -y * x, 1.0 - y * y, -y * z
+    s = math.sqrt(a * a + b * b + c * c)
+    a, b, c = a / s, b / s, c / s
+    return np.array([[a, y * c - z * b], [b, z * a - x * c], [c, x * b - y * a]])
 
 
 def _curved(
