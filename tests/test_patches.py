@@ -138,6 +138,24 @@ def test_the_jaw_closing_on_a_box_gives_the_overlap_rectangles(jaw, size, positi
                 assert d.hand_point[0] == pytest.approx(JAWS[name]["x"](result.q[0]), abs=1e-9)
 
 
+def test_a_hull_or_a_convex_mesh_of_the_box_gives_the_same_rectangles(jaw, tmp_path) -> None:
+    """The box as a ConvexHull or a convex STL: the same faces, the same patches. A mesh
+    used as triangles (not convex) has no patches from coal: one point per jaw."""
+    trimesh = pytest.importorskip("trimesh")
+    size = (0.06, 0.04, 0.04)
+    box = ph.Box(size)
+    corners = [[x, y, z] for x in (-0.03, 0.03) for y in (-0.02, 0.02) for z in (-0.02, 0.02)]
+    path = tmp_path / "box.stl"
+    trimesh.creation.box(size).export(path)
+    for obj in (ph.ConvexHull(corners), ph.Mesh(path, convex=True)):
+        patches = jaw.close([0.0], obj).contacts.patches
+        assert len(patches) == 2
+        for p in patches:
+            assert same_points(p.vertices, overlap_rectangle(str(p.link), box), COAL_EPS)
+    triangles = jaw.close([0.0], ph.Mesh(path, convex=False)).contacts
+    assert triangles.patches == () and len(triangles) == 2
+
+
 def stacked_normals(contacts: list[ph.Contact]) -> np.ndarray:
     return np.concatenate([c.normal for c in contacts])
 

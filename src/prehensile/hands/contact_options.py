@@ -61,8 +61,8 @@ class ContactOptions:
             contact at the distance query's witness point (a single, arbitrary point of the
             patch); ``"soft_finger"`` one soft finger at the patch's centroid with
             μ_t = μ ρ̄ from the patch size (:meth:`~prehensile.ContactPatch.soft_finger`).
-            Curved surfaces (a sphere, a cylinder's or a capsule's side) touch at one point
-            whatever the mode.
+            Curved surfaces (a sphere, a cylinder's or a capsule's side) and non-convex
+            meshes touch at one point whatever the mode.
         patch_tolerance: Points of a touching geometry within this distance (m) of the
             object's surface belong to its patch (``tolerance`` if None): the depth over
             which a pad is taken to conform to the object.

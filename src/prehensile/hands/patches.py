@@ -15,7 +15,9 @@ separating plane) and cleans it into a convex polygon, a segment or a point:
 * curved surfaces touch at one point: a sphere's patch is its witness point; a cylinder's,
   cone's or capsule's side on a pad touches along a line whose points differ only in where
   a curved body would roll, and is reported as one point at that line's midpoint (the same
-  wherever the pad slides along it). A cylinder's flat cap is a face like any other.
+  wherever the pad slides along it). A cylinder's flat cap is a face like any other;
+* coal's patches are between convex shapes: an object meshed as triangles (a non-convex
+  :class:`~prehensile.Mesh`) touches at its witness point.
 
 The object's points of the patch are the contact positions, on its surface: where the
 patch lies on a face of the object, coal's corners moved onto the face's plane and the
