@@ -33,9 +33,12 @@ class DetectedContact:
         link: The hand link the geometry belongs to.
         geometry: Name of the collision geometry (Pinocchio's ``GeometryObject.name``).
         distance: Signed distance (m) between the geometry and the object: > 0 a gap,
-            < 0 penetration.
+            < 0 penetration (for a patch vertex, its geometry's).
         hand_point: The witness point on the hand geometry (world frame); ``hand_point −
-            contact.position`` is ``distance`` times the outward normal.
+            contact.position`` is ``distance`` times the outward normal. For a patch vertex,
+            the matching corner of the hand's side of coal's patch (at ``distance`` from the
+            object's side along the normal; on the pad itself where the pad is parallel to
+            the face).
     """
 
     contact: Contact
