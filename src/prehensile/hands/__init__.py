@@ -10,6 +10,6 @@ same kinematics),
 ``catalogue``, ``objects`` and ``geometry``, ``collision``, ``contact_options`` (what
 contacts are found with), ``contact_detection``, ``patches`` (coal's contact patches: a pad
 on a face), ``closing`` with ``marching`` (the motion) and ``sliding`` (coupled jaws on an
-object that slides), ``detector``, ``contact_report``, ``hand_model`` (the protocol detection needs of
-a hand) and ``carried`` (contacts carried with their links).
+object that slides), ``detector``, ``contact_report``, ``hand_model`` (the protocol
+detection needs of a hand) and ``carried`` (contacts carried with their links).
 """
