@@ -13,8 +13,9 @@ of a circle at c_2, but it is the reading the printed GN requires (its second co
 (1, 0, √2/2) = (n_2; c_2 × n_2) holds only for n_2 = [1 0]) and the one W_2 and w_3 of the
 text are computed with.
 
-Solving strategy: prehensile.free_motion_cone runs Algorithm 1 (C(4, 2) = 6 intersections,
-sign test, extreme rays); form closure and the interior test come from LPs.
+Solving strategy: prehensile.free_motion_cone(method="enumeration") runs Algorithm 1
+(C(4, 2) = 6 intersections, sign test, extreme rays); form closure and the interior test
+come from LPs.
 """
 
 import sys
@@ -61,7 +62,7 @@ def main() -> int:
     expect(np.linalg.matrix_rank(GN) == 3, "GN has full row rank")
 
     print("\nfour contacts:")
-    cone = ph.free_motion_cone(GN)
+    cone = ph.free_motion_cone(GN, method="enumeration")  # Algorithm 1 as printed
     report(cone)
     expect(cone.intersections == 6, "Algorithm 1 forms the paper's six intersections")
     expect(same_rays(cone.rays, [W1, W2]), "CB(U_f) = {w_1, w_2}")
@@ -79,7 +80,7 @@ def main() -> int:
     expect(part.is_form_closure and part.check(), "x translations are form-restrained")
 
     print("\nc_4 removed:")
-    cone3 = ph.free_motion_cone(GN[:, :3])
+    cone3 = ph.free_motion_cone(GN[:, :3], method="enumeration")
     report(cone3)
     expect(np.all(GN[:, :3].T @ W3 <= 1e-12), "NᵀGᵀw_3 ≤ 0, so w_3 is reversed (as the paper says)")
     expect(same_rays(cone3.rays, [W1, W2, -W3]), "CB(U_f) = {w_1, w_2, −w_3}")

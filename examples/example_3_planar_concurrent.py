@@ -46,7 +46,7 @@ def main() -> int:
     print("GN:\n", GN)
     expect(np.allclose(GN, PAPER_GN), "GN equals the paper's matrix")
 
-    cone = ph.free_motion_cone(GN)
+    cone = ph.free_motion_cone(GN, method="enumeration")  # Algorithm 1 as printed
     print("lineality W (columns):\n", np.round(cone.lineality, 4))
     print("rays (columns):\n", np.round(cone.rays, 4))
     print(f"CB(U_f) has {cone.convex_basis.shape[1]} vectors; {cone.intersections} intersections")

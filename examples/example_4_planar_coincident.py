@@ -41,7 +41,7 @@ def main() -> int:
     expect(np.allclose(GN, PAPER_GN), "GN equals the paper's matrix")
 
     print("\nthree contacts:")
-    cone = ph.free_motion_cone(GN)
+    cone = ph.free_motion_cone(GN, method="enumeration")  # Algorithm 1 as printed
     print(f"  lineality dimension {cone.h}, {cone.rays.shape[1]} rays")
     expect(spans_y_theta(cone.lineality), "W = span{w_1, w_2} = the (y, θ) plane")
     expect(cone.intersections == 3, "the limit case takes the 3 constraints as candidates")
@@ -53,7 +53,7 @@ def main() -> int:
     expect(part.is_form_closure, "x translations are form-restrained (both sides pinned)")
 
     print("\nc_3 removed:")
-    cone2 = ph.free_motion_cone(GN[:, :2])
+    cone2 = ph.free_motion_cone(GN[:, :2], method="enumeration")
     print("  rays (columns):\n", np.round(cone2.rays, 4))
     expect(spans_y_theta(cone2.lineality), "W is unchanged")
     expect(

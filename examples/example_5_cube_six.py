@@ -64,7 +64,7 @@ def main() -> int:
     expect(not fc.is_form_closure and fc.reuleaux_somov is not None, "Reuleaux–Somov decides")
     expect(fc.check(), "the free motion is certified from GN alone")
 
-    cone = ph.free_motion_cone(GN)
+    cone = ph.free_motion_cone(GN, method="enumeration")  # Algorithm 1 as printed
     W = np.array(PAPER_W, float).T
     W /= np.linalg.norm(W, axis=0)
     cos = cone.rays.T @ W

@@ -1,6 +1,13 @@
-"""The free-motion cone (Algorithm 1) against the paper's examples and cdd's vertex enumeration."""
+"""The free-motion cone (Algorithm 1) against the paper's examples, cdd's vertex enumeration
+and an exact (rational) enumeration of integer constraint matrices.
 
+Both methods of :func:`prehensile.free_motion_cone` are checked: the double description (the
+default) and the paper's enumeration of intersections.
+"""
+
+import itertools
 import math
+from fractions import Fraction
 
 import cdd
 import numpy as np
@@ -101,14 +108,107 @@ def assert_matches_cdd(A: np.ndarray, cone: ph.FreeMotionCone) -> None:
     assert same_rays(cone.rays, rays, L), (cone.rays, rays)
 
 
+METHODS = ("double_description", "enumeration")
+
+
+# ------------------------------------------------------------------ exact oracle
+
+
+def exact_nullspace(rows: list[list[Fraction]], d: int) -> list[list[Fraction]]:
+    """A basis of {u ∈ Q^d : r·u = 0 for every row r}, by Gauss–Jordan in rationals."""
+    M = [list(r) for r in rows]
+    pivots: list[int] = []
+    row = 0
+    for col in range(d):
+        pivot = next((i for i in range(row, len(M)) if M[i][col] != 0), None)
+        if pivot is None:
+            continue
+        M[row], M[pivot] = M[pivot], M[row]
+        M[row] = [x / M[row][col] for x in M[row]]
+        for i in range(len(M)):
+            if i != row and M[i][col] != 0:
+                f = M[i][col]
+                M[i] = [a - f * b for a, b in zip(M[i], M[row])]
+        pivots.append(col)
+        row += 1
+    basis = []
+    for free in (c for c in range(d) if c not in pivots):
+        u = [Fraction(0)] * d
+        u[free] = Fraction(1)
+        for i, col in enumerate(pivots):
+            u[col] = -M[i][free]
+        basis.append(u)
+    return basis
+
+
+def exact_cone(A: np.ndarray) -> tuple[int, list[np.ndarray], bool, bool]:
+    """h, the extreme rays (unit floats of exact rationals), A.D. and S.A.D. of an integer A.
+
+    Algorithm 1 in exact arithmetic, written here from Propositions 3, 5 and 6: the lineality
+    is N(Aᵀ); every ray of the pointed part, in its orthogonal complement, is fixed by
+    r − 1 independent active constraints, so each (r − 1)-subset whose constraints and the
+    lineality leave a one-dimensional solution gives a candidate, kept (or negated) when
+    every constraint is non-negative on it.
+    """
+    d, n = A.shape
+    cols = [[Fraction(int(x)) for x in A[:, i]] for i in range(n)]
+    L = exact_nullspace(cols, d)
+    h = len(L)
+    r = d - h
+    rays: dict[tuple[Fraction, ...], list[Fraction]] = {}
+    for subset in itertools.combinations(range(n), r - 1):
+        N = exact_nullspace([cols[i] for i in subset] + L, d)
+        if len(N) != 1:
+            continue
+        u = N[0]
+        s = [sum(a * b for a, b in zip(c, u)) for c in cols]
+        if all(x <= 0 for x in s):
+            u = [-x for x in u]
+        elif not all(x >= 0 for x in s):
+            continue
+        top = max(abs(x) for x in u)
+        rays[tuple(x / top for x in u)] = u
+    units = [np.array([float(x) for x in u]) for u in rays.values()]
+    units = [u / np.linalg.norm(u) for u in units]
+    exact_rank = d - len(exact_nullspace(list(rays.values()), d)) if rays else 0
+    return h, units, h > 0 or bool(rays), h + exact_rank == d
+
+
+def integer_constraints(rng: np.random.Generator, n: int, planar: bool, box: bool) -> np.ndarray:
+    """GN of n contacts at integer points with integer normals: integer entries.
+
+    Either anywhere in [−2, 2]^dim with normals in {−1, 0, 1}^dim, or (``box``) on the faces
+    of that cube with the inward face normals, where form closure and opposed pairs (A.D.
+    but not S.A.D.) are common. Small integers make coincident, parallel, coplanar and
+    concurrent contacts common too: the degenerate cases, where an active set is decided to
+    a tolerance in floating point.
+    """
+    dim = 2 if planar else 3
+    points = rng.integers(-2, 3, size=(n, dim))
+    if box:
+        axis = rng.integers(0, dim, size=n)
+        side = rng.choice([-2, 2], size=n)
+        points[np.arange(n), axis] = side
+        normals = np.zeros((n, dim), dtype=int)
+        normals[np.arange(n), axis] = -np.sign(side)
+    else:
+        normals = rng.integers(-1, 2, size=(n, dim))
+        normals[~normals.any(axis=1), 0] = 1
+    if planar:
+        moment = points[:, 0] * normals[:, 1] - points[:, 1] * normals[:, 0]
+        return np.vstack([normals.T, moment]).astype(float)
+    return np.vstack([normals.T, np.cross(points, normals).T]).astype(float)
+
+
 # ------------------------------------------------------------------ the paper's examples
 
 
+@pytest.mark.parametrize("method", METHODS)
 @pytest.mark.parametrize("name", sorted(PAPER_CONES))
-def test_paper_examples_convex_basis(name):
+def test_paper_examples_convex_basis(name, method):
     lineality, rays, accessible, strongly = PAPER_CONES[name]
     A = gn_matrix(*paper_example(name))
-    cone = ph.free_motion_cone(A)
+    cone = ph.free_motion_cone(A, method=method)
     assert same_subspace(cone.lineality, lineality)
     assert same_rays(cone.rays, rays)
     assert cone.is_accessible is accessible
@@ -128,12 +228,14 @@ def test_paper_examples_convex_basis(name):
 def test_algorithm1_forms_the_papers_number_of_intersections(name, intersections):
     # Ex. 2: C(4, 2) two-by-two; Ex. 3: one at a time (d − h − 1 = 1); Ex. 4: the limit
     # case takes the three constraints themselves; Ex. 5: C(6, 5)
-    cone = ph.free_motion_cone(gn_matrix(*paper_example(name)))
+    cone = ph.free_motion_cone(gn_matrix(*paper_example(name)), method="enumeration")
     assert cone.intersections == intersections
+    assert cone.method == "enumeration"
 
 
-def test_example1_cube_has_no_free_motion():
-    cone = ph.free_motion_cone(gn_matrix(*example1_cube()))
+@pytest.mark.parametrize("method", METHODS)
+def test_example1_cube_has_no_free_motion(method):
+    cone = ph.free_motion_cone(gn_matrix(*example1_cube()), method=method)
     assert cone.h == 0 and cone.rays.shape[1] == 0
     assert not cone.is_accessible and not cone.is_strongly_accessible
     assert cone.check()
@@ -149,14 +251,15 @@ def test_accepts_a_grasp():
 # ------------------------------------------------------------------ random sets vs cdd
 
 
+@pytest.mark.parametrize("method", METHODS)
 @pytest.mark.parametrize("planar", [False, True], ids=["3d", "planar"])
-def test_random_cones_match_cdd(rng, planar):
+def test_random_cones_match_cdd(rng, planar, method):
     nontrivial = 0
     for trial in range(60):
         n = int(rng.integers(1, 8 if planar else 10))
         spread = [0.3, 1.0, 3.0][trial % 3]
         A = gn_matrix(*random_contacts(rng, n, planar, spread))
-        cone = ph.free_motion_cone(A)
+        cone = ph.free_motion_cone(A, method=method)
         assert cone.check()
         assert_matches_cdd(A, cone)
         assert_minimal(cone)
@@ -185,11 +288,12 @@ def rank_deficient_sets(rng):
     yield "planar-parallel", np.column_stack([s[:4], 0 * s[:4]]), np.tile([0, 1.0], (4, 1))
 
 
-def test_rank_deficient_and_limit_cases_match_cdd(rng):
+@pytest.mark.parametrize("method", METHODS)
+def test_rank_deficient_and_limit_cases_match_cdd(rng, method):
     seen = set()
     for name, points, normals in rank_deficient_sets(rng):
         A = gn_matrix(points, normals)
-        cone = ph.free_motion_cone(A)
+        cone = ph.free_motion_cone(A, method=method)
         assert 0 < cone.h < cone.d, name
         assert cone.check(), name
         assert_matches_cdd(A, cone)
@@ -205,17 +309,69 @@ def test_twenty_contacts_in_space(rng):
     points[:, 2] = -np.abs(points[:, 2])
     normals[:, 2] = np.abs(normals[:, 2])
     A = gn_matrix(points, normals)
+    enumerated = ph.free_motion_cone(A, method="enumeration")
+    assert enumerated.intersections == math.comb(20, 5)
     cone = ph.free_motion_cone(A)
-    assert cone.intersections == math.comb(20, 5)
+    assert cone.method == "double_description"
     assert cone.rays.shape[1] > 0
-    assert cone.check()
+    assert cone.check() and enumerated.check()
     assert_matches_cdd(A, cone)
+    assert_matches_cdd(A, enumerated)
+    # the double description forms a few candidates per ray, not one per subset
+    assert cone.intersections < math.comb(20, 5) / 10
+
+
+def test_many_contacts_match_cdd(rng):
+    # beyond what the enumeration affords in a test: C(40, 5) = 658 008 subsets
+    for n in (30, 40):
+        for _ in range(3):
+            points, normals = random_contacts(rng, n, False, 0.2)
+            points[:, 2] = -np.abs(points[:, 2])
+            normals[:, 2] = np.abs(normals[:, 2])
+            A = gn_matrix(points, normals)
+            cone = ph.free_motion_cone(A)
+            assert cone.check()
+            assert_matches_cdd(A, cone)
+            assert cone.is_strongly_accessible == highs_strongly_accessible(A)
+
+
+@pytest.mark.parametrize("planar", [False, True], ids=["3d", "planar"])
+def test_integer_grasps_match_exact_arithmetic(rng, planar):
+    """Degenerate integer grasps: rays, lineality and the classification of Definition 3."""
+    seen = {"not_accessible": 0, "accessible": 0, "strongly_accessible": 0}
+    degenerate = 0
+    for trial in range(100):
+        box = trial % 2 == 1
+        n = int(rng.integers(1, 8 if planar else 11))
+        A = integer_constraints(rng, n, planar, box)
+        h, rays, accessible, strongly = exact_cone(A)
+        for method in METHODS:
+            cone = ph.free_motion_cone(A, method=method)
+            assert cone.h == h, (A, method)
+            assert cone.rays.shape[1] == len(rays), (A, method)
+            if rays:
+                cos = cone.rays.T @ np.column_stack(rays)
+                assert np.all(cos.max(axis=1) > 1 - 1e-12), (A, method)
+            assert (cone.is_accessible, cone.is_strongly_accessible) == (accessible, strongly)
+            assert cone.check(), (A, method)
+        seen[ph.free_motion_cone(A).status] += 1
+        if rays:  # more active constraints at a ray than the d − h − 1 that fix it
+            slack = A.T @ np.column_stack(rays)
+            degenerate += int(np.any((np.abs(slack) < 1e-12).sum(axis=0) > A.shape[0] - h - 1))
+    assert min(seen.values()) >= 3, seen
+    assert degenerate >= 10
 
 
 def test_refuses_beyond_max_intersections(rng):
     A = gn_matrix(*random_contacts(rng, 12, False, 1.0))
     with pytest.raises(ph.InvalidInputError, match="C\\(12, 5\\) = 792"):
-        ph.free_motion_cone(A, max_intersections=100)
+        ph.free_motion_cone(A, method="enumeration", max_intersections=100)
+
+
+def test_refuses_an_unknown_method():
+    A = gn_matrix(*paper_example("example2"))
+    with pytest.raises(ph.InvalidInputError, match="method"):
+        ph.free_motion_cone(A, method="qhull")  # type: ignore[arg-type]
 
 
 # ------------------------------------------------------------------ invariances
@@ -253,15 +409,16 @@ def test_rigid_motion_maps_the_cone(rng, planar):
         assert moved.is_strongly_accessible == cone.is_strongly_accessible
 
 
-def test_permutation_and_duplicates_leave_the_cone_unchanged(rng):
+@pytest.mark.parametrize("method", METHODS)
+def test_permutation_and_duplicates_leave_the_cone_unchanged(rng, method):
     for _ in range(15):
         points, normals = random_contacts(rng, 6, False, 1.0)
         A = gn_matrix(points, normals)
-        cone = ph.free_motion_cone(A)
+        cone = ph.free_motion_cone(A, method=method)
         perm = rng.permutation(6)
-        permuted = ph.free_motion_cone(A[:, perm])
+        permuted = ph.free_motion_cone(A[:, perm], method=method)
         np.testing.assert_allclose(permuted.rays, cone.rays, atol=1e-9)  # same sorted order
-        doubled = ph.free_motion_cone(np.hstack([A, A[:, :3]]))  # coincident contacts
+        doubled = ph.free_motion_cone(np.hstack([A, A[:, :3]]), method=method)  # coincident
         assert same_rays(doubled.rays, cone.rays)
 
 

@@ -14,11 +14,10 @@ The lineality and the rays are returned, and checked, in the user's frame.
 
 from __future__ import annotations
 
-import itertools
 import math
-from collections.abc import Iterator
 from dataclasses import dataclass, field
-from typing import Any
+from functools import lru_cache
+from typing import Any, Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -36,16 +35,15 @@ from ..numerics.linalg import (
 )
 from ..results import CertificateCheck
 from .certificates import CERTIFICATE_TOL, as_constraint_matrix, check_free_motion
+from .free_motion_enumeration import MAX_INTERSECTIONS, enumerated_rays
 
 #: In Algorithm 1, |a_iᵀw| ≤ CONE_TOL‖a_i‖ (w a unit vector) counts as "constraint i active".
 CONE_TOL = 1e-9
-#: Algorithm 1 refuses to enumerate more than this many (d−h−1)-subsets of contacts.
-MAX_INTERSECTIONS = 5_000_000
 
-# two unit rays this close to parallel are one ray whatever their active sets
-_ROUND_OFF = 64 * float(np.finfo(float).eps)
-# subsets per vectorised batch in Algorithm 1 (bounds memory to a few tens of MB)
-_CHUNK = 16_384
+#: How the rays are found: ``"double_description"`` (compiled, the default) or
+#: ``"enumeration"`` (Algorithm 1 as the paper states it).
+ConeMethod = Literal["double_description", "enumeration"]
+_METHODS = ("double_description", "enumeration")
 
 
 @dataclass(frozen=True, eq=False)
@@ -65,7 +63,10 @@ class FreeMotionCone:
         is_strongly_accessible: Definition 3, S.A.D.: U_f has interior points, i.e. CB(U_f)
             spans R^d (Proposition 6).
         rank: Rank of A (d − h).
-        intersections: Number of constraint-hyperplane intersections Algorithm 1 formed.
+        intersections: Number of candidate rays formed, each an intersection of constraint
+            hyperplanes: C(n, d − h − 1) for Algorithm 1's enumeration; for the double
+            description the d − h rays of its first simplicial cone and one per pair of
+            adjacent rays split by a constraint.
         A: The constraint matrix (d x n).
         normalised: The lineality (orthonormal) and unit rays of A normalised, An = T A / c
             (:func:`~prehensile.numerics.linalg.normalised_wrenches`), of which ``lineality``
@@ -84,6 +85,7 @@ class FreeMotionCone:
     normalised: tuple[NDArray[np.float64], NDArray[np.float64]] | None = field(
         default=None, repr=False
     )
+    method: str = "double_description"
 
     @property
     def d(self) -> int:
@@ -230,14 +232,15 @@ class FreeMotionCone:
 def free_motion_cone(
     A_or_grasp: ArrayLike | Grasp,
     *,
+    method: ConeMethod = "double_description",
     tol: float = CONE_TOL,
     rank_rtol: float = RANK_RTOL,
     max_intersections: int = MAX_INTERSECTIONS,
 ) -> FreeMotionCone:
-    """The free-motion cone U_f and its convex basis CB(U_f) by the paper's Algorithm 1.
+    """The free-motion cone U_f and its convex basis CB(U_f), the output of Algorithm 1.
 
     Let h = d − rank A and W = N(Aᵀ) (the lineality, Proposition 3); W_i is the nullspace
-    of the i-th constraint aᵢᵀ.
+    of the i-th constraint aᵢᵀ. Algorithm 1 (``method="enumeration"``):
 
     * Full rank (h = 0): intersect the W_i d − 1 at a time; each intersection gives one
       vector w (several, a basis, when the d − 1 constraints are dependent).
@@ -254,63 +257,83 @@ def free_motion_cone(
     at w have rank d − h − 1 (duplicates share their active set and are merged). CB(U_f) is
     these rays together with ±(a basis of W).
 
+    The default, ``method="double_description"``, finds the same extreme rays, in the same
+    coordinates of W⊥, by the double description method (the method of cddlib, compiled:
+    :mod:`prehensile.numerics.motion_kernel`): the constraints are added one at a time to
+    the simplicial cone of d − h independent ones, each new ray the intersection of a
+    constraint's hyperplane with the 2-face of two adjacent rays it separates. Each ray is
+    then checked as above (free, active set of rank d − h − 1) and recomputed as the null
+    vector of its active constraints. Its cost grows with the number of rays rather than
+    of subsets: C(20, 5) = 15 504 intersections for 20 contacts in space, about 50 ms by
+    enumeration, some 70 rays by double description, about 1 ms. Where the double
+    description cannot start (no d − h constraints independent to the rank tolerance), the
+    enumeration runs.
+
     All of it runs on A normalised, An = T A / c with T the invertible map of
     :func:`~prehensile.numerics.linalg.normalised_wrenches`; its lineality and rays map back
     by u = Tᵀu' (the rays made orthogonal to the lineality and unit in the user's frame), so
     the classification, the number of rays and h do not depend on the origin or the length
     unit.
 
-    Cost: C(n, d − h − 1) intersections, each a small QR, done in vectorised batches of
-    16384, some 3–4 µs each: C(20, 5) = 15 504 for 20 contacts in space (about 50 ms),
-    C(30, 5) = 142 506 for 30 (about 0.4 s), C(40, 5) = 658 008 for 40 (about 3 s); in the plane
-    C(n, 2) stays small for any n. Beyond ``max_intersections`` it refuses. A double-
-    description method (e.g. cdd) is much faster for many contacts; Algorithm 1 is kept
-    here because it is the paper's.
-
     Args:
         A_or_grasp: The d x n constraint matrix, or a :class:`~prehensile.Grasp`.
+        method: ``"double_description"`` or ``"enumeration"`` (see above).
         tol: ``|aᵢᵀw| ≤ tol‖aᵢ‖`` (w unit) counts as active, see :data:`CONE_TOL`.
         rank_rtol: Singular values below rank_rtol·σ_max count as zero.
-        max_intersections: Largest C(n, d − h − 1) accepted.
+        max_intersections: Largest C(n, d − h − 1) the enumeration accepts.
 
     Returns:
         The :class:`FreeMotionCone`.
 
     Raises:
-        InvalidInputError: if A is malformed or the enumeration would exceed
-            ``max_intersections``.
+        InvalidInputError: if A is malformed, the method unknown, or the enumeration would
+            exceed ``max_intersections``.
     """
+    if method not in _METHODS:
+        raise InvalidInputError(f"method must be one of {_METHODS}, got {method!r}")
     A = as_constraint_matrix(A_or_grasp)
     d, n = A.shape
-    if n == 0 or not np.any(A):
-        return FreeMotionCone(np.eye(d), np.zeros((d, 0)), True, True, 0, 0, A)
+    if n == 0 or not A.any():
+        return FreeMotionCone(np.eye(d), np.zeros((d, 0)), True, True, 0, 0, A, None, method)
     # decided on An = Wn A / c: Aᵀu ≥ 0 iff Anᵀu' ≥ 0 with u = Wnᵀu'
     An, Wn = normalised_wrenches(A)
+    if method == "double_description":
+        kernel = _kernel()
+        r, lineality_n, rays_n, count, spans, ok = kernel.cone(An, tol, rank_rtol)
+        if ok:
+            h = d - r
+            if h:
+                # the lineality basis of LAPACK's SVD, as the enumeration has it: any basis
+                # of N(Anᵀ) is exact to rounding there, but mapped to a frame far from the
+                # normalised one (u = Wnᵀu', Wn ill-conditioned) the rounding of some grows
+                lineality_n = np.linalg.svd(An)[0][:, r:]
+                lineality, rays = _user_frame(Wn, lineality_n, rays_n)
+            else:
+                lineality, rays = np.zeros((d, 0)), kernel.user_rays(Wn, rays_n)
+            accessible = h > 0 or rays_n.shape[1] > 0
+            cone = (lineality_n, rays_n)
+            return FreeMotionCone(lineality, rays, accessible, spans, r, count, A, cone, method)
     Uf, s, _ = np.linalg.svd(An)
     r = int(np.sum(s > rank_rtol * s[0]))
     Q = Uf[:, :r]  # orthonormal basis of W⊥ = R(An)
     B = Q.T @ An  # the constraints in W⊥ coordinates: aᵢᵀu' = bᵢᵀ(Qᵀu')
-    k = r - 1  # constraints per intersection: d − h − 1
-    if k == 0:
-        # limit case h = d − 1: the candidates are the constraints themselves
-        candidates = _sign_test(B, B.T.copy(), tol)
-        count = n
-    else:
-        count = math.comb(n, k)
-        if count > max_intersections:
-            raise InvalidInputError(
-                f"Algorithm 1 would form C({n}, {k}) = {count} intersections, more than "
-                f"max_intersections = {max_intersections}; raise the limit or use fewer contacts"
-            )
-        candidates = np.vstack([_sign_test(B, w, tol) for w in _intersections(B, k, rank_rtol)])
-    rays_w = _minimal(B, candidates, tol, rank_rtol)
+    rays_w, count = enumerated_rays(B, tol, rank_rtol, max_intersections)
     rays_n = Q @ rays_w.T  # unit rays of An, orthogonal to N(Anᵀ)
     h = d - r
     accessible = h > 0 or rays_n.shape[1] > 0
     strongly = h + (rank(rays_n, rank_rtol) if rays_n.size else 0) == d
     lineality_n = Uf[:, r:].copy()
     lineality, rays = _user_frame(Wn, lineality_n, rays_n)
-    return FreeMotionCone(lineality, rays, accessible, strongly, r, count, A, (lineality_n, rays_n))
+    normalised = (lineality_n, rays_n)
+    return FreeMotionCone(lineality, rays, accessible, strongly, r, count, A, normalised, method)
+
+
+@lru_cache(maxsize=1)
+def _kernel() -> Any:
+    """The compiled double description, imported on first use (numba's import is not free)."""
+    from ..numerics import motion_kernel
+
+    return motion_kernel
 
 
 def _user_frame(
@@ -400,94 +423,3 @@ def _normalised_generators(
         if R.size:
             R = R / np.linalg.norm(R, axis=0)
     return An, L, R
-
-
-def _subsets(n: int, k: int) -> Iterator[NDArray[np.intp]]:
-    """All k-subsets of range(n) in batches (rows of indices)."""
-    combos = itertools.combinations(range(n), k)
-    while True:
-        chunk = np.fromiter(
-            itertools.chain.from_iterable(itertools.islice(combos, _CHUNK)), dtype=np.intp
-        )
-        if chunk.size == 0:
-            return
-        yield chunk.reshape(-1, k)
-
-
-def _intersections(
-    B: NDArray[np.float64], k: int, rank_rtol: float
-) -> Iterator[NDArray[np.float64]]:
-    """Unit vectors spanning ∩ W_i over every k-subset of constraints (k = r − 1, in R^r).
-
-    A complete QR of each subset's k x r block (as columns) gives the orthogonal
-    complement of their span in its last column: the intersection when the k constraints
-    are independent, one vector of it otherwise. Subsets with a small diagonal entry of R
-    (possibly dependent: σ_min ≤ min|R_ii|) are redone by SVD, which gives the rank and the
-    whole intersection, all of whose basis vectors the paper keeps.
-    """
-    scale = norm2(B)
-    flag = np.sqrt(rank_rtol) * scale  # generous: QR without pivoting only bounds σ_min
-    for idx in _subsets(B.shape[1], k):
-        Mt = np.transpose(B[:, idx], (1, 0, 2))  # (s, r, k): the subset's constraints
-        q, rr = np.linalg.qr(Mt, mode="complete")
-        diag = np.abs(np.diagonal(rr, axis1=1, axis2=2)).min(axis=1)
-        suspect = diag <= flag
-        yield q[~suspect, :, -1]
-        if np.any(suspect):
-            M = np.transpose(Mt[suspect], (0, 2, 1))  # (s', k, r)
-            _, sv, vt = np.linalg.svd(M, full_matrices=True)
-            rank = np.sum(sv > rank_rtol * scale, axis=1)
-            # rows rank..r−1 of Vᵀ span the intersection
-            keep = np.arange(vt.shape[1])[None, :] >= rank[:, None]
-            yield vt[keep]
-
-
-def _sign_test(B: NDArray[np.float64], W: NDArray[np.float64], tol: float) -> NDArray[np.float64]:
-    """Algorithm 1's test on candidate rows W: keep if Bᵀw ≥ 0, negate if ≤ 0, else drop."""
-    norms = np.linalg.norm(W, axis=1)
-    W = W[norms > 0] / norms[norms > 0, None]
-    S = W @ B  # (N, n): aᵢᵀw for every candidate
-    slack = tol * np.linalg.norm(B, axis=0)[None, :]
-    keep = np.all(S >= -slack, axis=1)
-    flip = np.all(S <= slack, axis=1) & ~keep
-    return np.vstack([W[keep], -W[flip]])
-
-
-def _minimal(
-    B: NDArray[np.float64], W: NDArray[np.float64], tol: float, rank_rtol: float
-) -> NDArray[np.float64]:
-    """The extreme rays among the free unit rows W (the vertices of their convex hull).
-
-    In the pointed cone {w : Bᵀw ≥ 0} (B of full row rank r), w is extreme iff the
-    constraints active at w have rank r − 1; an extreme ray is fixed by its active set, so
-    one candidate per active set is enough.
-    """
-    r = B.shape[0]
-    if W.shape[0] == 0:
-        return np.zeros((0, r))
-    S = W @ B
-    active = np.abs(S) <= tol * np.linalg.norm(B, axis=0)[None, :]
-    _, first = np.unique(np.packbits(active, axis=1), axis=0, return_index=True)
-    first = np.sort(first)
-    W, active = W[first], active[first]
-    if r == 1:
-        extreme = np.ones(W.shape[0], dtype=bool)
-    else:
-        M = B.T[None, :, :] * active[:, :, None]  # (N, n, r): only the active constraints
-        sv = np.linalg.svd(M, compute_uv=False)
-        extreme = np.sum(sv > rank_rtol * norm2(B), axis=1) == r - 1
-    W, active = W[extreme], active[extreme]
-    # merge numerically equal rays whose active sets differ by a borderline constraint: equal
-    # to round-off, or within tol of parallel with active sets that fix one ray together
-    # (rank r − 1). Distinct rays come that close where moment rows are scaled down (origins
-    # beyond 1/MOMENT_FLOOR grasp sizes).
-    gram = W @ W.T
-    unique = np.ones(W.shape[0], dtype=bool)
-    for i in range(W.shape[0]):
-        if not unique[i]:
-            continue
-        for j in np.flatnonzero(gram[i, i + 1 :] > 1.0 - tol) + i + 1:
-            union = active[i] | active[j]
-            if gram[i, j] > 1.0 - _ROUND_OFF or rank(B[:, union], rank_rtol) < r:
-                unique[j] = False
-    return W[unique]

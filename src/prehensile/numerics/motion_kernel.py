@@ -1,0 +1,658 @@
+"""The free-motion cone {u : Aᵀu ≥ 0} by the double description method, compiled with numba.
+
+:func:`cone` takes A normalised (d x n) and returns the lineality space N(Aᵀ), the extreme
+rays of the pointed part (in the orthogonal complement W⊥ = R(A)) and whether they span it.
+The rays are built by the double description method (Motzkin et al., 1953; Fukuda and
+Prodon, *Double description method revisited*, 1996, the method of cddlib): starting from
+the r rays of the simplicial cone of r independent constraints, the constraints are added
+one at a time; each splits the current rays into those it keeps (aᵀw ≥ 0), those it
+makes active (aᵀw = 0) and those it cuts off, and every pair of a kept and a cut-off ray
+that are *adjacent* gives a new ray on the constraint's hyperplane, (aᵀp) q − (aᵀq) p.
+Adjacency is decided combinatorially and exactly: two extreme rays are adjacent iff no third
+ray is active at every constraint both are active at (the algebraic test needs their common
+active set to have rank r − 2, which the count of its constraints screens first).
+
+Every decision that the rounding of floating point could flip is taken with the tolerances
+of :func:`prehensile.free_motion_cone`: a constraint is active at a unit ray w when
+``|aᵢᵀw| ≤ tol‖aᵢ‖``, ranks count singular values above ``rank_rtol · σ_max``. At the end each
+ray is checked and made exact to rounding: the constraints active at it must have rank
+r − 1 (an extreme ray), and the ray is replaced by the null vector of those constraints,
+from their singular value decomposition; two rays that are one (their active sets together
+still of rank r − 1) are merged. Singular values come from one-sided Jacobi rotations
+(:func:`jacobi_svd`), accurate for the small singular values the rank decisions read.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+from numpy.typing import NDArray
+
+F = NDArray[np.float64]
+Ints = NDArray[np.int64]
+
+#: Bits of an active-set word (int64, the sign bit never used).
+BITS = 62
+#: Two columns count as orthogonal when |xₚᵀx_q| ≤ JACOBI_TOL · m · ‖xₚ‖‖x_q‖ (m rows): the
+#: rounding of the dot product itself, below which no rotation can improve it.
+JACOBI_TOL = 2.220446049250313e-16
+#: Jacobi sweeps before giving up (convergence is quadratic; a handful suffice).
+JACOBI_SWEEPS = 60
+#: Two unit rays this close to parallel (1 − cos) are one ray whatever their active sets.
+ROUND_OFF = 64 * 2.220446049250313e-16
+
+
+@njit(cache=True)
+def jacobi_svd(X: F, V: F, sv: F) -> None:
+    """One-sided Jacobi SVD of X (m x c): V ← its right singular vectors, sv ← σ; X is kept.
+
+    The columns of X are rotated pairwise until orthogonal (Hestenes); their norms are the
+    singular values, sorted in decreasing order with V's columns. Columns that shrink to
+    rounding level (m < c, or X rank-deficient) are left as they are: their σ counts as 0
+    against any rank tolerance above ~m·eps.
+    """
+    m, c = X.shape
+    tol = JACOBI_TOL * max(m, 1)
+    Y = X.T.copy()  # the columns of X as rows, contiguous (a copy: X is kept)
+    total = 0.0
+    for j in range(c):
+        for i in range(m):
+            total += Y[j, i] * Y[j, i]
+    # a column this small is zero to rounding: rotating it against another changes nothing
+    negligible = tol * tol * total
+    V[:] = 0.0
+    for j in range(c):
+        V[j, j] = 1.0
+    for _ in range(JACOBI_SWEEPS):
+        rotated = False
+        for p in range(c - 1):
+            for q in range(p + 1, c):
+                alpha = 0.0
+                beta = 0.0
+                gamma = 0.0
+                for i in range(m):
+                    alpha += Y[p, i] * Y[p, i]
+                    beta += Y[q, i] * Y[q, i]
+                    gamma += Y[p, i] * Y[q, i]
+                if alpha <= negligible or beta <= negligible:
+                    continue
+                if not abs(gamma) > tol * math.sqrt(alpha * beta):
+                    continue
+                rotated = True
+                zeta = (beta - alpha) / (2.0 * gamma)
+                t = (1.0 if zeta >= 0 else -1.0) / (abs(zeta) + math.sqrt(1.0 + zeta * zeta))
+                cs = 1.0 / math.sqrt(1.0 + t * t)
+                sn = cs * t
+                for i in range(m):
+                    yp = Y[p, i]
+                    Y[p, i] = cs * yp - sn * Y[q, i]
+                    Y[q, i] = sn * yp + cs * Y[q, i]
+                for i in range(c):
+                    vp = V[i, p]
+                    V[i, p] = cs * vp - sn * V[i, q]
+                    V[i, q] = sn * vp + cs * V[i, q]
+        if not rotated:
+            break
+    for j in range(c):
+        acc = 0.0
+        for i in range(m):
+            acc += Y[j, i] * Y[j, i]
+        sv[j] = math.sqrt(acc)
+    for j in range(c):  # selection sort, decreasing, V's columns along
+        best = j
+        for i in range(j + 1, c):
+            if sv[i] > sv[best]:
+                best = i
+        if best != j:
+            sv[j], sv[best] = sv[best], sv[j]
+            for i in range(c):
+                V[i, j], V[i, best] = V[i, best], V[i, j]
+
+
+@njit(cache=True)
+def right_svd(X: F, V: F, sv: F) -> None:
+    """:func:`jacobi_svd` of X (m x c), through its triangular factor when m > c.
+
+    X = Q R (Householder) has the singular values and right singular vectors of R (c x c),
+    so that the rotations work on c rows whatever m.
+    """
+    m, c = X.shape
+    if m <= c:
+        jacobi_svd(X, V, sv)
+        return
+    M = X.copy()
+    for j in range(c):
+        norm2 = 0.0
+        for i in range(j, m):
+            norm2 += M[i, j] * M[i, j]
+        norm = math.sqrt(norm2)
+        if norm == 0.0:
+            continue
+        alpha = -norm if M[j, j] >= 0 else norm
+        v0 = M[j, j] - alpha
+        vnorm2 = norm2 - M[j, j] * M[j, j] + v0 * v0
+        if vnorm2 == 0.0:
+            continue
+        M[j, j] = v0  # v = M[j:, j] − α e_1, in place below the diagonal
+        for col in range(j + 1, c):
+            acc = 0.0
+            for i in range(j, m):
+                acc += M[i, j] * M[i, col]
+            f = 2.0 * acc / vnorm2
+            for i in range(j, m):
+                M[i, col] -= f * M[i, j]
+        M[j, j] = alpha
+        for i in range(j + 1, m):
+            M[i, j] = 0.0
+    jacobi_svd(M[:c], V, sv)
+
+
+@njit(cache=True)
+def _count(word: int) -> int:
+    """The number of set bits."""
+    c = 0
+    while word:
+        word &= word - 1
+        c += 1
+    return c
+
+
+@njit(cache=True)
+def _householder_ray(M: F, k: int, threshold: float, w: F, vs: F, col: F, q: F) -> bool:
+    """For M[:, :k] (r x (r − 1)): True if its rank is r − 1 for sure, its null vector in w.
+
+    Householder QR, M = Q R: the last column of Q spans {v : Mᵀv = 0} when R is invertible,
+    and σ_min(M) = σ_min(R) ≥ 1/‖R⁻¹‖_F, a lower bound within √(r − 1) of the truth; so
+    rank r − 1 is certain when 1/‖R⁻¹‖_F exceeds the threshold (False means "undecided
+    here"). The null vector is signed like w. M is overwritten; vs (r x r), col and q (r)
+    are workspace.
+    """
+    r = M.shape[0]
+    vs[:] = 0.0  # row j: the unit vector of reflector j
+    for j in range(k):
+        norm2 = 0.0
+        for i in range(j, r):
+            norm2 += M[i, j] * M[i, j]
+        norm = math.sqrt(norm2)
+        if norm == 0.0:
+            return False
+        alpha = -norm if M[j, j] >= 0 else norm
+        vnorm2 = norm2 - M[j, j] * M[j, j] + (M[j, j] - alpha) ** 2
+        if vnorm2 == 0.0:
+            return False
+        vn = math.sqrt(vnorm2)
+        vs[j, j] = (M[j, j] - alpha) / vn
+        for i in range(j + 1, r):
+            vs[j, i] = M[i, j] / vn
+        for c in range(j, k):  # M ← (I − 2vvᵀ) M
+            acc = 0.0
+            for i in range(j, r):
+                acc += vs[j, i] * M[i, c]
+            for i in range(j, r):
+                M[i, c] -= 2.0 * acc * vs[j, i]
+    # ‖R⁻¹‖_F from the triangular R = M[:k, :k] (back substitution, column by column)
+    inv2 = 0.0
+    for c in range(k):
+        for i in range(k - 1, -1, -1):
+            acc = 1.0 if i == c else 0.0
+            for t in range(i + 1, k):
+                acc -= M[i, t] * col[t]
+            col[i] = acc / M[i, i]
+            inv2 += col[i] * col[i]
+    if not (math.isfinite(inv2) and 1.0 / math.sqrt(inv2) > threshold):
+        return False
+    q[:] = 0.0  # Q e_r = H_1 ⋯ H_k e_r
+    q[r - 1] = 1.0
+    for j in range(k - 1, -1, -1):
+        acc = 0.0
+        for i in range(j, r):
+            acc += vs[j, i] * q[i]
+        for i in range(j, r):
+            q[i] -= 2.0 * acc * vs[j, i]
+    dot = 0.0
+    for a in range(r):
+        dot += q[a] * w[a]
+    sign = 1.0 if dot >= 0 else -1.0
+    for a in range(r):
+        w[a] = sign * q[a]
+    return True
+
+
+@njit(cache=True)
+def _null_vector(
+    B: F, mask: Ints, r: int, threshold: float, w: F, M: F, vs: F, col: F, q: F
+) -> bool:
+    """If the constraints in ``mask`` have rank r − 1, their null vector into w (sign of w).
+
+    r − 1 constraints, the generic case, are decided by :func:`_householder_ray` where its
+    bound is conclusive; otherwise (more constraints, or a rank near the threshold) by the
+    singular values of X (the columns of B in the mask, as rows): the last right singular
+    vector spans {v : B_Zᵀ v = 0} when exactly r − 1 singular values exceed ``threshold``.
+    M (r x n), vs (r x r), col and q (r) are workspace.
+    """
+    n = B.shape[1]
+    size = 0
+    for i in range(n):
+        if (mask[i // BITS] >> (i % BITS)) & 1:
+            for a in range(r):
+                M[a, size] = B[a, i]
+            size += 1
+    if size < r - 1:
+        return False
+    if size == r - 1:
+        if _householder_ray(M, size, threshold, w, vs, col, q):
+            return True
+        size = 0  # M was overwritten: gather the constraints again
+        for i in range(n):
+            if (mask[i // BITS] >> (i % BITS)) & 1:
+                for a in range(r):
+                    M[a, size] = B[a, i]
+                size += 1
+    X = np.ascontiguousarray(M[:, :size].T)
+    V = np.empty((r, r))
+    sv = np.empty(r)
+    right_svd(X, V, sv)
+    rank = 0
+    for a in range(r):
+        if sv[a] > threshold:
+            rank += 1
+    if rank != r - 1:
+        return False
+    dot = 0.0
+    for a in range(r):
+        dot += V[a, r - 1] * w[a]
+    sign = 1.0 if dot >= 0 else -1.0
+    for a in range(r):
+        w[a] = sign * V[a, r - 1]
+    return True
+
+
+@njit(cache=True)
+def _active(B: F, norms: F, w: F, tol: float, mask: Ints) -> float:
+    """The constraints active at the unit w into ``mask``; returns min aᵢᵀw / ‖aᵢ‖."""
+    r, n = B.shape
+    mask[:] = 0
+    worst = math.inf
+    for i in range(n):
+        acc = 0.0
+        for a in range(r):
+            acc += B[a, i] * w[a]
+        if abs(acc) <= tol * norms[i]:
+            mask[i // BITS] |= 1 << (i % BITS)
+        elif norms[i] > 0:
+            worst = min(worst, acc / norms[i])
+    return worst
+
+
+@njit(cache=True)
+def _inverse(M: F) -> F:
+    """M⁻¹ by Gauss–Jordan elimination with partial pivoting (M small and invertible)."""
+    r = M.shape[0]
+    A = M.copy()
+    inv = np.zeros((r, r))
+    for i in range(r):
+        inv[i, i] = 1.0
+    for j in range(r):
+        p = j
+        for i in range(j + 1, r):
+            if abs(A[i, j]) > abs(A[p, j]):
+                p = i
+        if p != j:
+            for c in range(r):
+                A[j, c], A[p, c] = A[p, c], A[j, c]
+                inv[j, c], inv[p, c] = inv[p, c], inv[j, c]
+        pivot = A[j, j]
+        for c in range(r):
+            A[j, c] /= pivot
+            inv[j, c] /= pivot
+        for i in range(r):
+            if i != j and A[i, j] != 0.0:
+                f = A[i, j]
+                for c in range(r):
+                    A[i, c] -= f * A[j, c]
+                    inv[i, c] -= f * inv[j, c]
+    return inv
+
+
+@njit(cache=True)
+def _double_description(B: F, norms: F, tol: float, threshold: float) -> tuple[F, Ints, int, bool]:
+    """The extreme rays (rows, unit) of {w : Bᵀw ≥ 0}, B (r x n) of full row rank r ≥ 2.
+
+    Returns the rays, their active sets, the number of rays formed and whether the initial
+    r independent constraints were found.
+    """
+    r, n = B.shape
+    words = (n + BITS - 1) // BITS
+    # r independent constraints, greedily: the column of largest residual norm each time
+    basis = np.empty(r, np.int64)
+    resid = B.copy()
+    for a in range(r):
+        best = -1
+        top = threshold
+        for i in range(n):
+            acc = 0.0
+            for b in range(r):
+                acc += resid[b, i] * resid[b, i]
+            if math.sqrt(acc) > top:
+                top = math.sqrt(acc)
+                best = i
+        if best < 0:
+            return np.zeros((0, r)), np.zeros((0, words), np.int64), 0, False
+        basis[a] = best
+        unit = resid[:, best] / top
+        for i in range(n):
+            acc = 0.0
+            for b in range(r):
+                acc += unit[b] * resid[b, i]
+            for b in range(r):
+                resid[b, i] -= acc * unit[b]
+    # the simplicial cone {w : B_Iᵀw ≥ 0}: its rays solve B_Iᵀ W = I, one per column
+    BI = np.empty((r, r))
+    for a in range(r):
+        for b in range(r):
+            BI[a, b] = B[b, basis[a]]  # row a: constraint basis[a]
+    inv = _inverse(BI)  # column j: the ray active at every basis constraint but j
+    cap = 64
+    rays = np.empty((cap, r))
+    act = np.zeros((cap, words), np.int64)
+    for j in range(r):
+        norm = 0.0
+        for b in range(r):
+            norm += inv[b, j] * inv[b, j]
+        norm = math.sqrt(norm)
+        for b in range(r):
+            rays[j, b] = inv[b, j] / norm
+        for a in range(r):
+            if a != j:
+                i = basis[a]
+                act[j, i // BITS] |= 1 << (i % BITS)
+    N = r
+    formed = r
+    done = np.zeros(n, np.bool_)
+    for a in range(r):
+        done[basis[a]] = True
+    slack = np.empty(cap)
+    Z = np.empty(words, np.int64)
+    for c in range(n):
+        if done[c]:
+            continue
+        if slack.shape[0] < N:
+            slack = np.empty(rays.shape[0])
+        limit = tol * norms[c]
+        negative = 0
+        for j in range(N):
+            acc = 0.0
+            for b in range(r):
+                acc += B[b, c] * rays[j, b]
+            slack[j] = acc
+            if acc < -limit:
+                negative += 1
+            elif acc <= limit:
+                act[j, c // BITS] |= 1 << (c % BITS)
+        if negative == 0:
+            continue
+        # new rays from adjacent (kept, cut-off) pairs, appended after the current N
+        new = N
+        for p in range(N):
+            if slack[p] <= limit:
+                continue
+            for q in range(N):
+                if slack[q] >= -limit:
+                    continue
+                common = 0
+                for wd in range(words):
+                    Z[wd] = act[p, wd] & act[q, wd]
+                    common += _count(Z[wd])
+                if common < r - 2:
+                    continue
+                adjacent = True
+                for t in range(N):
+                    if t == p or t == q:
+                        continue
+                    inside = True
+                    for wd in range(words):
+                        if (act[t, wd] & Z[wd]) != Z[wd]:
+                            inside = False
+                            break
+                    if inside:
+                        adjacent = False
+                        break
+                if not adjacent:
+                    continue
+                if new == rays.shape[0]:
+                    grown = np.empty((2 * new, r))
+                    grown[:new] = rays[:new]
+                    rays = grown
+                    grown_act = np.zeros((2 * new, words), np.int64)
+                    grown_act[:new] = act[:new]
+                    act = grown_act
+                norm = 0.0
+                for b in range(r):
+                    v = slack[p] * rays[q, b] - slack[q] * rays[p, b]
+                    rays[new, b] = v
+                    norm += v * v
+                norm = math.sqrt(norm)
+                for b in range(r):
+                    rays[new, b] /= norm
+                for wd in range(words):
+                    act[new, wd] = Z[wd]
+                act[new, c // BITS] |= 1 << (c % BITS)
+                new += 1
+                formed += 1
+        # keep the rays that satisfy the constraint, then the new ones
+        kept = 0
+        for j in range(new):
+            if j < N and slack[j] < -limit:
+                continue
+            if kept != j:
+                rays[kept] = rays[j]
+                act[kept] = act[j]
+            kept += 1
+        N = kept
+    return rays[:N].copy(), act[:N].copy(), formed, True
+
+
+@njit(cache=True)
+def _before(K: F, a: int, b: int) -> bool:
+    """Whether column a of K comes strictly before column b, lexicographically by rows."""
+    for i in range(K.shape[0]):
+        if K[i, a] != K[i, b]:
+            return K[i, a] < K[i, b]
+    return False
+
+
+@njit(cache=True)
+def user_rays(Wn: F, rays_n: F) -> F:
+    """Rays of An's pointed cone (no lineality) as those of A's: u = Wnᵀu', unit, sorted.
+
+    A ray maps to a ray with the same active constraints; the columns are sorted as
+    ``linalg.sorted_unit_columns`` sorts them (lexicographically on their entries rounded
+    to 9 decimals; ties keep their order), so both paths give the same order.
+    """
+    d = Wn.shape[0]
+    k = rays_n.shape[1]
+    R = Wn.T @ rays_n
+    for j in range(k):
+        norm = 0.0
+        for a in range(d):
+            norm += R[a, j] * R[a, j]
+        norm = math.sqrt(norm)
+        for a in range(d):
+            R[a, j] /= norm
+    keys = np.empty((d, k))
+    np.round(R, 9, keys)
+    order = np.arange(k)
+    for j in range(1, k):  # insertion sort: stable, like lexsort
+        t = j
+        while t > 0 and _before(keys, order[t], order[t - 1]):
+            order[t], order[t - 1] = order[t - 1], order[t]
+            t -= 1
+    out = np.empty((d, k))
+    for j in range(k):
+        for a in range(d):
+            out[a, j] = R[a, order[j]]
+    return out
+
+
+@njit(cache=True)
+def cone(An: F, tol: float, rank_rtol: float) -> tuple[int, F, F, int, bool, bool]:
+    """Lineality, extreme rays and span of {u : Anᵀu ≥ 0} for A normalised (d x n).
+
+    Args:
+        An: The constraint matrix, normalised (d x n, not all zero).
+        tol: ``|aᵢᵀw| ≤ tol‖aᵢ‖`` (w unit) counts as active.
+        rank_rtol: Singular values below rank_rtol · σ_max count as zero.
+
+    Returns:
+        (rank r of An, an orthonormal basis of N(Anᵀ) (d x (d − r)), the unit extreme rays
+        (d x k, orthogonal to it), the number of rays formed, whether they span R(An)
+        (the cone has interior points), whether the enumeration went through).
+    """
+    d, n = An.shape
+    U = np.empty((d, d))
+    sv = np.empty(d)
+    right_svd(An.T, U, sv)  # the right singular vectors of Anᵀ: the left ones of An
+    threshold = rank_rtol * sv[0]
+    r = 0
+    for a in range(d):
+        if sv[a] > threshold:
+            r += 1
+    lineality = U[:, r:].copy()
+    Q = U[:, :r].copy()  # orthonormal basis of W⊥ = R(An)
+    B = Q.T @ An  # the constraints in W⊥ coordinates
+    norms = np.empty(n)
+    for i in range(n):
+        acc = 0.0
+        for a in range(r):
+            acc += B[a, i] * B[a, i]
+        norms[i] = math.sqrt(acc)
+    words = (n + BITS - 1) // BITS
+    if r == 1:
+        # the limit case h = d − 1: in one dimension the candidates are ±1 (the constraints)
+        up = True
+        down = True
+        for i in range(n):
+            up = up and B[0, i] >= -tol * norms[i]
+            down = down and B[0, i] <= tol * norms[i]
+        k = 1 if (up or down) else 0
+        rays = np.empty((d, k))
+        for a in range(d):
+            if k:
+                rays[a, 0] = Q[a, 0] if up else -Q[a, 0]
+        return r, lineality, rays, n, k == 1, True
+    W, act, formed, ok = _double_description(B, norms, tol, threshold)
+    if not ok:
+        return r, lineality, np.zeros((d, 0)), formed, False, False
+    # each ray checked: free, extreme (active rank r − 1), made exact by its null vector
+    N = W.shape[0]
+    keep = np.zeros(N, np.bool_)
+    mask = np.empty(words, np.int64)
+    w = np.empty(r)
+    M = np.empty((r, n))
+    vs = np.empty((r, r))
+    col = np.empty(r)
+    q = np.empty(r)
+    for j in range(N):
+        w[:] = W[j]
+        # the double description's active set (exact but for the sign decisions), then
+        # the active set of the exact ray decides
+        if not _null_vector(B, act[j], r, threshold, w, M, vs, col, q):
+            continue
+        if _active(B, norms, w, tol, mask) < -tol:
+            continue
+        W[j] = w
+        act[j] = mask
+        keep[j] = True
+    # two rays within tol of parallel are one when their active sets fix one ray together
+    union = np.empty(words, np.int64)
+    for i in range(N):
+        if not keep[i]:
+            continue
+        for j in range(i + 1, N):
+            if not keep[j]:
+                continue
+            dot = 0.0
+            for a in range(r):
+                dot += W[i, a] * W[j, a]
+            if dot > 1.0 - tol:
+                for wd in range(words):
+                    union[wd] = act[i, wd] | act[j, wd]
+                same = dot > 1.0 - ROUND_OFF
+                if same or _null_vector(B, union, r, threshold, w.copy(), M, vs, col, q):
+                    keep[j] = False
+    k = 0
+    for j in range(N):
+        if keep[j]:
+            k += 1
+    rays_w = np.empty((k, r))
+    k = 0
+    for j in range(N):
+        if keep[j]:
+            rays_w[k] = W[j]
+            k += 1
+    # interior points iff the rays span W⊥ (Proposition 6)
+    spans = False
+    if k >= r:
+        spans = _spans(rays_w, rank_rtol)
+    return r, lineality, Q @ rays_w.T, formed, spans, True
+
+
+@njit(cache=True)
+def _spans(R: F, rank_rtol: float) -> bool:
+    """Whether the unit rows of R (k x r) have rank r: σ_r > rank_rtol · σ_1.
+
+    Greedy (modified) Gram–Schmidt picks r rows of largest residual; if their r x r
+    triangular factor T has 1/‖T⁻¹‖_F (≤ σ_r, to the basis's loss of orthogonality,
+    ~eps · cond ≤ 1e-7 where the test passes) above rank_rtol · √k (≥ σ_1 = ‖R‖₂, unit
+    rows) the answer is certainly yes; otherwise the singular values decide.
+    """
+    k, r = R.shape
+    resid = R.copy()
+    T = np.zeros((r, r))  # T[a, :a + 1]: row a's coefficients on the orthonormal rows
+    basis = np.empty((r, r))
+    for a in range(r):
+        best = -1
+        top = 0.0
+        for j in range(k):
+            acc = 0.0
+            for b in range(r):
+                acc += resid[j, b] * resid[j, b]
+            if acc > top:
+                top = acc
+                best = j
+        if best < 0:
+            break
+        norm = math.sqrt(top)
+        for b in range(r):
+            basis[a, b] = resid[best, b] / norm
+        # the row is Σ_t T[a, t] basis[t]: its projections, and its residual's norm (not
+        # its projection on basis[a], which rounding makes O(1) when the residual is)
+        for t in range(a):
+            acc = 0.0
+            for b in range(r):
+                acc += R[best, b] * basis[t, b]
+            T[a, t] = acc
+        T[a, a] = norm
+        for j in range(k):
+            acc = 0.0
+            for b in range(r):
+                acc += resid[j, b] * basis[a, b]
+            for b in range(r):
+                resid[j, b] -= acc * basis[a, b]
+    inv2 = 0.0  # ‖T⁻¹‖_F² by forward substitution (T lower triangular)
+    col = np.empty(r)
+    for c in range(r):
+        for i in range(r):
+            acc = 1.0 if i == c else 0.0
+            for t in range(i):
+                acc -= T[i, t] * col[t]
+            col[i] = acc / T[i, i] if T[i, i] != 0.0 else math.inf
+            inv2 += col[i] * col[i]
+    if math.isfinite(inv2) and 1.0 / math.sqrt(inv2) > rank_rtol * math.sqrt(k):
+        return True
+    V = np.empty((r, r))
+    sv = np.empty(r)
+    right_svd(R, V, sv)
+    return sv[r - 1] > rank_rtol * sv[0]
