@@ -1,4 +1,4 @@
-"""The barrier method on second-order cones, compiled with numba: phase one and capacity.
+"""The barrier method on second-order cones, compiled with numba: the phase one.
 
 Problems and primitives as in :mod:`prehensile.numerics.cone_kernel`. For a weight T > 0
 the centring problem min T f(x) + φ(Ax + b) is solved by damped Newton steps (the step kept
@@ -8,11 +8,11 @@ strictly inside K, then an Armijo backtracking); at its minimiser x(T) the vecto
 (Boyd and Vandenberghe, *Convex Optimization*, §11.3). The duals returned are the
 Newton-corrected ones (:func:`~prehensile.numerics.cone_kernel.corrected_duals`).
 
-Entry points:
-
-* :func:`phase_one` — decides whether A x + b ∈ int K has a solution, from any start;
-* :func:`maximise_scale` — for each of N extra columns P_k, max s such that
-  s P_k + A x + b ∈ K (with two bounding rows), from a strictly feasible x at s = 0.
+The entry point, :func:`phase_one`, decides whether A x + b ∈ int K has a solution, from
+any start: a strictly feasible point, or the dual that the caller turns into a Farkas
+certificate. (The optimal grip and the capacity, which start from such a point, are the
+primal-dual method's: :mod:`prehensile.numerics.pd_kernel`, measured about three times
+faster than this barrier method on them.)
 
 The tuning constants arrive in ``params``, ordered by :data:`PARAMETERS`; their names and
 defaults are those of :class:`prehensile.quality.grip_settings.GripSettings`.
@@ -269,87 +269,3 @@ def phase_one(
             return (2 if upper < -tol else 3), t, upper, steps
         T *= params[P_FACTOR]
     return 0, X[n + 1], math.inf, steps
-
-
-@njit(cache=True, error_model="numpy")
-def maximise_scale(
-    P: F, A: F, b: F, starts: Ints, sizes: Ints, x0: F, caps: F, params: F,
-    s_out: F, x_out: F, lam_out: F, codes: Ints, gaps: F,
-) -> int:  # fmt: skip
-    """For each row k of P (N x R): max s such that s P_k + A x + b ∈ K, from (0, x0).
-
-    Two bounding rows are added, kept out of the dual the caller certifies: s ≤ caps[k, 0]
-    and Σ_j u_0,j ≤ caps[k, 1] (the blocks' first rows: a bound on every contact force). x0
-    must be strictly feasible at s = 0 and both caps above their values there. Stops when
-    ν/T ≤ gap_rtol · max(s, 1e-9 caps[k, 2]) after centring (caps[k, 2]: the scale of s).
-    Per direction: s_out, x_out, the
-    barrier's dual of the R rows (lam_out), codes (1 solved, 0 not), gaps (ν/T). Returns the
-    total Newton steps.
-    """
-    N, R = P.shape
-    n = A.shape[1]
-    M = n + 1
-    A1 = np.zeros((R + 2, M))
-    for r in range(R):
-        for c in range(n):
-            A1[r, c + 1] = A[r, c]
-    A1[R, 0] = -1.0
-    for j in range(starts.size):
-        for c in range(n):
-            A1[R + 1, c + 1] -= A[starts[j], c]
-    starts1 = np.empty(starts.size + 2, dtype=np.int64)
-    sizes1 = np.empty(sizes.size + 2, dtype=np.int64)
-    starts1[:-2] = starts
-    sizes1[:-2] = sizes
-    starts1[-2] = R
-    starts1[-1] = R + 1
-    sizes1[-2] = 1
-    sizes1[-1] = 1
-    b1 = np.zeros(R + 2)
-    for r in range(R):
-        b1[r] = b[r]
-    base = 0.0
-    for j in range(starts.size):
-        base -= b[starts[j]]
-    H = np.zeros((M, M))
-    g = np.zeros(M)
-    g[0] = -1.0
-    zero = np.zeros(M)
-    X = np.empty(M)
-    u = np.empty(R + 2)
-    lam = np.empty(R + 2)
-    dX = np.empty(M)
-    work = np.empty(R + 2)
-    nu = degree(sizes1)
-    total = 0
-    for k in range(N):
-        for r in range(R):
-            A1[r, 0] = P[k, r]
-        A1[R + 1, 0] = 0.0
-        for j in range(starts.size):
-            A1[R + 1, 0] -= P[k, starts[j]]
-        b1[R] = caps[k, 0]
-        b1[R + 1] = caps[k, 1] + base
-        X[0] = 0.0
-        for c in range(n):
-            X[c + 1] = x0[c]
-        scale = max(caps[k, 2], 1e-300)
-        T = nu / max(params[P_INITIAL_GAP] * scale, 1e-300)
-        codes[k] = 0
-        gaps[k] = math.inf
-        for _ in range(int(params[P_MAX_OUTER])):
-            code, steps = centre(H, g, A1, b1, starts1, sizes1, zero, X, T, params, -1, 0.0, dX)
-            total += steps
-            if code == 1 and nu / T <= params[P_GAP] * max(X[0], 1e-9 * scale):
-                codes[k] = 1
-                break
-            T *= params[P_FACTOR]
-        rows(A1, b1, X, u)
-        corrected_duals(A1, u, dX, starts1, sizes1, T, lam, work)
-        s_out[k] = X[0]
-        for c in range(n):
-            x_out[k, c] = X[c + 1]
-        for r in range(R):
-            lam_out[k, r] = lam[r]
-        gaps[k] = nu / T
-    return total

@@ -20,8 +20,8 @@ The Hessian of the cone barrier is accumulated from its eigen-decomposition,
 
 a sum of positive semi-definite terms, so that rounding cannot make it indefinite however
 close u is to the boundary. The solvers are :mod:`prehensile.numerics.barrier_kernel`
-(the barrier method: phase one, capacity) and :mod:`prehensile.numerics.pd_kernel`
-(primal-dual: the optimal grip).
+(the barrier method: the phase one) and :mod:`prehensile.numerics.pd_kernel` (primal-dual:
+the optimal grip, the capacity); :mod:`prehensile.numerics.rows_kernel` builds the rows.
 """
 
 from __future__ import annotations
@@ -366,63 +366,47 @@ def dual_value(H: F, g: F, c0: float, A: F, b: F, lam: F) -> float:
 
 
 @njit(cache=True, error_model="numpy")
-def point_cone_rows(N: F, mu: F, out: F) -> None:
-    """The cone coordinates of n point contacts in space: out (3n x 3n) block-diagonal.
+def ray_start(A: F, b: F, d: F, starts: Ints, sizes: Ints) -> tuple[float, float]:
+    """The α ≥ 0 that maximises the margin of u(α) = α A d + b (a cheap start, no solve).
 
-    Block i is (μ_i nᵀ; t₁ᵀ; t₂ᵀ) / max(1, its largest |entry|), with (t₁, t₂, n) the frame
-    of :func:`prehensile.model.contact.normal_frame`: t₁ = a × n / ‖a × n‖, a = e_x (e_y when
-    |n_x| ≥ 0.9), t₂ = n × t₁. ``out`` must be zero on entry.
+    margin(u(α)) (:func:`margin`) is concave in α, so its maximum over the ray is found by a
+    geometric scan of α = 2^k (k = −20 … 40, and α = 0) and a golden-section refinement of the
+    best bracket. Returns (α, margin at α).
     """
-    for i in range(N.shape[0]):
-        x, y, z = N[i, 0], N[i, 1], N[i, 2]
-        if abs(x) < 0.9:
-            a, b, c = 0.0, -z, y
+    R = b.size
+    ad = np.empty(R)
+    u = np.empty(R)
+    rows(A, np.zeros(R), d, ad)
+
+    def value(alpha: float) -> float:
+        for r in range(R):
+            u[r] = alpha * ad[r] + b[r]
+        return margin(u, starts, sizes)
+
+    best_a, best_m = 0.0, value(0.0)
+    lo, hi = 0.0, 2.0**-20
+    prev = 0.0
+    for k in range(-20, 41):
+        a = 2.0**k
+        m = value(a)
+        if m > best_m:
+            best_a, best_m = a, m
+            lo, hi = prev, 2.0 * a
+        prev = a
+    gr = 0.6180339887498949
+    x1 = hi - gr * (hi - lo)
+    x2 = lo + gr * (hi - lo)
+    f1, f2 = value(x1), value(x2)
+    for _ in range(40):
+        if f1 < f2:
+            lo, x1, f1 = x1, x2, f2
+            x2 = lo + gr * (hi - lo)
+            f2 = value(x2)
         else:
-            a, b, c = z, 0.0, -x
-        norm = math.sqrt(a * a + b * b + c * c)
-        a, b, c = a / norm, b / norm, c / norm
-        block = (
-            (mu[i] * x, mu[i] * y, mu[i] * z),
-            (a, b, c),
-            (y * c - z * b, z * a - x * c, x * b - y * a),
-        )
-        top = 1.0
-        for row in block:
-            for v in row:
-                top = max(top, abs(v))
-        for r in range(3):
-            for k in range(3):
-                out[3 * i + r, 3 * i + k] = block[r][k] / top
-
-
-@njit(cache=True, error_model="numpy")
-def torque_rows(
-    Rc: F, axes: F, f_min: float, J: F, limits: F, R: F, r0: F, scale: F, limited: Ints
-) -> None:
-    """Fill the rows u = R p + r₀ of a grip: the cone rows, then two rows per limited joint.
-
-    R[:nc] = Rc, r₀[:nc] = −f_min Rc n̄ (u_i = C_i (p_i − f_min n̄_i)); for the k-th joint of
-    ``limited`` (finite positive limit), rows nc + k and nc + L + k are
-    (τmax_j ∓ J_jᵀp)/‖J_j‖. ``scale`` receives ‖J_j‖ per joint (1 for a zero column).
-    """
-    nc, m = Rc.shape
-    L = limited.size
-    for r in range(nc):
-        acc = 0.0
-        for c in range(m):
-            R[r, c] = Rc[r, c]
-            acc += Rc[r, c] * axes[c]
-        r0[r] = -f_min * acc
-    for j in range(J.shape[1]):
-        acc = 0.0
-        for c in range(m):
-            acc += J[c, j] * J[c, j]
-        scale[j] = math.sqrt(acc) if acc > 0.0 else 1.0
-    for k in range(L):
-        j = limited[k]
-        for c in range(m):
-            v = J[c, j] / scale[j]
-            R[nc + k, c] = -v
-            R[nc + L + k, c] = v
-        r0[nc + k] = limits[j] / scale[j]
-        r0[nc + L + k] = limits[j] / scale[j]
+            hi, x2, f2 = x2, x1, f1
+            x1 = hi - gr * (hi - lo)
+            f1 = value(x1)
+    for a, m in ((x1, f1), (x2, f2)):
+        if m > best_m:
+            best_a, best_m = a, m
+    return best_a, best_m

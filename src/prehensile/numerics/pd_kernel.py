@@ -2,7 +2,7 @@
 
 minimise ½ xᵀHx + gᵀx + c₀ subject to s = A x + b ∈ K (H positive definite; problem and
 primitives as in :mod:`prehensile.numerics.cone_kernel`), from a strictly feasible x: the
-primal stays feasible (s = A x + b exactly), the dual z starts at μ₀ e and every iteration
+primal stays feasible (s = A x + b exactly), the dual z starts at μ₀ s⁻¹ and every iteration
 solves the Newton system of
 
     H x + g = Aᵀz,   λ ∘ λ = σ μ e,   λ = W z = W⁻¹ s,
@@ -183,26 +183,36 @@ def _pd_direction(
 
 
 @njit(cache=True, error_model="numpy")
-def minimise(
-    H: F, g: F, c0: float, A: F, b: F, starts: Ints, sizes: Ints, x: F, params: F, lam: F,
-) -> tuple[int, int, float, float]:  # fmt: skip
-    """:func:`minimise` by a primal-dual interior-point method (Nesterov–Todd, Mehrotra).
+def centred_dual(s: F, starts: Ints, sizes: Ints, mu0: float, z: F) -> None:
+    """Set z = μ₀ s⁻¹, the Jordan inverse (J s / sᵀJs per cone block): s ∘ z = μ₀ e, centred."""
+    for j in range(starts.size):
+        s0, k = starts[j], sizes[j]
+        if k == 1:
+            z[s0] = mu0 / s[s0]
+            continue
+        r = norm_tail(s, s0, k)
+        det = (s[s0] - r) * (s[s0] + r)
+        z[s0] = mu0 * s[s0] / det
+        for i in range(1, k):
+            z[s0 + i] = -mu0 * s[s0 + i] / det
 
-    From a strictly feasible x (s = A x + b kept exact) and z = μ₀ e, each iteration solves
-    the Newton system of Hx + g = Aᵀz, s = Ax + b, λ ∘ λ = σμe in the scaled variables
-    λ = W z = W⁻¹ s (:func:`_nt_scaling`), with Mehrotra's predictor-corrector σ. Every
-    iterate's z is in the interior of K, so q(z) is a valid lower bound whatever the dual
-    residual: it stops when f(x) − q(z) ≤ gap_rtol · |f| (code 1) or after max_outer · 4
-    iterations (code 0, the best point). Returns (code, iterations, f(x), gap).
+
+@njit(cache=True, error_model="numpy")
+def step(
+    H: F, g: F, A: F, b: F, starts: Ints, sizes: Ints, x: F, z: F, s: F, params: F, rx: F
+) -> bool:  # fmt: skip
+    """One Mehrotra predictor-corrector iteration (module docstring), x, z and s in place.
+
+    ``rx`` receives the dual residual H x + g − Aᵀz at the start of the iteration. The step
+    is halved while rounding leaves s = A x + b or z outside the interior of K. False when
+    the iterate cannot be scaled, the system factored or the step kept inside (x, z
+    unchanged).
     """
     R, n = A.shape
     J = starts.size
-    s = np.empty(R)
-    z = np.zeros(R)
     lmb = np.empty(R)
     eta = np.empty(J)
     wbar = np.empty(R)
-    rx = np.empty(n)
     rs = np.empty(R)
     dx = np.empty(n)
     ds = np.empty(R)
@@ -215,84 +225,254 @@ def minimise(
     t3 = np.empty(R)
     WA = np.empty((R, n))
     chol = np.empty((n, n))
+    if not nt_scaling(s, z, starts, sizes, eta, wbar, lmb):
+        return False
+    for c in range(n):
+        acc = g[c]
+        for e in range(n):
+            acc += H[c, e] * x[e]
+        for r in range(R):
+            acc -= A[r, c] * z[r]
+        rx[c] = acc
+    # the matrix H + (W⁻¹A)ᵀ(W⁻¹A)
+    for c in range(n):
+        for r in range(R):
+            t1[r] = A[r, c]
+        _apply_w(t1, starts, sizes, eta, wbar, True, t2)
+        for r in range(R):
+            WA[r, c] = t2[r]
+    for c in range(n):
+        for e in range(c + 1):
+            acc = H[c, e]
+            for r in range(R):
+                acc += WA[r, c] * WA[r, e]
+            chol[c, e] = acc
+            chol[e, c] = acc
+    if not cholesky_factor(chol):
+        return False
+    mu = 0.0
+    for r in range(R):
+        mu += s[r] * z[r]
+    mu /= J
+    # predictor: rs = −λ∘λ
+    _jordan(lmb, lmb, starts, sizes, rs)
+    for r in range(R):
+        rs[r] = -rs[r]
+    _pd_direction(H, A, rx, rs, lmb, starts, sizes, eta, wbar, chol, dxa, dsa, dza, t1, t2)
+    alpha = min(1.0, max_step(s, dsa, starts, sizes), max_step(z, dza, starts, sizes))
+    gap_a = 0.0
+    for r in range(R):
+        gap_a += (s[r] + alpha * dsa[r]) * (z[r] + alpha * dza[r])
+    sigma = (max(gap_a, 0.0) / (mu * J)) ** 3
+    # corrector: rs = −λ∘λ − (W⁻¹ds_a)∘(W dz_a) + σμe
+    _apply_w(dsa, starts, sizes, eta, wbar, True, t1)
+    _apply_w(dza, starts, sizes, eta, wbar, False, t2)
+    _jordan(t1, t2, starts, sizes, t3)
+    for r in range(R):
+        rs[r] = rs[r] - t3[r]
+    for j in range(J):
+        rs[starts[j]] += sigma * mu
+    _pd_direction(H, A, rx, rs, lmb, starts, sizes, eta, wbar, chol, dx, ds, dz, t1, t2)
+    alpha = min(
+        1.0,
+        params[P_BOUNDARY] * min(max_step(s, ds, starts, sizes), max_step(z, dz, starts, sizes)),
+    )
+    x0 = x.copy()
+    z0 = z.copy()
+    for _ in range(30):  # s = A x + b recomputed: rounding may leave K near its boundary
+        for c in range(n):
+            x[c] = x0[c] + alpha * dx[c]
+        for r in range(R):
+            z[r] = z0[r] + alpha * dz[r]
+        rows(A, b, x, s)
+        if margin(s, starts, sizes) > 0.0 and margin(z, starts, sizes) > 0.0:
+            return True
+        alpha *= 0.5
+    x[:] = x0
+    z[:] = z0
+    rows(A, b, x, s)
+    return False
+
+
+@njit(cache=True, error_model="numpy")
+def relative_margin(s: F, starts: Ints, sizes: Ints) -> float:
+    """margin(s) / max ``|s|`` (0 for s = 0)."""
+    top = 0.0
+    for r in range(s.size):
+        top = max(top, abs(s[r]))
+    return margin(s, starts, sizes) / top if top > 0.0 else 0.0
+
+
+@njit(cache=True, error_model="numpy")
+def minimise(
+    H: F, g: F, c0: float, A: F, b: F, starts: Ints, sizes: Ints, x: F, params: F, lam: F,
+) -> tuple[int, int, float, float, float]:  # fmt: skip
+    """Minimise ½xᵀHx + gᵀx + c₀ over A x + b ∈ K (H positive definite), primal-dual.
+
+    From a strictly feasible x (s = A x + b kept exact) and z = μ₀ s⁻¹, iterations of
+    :func:`step`. Every iterate's z is in the interior of K, so q(z)
+    (:func:`~prehensile.numerics.cone_kernel.dual_value`) is a valid lower bound whatever
+    the dual residual; as f − q(z) = sᵀz + ½ r_xᵀH⁻¹r_x ≥ sᵀz, it is computed once sᵀz is
+    within the tolerance. Stops when f(x) − q(z) ≤ gap_rtol · ``|f|`` (code 1) or after
+    4 · max_outer iterations (code 0, the best point). Returns (code, iterations, f(x), gap,
+    the margin of A x + b in K relative to its largest entry).
+    """
+    R, n = A.shape
+    s = np.empty(R)
+    z = np.empty(R)
+    rx = np.empty(n)
     best_x = x.copy()
     best_z = np.zeros(R)
     rows(A, b, x, s)
     f = objective(H, g, x) + c0
-    # z = μ₀ e with μ₀ the scale of the objective per block
-    mu0 = max(params[P_INITIAL_GAP] * abs(f) / J, 1e-300)
-    for j in range(J):
-        z[starts[j]] = mu0 / max(s[starts[j]], 1e-300)
+    centred_dual(s, starts, sizes, max(params[P_INITIAL_GAP] * abs(f) / starts.size, 1e-300), z)
     best = math.inf
     best_f = f
     iterations = 0
     for _ in range(4 * int(params[P_MAX_OUTER])):
         f = objective(H, g, x) + c0
-        gap = f - dual_value(H, g, c0, A, b, z)
-        if gap < best:
-            best, best_f = gap, f
-            best_x[:] = x
-            best_z[:] = z
-        if best <= params[P_GAP] * abs(best_f):
-            break
-        if not nt_scaling(s, z, starts, sizes, eta, wbar, lmb):
-            break
+        sz = 0.0
+        for r in range(R):
+            sz += s[r] * z[r]
+        if sz <= params[P_GAP] * abs(f):
+            gap = f - dual_value(H, g, c0, A, b, z)
+            if gap < best:
+                best, best_f = gap, f
+                best_x[:] = x
+                best_z[:] = z
+            if best <= params[P_GAP] * abs(best_f):
+                break
         iterations += 1
-        for c in range(n):
-            acc = g[c]
-            for e in range(n):
-                acc += H[c, e] * x[e]
-            for r in range(R):
-                acc -= A[r, c] * z[r]
-            rx[c] = acc
-        # the matrix H + (W⁻¹A)ᵀ(W⁻¹A)
-        for c in range(n):
-            for r in range(R):
-                t1[r] = A[r, c]
-            _apply_w(t1, starts, sizes, eta, wbar, True, t2)
-            for r in range(R):
-                WA[r, c] = t2[r]
-        for c in range(n):
-            for e in range(c + 1):
-                acc = H[c, e]
-                for r in range(R):
-                    acc += WA[r, c] * WA[r, e]
-                chol[c, e] = acc
-                chol[e, c] = acc
-        if not cholesky_factor(chol):
+        if not step(H, g, A, b, starts, sizes, x, z, s, params, rx):
             break
-        mu = 0.0
-        for r in range(R):
-            mu += s[r] * z[r]
-        mu /= J
-        # predictor: rs = −λ∘λ
-        _jordan(lmb, lmb, starts, sizes, rs)
-        for r in range(R):
-            rs[r] = -rs[r]
-        _pd_direction(H, A, rx, rs, lmb, starts, sizes, eta, wbar, chol, dxa, dsa, dza, t1, t2)
-        alpha = min(1.0, max_step(s, dsa, starts, sizes), max_step(z, dza, starts, sizes))
-        gap_a = 0.0
-        for r in range(R):
-            gap_a += (s[r] + alpha * dsa[r]) * (z[r] + alpha * dza[r])
-        sigma = (max(gap_a, 0.0) / (mu * J)) ** 3
-        # corrector: rs = −λ∘λ − (W⁻¹ds_a)∘(W dz_a) + σμe
-        _apply_w(dsa, starts, sizes, eta, wbar, True, t1)
-        _apply_w(dza, starts, sizes, eta, wbar, False, t2)
-        _jordan(t1, t2, starts, sizes, t3)
-        for r in range(R):
-            rs[r] = rs[r] - t3[r]
-        for j in range(J):
-            rs[starts[j]] += sigma * mu
-        _pd_direction(H, A, rx, rs, lmb, starts, sizes, eta, wbar, chol, dx, ds, dz, t1, t2)
-        alpha = min(1.0, params[P_BOUNDARY] * min(max_step(s, ds, starts, sizes),
-                                                   max_step(z, dz, starts, sizes)))  # fmt: skip
-        for c in range(n):
-            x[c] += alpha * dx[c]
-        for r in range(R):
-            z[r] += alpha * dz[r]
-        rows(A, b, x, s)
-        if margin(s, starts, sizes) <= 0.0 or margin(z, starts, sizes) <= 0.0:
-            break
+    if best == math.inf:  # never close: the last iterate, with its exact gap
+        best_f = objective(H, g, x) + c0
+        best = best_f - dual_value(H, g, c0, A, b, z)
+        best_x[:] = x
+        best_z[:] = z
     x[:] = best_x
     lam[:] = best_z
-    return (1 if best <= params[P_GAP] * abs(best_f) else 0), iterations, best_f, best
+    rows(A, b, x, s)
+    code = 1 if best <= params[P_GAP] * abs(best_f) else 0
+    return code, iterations, best_f, best, relative_margin(s, starts, sizes)
+
+
+@njit(cache=True, error_model="numpy")
+def maximise_scale(
+    P: F, A: F, b: F, starts: Ints, sizes: Ints, x0: F, caps: F, params: F, strict: float,
+    s_out: F, x_out: F, lam_out: F, codes: Ints, margins: F,
+) -> int:  # fmt: skip
+    """For each row k of P (N x R): max s such that s P_k + A x + b ∈ K, from (0, x0).
+
+    A linear objective (H = 0) in (s, x), iterated by :func:`step` from x0 (strictly feasible
+    at s = 0) and z = μ₀ s⁻¹, with two bounding rows kept out of the dual the caller
+    certifies: s ≤ caps[k, 0] and Σ_j u_0,j ≤ caps[k, 1] (every block's first row: a bound
+    on every contact force); caps[k, 2] is the scale of s. Stops when sᵀz ≤ gap_rtol ·
+    max(s, 1e-9 caps[k, 2]) and the dual residual ‖Aᵀz − g‖∞ ≤ 1e-4 gap_rtol (g = −e_s, so that
+    making it exact moves z by next to nothing), or once that residual, rising again, shows
+    that rounding spoils the iterates (the best one is returned, code 1): z then proves
+    s* ≤ s + sᵀz up to that residual. A point inside K by less than ``strict`` times its
+    rows' largest entry is moved toward the start (0, x0), so that forces recomputed from it
+    stay strictly inside despite rounding. Per direction: s_out, x_out, the dual of the R
+    rows (lam_out), codes (1 solved, 0 not), the final margin (:func:`relative_margin`).
+    Returns the total iterations.
+    """
+    N, R = P.shape
+    n = A.shape[1]
+    M = n + 1
+    A1 = np.zeros((R + 2, M))
+    for r in range(R):
+        for c in range(n):
+            A1[r, c + 1] = A[r, c]
+    A1[R, 0] = -1.0
+    for j in range(starts.size):
+        for c in range(n):
+            A1[R + 1, c + 1] -= A[starts[j], c]
+    starts1 = np.empty(starts.size + 2, dtype=np.int64)
+    sizes1 = np.empty(sizes.size + 2, dtype=np.int64)
+    starts1[:-2] = starts
+    sizes1[:-2] = sizes
+    starts1[-2] = R
+    starts1[-1] = R + 1
+    sizes1[-2] = 1
+    sizes1[-1] = 1
+    b1 = np.zeros(R + 2)
+    for r in range(R):
+        b1[r] = b[r]
+    base = 0.0
+    for j in range(starts.size):
+        base -= b[starts[j]]
+    H = np.zeros((M, M))
+    g = np.zeros(M)
+    g[0] = -1.0
+    X = np.empty(M)
+    u = np.empty(R + 2)
+    z = np.empty(R + 2)
+    best_X = np.empty(M)
+    best_z = np.empty(R + 2)
+    inner = np.empty(M)
+    rx = np.empty(M)
+    total = 0
+    for k in range(N):
+        for r in range(R):
+            A1[r, 0] = P[k, r]
+        A1[R + 1, 0] = 0.0
+        for j in range(starts.size):
+            A1[R + 1, 0] -= P[k, starts[j]]
+        b1[R] = caps[k, 0]
+        b1[R + 1] = caps[k, 1] + base
+        X[0] = 0.0
+        for c in range(n):
+            X[c + 1] = x0[c]
+        rows(A1, b1, X, u)
+        scale = max(caps[k, 2], 1e-300)
+        centred_dual(u, starts1, sizes1, params[P_INITIAL_GAP] * scale / starts1.size, z)
+        codes[k] = 0
+        best = math.inf
+        best_X[:] = X
+        best_z[:] = z
+        for _ in range(4 * int(params[P_MAX_OUTER])):
+            total += 1
+            if not step(H, g, A1, b1, starts1, sizes1, X, z, u, params, rx):
+                break
+            sz = 0.0
+            for r in range(R + 2):
+                sz += u[r] * z[r]
+            if sz > params[P_GAP] * max(X[0], 1e-9 * scale):
+                continue
+            res = 0.0  # ‖Aᵀz − g‖∞ at the new point
+            for c in range(M):
+                acc = g[c]
+                for r in range(R + 2):
+                    acc -= A1[r, c] * z[r]
+                res = max(res, abs(acc))
+            if res < best:
+                best = res
+                best_X[:] = X
+                best_z[:] = z
+                codes[k] = 1
+            if res <= 1e-4 * params[P_GAP] or res > 3.0 * best:
+                break  # exact enough, or rounding now spoils what was reached
+        if codes[k] == 1:
+            X[:] = best_X
+            z[:] = best_z
+        rows(A1, b1, X, u)
+        here = margin(u, starts1, sizes1)
+        need = strict * max(np.abs(u[:R]).max(), 1e-300)  # the problem's rows, not the caps
+        if here < need:  # toward the start (0, x0), strictly inside, until inside by need
+            inner[0] = 0.0
+            inner[1:] = x0
+            rows(A1, b1, inner, u)
+            there = margin(u, starts1, sizes1)
+            if there > need:
+                theta = min(1.0, (need - here) / (there - here))
+                for c in range(M):
+                    X[c] = (1.0 - theta) * X[c] + theta * inner[c]
+        s_out[k] = X[0]
+        for c in range(n):
+            x_out[k, c] = X[c + 1]
+        for r in range(R):
+            lam_out[k, r] = z[r]
+        rows(A1, b1, X, u)
+        margins[k] = relative_margin(u, starts1, sizes1)
+    return total

@@ -38,8 +38,9 @@ from numpy.typing import NDArray
 from ..errors import InvalidInputError
 from ..model.grasp import Grasp
 from ..numerics.jsonable import jsonable
-from ..numerics.linalg import norm2, normalised_wrenches, spd_inverse
+from ..numerics.linalg import norm2, normalised_wrenches
 from ..results import CertificateCheck
+from .kernels import kernels
 
 FloatArray = NDArray[np.float64]
 
@@ -71,25 +72,26 @@ class ParticularForces:
         Gn, W = normalised_wrenches(G)
         c = float(np.abs(G).max()) if G.size else 1.0
         c = c if c > 0 else 1.0
-        KG = self.K @ Gn.T
-        Kon = Gn @ KG
         r = int(grasp.rank_G)
         self.rank = r
         self._G = G
         self._W = W
         self._c = c
-        if r == d:
-            inv = spd_inverse(0.5 * (Kon + Kon.T))  # full rank: K_on is positive definite
-            self._outside: FloatArray | None = None
-        else:
-            vals, vecs = np.linalg.eigh(0.5 * (Kon + Kon.T))
-            keep = np.argsort(vals)[::-1][:r]
-            V = vecs[:, keep]
-            inv = (V / vals[keep]) @ V.T if r else np.zeros((d, d))
-            self._outside = np.eye(d) - V @ V.T  # projector onto R(Gn)^⊥
+        self._outside: FloatArray | None = None
+        self.P: FloatArray = np.empty((m, d))
+        self.D: FloatArray = np.empty((d, d))
+        if r == d and kernels().rows.particular_operator(Gn, W, c, self.K, self.P, self.D):
+            return  # full rank: K_on is positive definite (Cholesky)
+        KG = self.K @ Gn.T
+        Kon = Gn @ KG
+        vals, vecs = np.linalg.eigh(0.5 * (Kon + Kon.T))
+        keep = np.argsort(vals)[::-1][:r]
+        V = vecs[:, keep]
+        inv = (V / vals[keep]) @ V.T if r else np.zeros((d, d))
+        self._outside = np.eye(d) - V @ V.T  # projector onto R(Gn)^⊥
         IW = inv @ W
-        self.P: FloatArray = (KG @ IW) / -c
-        self.D: FloatArray = (W.T @ IW) / (c * c)
+        self.P = (KG @ IW) / -c
+        self.D = (W.T @ IW) / (c * c)
 
     def forces(self, w: FloatArray) -> FloatArray:
         """p_w for each row of w (N x d -> N x m), with one step of iterative refinement."""

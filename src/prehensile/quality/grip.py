@@ -44,7 +44,13 @@ from ..numerics.jsonable import jsonable
 from ..results import CertificateCheck
 from .grasp_stiffness import RANGE_RTOL
 from .grip_certificates import DUAL_RTOL, check_farkas, check_grip, check_outside_range, farkas
-from .grip_problem import GripProblem, LoadRows, checked_effort, effort_limits_of
+from .grip_problem import (
+    STRICT_MARGIN,
+    GripProblem,
+    LoadRows,
+    checked_effort,
+    effort_limits_of,
+)
 from .grip_pyramid import pyramid_rows, solve_pyramid_qp
 from .grip_settings import DEFAULT_GRIP_SETTINGS, GripSettings
 from .kernels import kernel_params, kernels
@@ -235,14 +241,20 @@ def solve_grip(
     delta = part.displacement(w[None])[0]
     if frac[0] > RANGE_RTOL:
         return _result(problem, "outside_range", w, None, delta, method, motion=motion[0])
-    p_w = part.forces(w[None])[0]
-    rows = problem.rows_for(w, p_w, float(frac[0]), motion[0])
-    if not rows.consistent:
-        zero = np.zeros(problem.E.shape[0]), *(np.zeros(problem.limits.size),) * 2
-        dual = problem.add_equalities(zero, rows.eta)
-        return _result(problem, "not_held", w, rows, delta, method, dual=dual)
-    g, c = problem.objective(rows)
     K = kernels()
+    if problem.Q.shape[0]:
+        p_w = part.forces(w[None])[0]
+        rows = problem.rows_for(w, p_w, float(frac[0]), motion[0])
+        if not rows.consistent:
+            zero = np.zeros(problem.E.shape[0]), *(np.zeros(problem.limits.size),) * 2
+            dual = problem.add_equalities(zero, rows.eta)
+            return _result(problem, "not_held", w, rows, delta, method, dual=dual)
+        g, c = problem.objective(rows)
+    else:  # no equalities: p_w, b and the effort's g, c in one compiled pass
+        p_w, b0, g, c = K.rows.load_data(
+            part.P, problem.grasp.G, w, problem.R, problem.r0, problem.E, problem.M
+        )
+        rows = LoadRows(w, p_w, 0.0, motion[0], b0, problem.no_y, problem.no_eta, True)
     params = kernel_params(s)
     A, b = problem.A, rows.b
     n = A.shape[1]
@@ -268,6 +280,15 @@ def solve_grip(
             return _result(problem, "held", w, rows, delta, method, y=y, p=p)
     steps = 0
     if not feasible:
+        # a squeeze along the normals, scaled to the best margin: often a strictly feasible
+        # start at once (then no phase one)
+        ray = problem.squeeze
+        alpha, best = K.cone.ray_start(A, b, ray, problem.starts, problem.sizes)
+        if best > 0:
+            start, feasible = alpha * ray, True
+        elif alpha > 0:
+            start = alpha * ray
+    if not feasible:
         z_out = np.empty(n)
         lam1 = np.empty(b.size + 1)
         code, _, _, k = K.barrier.phase_one(
@@ -283,17 +304,23 @@ def solve_grip(
         start = z_out
     z = start.copy()
     lam_u = np.empty(b.size)
-    code, k, _, _ = K.pd.minimise(
+    _, k, f, gap, inside = K.pd.minimise(
         problem.H, g, c, A, b, problem.starts, problem.sizes, z, params, lam_u
     )
     steps += k
-    z = problem.retreat(A, b, z, start)
-    y, p = problem.forces(rows, z)
+    x = z if inside >= STRICT_MARGIN else problem.retreat(A, b, z, start)
+    if x is not z:
+        gap += float(K.cone.objective(problem.H, g, x)) + c - f  # f(x) − q, q unchanged
+    y, p = problem.forces(rows, x)
     dual = problem.split(lam_u)
-    grad = problem.E.T @ (problem.M @ p)
-    eta = problem.equality_multipliers(grad - problem.E.T @ problem.combined(dual))
-    dual = problem.add_equalities(dual, eta)
-    return _result(problem, "held", w, rows, delta, method, y=y, p=p, dual=dual, iterations=steps)
+    if problem.Q.shape[0]:  # the equalities' multipliers complete the dual
+        grad = problem.E.T @ (problem.M @ p)
+        eta = problem.equality_multipliers(grad - problem.E.T @ problem.combined(dual))
+        dual = problem.add_equalities(dual, eta)
+        gap = np.nan  # recomputed from the p-space dual
+    return _result(
+        problem, "held", w, rows, delta, method, y=y, p=p, dual=dual, iterations=steps, gap=gap
+    )
 
 
 def farkas_dual(problem: GripProblem, lam1: FloatArray, b: FloatArray) -> Dual:
@@ -359,6 +386,7 @@ def _result(
     motion: FloatArray | None = None,
     iterations: int = 0,
     reason: str | None = None,
+    gap: float = np.nan,
 ) -> GripResult:
     """Assemble a :class:`GripResult` (the reason, torques and gap from the rest)."""
     grasp = problem.grasp
@@ -368,22 +396,19 @@ def _result(
     if held:
         assert p is not None
         tau = np.zeros(0) if grasp.J is None else grasp.J.T @ p
-        with np.errstate(divide="ignore", invalid="ignore"):
-            frac = np.where(np.isfinite(problem.limits), np.abs(tau) / problem.limits, 0.0)
-        frac = np.where(np.isnan(frac), np.inf, frac)
-        effort = 0.5 * float(p @ problem.M @ p)
-        forces = tuple(p[s].copy() for s in grasp.slices)
+        frac = np.abs(tau) * problem.inverse_limits
+        effort = 0.5 * float(p @ (problem.M @ p))
+        forces = tuple(p[s] for s in grasp.slices)
     else:
         tau, frac, effort, forces = np.zeros(0), np.zeros(0), np.nan, ()
-    gap = np.nan
-    if held and dual is not None and method == "exact":
+    if held and dual is not None and method == "exact" and not np.isfinite(gap):
         gap = effort - _dual_value(problem, p_w, dual)
     if reason is None:
         reason = _reason(status, problem, dual)
     return GripResult(
         status=status,
         held=held,
-        wrench=np.array(w, dtype=float),
+        wrench=w,
         contact_forces=forces,
         joint_torques=tau,
         torque_fractions=frac,

@@ -405,3 +405,46 @@ def check_recession(data: GripData, p_w1: FloatArray, d: FloatArray) -> Certific
         else f"recession direction fails: span {span:.1e}, cone {cone:.3g}, torque {torque:.1e}"
     )
     return CertificateCheck(bool(ok), "recession", msg, values)
+
+
+def dual_margins_many(data: GripData, lam: FloatArray) -> FloatArray:
+    """:func:`dual_margins` of N duals at once (rows of λ, N x m): N x n."""
+    out = np.empty((lam.shape[0], len(data.slices)))
+    for i, s in enumerate(data.slices):
+        axis = data.axes[i]
+        block = lam[:, s]
+        ln = block @ axis
+        t = (block - ln[:, None] * axis) / data.weights[i]
+        mu = float(data.friction[i])
+        if data.models[i] == "frictionless" or mu == 0.0:
+            out[:, i] = ln
+        else:
+            out[:, i] = ln - mu * np.sqrt(np.einsum("ij,ij->i", t, t))
+    return out
+
+
+def capacity_bounds_many(
+    data: GripData, P1: FloatArray, dual: tuple[FloatArray, FloatArray, FloatArray]
+) -> tuple[FloatArray, FloatArray, NDArray[np.bool_]]:
+    """:func:`capacity_bound` of N directions at once (rows of P1 and of the dual's arrays)."""
+    lam, nu_plus, nu_minus = dual
+    ok = dual_margins_many(data, lam).min(axis=1, initial=0.0) >= 0
+    v = lam
+    size = np.linalg.norm(lam, axis=1)
+    limits = np.zeros(lam.shape[0])
+    if data.J is not None and nu_plus.shape[1]:
+        nu = nu_plus - nu_minus
+        v = lam - nu @ data.J.T
+        size = size + float(np.linalg.norm(data.J)) * np.linalg.norm(nu, axis=1)
+        free = ~np.isfinite(data.effort_limits)
+        ok &= (nu_plus.min(axis=1) >= 0) & (nu_minus.min(axis=1) >= 0)
+        ok &= ~np.any((nu_plus[:, free] != 0) | (nu_minus[:, free] != 0), axis=1)
+        bounded = ~free
+        limits = (nu_plus + nu_minus)[:, bounded] @ data.effort_limits[bounded]
+    a = np.einsum("ij,ij->i", v, P1)
+    normal = lam @ np.concatenate(data.axes)
+    top = np.where(ok, limits, 0.0) - data.f_min * normal
+    with np.errstate(divide="ignore", invalid="ignore"):
+        s_hi = np.where(a < 0, top / -a, np.inf)
+        residual = np.where(size > 0, np.linalg.norm(v @ data.E, axis=1) / size, np.inf)
+    return s_hi, residual, ok

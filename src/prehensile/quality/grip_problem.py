@@ -36,7 +36,7 @@ from ..model.grasp import Grasp
 from ..numerics.linalg import RANK_RTOL, norm2, svd
 from ..numerics.validation import MAX_FORCE, as_floats, summary
 from .grasp_stiffness import ParticularForces
-from .grip_certificates import GripData, dual_margins
+from .grip_certificates import GripData, dual_margins, dual_margins_many
 from .grip_settings import GripSettings
 from .kernels import kernels
 
@@ -74,16 +74,16 @@ def effort_limits_of(grasp: Grasp, effort_limits: Any) -> FloatArray:
             f"effort_limits has {arr.size} entries but the grasp has {what}; give one "
             "limit per actuated DoF (inf: unbounded)"
         )
-    bad = np.flatnonzero(np.isnan(arr) | (arr < 0))
-    if bad.size:
-        j = int(bad[0])
+    if arr.size and not float(arr.min()) >= 0:  # NaN fails this too
+        j = int(np.flatnonzero(np.isnan(arr) | (arr < 0))[0])
         raise InvalidInputError(
             f"effort_limits[{j}] = {arr[j]} must be >= 0 (inf for an unbounded joint)"
         )
-    big = np.flatnonzero(np.isfinite(arr) & (arr > MAX_FORCE))
-    if big.size:
-        j = int(big[0])
-        raise InvalidInputError(f"effort_limits[{j}] = {arr[j]:.3g} is above {MAX_FORCE:.0e}")
+    if arr.size and float(arr.max()) > MAX_FORCE:
+        big = np.flatnonzero(np.isfinite(arr) & (arr > MAX_FORCE))
+        if big.size:
+            j = int(big[0])
+            raise InvalidInputError(f"effort_limits[{j}] = {arr[j]:.3g} is above {MAX_FORCE:.0e}")
     return arr
 
 
@@ -134,62 +134,44 @@ class GripProblem:
         self.f_min = f_min
         self.limits = effort_limits
         self.particular = ParticularForces(grasp)
-        R_c, starts_c, eq_rows = cone_rows(grasp)
-        nc = R_c.shape[0]
-        self.n_cone_rows = nc
-        self.axes = _axes(grasp)
-        q = 0 if J is None else J.shape[1]
-        finite = np.isfinite(effort_limits)
-        self.limited = np.flatnonzero(finite & (effort_limits > 0))
-        self.zero_limit = np.flatnonzero(finite & (effort_limits == 0))
-        L = self.limited.size
-        self.R = np.empty((nc + 2 * L, m))
-        self.r0 = np.empty(nc + 2 * L)
-        self.row_scale = np.empty(q)
-        kernels().cone.torque_rows(
-            R_c, self.axes, f_min, np.zeros((m, 0)) if J is None else J, effort_limits,
-            self.R, self.r0, self.row_scale, self.limited,
+        R_c, starts_c, eq_rows, self.axes = cone_rows(grasp)
+        self.n_cone_rows = R_c.shape[0]
+        torque = effort == "torque"
+        (
+            self.R, self.r0, self.starts, self.sizes, self.A_y, self.M, self.H_y, self.limited,
+            self.row_scale, self.force_weight, squeeze,
+        ) = kernels().rows.grip_rows(
+            R_c, starts_c, self.axes, f_min, np.zeros((m, 0)) if J is None else J,
+            effort_limits, E, torque, float(settings.torque_force_weight) if torque else 0.0,
         )  # fmt: skip
-        if L:
-            self.starts = np.concatenate([starts_c, np.arange(nc, nc + 2 * L, dtype=np.int64)])
-            self.sizes = np.concatenate(
-                [np.diff(np.append(starts_c, nc)), np.ones(2 * L, np.int64)]
-            )
-        else:
-            self.starts = starts_c
-            self.sizes = np.diff(np.append(starts_c, nc))
+        self.zero_limit = np.flatnonzero(effort_limits == 0)
         if self.zero_limit.size:
             assert J is not None
             eq_rows.append((J[:, self.zero_limit] / self.row_scale[self.zero_limit]).T)
         self.E = E
-        self.A_y = self.R @ E
-        self.Qt = np.vstack(eq_rows) if eq_rows else np.zeros((0, m))
-        Q = self.Qt @ E
-        if Q.shape[0] and h:
+        if eq_rows and h:
+            self.Qt = np.vstack(eq_rows)
+            Q = self.Qt @ E
             U, sv, Vt = svd(Q, True)
             r = int(np.count_nonzero(sv > RANK_RTOL * max(sv[0], 1e-300)))
             self.Z = np.ascontiguousarray(Vt[r:].T)
             self.Q_pinv = (Vt[:r].T / sv[:r]) @ U[:, :r].T
             self.A = np.ascontiguousarray(self.A_y @ self.Z)
+            self.H = np.ascontiguousarray(self.Z.T @ self.H_y @ self.Z)
+            self.squeeze = np.ascontiguousarray(self.Z.T @ squeeze)
         else:
+            self.Qt = np.vstack(eq_rows) if eq_rows else np.zeros((0, m))
+            Q = self.Qt @ E
             self.Z = np.eye(h)
             self.Q_pinv = np.zeros((h, Q.shape[0]))
             self.A = self.A_y
+            self.H = self.H_y
+            self.squeeze = squeeze
         self.Q = Q
-        if effort == "torque":
-            assert J is not None
-            self.force_weight = float(settings.torque_force_weight) * float(np.vdot(J, J))
-            self.M = J @ J.T
-            self.M.flat[:: m + 1] += self.force_weight
-        else:
-            self.force_weight = 0.0
-            self.M = np.eye(m)
-        self.H_y = E.T @ self.M @ E
-        self.H = (
-            self.H_y
-            if self.Z.shape[0] == self.Z.shape[1] and not Q.shape[0]
-            else (np.ascontiguousarray(self.Z.T @ self.H_y @ self.Z))
-        )
+        self.no_y = np.zeros(h)
+        self.no_eta = np.zeros(0)
+        with np.errstate(divide="ignore"):
+            self.inverse_limits = np.where(np.isfinite(effort_limits), 1.0 / effort_limits, 0.0)
 
     @cached_property
     def data(self) -> GripData:
@@ -333,6 +315,39 @@ class GripProblem:
         theta = min(1.0, (need - have) / (inside - have))
         return (1.0 - theta) * x + theta * inner
 
+    # ------------------------------------------------------------------ N duals at once
+    def split_many(self, lam_u: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """:meth:`split` of N duals (rows of ``lam_u``, N x R)."""
+        N = lam_u.shape[0]
+        q = self.limits.size
+        nc = self.n_cone_rows
+        lam = lam_u[:, :nc] @ self.R[:nc]
+        nu_plus, nu_minus = np.zeros((N, q)), np.zeros((N, q))
+        L = self.limited.size
+        if L:
+            scale = self.row_scale[self.limited]
+            nu_plus[:, self.limited] = lam_u[:, nc : nc + L] / scale
+            nu_minus[:, self.limited] = lam_u[:, nc + L : nc + 2 * L] / scale
+        return lam, nu_plus, nu_minus
+
+    def project_many(
+        self, dual: tuple[FloatArray, FloatArray, FloatArray]
+    ) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """:meth:`project` then :meth:`repair` of N duals (a problem without equalities)."""
+        lam, nu_plus, nu_minus = dual
+        J = self.grasp.J
+        v = lam if J is None else lam - (nu_plus - nu_minus) @ J.T
+        lam = lam - (v @ self.E) @ self.E.T
+        margins = dual_margins_many(self.data, lam)
+        low = margins < 0
+        if low.any():
+            size = np.abs(lam).max(axis=1)
+            for i in np.flatnonzero(low.any(axis=0)):
+                sl = self.grasp.slices[i]
+                delta = np.where(low[:, i], -margins[:, i] * (1 + 1e-9) + 1e-15 * size, 0.0)
+                lam[:, sl] += delta[:, None] * self.data.axes[i]
+        return lam, nu_plus, nu_minus
+
     def __repr__(self) -> str:
         return (
             f"GripProblem(rows={self.R.shape[0]}, y={self.E.shape[1]}, z={self.Z.shape[1]}, "
@@ -358,77 +373,29 @@ def checked_effort(grasp: Grasp, effort: Any) -> str:
     return str(effort)
 
 
-def _axes(grasp: Grasp) -> FloatArray:
-    """The stacked cone axes n̄ (m,): each contact's normal in its components ([1] frictionless)."""
-    return np.concatenate([c.cone_axis for c in grasp.contacts])
+#: The contact models' codes in :func:`prehensile.numerics.cone_kernel.contact_rows`.
+MODEL_CODES = {"frictionless": 0, "point_with_friction": 1, "soft_finger": 2}
 
 
-def _tangents(N: FloatArray) -> tuple[FloatArray, FloatArray]:
-    """Unit tangents t₁, t₂ of unit normals N (n x 3), (t₁, t₂, n) right-handed.
+def cone_rows(grasp: Grasp) -> tuple[FloatArray, NDArray[np.int64], list[FloatArray], FloatArray]:
+    """(R_c, block starts, equality rows, stacked axes n̄) of the contacts' cone coordinates.
 
-    As :func:`~prehensile.model.contact.normal_frame`: t₁ = a × n / ‖a × n‖ with a = e_x
-    (e_y when |n_x| ≥ 0.9), t₂ = n × t₁, written out for all rows at once.
-    """
-    x, y, z = N[:, 0], N[:, 1], N[:, 2]
-    use_x = np.abs(x) < 0.9
-    # e_x × n = (0, −z, y); e_y × n = (z, 0, −x)
-    t1 = np.where(
-        use_x[:, None],
-        np.column_stack([np.zeros_like(x), -z, y]),
-        np.column_stack([z, np.zeros_like(x), -x]),
-    )
-    t1 /= np.sqrt(np.einsum("ij,ij->i", t1, t1))[:, None]
-    a, b, c = t1[:, 0], t1[:, 1], t1[:, 2]
-    t2 = np.column_stack([y * c - z * b, z * a - x * c, x * b - y * a])
-    return t1, t2
-
-
-def cone_rows(grasp: Grasp) -> tuple[FloatArray, NDArray[np.int64], list[FloatArray]]:
-    """(R_c, block starts, equality rows) of the contacts' cone coordinates (module docstring).
-
-    R_c maps the stacked forces p to the cone coordinates C_i p_i, block after block; the
-    equality rows are the tangential rows of the point contacts with μ = 0.
+    R_c maps the stacked forces p to the cone coordinates C_i p_i, block after block (module
+    docstring; :func:`~prehensile.numerics.cone_kernel.contact_rows`); the equality rows are
+    the tangential rows of the point contacts with μ = 0.
     """
     contacts = grasp.contacts
-    m = grasp.m
     n = len(contacts)
-    models = {c.model for c in contacts}
-    if models == {"point_with_friction"} and contacts[0].dim == 3:
-        mu = np.array([c.friction for c in contacts], dtype=float)
-        if mu.min() > 0:
-            N = np.array([c.normal for c in contacts], dtype=float)
-            R_c = np.zeros((3 * n, m))
-            kernels().cone.point_cone_rows(N, mu, R_c)
-            return R_c, np.arange(0, 3 * n, 3, dtype=np.int64), []
-    rows, starts, eq_rows = [], [], []
-    row = 0
-    for c, s in zip(contacts, grasp.slices, strict=True):
-        k = c.n_components
-        mu_i = float(c.friction)
-        if c.model == "frictionless":
-            C = np.ones((1, 1))
-        else:
-            nrm = c.normal
-            if c.dim == 3:
-                t1, t2 = _tangents(nrm[None, :])
-                T = np.vstack([t1, t2])
-            else:
-                T = np.array([[-nrm[1], nrm[0]]])
-            if mu_i == 0.0:
-                tang = np.zeros((T.shape[0], m))
-                tang[:, s.start : s.start + c.dim] = T
-                eq_rows.append(tang)
-                C = c.cone_axis[None, :]
-            else:
-                C = np.zeros((k, k))
-                C[0] = mu_i * c.cone_axis
-                C[1 : 1 + T.shape[0], : c.dim] = T
-                if c.model == "soft_finger":
-                    C[3, 3] = mu_i / c.torsional_friction
-                C /= max(1.0, float(np.abs(C).max()))
-        full = np.zeros((C.shape[0], m))
-        full[:, s] = C
-        rows.append(full)
-        starts.append(row)
-        row += C.shape[0]
-    return np.vstack(rows), np.array(starts, dtype=np.int64), eq_rows
+    normals = np.zeros((n, 3))
+    for i, c in enumerate(contacts):
+        normals[i, : c.dim] = c.normal
+    R, starts, T, axes = kernels().rows.contact_rows(
+        np.array([MODEL_CODES[c.model] for c in contacts], dtype=np.int64),
+        np.array([c.dim for c in contacts], dtype=np.int64),
+        normals,
+        np.array([c.friction for c in contacts], dtype=float),
+        np.array([c.torsional_friction for c in contacts], dtype=float),
+        np.array([s.start for s in grasp.slices], dtype=np.int64),
+        grasp.m,
+    )
+    return R, starts, ([T] if T.shape[0] else []), axes

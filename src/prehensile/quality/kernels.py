@@ -1,9 +1,10 @@
 """The compiled kernels of the grip problems, imported on first use (numba's import is not free).
 
-:func:`kernels` returns :mod:`prehensile.numerics.cone_kernel` (the cones' primitives and the
-problem's rows), :mod:`prehensile.numerics.barrier_kernel` (phase one, capacity) and
-:mod:`prehensile.numerics.pd_kernel` (the optimal grip); :func:`kernel_params` the parameter
-vector of a :class:`~prehensile.quality.grip_settings.GripSettings`.
+:func:`kernels` returns :mod:`prehensile.numerics.cone_kernel` (the cones' primitives),
+:mod:`prehensile.numerics.rows_kernel` (the problem's rows), :mod:`prehensile.numerics.
+barrier_kernel` (the phase one) and :mod:`prehensile.numerics.pd_kernel` (the optimal grip,
+the capacity); :func:`kernel_params` the parameter vector of a
+:class:`~prehensile.quality.grip_settings.GripSettings`.
 """
 
 from __future__ import annotations
@@ -18,19 +19,20 @@ from .grip_settings import GripSettings
 
 
 class Kernels(NamedTuple):
-    """The compiled modules: cone primitives, the barrier method and the primal-dual one."""
+    """The compiled modules: cone primitives, rows, the barrier method, the primal-dual one."""
 
     cone: Any
+    rows: Any
     barrier: Any
     pd: Any
 
 
 @lru_cache(maxsize=1)
 def kernels() -> Kernels:
-    """The three compiled modules, imported (and, on a fresh install, compiled) once."""
-    from ..numerics import barrier_kernel, cone_kernel, pd_kernel
+    """The four compiled modules, imported (and, on a fresh install, compiled) once."""
+    from ..numerics import barrier_kernel, cone_kernel, pd_kernel, rows_kernel
 
-    return Kernels(cone_kernel, barrier_kernel, pd_kernel)
+    return Kernels(cone_kernel, rows_kernel, barrier_kernel, pd_kernel)
 
 
 @lru_cache(maxsize=8)

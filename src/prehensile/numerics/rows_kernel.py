@@ -1,0 +1,324 @@
+"""The rows of the grip problem, built in compiled passes (numba).
+
+What :mod:`prehensile.quality.grip_problem` and :mod:`prehensile.quality.grasp_stiffness`
+gather for every grasp and load, written element by element: each is a few hundred
+floating-point operations on matrices of a few dozen entries, where numpy's per-call
+overhead would cost more than the work.
+
+* :func:`contact_rows` — the contacts' cone coordinates u_i = C_i p_i;
+* :func:`grip_rows` — those with f_min and the joints' effort-limit rows, A = R E, the
+  effort's M and H, the squeeze direction;
+* :func:`particular_operator` — the operators of p_w = P w and δ = D w (full rank G);
+* :func:`load_data` — one load's p_w, b and the effort's gradient and constant.
+
+Cones and rows as in :mod:`prehensile.numerics.cone_kernel`.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+from numpy.typing import NDArray
+
+from .cone_kernel import cholesky_factor
+
+F = NDArray[np.float64]
+Ints = NDArray[np.int64]
+
+
+@njit(cache=True, error_model="numpy")
+def contact_rows(
+    codes: Ints, dims: Ints, normals: F, mu: F, mu_t: F, offsets: Ints, m: int
+) -> tuple[F, Ints, F, F]:
+    """The cone coordinates of n contacts: (R_c, block starts, equality rows, stacked axes).
+
+    Contact i (``codes``: 0 frictionless, 1 point contact with friction, 2 soft finger; its
+    force components from ``offsets[i]``) gives the block C_i of rows of R_c, divided by the
+    largest of 1 and its |entries|: (1) frictionless; (μ nᵀ; t₁ᵀ; t₂ᵀ) in space, (μ nᵀ; tᵀ)
+    in the plane; (μ n̄ᵀ; t₁ᵀ; t₂ᵀ; (μ/μ_t) e_mᵀ) for a soft finger; a point contact with
+    μ = 0 gives the row n̄ᵀ and its tangent rows go to the equalities. The frame is that of
+    :func:`prehensile.model.contact.normal_frame` (t₁ = a × n / ‖a × n‖, a = e_x, or e_y when
+    ``|n_x| ≥ 0.9``, t₂ = n × t₁); in the plane t = (−n_y, n_x). The axes n̄ are each contact's
+    normal in its components ([1] frictionless, (n, 0) soft).
+    """
+    n = codes.size
+    nc = 0
+    ne = 0
+    for i in range(n):
+        if codes[i] == 0:
+            nc += 1
+        elif codes[i] == 2:
+            nc += 4
+        elif mu[i] == 0.0:
+            nc += 1
+            ne += dims[i] - 1
+        else:
+            nc += dims[i]
+    R = np.zeros((nc, m))
+    T = np.zeros((ne, m))
+    axes = np.zeros(m)
+    starts = np.empty(n, dtype=np.int64)
+    block = np.zeros((4, 4))
+    row = 0
+    eq = 0
+    for i in range(n):
+        o = offsets[i]
+        starts[i] = row
+        if codes[i] == 0:
+            axes[o] = 1.0
+            R[row, o] = 1.0
+            row += 1
+            continue
+        k = dims[i]
+        x, y = normals[i, 0], normals[i, 1]
+        z = normals[i, 2] if k == 3 else 0.0
+        for c in range(k):
+            axes[o + c] = normals[i, c]
+        block[:, :] = 0.0
+        if k == 3:
+            if abs(x) < 0.9:
+                a, b, c3 = 0.0, -z, y
+            else:
+                a, b, c3 = z, 0.0, -x
+            norm = math.sqrt(a * a + b * b + c3 * c3)
+            a, b, c3 = a / norm, b / norm, c3 / norm
+            block[1, 0], block[1, 1], block[1, 2] = a, b, c3
+            block[2, 0], block[2, 1], block[2, 2] = y * c3 - z * b, z * a - x * c3, x * b - y * a
+        else:
+            block[1, 0], block[1, 1] = -y, x
+        if codes[i] == 1 and mu[i] == 0.0:
+            for c in range(k):
+                R[row, o + c] = normals[i, c]
+            for t in range(1, k):
+                for c in range(k):
+                    T[eq, o + c] = block[t, c]
+                eq += 1
+            row += 1
+            continue
+        for c in range(k):
+            block[0, c] = mu[i] * normals[i, c]
+        size = k
+        if codes[i] == 2:
+            block[3, 3] = mu[i] / mu_t[i]
+            size = 4
+        top = 1.0
+        for r in range(size):
+            for c in range(size):
+                top = max(top, abs(block[r, c]))
+        for r in range(size):
+            for c in range(size):
+                R[row + r, o + c] = block[r, c] / top
+        row += size
+    return R, starts, T, axes
+
+
+@njit(cache=True, error_model="numpy")
+def grip_rows(
+    Rc: F, starts_c: Ints, axes: F, f_min: float, J: F, limits: F, E: F, torque: bool, rho: float
+) -> tuple[F, F, Ints, Ints, F, F, F, Ints, F, float, F]:
+    """The rows, objective and start direction of the grip problem, in one pass.
+
+    The rows u = R p + r₀ ≥_K 0: the cone rows Rc with r₀ = −f_min Rc n̄ (u_i =
+    C_i (p_i − f_min n̄_i)), then, for every joint j with a finite positive limit, the rows
+    (τmax_j ∓ J_jᵀp)/‖J_j‖ (first all the − rows, then all the + rows). A = R E; M = J Jᵀ +
+    ρ ‖J‖_F² I (``torque``) or I; H = EᵀM E; the squeeze Eᵀn̄.
+
+    Returns (R, r₀, starts, sizes, A, M, H, limited joints, ‖J_j‖ per joint (1 for a zero
+    column), ρ ‖J‖_F², Eᵀn̄).
+    """
+    nc, m = Rc.shape
+    h = E.shape[1]
+    q = J.shape[1]
+    L = 0
+    for j in range(q):
+        if limits[j] > 0.0 and limits[j] < math.inf:
+            L += 1
+    limited = np.empty(L, dtype=np.int64)
+    k = 0
+    for j in range(q):
+        if limits[j] > 0.0 and limits[j] < math.inf:
+            limited[k] = j
+            k += 1
+    R = np.empty((nc + 2 * L, m))
+    r0 = np.empty(nc + 2 * L)
+    scale = np.empty(q)
+    for r in range(nc):
+        acc = 0.0
+        for c in range(m):
+            R[r, c] = Rc[r, c]
+            acc += Rc[r, c] * axes[c]
+        r0[r] = -f_min * acc
+    frob = 0.0
+    for j in range(q):
+        acc = 0.0
+        for c in range(m):
+            acc += J[c, j] * J[c, j]
+        frob += acc
+        scale[j] = math.sqrt(acc) if acc > 0.0 else 1.0
+    for k in range(L):
+        j = limited[k]
+        for c in range(m):
+            v = J[c, j] / scale[j]
+            R[nc + k, c] = -v
+            R[nc + L + k, c] = v
+        r0[nc + k] = limits[j] / scale[j]
+        r0[nc + L + k] = limits[j] / scale[j]
+    nb = starts_c.size
+    starts = np.empty(nb + 2 * L, dtype=np.int64)
+    sizes = np.empty(nb + 2 * L, dtype=np.int64)
+    for b in range(nb):
+        starts[b] = starts_c[b]
+        sizes[b] = (starts_c[b + 1] if b + 1 < nb else nc) - starts_c[b]
+    for k in range(2 * L):
+        starts[nb + k] = nc + k
+        sizes[nb + k] = 1
+    Rn = nc + 2 * L
+    A = np.zeros((Rn, h))
+    for r in range(Rn):
+        for c in range(m):
+            v = R[r, c]
+            if v != 0.0:
+                for e in range(h):
+                    A[r, e] += v * E[c, e]
+    M = np.zeros((m, m))
+    weight = 0.0
+    if torque:
+        weight = rho * frob
+        for a in range(m):
+            for b in range(a + 1):
+                acc = 0.0
+                for j in range(q):
+                    acc += J[a, j] * J[b, j]
+                M[a, b] = acc
+                M[b, a] = acc
+            M[a, a] += weight
+    else:
+        for a in range(m):
+            M[a, a] = 1.0
+    ME = np.zeros((m, h))
+    for a in range(m):
+        for c in range(m):
+            v = M[a, c]
+            if v != 0.0:
+                for e in range(h):
+                    ME[a, e] += v * E[c, e]
+    H = np.zeros((h, h))
+    for e in range(h):
+        for f in range(e + 1):
+            acc = 0.0
+            for a in range(m):
+                acc += E[a, e] * ME[a, f]
+            H[e, f] = acc
+            H[f, e] = acc
+    squeeze = np.zeros(h)
+    for e in range(h):
+        acc = 0.0
+        for a in range(m):
+            acc += E[a, e] * axes[a]
+        squeeze[e] = acc
+    return R, r0, starts, sizes, A, M, H, limited, scale, weight, squeeze
+
+
+@njit(cache=True, error_model="numpy")
+def particular_operator(Gn: F, W: F, c: float, K: F, P: F, D: F) -> bool:
+    """P = −K Gnᵀ K_on⁻¹ W / c and D = Wᵀ K_on⁻¹ W / c², K_on = Gn K Gnᵀ (full row rank).
+
+    The operators of the particular forces p_w = P w and of the displacement δ = D w of
+    :mod:`prehensile.quality.grasp_stiffness` (Gn = W G / c, G normalised). False when K_on
+    has no Cholesky factor (then P and D are not set).
+    """
+    d, m = Gn.shape
+    KG = np.zeros((m, d))
+    for a in range(m):
+        for b in range(m):
+            v = K[a, b]
+            if v != 0.0:
+                for e in range(d):
+                    KG[a, e] += v * Gn[e, b]
+    Kon = np.empty((d, d))
+    for e in range(d):
+        for f in range(e + 1):
+            acc = 0.0
+            for a in range(m):
+                acc += Gn[e, a] * KG[a, f]
+            Kon[e, f] = acc
+            Kon[f, e] = acc
+    if not cholesky_factor(Kon):
+        return False
+    IW = np.empty((d, d))
+    col = np.empty(d)
+    for j in range(d):
+        for i in range(d):  # L y = W[:, j]
+            acc = W[i, j]
+            for k in range(i):
+                acc -= Kon[i, k] * col[k]
+            col[i] = acc / Kon[i, i]
+        for i in range(d - 1, -1, -1):  # Lᵀ x = y
+            acc = col[i]
+            for k in range(i + 1, d):
+                acc -= Kon[k, i] * col[k]
+            col[i] = acc / Kon[i, i]
+        for i in range(d):
+            IW[i, j] = col[i]
+    for a in range(m):
+        for j in range(d):
+            acc = 0.0
+            for e in range(d):
+                acc += KG[a, e] * IW[e, j]
+            P[a, j] = -acc / c
+    for i in range(d):
+        for j in range(d):
+            acc = 0.0
+            for e in range(d):
+                acc += W[e, i] * IW[e, j]
+            D[i, j] = acc / (c * c)
+    return True
+
+
+@njit(cache=True, error_model="numpy")
+def load_data(P: F, G: F, w: F, R: F, r0: F, E: F, M: F) -> tuple[F, F, F, float]:
+    """(p_w, b, g, c) of one load w.
+
+    p_w = P w refined once against G p_w + w = 0, the rows' b = R p_w + r₀, and the
+    effort's gradient g = EᵀM p_w and constant c = ½ p_wᵀM p_w.
+    """
+    m, d = P.shape
+    p = np.zeros(m)
+    res = w.copy()
+    for _ in range(2):  # p += P (−(G p + w)): the solve, then one step of refinement
+        for a in range(m):
+            acc = 0.0
+            for j in range(d):
+                acc += P[a, j] * res[j]
+            p[a] += acc
+        for j in range(d):
+            acc = w[j]
+            for a in range(m):
+                acc += G[j, a] * p[a]
+            res[j] = acc
+    Rn = R.shape[0]
+    b = np.empty(Rn)
+    for r in range(Rn):
+        acc = r0[r]
+        for a in range(m):
+            acc += R[r, a] * p[a]
+        b[r] = acc
+    Mp = np.zeros(m)
+    for a in range(m):
+        acc = 0.0
+        for k in range(m):
+            acc += M[a, k] * p[k]
+        Mp[a] = acc
+    h = E.shape[1]
+    g = np.zeros(h)
+    for e in range(h):
+        acc = 0.0
+        for a in range(m):
+            acc += E[a, e] * Mp[a]
+        g[e] = acc
+    c = 0.0
+    for a in range(m):
+        c += 0.5 * p[a] * Mp[a]
+    return p, b, g, c
