@@ -46,6 +46,11 @@ from .model.internal_forces import InternalForces, controllable_internal_forces
 from .model.stiffness import Stiffness
 from .outputs.analysis import GraspReport, analyse
 from .outputs.snapshot import snapshot
+from .quality.capacity import load_capacity
+from .quality.capacity_result import CapacityResult
+from .quality.grasp_stiffness import GraspStiffness, grasp_stiffness
+from .quality.grip import GripResult, optimal_grip
+from .quality.grip_settings import GripSettings
 from .quality.index import (
     DominantConstraint,
     QualityResult,
@@ -53,6 +58,7 @@ from .quality.index import (
     quality_index,
     sweep,
 )
+from .quality.loads import Load, gravity_directions
 from .quality.metrics import (
     ClassicMetrics,
     WrenchSpace,
@@ -69,6 +75,7 @@ __all__ = [
     "CONTACT_MODELS",
     "BatchForceClosureResult",
     "Box",
+    "CapacityResult",
     "Capsule",
     "CarriedContacts",
     "CertificateCheck",
@@ -94,10 +101,14 @@ __all__ = [
     "Grasp",
     "GraspObject",
     "GraspReport",
+    "GraspStiffness",
+    "GripResult",
+    "GripSettings",
     "Hand",
     "HandNotFoundError",
     "InternalForces",
     "InvalidInputError",
+    "Load",
     "MJCFError",
     "Mesh",
     "MeshError",
@@ -131,9 +142,13 @@ __all__ = [
     "form_closure",
     "free_motion_cone",
     "grasp_matrix",
+    "grasp_stiffness",
+    "gravity_directions",
     "isotropy_index",
+    "load_capacity",
     "load_hand",
     "min_singular_value",
+    "optimal_grip",
     "partial_force_closure",
     "partial_form_closure",
     "planar_force_closure",

@@ -77,7 +77,7 @@ def centre(
     With ``aeq`` nonzero the steps keep aeqᵀx fixed (one linear equality; the Newton step
     from the KKT system). A Newton decrement below 1/4 takes the full step, which stays
     inside K (the function is self-concordant); larger ones a step kept inside K and
-    backtracked until the Armijo decrease (with a rounding slack of 1e-13 |F|). Returns
+    backtracked until the Armijo decrease (with a rounding slack of 1e-13 ``|F|``). Returns
     (code, Newton steps): code 1 centred (half the squared decrement below
     ``centring_tol``, or below 1e-6 and no longer shrinking fourfold a step: rounding
     level), 2 stopped because x[stop_index] > stop_level
@@ -187,7 +187,7 @@ def phase_one(
     x/σ strictly feasible (A x/σ + b ∈ t/σ e + K); the optimum t* ≤ 0 when none is.
 
     Returns (code, t, upper bound on t* from the barrier's gap ν/T, Newton steps): code 1
-    with x_out = x/σ strictly feasible, code 2 (t* < −margin_tol) or 3 (|t*| ≤ margin_tol)
+    with x_out = x/σ strictly feasible, code 2 (t* < −margin_tol) or 3 (``|t*|`` ≤ margin_tol)
     with λ (R + 1 entries, in int K) the barrier's dual of the first block and, last, ρ of
     the row σ − t ≥ 0, which the caller turns into a Farkas certificate: at the optimum
     Aᵀ(λ − θe) = 0 and bᵀλ + ρ = θ(eᵀb + 1), θ the normalisation's multiplier; 0 if neither

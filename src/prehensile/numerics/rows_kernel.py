@@ -36,7 +36,7 @@ def contact_rows(
 
     Contact i (``codes``: 0 frictionless, 1 point contact with friction, 2 soft finger; its
     force components from ``offsets[i]``) gives the block C_i of rows of R_c, divided by the
-    largest of 1 and its |entries|: (1) frictionless; (μ nᵀ; t₁ᵀ; t₂ᵀ) in space, (μ nᵀ; tᵀ)
+    largest of 1 and its ``|entries|``: (1) frictionless; (μ nᵀ; t₁ᵀ; t₂ᵀ) in space, (μ nᵀ; tᵀ)
     in the plane; (μ n̄ᵀ; t₁ᵀ; t₂ᵀ; (μ/μ_t) e_mᵀ) for a soft finger; a point contact with
     μ = 0 gives the row n̄ᵀ and its tangent rows go to the equalities. The frame is that of
     :func:`prehensile.model.contact.normal_frame` (t₁ = a × n / ‖a × n‖, a = e_x, or e_y when

@@ -128,7 +128,7 @@ def _capacity(problem: GripProblem, W: FloatArray, s: GripSettings) -> CapacityR
             rows = problem.rows_for(W[k], P1[k], 0.0, W[k])
             if not rows.consistent:  # only s = 0 meets the equalities: s* = 0
                 nothing = (np.zeros(m), np.zeros(q), np.zeros(q))
-                _store(duals, int(k), problem.add_equalities(nothing, rows.eta))
+                _store(duals, int(k), problem.repair(problem.add_equalities(nothing, rows.eta)))
                 statuses[k], s_hi[k], grips[k] = "bounded", 0.0, zero_grip
                 continue
             columns[k], y_unit[k] = rows.b - b0, rows.y_p

@@ -157,7 +157,7 @@ class GraspStiffness:
     def check(self) -> CertificateCheck:
         """Recompute G K Gᵀ and both blocks' eigen-decompositions; compare to ``matrix``.
 
-        ``values``: ``matrix_residual`` (max |G K Gᵀ − K_o| / max |K_o|) and
+        ``values``: ``matrix_residual`` (``max |G K Gᵀ − K_o| / max |K_o|``) and
         ``eigen_residual`` (the largest ‖B v − λ v‖ / ‖B‖ over both blocks).
         """
         if self._G is None or self._K is None:

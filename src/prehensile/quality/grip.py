@@ -2,7 +2,7 @@
 
 Among the forces the hand can produce under the load w, p = p_w + E y (Eq. 9,
 :mod:`prehensile.quality.grasp_stiffness`), find the y with every contact pressing at least
-f_min strictly inside its exact friction cone and every |τ_j| = |J_jᵀp| ≤ τmax_j, that
+f_min strictly inside its exact friction cone and every ``|τ_j| = |J_jᵀp|`` ≤ τmax_j, that
 minimises the effort
 
     ½‖Jᵀp‖² + ½ ρ‖J‖_F²‖p‖²   (``effort="torque"``, the default with a Jacobian), or
@@ -84,7 +84,7 @@ class GripResult:
         contact_forces: p_i per contact (world frame; a soft finger's fourth entry its
             torsional moment), or () when not held.
         joint_torques: τ = Jᵀp per actuated DoF (empty without J or a grip).
-        torque_fractions: |τ_j| / τmax_j (0 where unbounded).
+        torque_fractions: ``|τ_j|`` / τmax_j (0 where unbounded).
         effort: The effort of the grip (module docstring), NaN without one.
         effort_kind: ``"torque"`` or ``"force"``.
         y: The internal-force coordinates of the grip (p = p_w + E y).
@@ -247,7 +247,7 @@ def solve_grip(
         rows = problem.rows_for(w, p_w, float(frac[0]), motion[0])
         if not rows.consistent:
             zero = np.zeros(problem.E.shape[0]), *(np.zeros(problem.limits.size),) * 2
-            dual = problem.add_equalities(zero, rows.eta)
+            dual = problem.repair(problem.add_equalities(zero, rows.eta))
             return _result(problem, "not_held", w, rows, delta, method, dual=dual)
         g, c = problem.objective(rows)
     else:  # no equalities: p_w, b and the effort's g, c in one compiled pass

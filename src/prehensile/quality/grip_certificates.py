@@ -15,18 +15,20 @@ Dual cone
 
 Farkas alternative (a load that cannot be held)
     Take λ_i ∈ K_i*, ν± ≥ 0 (zero on joints without a limit, any sign where the limit is 0)
-    and v = λ − J(ν⁺ − ν⁻). Every grip has
+    and v = λ − J(ν⁺ − ν⁻). Every grip has ::
+
         0 ≤ Σ λ_iᵀ(p_i − f_min n̄_i) + ν⁺ᵀ(τmax − Jᵀp) + ν⁻ᵀ(τmax + Jᵀp)
           = vᵀp − f_min Σ λ_iᵀn̄_i + τmaxᵀ(ν⁺ + ν⁻)
           = vᵀp_w + (Eᵀv)ᵀy − f_min Σ λ_iᵀn̄_i + τmaxᵀ(ν⁺ + ν⁻).
+
     So Eᵀv = 0 and vᵀp_w + τmaxᵀ(ν⁺ + ν⁻) − f_min Σ λ_iᵀn̄_i < 0 prove that no grip exists.
     With a residual r = Eᵀv ≠ 0 (rounding), the same inequality proves that no grip has
-    ‖y‖ < |value| / ‖r‖, reported as ``force_bound``.
+    ‖y‖ < ``|value|`` / ‖r‖, reported as ``force_bound``.
 
 Weak duality (the optimal grip)
     For the effort f(y) = ½ (p_w + E y)ᵀ M (p_w + E y), M = J Jᵀ + ρ‖J‖_F² I (torque) or I
     (force), H = EᵀME and g = EᵀM p_w: the Lagrangian f(y) − vᵀ(p_w + E y) + f_min Σλᵀn̄ −
-    τmaxᵀ(ν⁺ + ν⁻) is smallest at H y = Eᵀv − g, so every grip's effort is at least
+    τmaxᵀ(ν⁺ + ν⁻) is smallest at H y = Eᵀv − g, so every grip's effort is at least ::
 
         q(λ, ν) = ½ p_wᵀM p_w − ½ (Eᵀv − g)ᵀH⁻¹(Eᵀv − g) − vᵀp_w + f_min Σλᵀn̄ − τmaxᵀ(ν⁺ + ν⁻),
 
@@ -157,19 +159,23 @@ def equilibrium_residual(G: FloatArray, p: FloatArray, w: FloatArray) -> float:
     return max(user, normalised)
 
 
-def span_residual(E: FloatArray, x: FloatArray) -> float:
-    """‖x − E Eᵀx‖ / ‖x‖ (0 for x = 0): how far x is from the controllable internal forces."""
-    size = float(np.linalg.norm(x))
+def span_residual(E: FloatArray, x: FloatArray, scale: float = 0.0) -> float:
+    """‖x − E Eᵀx‖ / max(‖x‖, scale) (0 for x = 0): how far x is from range(E).
+
+    ``scale`` is the size of the forces x is a difference of (x = p − p_w is computed with
+    their rounding, which a small x would magnify).
+    """
+    size = max(float(np.linalg.norm(x)), scale)
     if size == 0:
         return 0.0
     return float(np.linalg.norm(x - E @ (E.T @ x))) / size
 
 
 def torque_slack(data: GripData, p: FloatArray) -> float:
-    """min_j (τmax_j − |J_jᵀp|) over the limited joints (inf when there are none).
+    """The least τmax_j − ``|J_jᵀp|`` over the limited joints (inf when there are none).
 
     A zero limit is an equality, J_jᵀp = 0, which floating point meets to rounding only: its
-    slack counts as 0 when |J_jᵀp| ≤ CHECK_RTOL ‖J_j‖ ‖p‖.
+    slack counts as 0 when ``|J_jᵀp|`` ≤ CHECK_RTOL ‖J_j‖ ‖p‖.
     """
     if data.J is None:
         return np.inf
@@ -276,7 +282,7 @@ def check_grip(
     ``dual_value`` (q(λ, ν), −inf without a dual) and ``gap`` (effort − dual value).
     """
     eq = equilibrium_residual(data.G, p, w)
-    span = span_residual(data.E, p - p_w)
+    span = span_residual(data.E, p - p_w, max(float(np.linalg.norm(p)), float(np.linalg.norm(p_w))))
     cone = float(cone_margins(data, p, data.f_min).min(initial=np.inf))
     slack = torque_slack(data, p)
     f = effort_value(data, p)
@@ -387,7 +393,9 @@ def check_recession(data: GripData, p_w1: FloatArray, d: FloatArray) -> Certific
     joints).
     """
     size = max(float(np.linalg.norm(d)), 1e-300)
-    span = span_residual(data.E, d - p_w1)
+    span = span_residual(
+        data.E, d - p_w1, max(float(np.linalg.norm(d)), float(np.linalg.norm(p_w1)))
+    )
     cone = float(cone_margins(data, d, 0.0).min(initial=np.inf)) / size
     torque = 0.0
     if data.J is not None:

@@ -2,7 +2,7 @@
 
 A grip of the load w is p = p_w + E y (Eq. 9; p_w from the stiffness,
 :mod:`prehensile.quality.grasp_stiffness`) with every p_i − f_min n̄_i in its exact cone
-and every |J_jᵀp| ≤ τmax_j (:mod:`prehensile.quality.grip_certificates` states them). Here
+and every ``|J_jᵀp|`` ≤ τmax_j (:mod:`prehensile.quality.grip_certificates` states them). Here
 they become the rows of one second-order cone program in y, the form of the compiled
 kernel (:mod:`prehensile.numerics.grip_kernel`):
 
@@ -43,7 +43,7 @@ from .kernels import kernels
 FloatArray = NDArray[np.float64]
 
 #: A grip returned is inside every cone and limit row by at least this fraction of its rows'
-#: largest |entry| (else it is moved toward a strictly feasible point, :meth:`GripProblem.
+#: largest ``|entry|`` (else it is moved toward a strictly feasible point, :meth:`GripProblem.
 #: retreat`): far above the rounding of recomputing p.
 STRICT_MARGIN = 1e-12
 #: The equalities Q̃ (p_w + E y) = 0 are consistent when the part of Q̃ p_w outside R(Q) is

@@ -68,7 +68,7 @@ def pyramid_rows(
 ) -> tuple[FloatArray, FloatArray]:
     """(Π, ε): the facet rows Π (L x R) over all the problem's rows u, and the margins ε.
 
-    A grip on the (shrunk) pyramids is Π u ≥ ε; ε is ``margin`` times |r₀| of each block's
+    A grip on the (shrunk) pyramids is Π u ≥ ε; ε is ``margin`` times ``|r₀|`` of each block's
     first row (its f_min or τmax share) times the facet's u_0 coefficient.
     """
     blocks = [facets(int(k), edges, margin) for k in sizes]

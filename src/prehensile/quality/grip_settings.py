@@ -50,7 +50,7 @@ class GripSettings:
             pyramids, f_min and the torque limits, so that its optimum is strictly inside
             the exact constraints (the interior-point stage needs such a start).
         penalty: The QP stage is made always feasible by one slack ξ ≥ 0 on its rows (all
-            of unit norm), priced ``penalty`` times the largest |entry| of the objective's
+            of unit norm), priced ``penalty`` times the largest ``|entry|`` of the objective's
             gradient at y = 0 plus the largest of H: ξ = 0 whenever the pyramid problem is
             feasible and this exceeds its multipliers; otherwise the QP's point only
             warm-starts the exact phase one.

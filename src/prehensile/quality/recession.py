@@ -97,7 +97,7 @@ class Recession:
                 nu = np.zeros((N, q))
                 if self.joints.size:
                     nu[:, self.joints] = -eta[:, nt:] / p.row_scale[self.joints]
-                found = (lam, np.maximum(nu, 0.0), np.maximum(-nu, 0.0))
+                found = p.project_many((lam, np.maximum(nu, 0.0), np.maximum(-nu, 0.0)))
                 hi, residual, ok = capacity_bounds_many(p.data, P1, found)
                 good = loose & ok & (residual <= DUAL_RTOL) & np.isfinite(hi)
                 for k in np.flatnonzero(good):
@@ -125,7 +125,7 @@ class Recession:
         eta = d - self.Q @ y
         size = float(np.linalg.norm(self.Qt)) * float(np.linalg.norm(p1)) + float(np.linalg.norm(d))
         if self.Qt.shape[0] and float(np.linalg.norm(eta)) > EQUALITY_RTOL * max(size, 1e-300):
-            dual = self.multipliers(eta)
+            dual = p.repair(self.multipliers(eta))
             bound, residual, ok = capacity_bound(data, p1, dual)
             if ok and residual <= DUAL_RTOL and np.isfinite(bound):
                 return "bounded", bound, None, dual, 0
