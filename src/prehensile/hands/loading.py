@@ -140,7 +140,10 @@ def load_hand(
             raise HandNotFoundError(text, sorted(HANDS))
         path = Path(text)
         name = path.stem
-    urdf = read_mjcf(path) if is_mjcf(path) else read_urdf(path, package_dirs)
+    # Only a regular file is looked into for <mujoco> (opening a FIFO would block); anything
+    # else goes to read_urdf, which refuses it naming the file.
+    mjcf = path.is_file() and is_mjcf(path)
+    urdf = read_mjcf(path) if mjcf else read_urdf(path, package_dirs)
     root = root_link if root_link is not None else (spec.root_link if spec else None)
     if root is not None:
         urdf = subtree(urdf, root)
