@@ -35,6 +35,33 @@ def test_python_example_runs(tmp_path):
     assert (tmp_path / "grasp.html").is_file()
 
 
+def test_your_own_hand_example_runs_on_the_installed_whole_robot(tmp_path):
+    """The "Your own hand" lines, on example-robot-data's whole Baxter URDF.
+
+    The gripper's two flat pads close on a box face: two contact patches, squeezed along their
+    normals by the one DoF, so with G of full rank the grasp is force closure for any μ > 0
+    (Corollary 1). The certificate is checked, not the solver trusted.
+    """
+    from importlib.metadata import distribution
+
+    section = README.split("## Your own hand\n")[1].split("\n## ")[0]
+    code = re.findall(r"```python\n(.*?)```", section, flags=re.S)[0]
+    files = distribution("example-robot-data").files or []
+    urdf = next(f.locate() for f in files if str(f).endswith("baxter_description/urdf/baxter.urdf"))
+    code = code.replace('"baxter.urdf"', repr(str(urdf)))
+    code += (
+        "report = ph.analyse(hand.grasp(closed.q, closed.contacts.contacts, obj=box))\n"
+        "print(len(closed.contacts.patches), report.force_closure.is_force_closure,"
+        " report.check().valid)\n"
+    )
+    r = subprocess.run(
+        [sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True, timeout=300
+    )
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.split() == ["2", "True", "True"]
+    assert (tmp_path / "grasp.html").is_file()
+
+
 def test_layout_section_maps_every_folder_and_module_of_the_package():
     section = README.split("## Layout\n")[1].split("\n## ")[0]
     rows = [line for line in section.splitlines() if line.startswith("| `")]
