@@ -53,6 +53,7 @@ SECTIONS: tuple[tuple[str, Callable[[bool], list[Row]]], ...] = (
     ("hand.grasp", targets.hand_rows),
     ("analyse", targets.analyse_rows),
     ("Example 6 sweep", targets.sweep_rows),
+    ("loads", targets.loads_rows),
 )
 
 

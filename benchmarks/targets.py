@@ -14,7 +14,10 @@ Targets (issue "Benchmarks against the tools users would pick instead"):
 * ``hand.grasp`` for the Allegro hand with 4 contacts within 5x of the bare Pinocchio
   floor (computeJointJacobians + getFrameJacobian, contact frames added to the model once);
 * the full ``analyse`` of an Allegro grasp (reported);
-* Example 6's 121-configuration sweep through the URDF in under 1 s.
+* Example 6's 121-configuration sweep through the URDF in under 1 s;
+* the optimal grip on the exact cones >= 5x faster than Clarabel on the same SOCP, >= 20x
+  faster than the problem written plainly in cvxpy; the capacity of an Allegro grasp over
+  100 gravity directions in under 20 ms.
 """
 
 from __future__ import annotations
@@ -564,3 +567,172 @@ def sweep_rows(quick: bool = False) -> list[Row]:
             f"{int(np.sum(closure))} force closure, best θ = {best:g}°",
         )
     ]
+
+
+# ====================================================================== loads
+
+#: The optimal grip's effort and the capacity agree with Clarabel's to this relative
+#: tolerance (the grip's gap is 1e-8, the capacity's bounds 1e-6 apart).
+LOADS_RTOL = 1e-6
+
+
+def allegro_loads(count: int) -> tuple[ph.Grasp, np.ndarray, np.ndarray]:
+    """The Allegro grasp of :func:`allegro_setup`, its URDF effort limits and ``count`` loads.
+
+    A 0.2 kg object whose centre of mass is 1 cm above the fingertips' centroid, gravity in
+    ``count`` orientations (:func:`prehensile.gravity_directions`).
+    """
+    hand, q, contacts = allegro_setup()
+    g = hand.grasp(q, contacts)
+    centre = np.mean([c.position for c in contacts], axis=0) + np.array([0.0, 0.0, 0.01])
+    load = ph.Load(mass=0.2, center_of_mass=centre, gravity=ph.gravity_directions(count))
+    return g, np.asarray(hand.effort_limits, dtype=float), load.wrenches(g)
+
+
+def cvxpy_grip(grasp: ph.Grasp, w: np.ndarray, limits: np.ndarray) -> float:
+    """The least torque effort holding w, written plainly in cvxpy (nan if not solved)."""
+    cp = need("cvxpy")
+    from grip_oracle import metric, particular
+
+    f_min = ph.GripSettings().min_normal_force
+    E, J = grasp.E, grasp.J
+    p_w = particular(grasp, w)
+    y = cp.Variable(E.shape[1])
+    p = p_w + E @ y
+    cons = []
+    for c, s in zip(grasp.contacts, grasp.slices, strict=True):
+        n = np.asarray(c.normal)
+        ps = p[s.start : s.stop]
+        tangential = (np.eye(3) - np.outer(n, n)) @ ps
+        cons.append(cp.norm(tangential) <= c.friction * (n @ ps - f_min))
+    tau = J.T @ p
+    cons += [tau <= limits, -tau <= limits]
+    M = metric(grasp, "torque", ph.GripSettings().torque_force_weight)
+    problem = cp.Problem(cp.Minimize(0.5 * cp.quad_form(p, cp.psd_wrap(M))), cons)
+    try:
+        problem.solve(solver=cp.CLARABEL)
+    except cp.error.SolverError:
+        return math.nan
+    return float(problem.value) if problem.status == "optimal" else math.nan
+
+
+def _agree(name: str, ours: Sequence[Any], theirs: Sequence[float], other: str) -> int:
+    """Compare held verdicts and efforts (nan: not held); raise VerdictMismatch otherwise."""
+    compared = check_verdicts(
+        name, [r.held for r in ours], [math.isfinite(v) for v in theirs], other=other
+    )
+    for i, (r, v) in enumerate(zip(ours, theirs, strict=True)):
+        if r.held and not abs(r.effort - v) <= LOADS_RTOL * abs(v):
+            raise common.VerdictMismatch(
+                f"{name}: load {i}: effort {r.effort:.10g}, {other} {v:.10g}"
+            )
+    return compared
+
+
+def loads_rows(quick: bool = False) -> list[Row]:
+    """The optimal grip and the capacity of the Allegro grasp against Clarabel and cvxpy.
+
+    Optimal grip: the least torque effort on the exact cones within the URDF's effort limits
+    (``ph.optimal_grip``) against Clarabel solving the same SOCP (``tests/grip_oracle.grip``,
+    p_w by numpy's pseudo-inverse, cones from each contact's frame) and against the problem
+    written plainly in cvxpy; efforts compared to 1e-6. Capacity: the largest multiple of
+    each of 100 loads (gravity in 100 orientations) held, against 100 Clarabel SOCPs.
+    """
+    from grip_oracle import capacity, grip
+
+    need("clarabel")
+    count = 4 if quick else 20
+    g, limits, W = allegro_loads(count)
+
+    def ours() -> list[ph.GripResult]:
+        return [ph.optimal_grip(g, w, limits) for w in W]
+
+    def pyramid() -> list[ph.GripResult]:
+        return [ph.optimal_grip(g, w, limits, method="pyramid") for w in W]
+
+    def clarabel() -> list[float]:
+        return [grip(g, w, limits).value for w in W]
+
+    timings, results = interleaved(
+        {"ours": ours, "pyramid": pyramid, "clarabel": clarabel}, **_settings(quick)
+    )
+    if not all(r.check() for r in results["ours"] + results["pyramid"]):
+        raise common.VerdictMismatch("optimal grip, Allegro: a certificate failed its check")
+    compared = _agree("optimal grip", results["ours"], results["clarabel"], "Clarabel")
+    steps = np.mean([r.iterations for r in results["ours"]])
+    case = "Allegro, 4 contacts, 16 limited joints"
+    rows = [
+        speedup_target(
+            Row("optimal grip", case, timings["ours"].median / count, "Clarabel direct",
+                timings["clarabel"].median / count, inputs=count, compared=compared,
+                note=f"exact cones; {sum(r.held for r in results['ours'])}/{count} held, "
+                f"{steps:.1f} interior-point iterations on average")
+        , 5),
+        Row("optimal grip", "Allegro, pyramid QP (ProxQP)", timings["pyramid"].median / count,
+            "Clarabel direct", timings["clarabel"].median / count, inputs=count,
+            note="8-edge inscribed pyramids: the linearisation most tools solve, a grip "
+            "but not the exact optimum"),
+    ]  # fmt: skip
+    few = W[: 2 if quick else 5]
+    try:
+        need("cvxpy")
+    except common.MissingTool as exc:
+        if not quick:
+            raise
+        rows.append(Row("optimal grip", case, math.nan, "cvxpy + Clarabel", note=f"skipped: {exc}"))
+    else:
+        t2, r2 = interleaved(
+            {
+                "ours": lambda: [ph.optimal_grip(g, w, limits) for w in few],
+                "cvxpy": lambda: [cvxpy_grip(g, w, limits) for w in few],
+            },
+            **(_settings(quick) | {"rounds": 3 if quick else 11}),
+        )
+        compared = _agree("optimal grip vs cvxpy", r2["ours"], r2["cvxpy"], "cvxpy")
+        rows.append(
+            speedup_target(
+                Row("optimal grip", case, t2["ours"].median / len(few), "cvxpy + Clarabel",
+                    t2["cvxpy"].median / len(few), inputs=len(few), compared=compared,
+                    note="a new cvxpy Problem per load, as plainly written")
+            , 20)
+        )  # fmt: skip
+    rows.append(capacity_row(quick, capacity))
+    return rows
+
+
+def capacity_row(quick: bool, capacity: Any) -> Row:
+    """``ph.load_capacity`` over 100 gravity directions of the Allegro grasp (< 20 ms)."""
+    count = 10 if quick else 100
+    g, limits, W = allegro_loads(count)
+    load = ph.Load(wrench=W)
+    timings, results = interleaved(
+        {
+            "ours": lambda: ph.load_capacity(g, load, limits),
+            "clarabel": lambda: [capacity(g, w, limits).value for w in W],
+        },
+        **(_settings(quick) | {"rounds": 3 if quick else 21}),
+    )
+    r, ref = results["ours"], np.array(results["clarabel"])
+    if not r.check():
+        raise common.VerdictMismatch(f"capacity, Allegro: {r.check().message}")
+    finite = np.isfinite(ref)
+    statuses = np.array([s == "bounded" for s in r.statuses])
+    compared = check_verdicts("capacity", list(statuses), list(finite), other="Clarabel")
+    if not np.allclose(r.capacities[finite], ref[finite], rtol=LOADS_RTOL, atol=0):
+        worst = float(np.max(np.abs(r.capacities[finite] / ref[finite] - 1)))
+        raise common.VerdictMismatch(f"capacity: relative difference {worst:.2g} from Clarabel")
+    seconds = timings["ours"].median
+    full = count == 100
+    return Row(
+        "capacity",
+        f"Allegro, {count} gravity directions",
+        seconds,
+        "Clarabel, one SOCP per direction",
+        timings["clarabel"].median,
+        inputs=count,
+        compared=compared,
+        target="< 20 ms" if full else None,
+        met=bool(seconds < 0.020) if full else None,
+        note=f"worst direction {r.worst_direction}: s* = {r.capacity:.4g} "
+        f"({r.force_capacity[r.worst_direction]:.3g} N), bounds certified both sides",
+    )

@@ -193,3 +193,13 @@ def test_results_follow_the_result_protocol(jaw):
     d = json.loads(json.dumps(r.to_dict()))
     assert d["status"] == "held" and d["effort_kind"] == "torque" and len(d["contact_forces"]) == 2
     assert r.p.shape == (6,)
+
+
+def test_a_result_has_every_field_of_its_dataclass(jaw):
+    import dataclasses
+
+    r = ph.optimal_grip(jaw, ph.Load(mass=MASS, gravity=jaw_gravity(45.0)), [50.0])
+    names = {f.name for f in dataclasses.fields(ph.GripResult)}
+    assert set(vars(r)) == names
+    rebuilt = ph.GripResult(**{n: getattr(r, n) for n in names})
+    assert rebuilt.to_dict() == r.to_dict() and rebuilt.check()

@@ -198,33 +198,29 @@ def centred_dual(s: F, starts: Ints, sizes: Ints, mu0: float, z: F) -> None:
 
 
 @njit(cache=True, error_model="numpy")
+def workspace(R: int, n: int, J: int) -> tuple[F, F, F, F, F]:
+    """The scratch arrays of :func:`step` for R rows, n variables and J blocks."""
+    return np.empty((11, R)), np.empty((5, n)), np.empty(J), np.empty((R, n)), np.empty((n, n))
+
+
+@njit(cache=True, error_model="numpy")
 def step(
-    H: F, g: F, A: F, b: F, starts: Ints, sizes: Ints, x: F, z: F, s: F, params: F, rx: F
+    H: F, g: F, A: F, b: F, starts: Ints, sizes: Ints, x: F, z: F, s: F, params: F, rx: F,
+    wr: F, wn: F, eta: F, WA: F, chol: F,
 ) -> bool:  # fmt: skip
     """One Mehrotra predictor-corrector iteration (module docstring), x, z and s in place.
 
-    ``rx`` receives the dual residual H x + g − Aᵀz at the start of the iteration. The step
-    is halved while rounding leaves s = A x + b or z outside the interior of K. False when
-    the iterate cannot be scaled, the system factored or the step kept inside (x, z
-    unchanged).
+    ``rx`` receives the dual residual H x + g − Aᵀz at the start of the iteration; the last
+    five arguments are the scratch of :func:`workspace`. The step is halved while rounding
+    leaves s = A x + b or z outside the interior of K. False when the iterate cannot be
+    scaled, the system factored or the step kept inside (x, z unchanged).
     """
     R, n = A.shape
     J = starts.size
-    lmb = np.empty(R)
-    eta = np.empty(J)
-    wbar = np.empty(R)
-    rs = np.empty(R)
-    dx = np.empty(n)
-    ds = np.empty(R)
-    dz = np.empty(R)
-    dxa = np.empty(n)
-    dsa = np.empty(R)
-    dza = np.empty(R)
-    t1 = np.empty(R)
-    t2 = np.empty(R)
-    t3 = np.empty(R)
-    WA = np.empty((R, n))
-    chol = np.empty((n, n))
+    lmb, wbar, rs, ds, dz, dsa, dza, t1, t2, t3, z0 = (
+        wr[0], wr[1], wr[2], wr[3], wr[4], wr[5], wr[6], wr[7], wr[8], wr[9], wr[10],
+    )  # fmt: skip
+    dx, dxa, x0 = wn[0], wn[1], wn[2]
     if not nt_scaling(s, z, starts, sizes, eta, wbar, lmb):
         return False
     for c in range(n):
@@ -277,8 +273,8 @@ def step(
         1.0,
         params[P_BOUNDARY] * min(max_step(s, ds, starts, sizes), max_step(z, dz, starts, sizes)),
     )
-    x0 = x.copy()
-    z0 = z.copy()
+    x0[:] = x
+    z0[:] = z
     for _ in range(30):  # s = A x + b recomputed: rounding may leave K near its boundary
         for c in range(n):
             x[c] = x0[c] + alpha * dx[c]
@@ -306,6 +302,7 @@ def relative_margin(s: F, starts: Ints, sizes: Ints) -> float:
 @njit(cache=True, error_model="numpy")
 def minimise(
     H: F, g: F, c0: float, A: F, b: F, starts: Ints, sizes: Ints, x: F, params: F, lam: F,
+    strict: float,
 ) -> tuple[int, int, float, float, float]:  # fmt: skip
     """Minimise ½xᵀHx + gᵀx + c₀ over A x + b ∈ K (H positive definite), primal-dual.
 
@@ -314,13 +311,18 @@ def minimise(
     (:func:`~prehensile.numerics.cone_kernel.dual_value`) is a valid lower bound whatever
     the dual residual; as f − q(z) = sᵀz + ½ r_xᵀH⁻¹r_x ≥ sᵀz, it is computed once sᵀz is
     within the tolerance. Stops when f(x) − q(z) ≤ gap_rtol · ``|f|`` (code 1) or after
-    4 · max_outer iterations (code 0, the best point). Returns (code, iterations, f(x), gap,
-    the margin of A x + b in K relative to its largest entry).
+    4 · max_outer iterations (code 0, the best point). A point inside K by less than
+    ``strict`` times its rows' largest entry is then moved toward the start (strictly
+    inside), so that forces recomputed from it stay inside despite rounding; f and the gap
+    are those of the point returned. Returns (code, iterations, f(x), gap, the margin of
+    A x + b in K relative to its largest entry).
     """
     R, n = A.shape
     s = np.empty(R)
     z = np.empty(R)
     rx = np.empty(n)
+    wr, wn, eta, WA, chol = workspace(R, n, starts.size)
+    start = x.copy()
     best_x = x.copy()
     best_z = np.zeros(R)
     rows(A, b, x, s)
@@ -343,7 +345,7 @@ def minimise(
             if best <= params[P_GAP] * abs(best_f):
                 break
         iterations += 1
-        if not step(H, g, A, b, starts, sizes, x, z, s, params, rx):
+        if not step(H, g, A, b, starts, sizes, x, z, s, params, rx, wr, wn, eta, WA, chol):
             break
     if best == math.inf:  # never close: the last iterate, with its exact gap
         best_f = objective(H, g, x) + c0
@@ -352,8 +354,21 @@ def minimise(
         best_z[:] = z
     x[:] = best_x
     lam[:] = best_z
-    rows(A, b, x, s)
     code = 1 if best <= params[P_GAP] * abs(best_f) else 0
+    rows(A, b, x, s)
+    here = margin(s, starts, sizes)
+    need = strict * max(np.abs(s).max(), 1e-300)
+    if here < need:
+        rows(A, b, start, s)
+        there = margin(s, starts, sizes)
+        if there > need:
+            theta = min(1.0, (need - here) / (there - here))
+            for c in range(n):
+                x[c] = (1.0 - theta) * x[c] + theta * start[c]
+            f_new = objective(H, g, x) + c0
+            best += f_new - best_f  # q(z) unchanged
+            best_f = f_new
+        rows(A, b, x, s)
     return code, iterations, best_f, best, relative_margin(s, starts, sizes)
 
 
@@ -412,6 +427,7 @@ def maximise_scale(
     best_z = np.empty(R + 2)
     inner = np.empty(M)
     rx = np.empty(M)
+    wr, wn, eta, WA, chol = workspace(R + 2, M, starts1.size)
     total = 0
     for k in range(N):
         for r in range(R):
@@ -433,7 +449,7 @@ def maximise_scale(
         best_z[:] = z
         for _ in range(4 * int(params[P_MAX_OUTER])):
             total += 1
-            if not step(H, g, A1, b1, starts1, sizes1, X, z, u, params, rx):
+            if not step(H, g, A1, b1, starts1, sizes1, X, z, u, params, rx, wr, wn, eta, WA, chol):
                 break
             sz = 0.0
             for r in range(R + 2):

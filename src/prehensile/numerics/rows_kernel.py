@@ -9,7 +9,10 @@ overhead would cost more than the work.
 * :func:`grip_rows` — those with f_min and the joints' effort-limit rows, A = R E, the
   effort's M and H, the squeeze direction;
 * :func:`particular_operator` — the operators of p_w = P w and δ = D w (full rank G);
-* :func:`load_data` — one load's p_w, b and the effort's gradient and constant.
+* :func:`load_data` — one load's p_w, b and the effort's gradient and constant, and
+  :func:`load_start` with them the squeeze start of
+  :func:`~prehensile.numerics.cone_kernel.ray_start`;
+* :func:`split_dual` — a dual of the rows as p-space (λ, ν⁺, ν⁻).
 
 Cones and rows as in :mod:`prehensile.numerics.cone_kernel`.
 """
@@ -22,20 +25,21 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
-from .cone_kernel import cholesky_factor
+from .cone_kernel import cholesky_factor, ray_start
+from .internal_kernel import normalise_wrenches
 
 F = NDArray[np.float64]
 Ints = NDArray[np.int64]
 
 
 @njit(cache=True, error_model="numpy")
-def contact_rows(
-    codes: Ints, dims: Ints, normals: F, mu: F, mu_t: F, offsets: Ints, m: int
-) -> tuple[F, Ints, F, F]:
+def contact_rows(data: F, m: int) -> tuple[F, Ints, F, F]:
     """The cone coordinates of n contacts: (R_c, block starts, equality rows, stacked axes).
 
-    Contact i (``codes``: 0 frictionless, 1 point contact with friction, 2 soft finger; its
-    force components from ``offsets[i]``) gives the block C_i of rows of R_c, divided by the
+    Row i of ``data`` (n x 8) describes contact i: its model's code (0 frictionless, 1 point
+    contact with friction, 2 soft finger), its dimension (3, or 2 in the plane), μ, μ_t, the
+    normal (3 entries, the third 0 in the plane) and the index of its first force component
+    in p. Contact i gives the block C_i of rows of R_c, divided by the
     largest of 1 and its ``|entries|``: (1) frictionless; (μ nᵀ; t₁ᵀ; t₂ᵀ) in space, (μ nᵀ; tᵀ)
     in the plane; (μ n̄ᵀ; t₁ᵀ; t₂ᵀ; (μ/μ_t) e_mᵀ) for a soft finger; a point contact with
     μ = 0 gives the row n̄ᵀ and its tangent rows go to the equalities. The frame is that of
@@ -43,7 +47,17 @@ def contact_rows(
     ``|n_x| ≥ 0.9``, t₂ = n × t₁); in the plane t = (−n_y, n_x). The axes n̄ are each contact's
     normal in its components ([1] frictionless, (n, 0) soft).
     """
-    n = codes.size
+    n = data.shape[0]
+    codes = np.empty(n, dtype=np.int64)
+    dims = np.empty(n, dtype=np.int64)
+    offsets = np.empty(n, dtype=np.int64)
+    mu = data[:, 2]
+    mu_t = data[:, 3]
+    normals = data[:, 4:7]
+    for i in range(n):
+        codes[i] = int(data[i, 0])
+        dims[i] = int(data[i, 1])
+        offsets[i] = int(data[i, 7])
     nc = 0
     ne = 0
     for i in range(n):
@@ -117,7 +131,7 @@ def contact_rows(
 @njit(cache=True, error_model="numpy")
 def grip_rows(
     Rc: F, starts_c: Ints, axes: F, f_min: float, J: F, limits: F, E: F, torque: bool, rho: float
-) -> tuple[F, F, Ints, Ints, F, F, F, Ints, F, float, F]:
+) -> tuple[F, F, Ints, Ints, F, F, F, Ints, F, float, F, F]:
     """The rows, objective and start direction of the grip problem, in one pass.
 
     The rows u = R p + r₀ ≥_K 0: the cone rows Rc with r₀ = −f_min Rc n̄ (u_i =
@@ -126,7 +140,8 @@ def grip_rows(
     ρ ‖J‖_F² I (``torque``) or I; H = EᵀM E; the squeeze Eᵀn̄.
 
     Returns (R, r₀, starts, sizes, A, M, H, limited joints, ‖J_j‖ per joint (1 for a zero
-    column), ρ ‖J‖_F², Eᵀn̄).
+    column), ρ ‖J‖_F², Eᵀn̄, 1/τmax per joint (0 where unbounded or where the limit is 0: that
+    joint's torque is 0 to rounding)).
     """
     nc, m = Rc.shape
     h = E.shape[1]
@@ -218,7 +233,11 @@ def grip_rows(
         for a in range(m):
             acc += E[a, e] * axes[a]
         squeeze[e] = acc
-    return R, r0, starts, sizes, A, M, H, limited, scale, weight, squeeze
+    inverse = np.zeros(q)
+    for j in range(q):
+        if limits[j] < math.inf:
+            inverse[j] = 1.0 / limits[j] if limits[j] > 0.0 else 0.0
+    return R, r0, starts, sizes, A, M, H, limited, scale, weight, squeeze, inverse
 
 
 @njit(cache=True, error_model="numpy")
@@ -322,3 +341,64 @@ def load_data(P: F, G: F, w: F, R: F, r0: F, E: F, M: F) -> tuple[F, F, F, float
     for a in range(m):
         c += 0.5 * p[a] * Mp[a]
     return p, b, g, c
+
+
+@njit(cache=True, error_model="numpy")
+def load_start(
+    P: F, G: F, w: F, R: F, r0: F, E: F, M: F, A: F, squeeze: F, starts: Ints, sizes: Ints
+) -> tuple[F, F, F, float, float, float]:  # fmt: skip
+    """:func:`load_data` and then ``ray_start(A, b, squeeze)``: (p_w, b, g, c, α, margin)."""
+    p, b, g, c = load_data(P, G, w, R, r0, E, M)
+    alpha, best = ray_start(A, b, squeeze, starts, sizes)
+    return p, b, g, c, alpha, best
+
+
+@njit(cache=True, error_model="numpy")
+def split_dual(
+    lam_u: F, R: F, nc: int, limited: Ints, scale: F, q: int
+) -> tuple[F, F, F]:  # fmt: skip
+    """The p-space (λ, ν⁺, ν⁻) of a dual λ_u of the rows u = R p + r₀ ≥_K 0.
+
+    λ = R_cᵀ λ_c over the nc cone rows; the k-th limited joint j has its rows (τmax_j ∓
+    J_jᵀp)/‖J_j‖ at nc + k and nc + L + k, so ν⁺_j and ν⁻_j are their multipliers divided
+    by ‖J_j‖ (zero on every other joint).
+    """
+    m = R.shape[1]
+    lam = np.zeros(m)
+    for r in range(nc):
+        v = lam_u[r]
+        if v != 0.0:
+            for a in range(m):
+                lam[a] += R[r, a] * v
+    nu_plus = np.zeros(q)
+    nu_minus = np.zeros(q)
+    L = limited.size
+    for k in range(L):
+        j = limited[k]
+        nu_plus[j] = lam_u[nc + k] / scale[j]
+        nu_minus[j] = lam_u[nc + L + k] / scale[j]
+    return lam, nu_plus, nu_minus
+
+
+@njit(cache=True, error_model="numpy")
+def particular(
+    G: F, K: F, ridge: float, floor: float, length: float
+) -> tuple[F, F, F, float, bool]:  # fmt: skip
+    """:func:`particular_operator` of G itself: (P, D, W, c, ok), G normalised here.
+
+    Gn = W G / c by :func:`prehensile.numerics.internal_kernel.normalise_wrenches` (its
+    ``ridge``, ``floor`` and ``length``), c = max |G| (1 for G = 0).
+    """
+    d, m = G.shape
+    c = 0.0
+    for i in range(d):
+        for j in range(m):
+            c = max(c, abs(G[i, j]))
+    c = c if c > 0.0 else 1.0
+    Gn = np.empty((d, m))
+    W = np.empty((d, d))
+    normalise_wrenches(G, ridge, floor, length, Gn, W)
+    P = np.empty((m, d))
+    D = np.empty((d, d))
+    ok = particular_operator(Gn, W, c, K, P, D)
+    return P, D, W, c, ok

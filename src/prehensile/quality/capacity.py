@@ -43,7 +43,7 @@ from .grip_certificates import DUAL_RTOL, capacity_bounds_many
 from .grip_problem import STRICT_MARGIN, GripProblem, effort_limits_of
 from .grip_settings import DEFAULT_GRIP_SETTINGS, GripSettings
 from .kernels import kernel_params, kernels
-from .loads import Load
+from .loads import Load, wrenches_of
 from .recession import Recession
 
 FloatArray = NDArray[np.float64]
@@ -76,8 +76,7 @@ def load_capacity(
     s = DEFAULT_GRIP_SETTINGS if settings is None else settings
     if not isinstance(s, GripSettings):
         raise InvalidInputError(f"settings must be GripSettings, got {type(s).__name__}")
-    load = load if isinstance(load, Load) else Load(wrench=load)
-    W = load.wrenches(grasp)
+    W = wrenches_of(load, grasp)
     limits = effort_limits_of(grasp, effort_limits)
     problem = GripProblem(grasp, limits, "force", s)
     return _capacity(problem, W, s)

@@ -54,7 +54,7 @@ from .grip_problem import (
 from .grip_pyramid import pyramid_rows, solve_pyramid_qp
 from .grip_settings import DEFAULT_GRIP_SETTINGS, GripSettings
 from .kernels import kernel_params, kernels
-from .loads import Load
+from .loads import Load, wrenches_of
 
 FloatArray = NDArray[np.float64]
 Dual = tuple[FloatArray, FloatArray, FloatArray]
@@ -84,7 +84,8 @@ class GripResult:
         contact_forces: p_i per contact (world frame; a soft finger's fourth entry its
             torsional moment), or () when not held.
         joint_torques: τ = Jᵀp per actuated DoF (empty without J or a grip).
-        torque_fractions: ``|τ_j|`` / τmax_j (0 where unbounded).
+        torque_fractions: ``|τ_j|`` / τmax_j (0 where unbounded, and where τmax_j = 0: that
+            torque is then 0 to rounding).
         effort: The effort of the grip (module docstring), NaN without one.
         effort_kind: ``"torque"`` or ``"force"``.
         y: The internal-force coordinates of the grip (p = p_w + E y).
@@ -220,8 +221,7 @@ def optimal_grip(
     s = DEFAULT_GRIP_SETTINGS if settings is None else settings
     if not isinstance(s, GripSettings):
         raise InvalidInputError(f"settings must be GripSettings, got {type(s).__name__}")
-    load = load if isinstance(load, Load) else Load(wrench=load)
-    W = load.wrenches(grasp)
+    W = wrenches_of(load, grasp)
     if W.shape[0] != 1:
         raise InvalidInputError(
             f"optimal_grip takes one wrench; this load has {W.shape[0]} (one per gravity "
@@ -242,6 +242,9 @@ def solve_grip(
     if frac[0] > RANGE_RTOL:
         return _result(problem, "outside_range", w, None, delta, method, motion=motion[0])
     K = kernels()
+    A = problem.A
+    start = problem.no_y if A.shape[1] == problem.no_y.size else np.zeros(A.shape[1])
+    feasible = False
     if problem.Q.shape[0]:
         p_w = part.forces(w[None])[0]
         rows = problem.rows_for(w, p_w, float(frac[0]), motion[0])
@@ -250,16 +253,15 @@ def solve_grip(
             dual = problem.repair(problem.add_equalities(zero, rows.eta))
             return _result(problem, "not_held", w, rows, delta, method, dual=dual)
         g, c = problem.objective(rows)
-    else:  # no equalities: p_w, b and the effort's g, c in one compiled pass
-        p_w, b0, g, c = K.rows.load_data(
-            part.P, problem.grasp.G, w, problem.R, problem.r0, problem.E, problem.M
-        )
+        alpha, best = K.cone.ray_start(A, rows.b, problem.squeeze, problem.starts, problem.sizes)
+    else:  # p_w, b, the effort's g and c, and the squeeze start in one compiled pass
+        p_w, b0, g, c, alpha, best = K.rows.load_start(
+            part.P, problem.grasp.G, w, problem.R, problem.r0, problem.E, problem.M, A,
+            problem.squeeze, problem.starts, problem.sizes,
+        )  # fmt: skip
         rows = LoadRows(w, p_w, 0.0, motion[0], b0, problem.no_y, problem.no_eta, True)
+    b = rows.b
     params = kernel_params(s)
-    A, b = problem.A, rows.b
-    n = A.shape[1]
-    start = np.zeros(n)
-    feasible = False
     if s.warm_start == "pyramid" or method == "pyramid":
         margin = PYRAMID_RESULT_MARGIN if method == "pyramid" else s.pyramid_margin
         Pi, eps = pyramid_rows(problem.starts, problem.sizes, problem.r0, s.pyramid_edges, margin)
@@ -279,17 +281,11 @@ def solve_grip(
             y, p = problem.forces(rows, z)
             return _result(problem, "held", w, rows, delta, method, y=y, p=p)
     steps = 0
+    if not feasible:  # the squeeze along the normals, scaled to its best margin
+        start = alpha * problem.squeeze
+        feasible = best > 0
     if not feasible:
-        # a squeeze along the normals, scaled to the best margin: often a strictly feasible
-        # start at once (then no phase one)
-        ray = problem.squeeze
-        alpha, best = K.cone.ray_start(A, b, ray, problem.starts, problem.sizes)
-        if best > 0:
-            start, feasible = alpha * ray, True
-        elif alpha > 0:
-            start = alpha * ray
-    if not feasible:
-        z_out = np.empty(n)
+        z_out = np.empty(A.shape[1])
         lam1 = np.empty(b.size + 1)
         code, _, _, k = K.barrier.phase_one(
             A, b, problem.starts, problem.sizes, start, params, z_out, lam1
@@ -304,15 +300,15 @@ def solve_grip(
         start = z_out
     z = start.copy()
     lam_u = np.empty(b.size)
-    _, k, f, gap, inside = K.pd.minimise(
-        problem.H, g, c, A, b, problem.starts, problem.sizes, z, params, lam_u
+    _, k, _, gap, _ = K.pd.minimise(
+        problem.H, g, c, A, b, problem.starts, problem.sizes, z, params, lam_u, STRICT_MARGIN
     )
     steps += k
-    x = z if inside >= STRICT_MARGIN else problem.retreat(A, b, z, start)
-    if x is not z:
-        gap += float(K.cone.objective(problem.H, g, x)) + c - f  # f(x) − q, q unchanged
-    y, p = problem.forces(rows, x)
-    dual = problem.split(lam_u)
+    y, p = problem.forces(rows, z)
+    dual = K.rows.split_dual(
+        lam_u, problem.R, problem.n_cone_rows, problem.limited, problem.row_scale,
+        problem.limits.size,
+    )  # fmt: skip
     if problem.Q.shape[0]:  # the equalities' multipliers complete the dual
         grad = problem.E.T @ (problem.M @ p)
         eta = problem.equality_multipliers(grad - problem.E.T @ problem.combined(dual))
@@ -405,27 +401,18 @@ def _result(
         gap = effort - _dual_value(problem, p_w, dual)
     if reason is None:
         reason = _reason(status, problem, dual)
-    return GripResult(
-        status=status,
-        held=held,
-        wrench=w,
-        contact_forces=forces,
-        joint_torques=tau,
-        torque_fractions=frac,
-        effort=effort,
-        effort_kind=problem.effort,
-        y=np.zeros(0) if y is None else y,
-        particular_forces=p_w,
-        displacement=delta,
-        dual=dual,
-        gap=gap,
-        motion=motion,
-        iterations=iterations,
-        method=method,
-        reason=reason,
-        assumed_identity_stiffness=problem.particular.assumed_identity,
+    # the frozen dataclass's __init__ sets each field through object.__setattr__ (a tenth
+    # of a grip's time); the same fields, set at once (tests/test_grip.py checks them)
+    result = object.__new__(GripResult)
+    result.__dict__.update(
+        status=status, held=held, wrench=w, contact_forces=forces, joint_torques=tau,
+        torque_fractions=frac, effort=effort, effort_kind=problem.effort,
+        y=np.zeros(0) if y is None else y, particular_forces=p_w, displacement=delta,
+        dual=dual, gap=gap, motion=motion, iterations=iterations, method=method,
+        reason=reason, assumed_identity_stiffness=problem.particular.assumed_identity,
         _problem=problem,
-    )
+    )  # fmt: skip
+    return result
 
 
 def _dual_value(problem: GripProblem, p_w: FloatArray, dual: Dual) -> float:

@@ -65,7 +65,14 @@ def effort_limits_of(grasp: Grasp, effort_limits: Any) -> FloatArray:
         effort_limits = getattr(grasp.hand, "effort_limits", None)
         if effort_limits is None:
             return np.full(q, np.inf)
-    arr = as_floats(effort_limits, "effort_limits", "a vector").reshape(-1)
+    if (
+        isinstance(effort_limits, np.ndarray)
+        and effort_limits.dtype == np.float64
+        and effort_limits.shape == (q,)
+    ):
+        arr = effort_limits.copy()  # the caller's array is not aliased
+    else:
+        arr = as_floats(effort_limits, "effort_limits", "a vector").reshape(-1)
     if arr.size == 1 and q > 1:
         arr = np.full(q, arr[0])
     if arr.size != q:
@@ -139,12 +146,12 @@ class GripProblem:
         torque = effort == "torque"
         (
             self.R, self.r0, self.starts, self.sizes, self.A_y, self.M, self.H_y, self.limited,
-            self.row_scale, self.force_weight, squeeze,
+            self.row_scale, self.force_weight, squeeze, self.inverse_limits,
         ) = kernels().rows.grip_rows(
             R_c, starts_c, self.axes, f_min, np.zeros((m, 0)) if J is None else J,
             effort_limits, E, torque, float(settings.torque_force_weight) if torque else 0.0,
         )  # fmt: skip
-        self.zero_limit = np.flatnonzero(effort_limits == 0)
+        self.zero_limit = np.flatnonzero(effort_limits == 0) if q_zero(effort_limits) else _NONE
         if self.zero_limit.size:
             assert J is not None
             eq_rows.append((J[:, self.zero_limit] / self.row_scale[self.zero_limit]).T)
@@ -154,24 +161,28 @@ class GripProblem:
             Q = self.Qt @ E
             U, sv, Vt = svd(Q, True)
             r = int(np.count_nonzero(sv > RANK_RTOL * max(sv[0], 1e-300)))
-            self.Z = np.ascontiguousarray(Vt[r:].T)
+            self._Z: FloatArray | None = np.ascontiguousarray(Vt[r:].T)
             self.Q_pinv = (Vt[:r].T / sv[:r]) @ U[:, :r].T
-            self.A = np.ascontiguousarray(self.A_y @ self.Z)
-            self.H = np.ascontiguousarray(self.Z.T @ self.H_y @ self.Z)
-            self.squeeze = np.ascontiguousarray(self.Z.T @ squeeze)
+            self.A = np.ascontiguousarray(self.A_y @ self._Z)
+            self.H = np.ascontiguousarray(self._Z.T @ self.H_y @ self._Z)
+            self.squeeze = np.ascontiguousarray(self._Z.T @ squeeze)
         else:
             self.Qt = np.vstack(eq_rows) if eq_rows else np.zeros((0, m))
-            Q = self.Qt @ E
-            self.Z = np.eye(h)
+            Q = np.zeros((self.Qt.shape[0], h))
+            self._Z = None  # y = z: the identity (made on demand, :attr:`Z`)
             self.Q_pinv = np.zeros((h, Q.shape[0]))
             self.A = self.A_y
             self.H = self.H_y
             self.squeeze = squeeze
         self.Q = Q
+        self.equalities = bool(Q.shape[0])
         self.no_y = np.zeros(h)
         self.no_eta = np.zeros(0)
-        with np.errstate(divide="ignore"):
-            self.inverse_limits = np.where(np.isfinite(effort_limits), 1.0 / effort_limits, 0.0)
+
+    @property
+    def Z(self) -> FloatArray:
+        """An orthonormal basis of N(Q): y = y_p + Z z (the identity without equalities)."""
+        return np.eye(self.E.shape[1]) if self._Z is None else self._Z
 
     @cached_property
     def data(self) -> GripData:
@@ -214,7 +225,7 @@ class GripProblem:
 
     def forces(self, rows: LoadRows, z: FloatArray) -> tuple[FloatArray, FloatArray]:
         """(y, p) of z: y = y_p + Z z, p = p_w + E y."""
-        y = rows.y_p + self.Z @ z
+        y = rows.y_p + self.Z @ z if self.equalities else z
         return y, rows.p_w + self.E @ y
 
     # ------------------------------------------------------------------ duals
@@ -373,6 +384,14 @@ def checked_effort(grasp: Grasp, effort: Any) -> str:
     return str(effort)
 
 
+_NONE = np.zeros(0, dtype=np.intp)
+
+
+def q_zero(limits: FloatArray) -> bool:
+    """Whether some effort limit is exactly 0 (an equality J_jᵀp = 0)."""
+    return bool(limits.size) and float(limits.min()) == 0.0
+
+
 #: The contact models' codes in :func:`prehensile.numerics.cone_kernel.contact_rows`.
 MODEL_CODES = {"frictionless": 0, "point_with_friction": 1, "soft_finger": 2}
 
@@ -384,18 +403,11 @@ def cone_rows(grasp: Grasp) -> tuple[FloatArray, NDArray[np.int64], list[FloatAr
     docstring; :func:`~prehensile.numerics.cone_kernel.contact_rows`); the equality rows are
     the tangential rows of the point contacts with μ = 0.
     """
-    contacts = grasp.contacts
-    n = len(contacts)
-    normals = np.zeros((n, 3))
-    for i, c in enumerate(contacts):
-        normals[i, : c.dim] = c.normal
-    R, starts, T, axes = kernels().rows.contact_rows(
-        np.array([MODEL_CODES[c.model] for c in contacts], dtype=np.int64),
-        np.array([c.dim for c in contacts], dtype=np.int64),
-        normals,
-        np.array([c.friction for c in contacts], dtype=float),
-        np.array([c.torsional_friction for c in contacts], dtype=float),
-        np.array([s.start for s in grasp.slices], dtype=np.int64),
-        grasp.m,
-    )
+    rows = []
+    for c, s in zip(grasp.contacts, grasp.slices, strict=True):
+        n = c.normal.tolist()  # plain floats: a list of lists is converted at once
+        rows.append((MODEL_CODES[c.model], len(n), c.friction, c.torsional_friction, *n,
+                     *(0.0,) * (3 - len(n)), s.start))  # fmt: skip
+    data = np.array(rows, dtype=float)
+    R, starts, T, axes = kernels().rows.contact_rows(data, grasp.m)
     return R, starts, ([T] if T.shape[0] else []), axes

@@ -36,8 +36,10 @@ FloatArray = NDArray[np.float64]
 
 #: ProxQP settings of the QP stage: strictly convex in z, so ProxQP's own duality-gap
 #: stopping is not needed; its answer is rechecked anyway, and only warm-starts the exact
-#: stage (or, for ``method="pyramid"``, is checked as a grip by the certificate).
-QP_SETTINGS = SolverSettings(eps=1e-9, check_duality_gap=False)
+#: stage (or, for ``method="pyramid"``, is checked as a grip by the certificate). The
+#: smaller starting penalty and tolerance exponent save about a tenth of the iterations on
+#: the Allegro grasp's QP (7 variables, 65 rows).
+QP_SETTINGS = SolverSettings(eps=1e-9, check_duality_gap=False, initial_mu_in=1e-3, bcl_beta=0.5)
 
 
 @lru_cache(maxsize=64)

@@ -35,7 +35,11 @@ def kernels() -> Kernels:
     return Kernels(cone_kernel, rows_kernel, barrier_kernel, pd_kernel)
 
 
-@lru_cache(maxsize=8)
 def kernel_params(settings: GripSettings) -> NDArray[np.float64]:
-    """The kernels' parameter vector of ``settings`` (memoised per settings object)."""
-    return settings.kernel_params(kernels().barrier.PARAMETERS)
+    """The kernels' parameter vector of ``settings``, kept on the (frozen) settings object."""
+    params = settings.__dict__.get("_kernel_params")
+    if params is None:
+        params = settings.kernel_params(kernels().barrier.PARAMETERS)
+        params.setflags(write=False)
+        object.__setattr__(settings, "_kernel_params", params)
+    return params

@@ -185,6 +185,29 @@ class Load:
         return f"Load(mass={self.mass}, count={self.count})"
 
 
+def wrenches_of(load: Load | ArrayLike, grasp: Any) -> FloatArray:
+    """The N x d wrenches of a :class:`Load`, or of a wrench array given directly.
+
+    An array (d entries, or N x d) is checked as ``Load(wrench=...)`` checks it, without
+    building the Load.
+
+    Raises:
+        InvalidInputError: naming ``Load.wrench`` (or the Load's field).
+    """
+    if isinstance(load, Load):
+        return load.wrenches(grasp)
+    d = int(grasp.d)
+    if isinstance(load, np.ndarray) and load.dtype == np.float64 and load.shape == (d,):
+        arr = load.copy()
+    else:
+        arr = as_floats(load, "Load.wrench", "a vector")
+    if arr.ndim == 1 and arr.size == d:
+        arr = arr.reshape(1, d)
+        if float(np.abs(arr).max()) <= REPRESENTABLE:  # finite and representable
+            return arr
+    return Load(wrench=arr).wrenches(grasp)
+
+
 def gravity_directions(
     count: int, planar: bool = False, magnitude: float = STANDARD_GRAVITY
 ) -> FloatArray:
