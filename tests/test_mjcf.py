@@ -8,16 +8,23 @@ from the numbers written in the files.
 """
 
 import math
+import os
+import shutil
+import tempfile
+import threading
 from pathlib import Path
 
 import mujoco
 import numpy as np
 import pinocchio as pin
 import pytest
+from cli_processes import HAND_URDF, binary_stl
+from lxml import etree
 
 import prehensile as ph
-from prehensile.errors import MJCFError
+from prehensile.errors import MJCFError, URDFError
 from prehensile.hands.mjcf import is_mjcf, read_mjcf
+from prehensile.hands.urdf import check_urdf, mesh_files, read_urdf
 
 DATA = Path(__file__).parent / "data" / "mjcf"
 TWO = DATA / "two_finger.xml"
@@ -31,6 +38,8 @@ MATRIX_TOL = 1e-12
 EQUALITY_TOL = 1e-12
 #: Contact points found by coal agree with the closed form to this (m).
 CONTACT_TOL = 1e-8
+#: How long (s) a look at a FIFO may take before it counts as blocked on opening it.
+FIFO_WAIT = 5.0
 #: Two-finger hand (two_finger.xml): tip centre 0.065 above the hinge axis, which is 0.04 from
 #: the palm's centre line and 0.005 above the palm frame; pad radius; palm at (0.01, -0.02, 0.1)
 #: turned 90° about z, so the palm's x axis is the world's y axis.
@@ -532,3 +541,87 @@ def test_an_error_in_an_included_file_names_that_file(tmp_path):
     (tmp_path / "scene.xml").write_text('<mujoco><include file="parts.xml"/></mujoco>')
     with pytest.raises(MJCFError, match=r'<joint name="j"> \(parts.xml, line 2\)'):
         ph.load_hand(tmp_path / "scene.xml")
+
+
+# ---------------------------------------------------------------- files read, none written
+
+
+def test_read_mjcf_writes_no_file(tmp_path, monkeypatch):
+    """The translation is checked in memory: no temporary file, even for a hand with a mesh."""
+    empty = tmp_path / "tmp"
+    empty.mkdir()
+    monkeypatch.setattr(tempfile, "tempdir", str(empty))
+    for path in (TWO, THREE):
+        read_mjcf(path)
+    ph.load_hand(THREE)
+    assert list(empty.iterdir()) == []
+
+
+def test_relative_meshes_resolve_against_the_mjcf_folder(tmp_path, monkeypatch):
+    """A copy of the three-finger hand elsewhere finds its meshdir="meshes" beside the copy."""
+    folder = tmp_path / "hand"
+    (folder / "meshes").mkdir(parents=True)
+    shutil.copy(THREE, folder / "hand.xml")
+    shutil.copy(DATA / "meshes" / "palm_shell.obj", folder / "meshes" / "palm_shell.obj")
+    monkeypatch.chdir(tmp_path)  # not the hand's folder
+    expected = (folder / "meshes" / "palm_shell.obj").resolve()
+    assert list(read_mjcf("hand/hand.xml").meshes.values()) == [str(expected)]
+    hand = ph.load_hand("hand/hand.xml")
+    assert [Path(g.meshPath) for g in hand.visual_model.geometryObjects if "/" in g.meshPath] == [
+        expected
+    ]
+    assert mesh_files("hand/hand.xml") == [expected]
+
+
+def test_check_urdf_checks_a_parsed_tree_as_read_urdf_checks_the_file(tmp_path):
+    """The same facts from the file and from its parsed tree; errors and relative meshes are
+    those of the path given, which need not exist."""
+    one = Path(__file__).parent / "data" / "one_joint.urdf"
+    from_file = read_urdf(one)
+    from_tree = check_urdf(one, etree.fromstring(one.read_bytes()))
+    assert from_tree.joints == from_file.joints and from_tree.root_link == from_file.root_link
+    (tmp_path / "tip.stl").write_bytes(binary_stl())
+    text = HAND_URDF.encode()
+    checked = check_urdf(tmp_path / "not_written.urdf", etree.fromstring(text))
+    assert checked.meshes == {"tip.stl": str(tmp_path / "tip.stl")}
+    with pytest.raises(URDFError, match=r"elsewhere\.urdf: .*tip\.stl.* not found"):
+        check_urdf(tmp_path / "sub" / "elsewhere.urdf", etree.fromstring(text))
+    with pytest.raises(URDFError, match=r"x\.urdf: the root element is <mujoco>"):
+        check_urdf(tmp_path / "x.urdf", etree.fromstring(b"<mujoco/>"))
+
+
+def test_mesh_files_of_an_mjcf_hand_include_its_included_assets(tmp_path):
+    mesh = (DATA / "meshes" / "palm_shell.obj").resolve()
+    assert mesh_files(THREE) == [mesh]
+    assert mesh_files(TWO) == []  # primitives only
+    (tmp_path / "assets.xml").write_text(
+        f'<mujoco><asset><mesh name="shell" file="{mesh}"/></asset></mujoco>'
+    )
+    (tmp_path / "scene.xml").write_text(
+        '<mujoco><include file="assets.xml"/><compiler meshdir="m"/>'
+        '<asset><mesh name="gone" file="missing.stl"/></asset></mujoco>'
+    )
+    assert mesh_files(tmp_path / "scene.xml") == [mesh]  # a missing file is not listed
+
+
+def test_is_mjcf_opens_no_fifo_and_reads_no_folder(tmp_path):
+    fifo = tmp_path / "hand.xml"
+    os.mkfifo(fifo)
+    (tmp_path / "link.xml").symlink_to(fifo)
+    (tmp_path / "folder.xml").mkdir()
+    answers: list[bool] = []
+    # Opening a FIFO blocks until a writer comes: a thread, so that a regression fails
+    # instead of hanging the run.
+    worker = threading.Thread(
+        target=lambda: answers.extend(
+            [is_mjcf(fifo), is_mjcf(tmp_path / "link.xml"), mesh_files(fifo) == []]
+        ),
+        daemon=True,
+    )
+    worker.start()
+    worker.join(FIFO_WAIT)
+    assert not worker.is_alive(), "is_mjcf or mesh_files opened the FIFO"
+    assert answers == [False, False, True]
+    assert not is_mjcf(tmp_path / "folder.xml") and not is_mjcf(tmp_path / "none.xml")
+    assert not is_mjcf("bad\0name.xml")
+    assert mesh_files(tmp_path / "folder.xml") == []

@@ -231,3 +231,48 @@ def test_refused_outputs_are_output_errors(tmp_path):
         with pytest.raises(ph.OutputError):
             files.output_file(path, "--json")
     assert issubclass(ph.OutputError, ph.InvalidInputError)
+
+
+def test_an_mjcf_hand_s_mesh_is_refused_as_an_output(cli, tmp_path):
+    """The meshes of an MJCF hand (its <mesh> assets, meshdir relative to the file) are inputs."""
+    import shutil
+
+    import yaml
+
+    data = Path(__file__).parent / "data" / "mjcf"
+    (tmp_path / "meshes").mkdir()
+    shutil.copy(data / "three_finger.xml", tmp_path / "hand.xml")
+    mesh = tmp_path / "meshes" / "palm_shell.obj"
+    shutil.copy(data / "meshes" / "palm_shell.obj", mesh)
+    names = ["finger_1_abduction", "finger_1_flex", "finger_2_flex", "finger_3_slide",
+             "finger_3_flex", "finger_3_distal"]  # fmt: skip
+    grasp = {
+        "hand": "hand.xml",
+        "q": [0.0, 0.4, 0.4, 0.0025, 0.5, 0.0],
+        "contacts": [{"link": "finger_1_tip", "position": [0, 0, 0.1], "normal": [0, 0, 1]}],
+    }
+    g = tmp_path / "g.yaml"
+    g.write_text(yaml.safe_dump(grasp))
+    configs = tmp_path / "q.csv"
+    configs.write_text(",".join(names) + "\n" + ",".join(map(str, grasp["q"])) + "\n")
+    (tmp_path / "shell_link.json").symlink_to(mesh)
+    os.link(mesh, tmp_path / "shell_hard.csv")
+    cases = []
+    for out in (mesh, tmp_path / "shell_link.json"):
+        cases.append((["analyse", g, "--json", out], "--json", out))
+        cases.append((["analyse", g, "--html", out], "--html", out))
+        cases.append((["snapshot", g, out], "OUT", out))
+    out = tmp_path / "shell_hard.csv"
+    cases.append((["batch", g, "--configs", configs, "--out", out], "--out", out))
+
+    # The meshes folder's own mtime moves (the writer's probe of the folder comes and goes);
+    # every entry and every file's bytes, link and mode must not.
+    def entries() -> dict[str, tuple]:
+        return {k: v[:4] if v[0] == stat.S_IFDIR else v for k, v in state(tmp_path).items()}
+
+    before = entries()
+    results = cli.run_many([c[0] for c in cases])
+    for (_, option, out), r in zip(cases, results, strict=True):
+        assert_refused(r, option, out, "must not overwrite an input")
+        assert "a mesh of the hand" in r.stderr, r.stderr
+    assert entries() == before

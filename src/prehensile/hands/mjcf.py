@@ -2,10 +2,11 @@
 
 :func:`read_mjcf` reads the file (:mod:`prehensile.hands.mjcf_document`: includes, the
 compiler's units, default classes), builds the equivalent URDF tree and passes it through
-every check of a URDF (:func:`prehensile.hands.urdf.read_urdf`), so that an MJCF hand loads as
-a URDF hand does: Pinocchio's URDF reader for the model and its geometry, the coupling from the
-mimics. ``prehensile.load_hand("hand.xml")`` takes this path for a file whose root element is
-``<mujoco>``. The translation, checked against MuJoCo's own forward kinematics:
+every check of a URDF, in memory (:func:`prehensile.hands.urdf.check_urdf`: no file is
+written), so that an MJCF hand loads as a URDF hand does: Pinocchio's URDF reader for the model
+and its geometry, the coupling from the mimics. ``prehensile.load_hand("hand.xml")`` takes
+this path for a file whose root element is ``<mujoco>``. The translation, checked against
+MuJoCo's own forward kinematics:
 
 - The ``<worldbody>`` is the root link ``world``; each body is a link of the body's name
   (``body<i>`` if it has none, i its MuJoCo index) whose frame is the body's frame, MuJoCo's
@@ -44,7 +45,6 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import tempfile
 from pathlib import Path
 from typing import Any
 
@@ -56,7 +56,7 @@ from numpy.typing import NDArray
 from ..errors import MJCFError, URDFError
 from .mjcf_coupling import Constraints, MjcfJoint
 from .mjcf_document import ORIENTATION, MjcfDocument, quat_matrix, read_document, z_to_quat
-from .urdf import CheckedUrdf, read_urdf
+from .urdf import CheckedUrdf, check_urdf
 from .urdf_checks import check_mesh_file
 
 #: The root link: MuJoCo's body 0.
@@ -76,11 +76,17 @@ _MESH_SUFFIXES = (".stl", ".obj")
 
 
 def is_mjcf(path: str | Path) -> bool:
-    """Whether the file's root element is ``<mujoco>`` (False if it cannot be read as XML)."""
+    """Whether the file's root element is ``<mujoco>``.
+
+    False for anything that is not a regular file (a FIFO or a device is never opened, a
+    folder never read) or cannot be read as XML.
+    """
     try:
+        if not Path(path).is_file():
+            return False
         for _, el in etree.iterparse(str(path), events=("start",), resolve_entities=False):
             return bool(el.tag == "mujoco")
-    except (OSError, etree.XMLSyntaxError):
+    except (OSError, ValueError, etree.XMLSyntaxError):  # ValueError: a NUL in the path
         return False
     return False
 
@@ -120,14 +126,10 @@ def read_mjcf(path: str | Path) -> CheckedUrdf:
         joint.mimic = mimics.get(name)
         joint.effort = efforts.get(name, 0.0)
     robot = tree.urdf(doc.root.get("model") or resolved.stem)
-    with tempfile.TemporaryDirectory(prefix="prehensile-mjcf-") as folder:
-        translated = Path(folder) / f"{resolved.stem}.urdf"
-        translated.write_bytes(etree.tostring(robot, xml_declaration=True, encoding="utf-8"))
-        try:
-            urdf = read_urdf(translated)
-        except URDFError as exc:
-            raise MJCFError(resolved, f"its URDF translation is refused: {exc.problem}") from None
-    return dataclasses.replace(urdf, path=resolved)
+    try:  # checked in memory, as standing in the MJCF's folder: no file written
+        return check_urdf(resolved, robot)
+    except URDFError as exc:
+        raise MJCFError(resolved, f"its URDF translation is refused: {exc.problem}") from None
 
 
 @dataclasses.dataclass
@@ -343,12 +345,12 @@ class _Tree:
         doc = self.doc
         a = doc.attributes(el, "mesh")
         file = a.get("file")
-        if not file:
+        path = doc.mesh_path(el)
+        if not file or path is None:
             raise doc.error(el, "a mesh without a file (inline vertices) is not supported")
         for unsupported in ("refpos", "refquat"):
             if unsupported in a:
                 raise doc.error(el, f"{unsupported} is not supported (MuJoCo removed it too)")
-        path = Path(file) if Path(file).is_absolute() else doc.meshdir / file
         if not path.is_file():
             raise doc.error(el, f'mesh file "{file}" not found (looked for {path})')
         if path.suffix.lower() not in _MESH_SUFFIXES:

@@ -192,6 +192,17 @@ class MjcfDocument:
             return np.column_stack([x, y, np.cross(x, y)])
         return quat_matrix(z_to_quat(self._unit(el, kind, self.floats(el, kind, text, 3))))
 
+    def mesh_path(self, el: Any) -> Path | None:
+        """The file a ``<mesh>`` asset names (a relative one in ``meshdir``); None without one.
+
+        Raises:
+            MJCFError: for an unknown class.
+        """
+        file = self.attributes(el, "mesh").get("file")
+        if not file:
+            return None
+        return Path(file) if Path(file).is_absolute() else self.meshdir / file
+
     def _unit(self, el: Any, attribute: str, v: Any) -> NDArray[np.float64]:
         a = np.array(v, dtype=float)
         norm = float(np.linalg.norm(a))
@@ -216,6 +227,33 @@ def read_document(path: Path) -> MjcfDocument:
     for top in root.iterfind("default"):
         _read_class(doc, top, {}, top.get("class", "main"))
     return doc
+
+
+def mesh_files(path: str | Path) -> list[Path]:
+    """The existing mesh files an MJCF file's ``<mesh>`` assets name, includes spliced.
+
+    Found as :func:`prehensile.hands.mjcf.read_mjcf` finds them (:meth:`MjcfDocument.mesh_path`),
+    nothing else checked: a cheap look for a caller that must not write over them.
+
+    Returns:
+        The mesh files, resolved; empty for a file that is not a readable MJCF document.
+    """
+    try:
+        file = Path(path).resolve(strict=True)
+        if not file.is_file():  # never open a FIFO or a folder
+            return []
+        doc = read_document(file)
+    except (OSError, RuntimeError, MJCFError):  # RuntimeError: a link loop (Python 3.11)
+        return []
+    out = []
+    for el in doc.root.iterfind("asset/mesh"):
+        try:
+            mesh = doc.mesh_path(el)
+        except MJCFError:
+            continue
+        if mesh is not None and mesh.is_file():
+            out.append(mesh.resolve())
+    return out
 
 
 def merge(base: dict[str, str], new: dict[str, str]) -> None:

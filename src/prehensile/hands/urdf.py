@@ -21,6 +21,7 @@ and locks joints; :func:`pinocchio_xml` drops the ``<mimic>`` tags (the coupling
 from __future__ import annotations
 
 import dataclasses
+import io
 import math
 import warnings
 from collections.abc import Mapping, Sequence
@@ -31,6 +32,7 @@ import yourdfpy
 from lxml import etree
 
 from ..errors import PrehensileWarning, URDFError
+from . import mjcf_document
 from .catalogue import package_dirs
 from .transmission import Transmission, read_transmissions
 from .urdf_checks import check_axis, check_mesh_file, check_numbers
@@ -107,7 +109,30 @@ def read_urdf(path: str | Path, extra_package_dirs: Sequence[str | Path] = ()) -
         tree = etree.parse(str(path), etree.XMLParser(remove_comments=True))
     except etree.XMLSyntaxError as exc:
         raise URDFError(path, f"not well-formed XML: {exc.msg}") from None
-    root = tree.getroot()
+    return check_urdf(path, tree.getroot(), extra_package_dirs)
+
+
+def check_urdf(
+    path: str | Path, root: Any, extra_package_dirs: Sequence[str | Path] = ()
+) -> CheckedUrdf:
+    """Check an already parsed ``<robot>`` tree as :func:`read_urdf` checks a file's.
+
+    Nothing is read or written but the mesh files it names: a translated URDF (an MJCF
+    hand's) is checked in memory.
+
+    Args:
+        path: The file the tree stands for: errors name it, and relative mesh paths and
+            ``package://`` folders among its ancestors are resolved from it.
+        root: The lxml element of ``<robot>`` (comments removed).
+        extra_package_dirs: As for :func:`read_urdf`.
+
+    Warns:
+        PrehensileWarning: for ``<mimic>`` tags on fixed joints, which are dropped.
+
+    Raises:
+        URDFError: naming ``path`` and the offending element.
+    """
+    path = Path(path)
     if root.tag != "robot":
         raise URDFError(path, f"the root element is <{root.tag}>, expected <robot>")
     check_numbers(path, root)
@@ -118,7 +143,7 @@ def read_urdf(path: str | Path, extra_package_dirs: Sequence[str | Path] = ()) -
     transmissions = read_transmissions(path, root)
     dirs = [Path(d) for d in extra_package_dirs] + package_dirs()
     meshes = _resolve_meshes(path, links, dirs)
-    _yourdfpy_validate(path)
+    _yourdfpy_validate(path, root)
     return CheckedUrdf(path, root, links, joints, root_link, meshes, transmissions)
 
 
@@ -269,7 +294,7 @@ def _check_mimics(path: Path, joints: dict[str, UrdfJoint]) -> None:
             f"{path}: <mimic> ignored on the fixed joint(s) {', '.join(fixed)} (a fixed joint "
             "cannot follow another; Pinocchio and ROS ignore it too)",
             PrehensileWarning,
-            stacklevel=4,
+            stacklevel=5,
         )
         for name in fixed:
             joints[name] = dataclasses.replace(joints[name], mimic=None)
@@ -324,22 +349,30 @@ def _resolve_meshes(path: Path, links: Mapping[str, Any], dirs: Sequence[Path]) 
 
 
 def mesh_files(path: str | Path, extra_package_dirs: Sequence[str | Path] = ()) -> list[Path]:
-    """The mesh files a URDF names that exist, found as :func:`read_urdf` finds them.
+    """The mesh files a URDF (or an MJCF file) names that exist, found as the loader does.
 
     A cheap look (the XML only, nothing checked) for a caller that must not write over them.
+    For an MJCF file (root ``<mujoco>``), the files of its ``<mesh>`` assets, found as
+    :func:`prehensile.hands.mjcf.read_mjcf` finds them
+    (:func:`prehensile.hands.mjcf_document.mesh_files`).
 
     Args:
-        path: The URDF file.
+        path: The URDF or MJCF file.
         extra_package_dirs: As for :func:`read_urdf`.
 
     Returns:
-        The existing mesh files; empty for a file that is not readable XML.
+        The existing mesh files; empty for a file that is not readable XML (or not a regular
+        file: a FIFO is never opened).
     """
     urdf = Path(path)
     try:
+        if not urdf.is_file():
+            return []
         root = etree.parse(str(urdf), etree.XMLParser(remove_comments=True)).getroot()
-    except (OSError, etree.XMLSyntaxError):
+    except (OSError, ValueError, etree.XMLSyntaxError):
         return []
+    if root.tag == "mujoco":
+        return mjcf_document.mesh_files(urdf)
     dirs = [Path(d) for d in extra_package_dirs] + package_dirs()
     out = []
     for el in root.iterfind("link/*/geometry/mesh"):
@@ -365,9 +398,13 @@ def _mesh_candidates(filename: str, urdf: Path, dirs: Sequence[Path]) -> list[Pa
     return [p if p.is_absolute() else urdf.parent / p]
 
 
-def _yourdfpy_validate(path: Path) -> None:
+def _yourdfpy_validate(path: Path, root: Any) -> None:
+    # yourdfpy reads the tree from memory; its mesh folder is the file's, as for a file.
+    text = io.BytesIO(etree.tostring(root, xml_declaration=True, encoding="utf-8"))
     try:
-        urdf = yourdfpy.URDF.load(str(path), build_scene_graph=False, load_meshes=False)
+        urdf = yourdfpy.URDF.load(
+            text, build_scene_graph=False, load_meshes=False, mesh_dir=str(path.parent)
+        )
     except Exception as exc:  # yourdfpy raises bare ValueError/KeyError/AttributeError
         raise URDFError(path, f"yourdfpy cannot read it: {exc}") from None
     errors: list[Any] = []
