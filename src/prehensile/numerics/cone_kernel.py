@@ -22,6 +22,11 @@ a sum of positive semi-definite terms, so that rounding cannot make it indefinit
 close u is to the boundary. The solvers are :mod:`prehensile.numerics.barrier_kernel`
 (the barrier method: the phase one) and :mod:`prehensile.numerics.pd_kernel` (primal-dual:
 the optimal grip, the capacity); :mod:`prehensile.numerics.rows_kernel` builds the rows.
+
+numba caches each compiled function by the source of its own module: a change here does
+not recompile the cached functions of those three modules that call it (numba's documented
+limitation). After editing this module, delete their ``*_kernel.*.nbi`` and ``.nbc`` files in
+``numerics/__pycache__`` (a fresh install compiles everything anyway).
 """
 
 from __future__ import annotations
@@ -365,13 +370,18 @@ def dual_value(H: F, g: F, c0: float, A: F, b: F, lam: F) -> float:
     return q
 
 
+#: :func:`ray_start` returns the least α whose margin is this fraction of the ray's best.
+START_FRACTION = 0.2
+
+
 @njit(cache=True, error_model="numpy")
 def ray_start(A: F, b: F, d: F, starts: Ints, sizes: Ints) -> tuple[float, float]:
-    """The α ≥ 0 that maximises the margin of u(α) = α A d + b (a cheap start, no solve).
+    """A cheap start on the ray u(α) = α A d + b, α ≥ 0 (no solve): (α, margin at α).
 
     margin(u(α)) (:func:`margin`) is concave in α, so its maximum over the ray is found by a
     geometric scan of α = 2^k (k = −20 … 40, and α = 0) and a golden-section refinement of the
-    best bracket. Returns (α, margin at α).
+    best bracket; when that maximum is positive, the α returned is the least one (by
+    bisection) whose margin is still :data:`START_FRACTION` of it.
     """
     R = b.size
     ad = np.empty(R)
@@ -409,4 +419,18 @@ def ray_start(A: F, b: F, d: F, starts: Ints, sizes: Ints) -> tuple[float, float
     for a, m in ((x1, f1), (x2, f2)):
         if m > best_m:
             best_a, best_m = a, m
-    return best_a, best_m
+    if best_m <= 0.0:
+        return best_a, best_m
+    # the least α whose margin is still START_FRACTION of the best: the least squeeze with
+    # room to spare, nearer the least effort (two fewer interior-point iterations measured)
+    want = START_FRACTION * best_m
+    if value(0.0) >= want:
+        return 0.0, value(0.0)
+    lo, hi = 0.0, best_a
+    for _ in range(50):
+        mid = 0.5 * (lo + hi)
+        if value(mid) >= want:
+            hi = mid
+        else:
+            lo = mid
+    return hi, value(hi)

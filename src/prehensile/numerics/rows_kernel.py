@@ -26,7 +26,6 @@ from numba import njit
 from numpy.typing import NDArray
 
 from .cone_kernel import cholesky_factor, ray_start
-from .internal_kernel import normalise_wrenches
 
 F = NDArray[np.float64]
 Ints = NDArray[np.int64]
@@ -378,27 +377,3 @@ def split_dual(
         nu_plus[j] = lam_u[nc + k] / scale[j]
         nu_minus[j] = lam_u[nc + L + k] / scale[j]
     return lam, nu_plus, nu_minus
-
-
-@njit(cache=True, error_model="numpy")
-def particular(
-    G: F, K: F, ridge: float, floor: float, length: float
-) -> tuple[F, F, F, float, bool]:  # fmt: skip
-    """:func:`particular_operator` of G itself: (P, D, W, c, ok), G normalised here.
-
-    Gn = W G / c by :func:`prehensile.numerics.internal_kernel.normalise_wrenches` (its
-    ``ridge``, ``floor`` and ``length``), c = max |G| (1 for G = 0).
-    """
-    d, m = G.shape
-    c = 0.0
-    for i in range(d):
-        for j in range(m):
-            c = max(c, abs(G[i, j]))
-    c = c if c > 0.0 else 1.0
-    Gn = np.empty((d, m))
-    W = np.empty((d, d))
-    normalise_wrenches(G, ridge, floor, length, Gn, W)
-    P = np.empty((m, d))
-    D = np.empty((d, d))
-    ok = particular_operator(Gn, W, c, K, P, D)
-    return P, D, W, c, ok

@@ -38,13 +38,7 @@ from numpy.typing import NDArray
 from ..errors import InvalidInputError
 from ..model.grasp import Grasp
 from ..numerics.jsonable import jsonable
-from ..numerics.linalg import (
-    CENTRE_RIDGE,
-    LENGTH_FLOOR,
-    MOMENT_FLOOR,
-    norm2,
-    normalised_wrenches,
-)
+from ..numerics.linalg import norm2, normalised_wrenches
 from ..results import CertificateCheck
 from .kernels import kernels
 
@@ -79,20 +73,15 @@ class ParticularForces:
         self.rank = r
         self._G = G
         self._outside: FloatArray | None = None
-        if r == d:  # full rank: K_on is positive definite (Cholesky), in one compiled pass
-            P, D, W, c, ok = kernels().rows.particular(
-                G, self.K, CENTRE_RIDGE, MOMENT_FLOOR, LENGTH_FLOOR
-            )
-            if ok:
-                self.P: FloatArray = P
-                self.D: FloatArray = D
-                self._W, self._c = W, c
-                return
         Gn, W = normalised_wrenches(G)
         c = float(np.abs(G).max()) if G.size else 1.0
         c = c if c > 0 else 1.0
         self._W = W
         self._c = c
+        self.P: FloatArray = np.empty((m, d))
+        self.D: FloatArray = np.empty((d, d))
+        if r == d and kernels().rows.particular_operator(Gn, W, c, self.K, self.P, self.D):
+            return  # full rank: K_on is positive definite (Cholesky), one compiled pass
         KG = self.K @ Gn.T
         Kon = Gn @ KG
         vals, vecs = np.linalg.eigh(0.5 * (Kon + Kon.T))
