@@ -45,6 +45,7 @@ from .model.grasp_matrix import constraint_matrix, grasp_matrix
 from .model.internal_forces import InternalForces, controllable_internal_forces
 from .model.stiffness import Stiffness
 from .outputs.analysis import GraspReport, analyse
+from .outputs.load_analysis import LoadReport
 from .outputs.snapshot import snapshot
 from .quality.capacity import load_capacity
 from .quality.capacity_result import CapacityResult
@@ -109,6 +110,7 @@ __all__ = [
     "InternalForces",
     "InvalidInputError",
     "Load",
+    "LoadReport",
     "MJCFError",
     "Mesh",
     "MeshError",

@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 import time
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..closure.force import ForceClosureResult, force_closure
 from ..closure.form_closure import FormClosureResult, form_closure
@@ -16,8 +18,10 @@ from ..model.contact import Contact, contact_patches
 from ..model.grasp import Grasp
 from ..numerics.jsonable import jsonable
 from ..quality.index import DEFAULT_QUALITY, QualityResult, quality_index
+from ..quality.loads import Load
 from ..quality.metrics import ClassicMetrics, classic_metrics
 from ..results import CertificateCheck
+from .load_analysis import LoadReport, analyse_load
 
 #: Above this many contacts the free-motion cone (C(n, d−1) intersections) is skipped.
 MAX_CONE_CONTACTS = 20
@@ -35,6 +39,8 @@ class GraspReport:
         quality: The index 1/V̄ of Section 4, or None when skipped.
         metrics: The kinematics-blind classic metrics, or None when skipped.
         seconds: Wall time of each part of the analysis.
+        load: What the grasp does under the load it was given (the optimal grip, the
+            capacity, the stiffness), or None without a load.
     """
 
     grasp: Grasp
@@ -44,6 +50,7 @@ class GraspReport:
     quality: QualityResult | None
     metrics: ClassicMetrics | None
     seconds: dict[str, float] = field(default_factory=dict)
+    load: LoadReport | None = None
 
     @property
     def status(self) -> str:
@@ -53,13 +60,16 @@ class GraspReport:
     def check(self) -> CertificateCheck:
         """Every part's certificate checked without its solver; valid when all of them are.
 
-        The values are each part's validity (1.0 or 0.0) by part name.
+        The values are each part's validity (1.0 or 0.0) by part name; with a load, ``load``
+        is :meth:`LoadReport.check` (the grip, the capacities, the stiffness, and the grip's
+        verdict against the capacity).
         """
-        parts = {
+        parts: dict[str, Any] = {
             "form_closure": self.form_closure,
             "free_motion": self.free_motion,
             "force_closure": self.force_closure,
             "quality": self.quality,
+            "load": self.load,
         }
         checks = {name: r.check() for name, r in parts.items() if r is not None}
         failed = [f"{name}: {c.message}" for name, c in checks.items() if not c]
@@ -121,6 +131,7 @@ class GraspReport:
             "force_closure": self.force_closure.to_dict(),
             "quality": None if self.quality is None else self.quality.to_dict(),
             "metrics": None if self.metrics is None else self.metrics.to_dict(),
+            "load": None if self.load is None else self.load.to_dict(),
             "seconds": self.seconds,
         }
         return jsonable(out)
@@ -157,8 +168,16 @@ def analyse(
     f_min: float = DEFAULT_QUALITY.f_min,
     f_max: float = DEFAULT_QUALITY.f_max,
     kappa: float = DEFAULT_QUALITY.kappa,
+    load: Load | ArrayLike | None = None,
+    effort_limits: ArrayLike | Mapping[str, float] | None = None,
+    gravity_directions: int | ArrayLike | None = None,
 ) -> GraspReport:
     """Run every analysis on a grasp: ranks, Eq. (10), form and force closure, quality.
+
+    With a ``load``, also what the grasp does under it
+    (:func:`~prehensile.outputs.load_analysis.analyse_load`): the optimal grip, the capacity
+    (over ``gravity_directions`` too), the grasp stiffness; without one, nothing more is
+    computed.
 
     Args:
         grasp: The grasp.
@@ -169,12 +188,25 @@ def analyse(
             :class:`~prehensile.quality.index.QualitySettings`).
         f_max: Maximum contact force of the quality index (N; 100 by default).
         kappa: Barrier margin κ of the quality index (1e-5 by default).
+        load: A :class:`~prehensile.Load` of one wrench (a mass under one gravity vector),
+            or the wrench (d entries about ``grasp.object_origin``).
+        effort_limits: Overrides of the hand's effort limits (one per actuated DoF, or
+            {DoF name: value}; inf: unbounded); with a load only.
+        gravity_directions: The object's orientations whose capacity is wanted: a count,
+            or gravity vectors (N x 3; N x 2 planar); with a mass load only.
 
     Returns:
         The :class:`GraspReport`; ``report.to_dict()`` is JSON-safe.
+
+    Raises:
+        InvalidInputError: for a grasp that is not a Grasp, or a bad load, effort limit or
+            gravity direction (naming the argument).
     """
     if not isinstance(grasp, Grasp):
         raise InvalidInputError(f"analyse needs a prehensile.Grasp, got {type(grasp).__name__}")
+    if load is None and (effort_limits is not None or gravity_directions is not None):
+        given = "effort_limits" if effort_limits is not None else "gravity_directions"
+        raise InvalidInputError(f"{given} goes with a load: give analyse a load too")
     seconds: dict[str, float] = {}
 
     def timed(name: str, fn: Any, *args: Any, **kwargs: Any) -> Any:
@@ -192,5 +224,8 @@ def analyse(
     if quality:
         q = timed("quality", quality_index, grasp, f_min=f_min, f_max=f_max, kappa=kappa)
     m = timed("metrics", classic_metrics, grasp) if metrics else None
+    held = None
+    if load is not None:
+        held = timed("load", analyse_load, grasp, load, effort_limits, gravity_directions)
     seconds["total"] = float(np.sum(list(seconds.values())))
-    return GraspReport(grasp, fc, cone, force, q, m, seconds)
+    return GraspReport(grasp, fc, cone, force, q, m, seconds, held)

@@ -32,6 +32,8 @@ from .configs import read_configs
 from .files import STDOUT, OutputFile, output_file, refuse_same, write_text
 from .grasp_builder import build_grasp
 from .grasp_file import GraspSpec, load_spec
+from .load_spec import load_options
+from .load_text import load_block
 
 EXIT_OK = 0
 EXIT_INTERNAL = 1
@@ -129,7 +131,7 @@ def _cmd_analyse(args: argparse.Namespace) -> int:
     spec = load_spec(args.file)
     grasp = build_grasp(spec)
     _refuse_hand_files(grasp, json_out, html_out)
-    report = analyse(grasp, **_quality_options(spec))
+    report = analyse(grasp, **_quality_options(spec), **load_options(spec.loads, grasp))
     # The snapshot is drawn before anything is written: a grasp it cannot draw leaves no
     # JSON behind either.
     page = None if html_out is None else _snapshot_html(report, spec)
@@ -150,7 +152,7 @@ def _cmd_snapshot(args: argparse.Namespace) -> int:
     spec = load_spec(args.file)
     grasp = build_grasp(spec)
     _refuse_hand_files(grasp, out)
-    report = analyse(grasp, **_quality_options(spec))
+    report = analyse(grasp, **_quality_options(spec), **load_options(spec.loads, grasp))
     write_text(out, _snapshot_html(report, spec))
     print(f"wrote {args.out}")
     return EXIT_OK
@@ -306,6 +308,8 @@ def format_report(report: GraspReport, spec: GraspSpec | None = None, seconds: f
         p = np.where(np.abs(p) > PRINT_ZERO * max(float(np.abs(p).max()), 1e-300), p, 0.0)
         force = ", ".join(f"{x:+.4g}" for x in p)
         w(f"  [{i}] {c.label:28s} [{force}]  σ_f {fc.friction_margins[i]:+.3g}\n")
+    if report.load is not None:
+        w(load_block(report.load, g.contacts, g.hand))
     w(f"time        {seconds * 1e3:.1f} ms (analysis {report.seconds['total'] * 1e3:.2f} ms)\n")
     return out.getvalue()
 

@@ -35,6 +35,8 @@ Schema (every field but ``hand``, ``q`` and ``contacts`` is optional)::
     stiffness: {normal: 1.0, tangential: 1.0, torsional: 1.0, joint: 1.0}
     quality: {f_min: 0.1, f_max: 100.0, kappa: 1.0e-5}
     check_limits: true
+    load: {mass: 0.3, center_of_mass: [0, 0, 0.02], gravity_directions: 100}  # or {wrench: ...}
+    effort_limits: {finger_1_joint: 40.0}   # overrides; schema in prehensile.outputs.load_spec
 
 Every validation error is a :class:`~prehensile.SpecError` whose one-line message names the
 file, the field path (``contacts[2].normal``) and what was expected. The file is read by
@@ -59,6 +61,7 @@ from ..hands.coupling import MIMIC_LIMITS
 from ..model.contact import CONTACT_MODELS
 from ..quality.index import QualitySettings
 from .document_loader import read_document
+from .load_spec import LoadSpec, parse_loads
 from .spec_validator import (
     FORCE_RANGE,
     MAX_FRICTION,
@@ -92,6 +95,8 @@ _TOP_FIELDS = {
     "closing_direction",
     "package_dirs",
     "mimic_limits",
+    "load",
+    "effort_limits",
 }
 _CONTACT_FIELDS = {"link", "position", "normal", "friction", "model", "torsional_friction", "name"}
 
@@ -172,6 +177,7 @@ class GraspSpec:
         check_limits: Refuse a q outside the joint limits.
         name: A label for reports (defaults to the file name).
         hand_options: How the hand is loaded (subtree, locked joints, coupling, ...).
+        loads: The load and effort-limit overrides, if the file gives a load.
     """
 
     source: Path | None
@@ -186,6 +192,7 @@ class GraspSpec:
     check_limits: bool = True
     name: str = "grasp"
     hand_options: HandOptions = field(default_factory=HandOptions)
+    loads: LoadSpec | None = None
 
 
 def load_spec(path: str | Path) -> GraspSpec:
@@ -273,6 +280,7 @@ def parse_spec(data: Any, source: Path | None = None) -> GraspSpec:
         check_limits=check_limits,
         name=name,
         hand_options=hand_options,
+        loads=parse_loads(v, data),
     )
 
 
