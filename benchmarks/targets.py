@@ -660,6 +660,11 @@ def loads_rows(quick: bool = False) -> list[Row]:
         raise common.VerdictMismatch("optimal grip, Allegro: a certificate failed its check")
     compared = _agree("optimal grip", results["ours"], results["clarabel"], "Clarabel")
     steps = np.mean([r.iterations for r in results["ours"]])
+    pyramid_gap = max(
+        (p.effort - r.effort) / r.effort
+        for p, r in zip(results["pyramid"], results["ours"], strict=True)
+        if p.held and r.held
+    )
     case = "Allegro, 4 contacts, 16 limited joints"
     rows = [
         speedup_target(
@@ -669,9 +674,9 @@ def loads_rows(quick: bool = False) -> list[Row]:
                 f"{steps:.1f} interior-point iterations on average")
         , 5),
         Row("optimal grip", "Allegro, pyramid QP (ProxQP)", timings["pyramid"].median / count,
-            "Clarabel direct", timings["clarabel"].median / count, inputs=count,
-            note="8-edge inscribed pyramids: the linearisation most tools solve, a grip "
-            "but not the exact optimum"),
+            inputs=count, relation="absolute",
+            note="method='pyramid': the 8-edge inscribed pyramids most tools solve; each "
+            f"a grip (checked), {pyramid_gap:.2g} more effort than the exact optimum at most"),
     ]  # fmt: skip
     few = W[: 2 if quick else 5]
     try:

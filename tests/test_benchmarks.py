@@ -45,6 +45,8 @@ def test_benchmarks_run_and_verdicts_agree(tmp_path):
         "hand.grasp",
         "analyse",
         "Example 6 sweep",
+        "optimal grip",
+        "capacity",
     } <= benchmarks
     # every comparison with an alternative compared at least one verdict (or was skipped)
     for row in report["rows"]:

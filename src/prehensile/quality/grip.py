@@ -8,20 +8,25 @@ minimises the effort
     ½‖Jᵀp‖² + ½ ρ‖J‖_F²‖p‖²   (``effort="torque"``, the default with a Jacobian), or
     ½‖p‖²                     (``effort="force"``),
 
-ρ = :attr:`GripSettings.torque_force_weight` (strict convexity). Two stages:
+ρ = :attr:`GripSettings.torque_force_weight` (strict convexity). The stages:
 
-1. the QP on inscribed pyramids (:mod:`prehensile.quality.grip_pyramid`), solved by ProxQP
-   through :mod:`prehensile.numerics.proxqp`, always feasible by its priced slack and kept a
-   margin inside the exact constraints: its optimum is a strictly feasible start whenever
-   the pyramid problem is feasible;
-2. the exact problem by the compiled interior-point kernel
-   (:mod:`prehensile.numerics.grip_kernel`): a phase one when the QP gave no strictly
-   feasible start (it decides feasibility on the exact cones, with a Farkas certificate
-   when there is none), then the barrier path to the optimum, stopped when the duality gap
-   is below ``gap_rtol`` of the effort.
+1. a strictly feasible start: the squeeze along every normal, scaled along its ray
+   (:func:`~prehensile.numerics.cone_kernel.ray_start`, no solve), or else the compiled
+   phase one (:func:`~prehensile.numerics.barrier_kernel.phase_one`), which decides
+   feasibility on the exact cones and returns a Farkas certificate when there is no grip;
+   with ``GripSettings.warm_start = "pyramid"``, the optimum of the QP on inscribed pyramids
+   (:mod:`prehensile.quality.grip_pyramid`, solved by ProxQP through
+   :mod:`prehensile.numerics.proxqp`, always feasible by its priced slack, kept a margin
+   inside the exact constraints) is tried first;
+2. the exact optimum by the compiled primal-dual interior-point method
+   (:func:`~prehensile.numerics.pd_kernel.minimise`), stopped when its duality gap is below
+   ``gap_rtol`` of the effort.
 
-(Measured on the benchmark's grasps: the barrier from the QP's point and from its own phase
-one take about as many Newton steps; ``GripSettings.warm_start`` picks the start.)
+Measured on the benchmark's Allegro grasp (20 loads; 6 internal forces, 4 cones, 32 torque
+rows): from the squeeze, 9.4 primal-dual iterations and about 0.46 ms a grip; from the
+pyramid QP's optimum, 9.1 iterations but 2.1 ms, ProxQP's 20 or so iterations of that
+7 x 65 QP costing more than the whole exact solve: the squeeze is the default. The pyramid
+QP alone is ``method="pyramid"``: what most tools solve, a grip but not the optimum.
 
 Every answer carries a certificate that :meth:`GripResult.check` verifies from the grasp's
 matrices alone (:mod:`prehensile.quality.grip_certificates` derives them): a held load's

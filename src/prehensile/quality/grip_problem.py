@@ -4,7 +4,8 @@ A grip of the load w is p = p_w + E y (Eq. 9; p_w from the stiffness,
 :mod:`prehensile.quality.grasp_stiffness`) with every p_i − f_min n̄_i in its exact cone
 and every ``|J_jᵀp|`` ≤ τmax_j (:mod:`prehensile.quality.grip_certificates` states them). Here
 they become the rows of one second-order cone program in y, the form of the compiled
-kernel (:mod:`prehensile.numerics.grip_kernel`):
+kernels (:mod:`prehensile.numerics.cone_kernel`; built by
+:mod:`prehensile.numerics.rows_kernel`):
 
 * cone coordinates u_i = C_i (p_i − f_min n̄_i) ∈ Q^k, with C_i = (μ n̄ᵀ; t₁ᵀ; t₂ᵀ) for a
   point contact in space (t₁, t₂, n an orthonormal frame), (μ nᵀ; tᵀ) in the plane,
@@ -122,11 +123,33 @@ class LoadRows:
 class GripProblem:
     """The rows, objective and dual maps of the grip problem of one grasp (module docstring).
 
+    Built once per grasp, effort limits and effort, and used for any number of loads (the
+    capacity uses one for all its directions).
+
     Args:
         grasp: The grasp.
         effort_limits: τmax (q,), already checked (:func:`effort_limits_of`).
         effort: ``"torque"`` or ``"force"``.
         settings: The settings (f_min, the torque effort's force weight).
+
+    Attributes:
+        R: The rows u = R p + r₀ (cone blocks, then the limited joints' two rows each).
+        r0: Their constant part r₀.
+        starts: First row of each block.
+        sizes: Size of each block (1: a linear row).
+        n_cone_rows: How many of the rows are the contacts' cone coordinates.
+        axes: The stacked cone axes n̄ (m,).
+        limited: The joints with a finite positive effort limit.
+        zero_limit: The joints whose limit is 0 (equalities).
+        row_scale: ‖J_j‖ per joint (1 for a zero column): the limit rows' scale.
+        A: The rows in z (A = R E Z).
+        H: The effort's Hessian in z.
+        M: The effort's metric in p (½ pᵀM p).
+        squeeze: Zᵀ Eᵀ n̄, the start direction of :func:`~prehensile.numerics.cone_kernel.
+            ray_start`.
+        inverse_limits: 1/τmax per joint (0 where unbounded or zero), for torque fractions.
+        equalities: Whether there are equalities (μ = 0 contacts, zero limits) to eliminate.
+        particular: The :class:`~prehensile.quality.grasp_stiffness.ParticularForces`.
     """
 
     def __init__(

@@ -2,8 +2,9 @@
 
 Every limit and tolerance of :mod:`prehensile.quality.grip` and
 :mod:`prehensile.quality.capacity` is a field of :class:`GripSettings`, named once with its
-default; the compiled interior-point kernel (:mod:`prehensile.numerics.grip_kernel`) reads
-its fields through :meth:`GripSettings.kernel_params`.
+default; the compiled interior-point kernels (:mod:`prehensile.numerics.barrier_kernel`,
+:mod:`prehensile.numerics.pd_kernel`) read its fields through
+:meth:`GripSettings.kernel_params`.
 """
 
 from __future__ import annotations
@@ -54,8 +55,10 @@ class GripSettings:
             gradient at y = 0 plus the largest of H: ξ = 0 whenever the pyramid problem is
             feasible and this exceeds its multipliers; otherwise the QP's point only
             warm-starts the exact phase one.
-        warm_start: ``"pyramid"``: the exact stage starts from the QP's optimum on the
-            pyramids (ProxQP), or ``"phase_one"``: from the compiled phase one alone.
+        warm_start: ``"phase_one"``: the exact stage starts from the squeeze along the
+            normals, else the compiled phase one (measured the faster, see
+            :mod:`prehensile.quality.grip`), or ``"pyramid"``: from the optimum of the QP on
+            inscribed pyramids (ProxQP) when it is strictly feasible.
         gap_rtol: The optimal grip stops when its duality gap (checked by the certificate:
             objective minus the dual function at the dual point) is below this fraction of
             the objective.
