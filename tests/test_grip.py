@@ -184,6 +184,11 @@ def test_a_point_contact_without_friction_acts_as_a_frictionless_one():
         if ra.held:
             assert ra.effort == pytest.approx(rb.effort, rel=1e-6)
             compared += 1
+        ca, cb = ph.load_capacity(a, w), ph.load_capacity(b, w)
+        assert ca.check(), ca.check().message
+        assert ca.status == cb.status
+        if ca.status == "bounded":
+            assert ca.capacity == pytest.approx(cb.capacity, rel=2e-6)
     assert compared >= 10
 
 
