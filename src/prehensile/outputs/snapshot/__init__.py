@@ -1,8 +1,8 @@
 """Standalone meshcat HTML snapshots of a grasp: :func:`snapshot` and :func:`grasp_scene`.
 
 Modules: ``scene`` (the entry points, the framing), ``views`` (inputs checked), ``drawing``
-(the glyphs), ``legend`` and ``recorder`` (the meshcat scene without a server; the only module
-importing meshcat).
+(the glyphs), ``load_glyphs`` (a load and the grip under it), ``legend`` and ``recorder``
+(the meshcat scene without a server; the only module importing meshcat).
 """
 
 from .drawing import COLOURS, FORCE_LENGTH

@@ -68,6 +68,8 @@ COLOURS = {
     "motion": 0x00838F,
     "object": 0xFFCC80,
     "patch": 0x3949AB,
+    "load": 0x4E342E,
+    "grip": 0xEF6C00,
 }
 #: Background gradient (top, bottom), RGB in [0, 1]: light, so that dark hands stand out.
 BACKGROUND = ((0.98, 0.98, 0.99), (0.78, 0.82, 0.88))

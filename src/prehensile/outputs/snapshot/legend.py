@@ -10,6 +10,7 @@ import numpy as np
 
 from ...model.contact import contact_patches
 from .drawing import COLOURS, force_vector
+from .load_glyphs import load_legend
 from .views import ContactView, LimitViolation
 
 _STATUS_TEXT = {
@@ -29,11 +30,13 @@ def legend_html(
     views: Sequence[ContactView],
     skipped: Sequence[str],
     out_of_limits: Sequence[LimitViolation] = (),
+    load: Any = None,
 ) -> str:
     """The legend's HTML.
 
     The hand and q (and the joints q puts outside their limits), ranks and h, the verdicts,
-    a colour key and the contacts.
+    the load (held, capacity, torque fractions) when the report has one, a colour key and
+    the contacts.
     """
     e = html.escape
     lines = [f'<div style="font-weight:bold;font-size:13px">{e(name)}</div>']
@@ -92,6 +95,8 @@ def legend_html(
     reason = getattr(fc, "reason", None) if fc is not None else None
     if reason:
         lines.append(f'<div style="color:#444">{e(str(reason))}</div>')
+    if load is not None:
+        lines.extend(load_legend(load, _hex))
     rows = []
     for i, (c, v) in enumerate(zip(grasp.contacts, views, strict=True)):
         dot = f'<span style="color:{_hex(COLOURS[v.status])}">&#9679;</span>'

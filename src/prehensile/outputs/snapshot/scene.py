@@ -27,6 +27,10 @@ What a snapshot shows (paths under ``/meshcat`` in the viewer's scene tree):
   :data:`FORCE_LENGTH` grasp radii long;
 * ``free_motions``: the rays (and lineality directions) of the free-motion cone: arrows for
   the velocity of the grasp centre, axes for rotations (right-hand rule);
+* ``load``: for a report analysed under a load, the load's arrow at the centre of mass and
+  the contact forces of the least-torque grip under it
+  (:mod:`~prehensile.outputs.snapshot.load_glyphs`); the legend gives each joint's torque
+  as a fraction of its effort limit;
 * ``world``: the world axes (x red, y green, z blue).
 
 A grasp analysed with ``check_limits=False`` is drawn at its q all the same; the legend names
@@ -65,6 +69,7 @@ from .drawing import (
     set_stage,
 )
 from .legend import legend_html
+from .load_glyphs import draw_load
 from .recorder import FloatArray, MeshcatScene, SceneRecorder
 from .views import (
     ContactView,
@@ -240,11 +245,16 @@ def grasp_scene(
         draw_forces(s, contacts, views, radius)
     if free_motion is not None:
         draw_free_motions(s, grasp, free_motion, centre, radius)
+    load = getattr(report, "load", None) if report is not None else None
+    if load is not None:
+        draw_load(s, contacts, grasp.object_origin, load, radius)
     draw_world_axes(s, radius)
 
     name = title or (getattr(hand, "name", None) if hand is not None else None) or "grasp"
     outside = limit_violations(hand, grasp.q) if hand is not None else ()
-    legend = legend_html(name, grasp, report, force_closure, free_motion, views, s.skipped, outside)
+    legend = legend_html(
+        name, grasp, report, force_closure, free_motion, views, s.skipped, outside, load
+    )
     return GraspScene(
         recorder, name, legend, centre, radius, camera, tuple(views), tuple(s.skipped), outside
     )
