@@ -29,6 +29,7 @@ from ..model.contact import contact_patches
 from ..quality.index import quality_index
 from .analysis import GraspReport, analyse
 from .configs import read_configs
+from .datasets.command import run_batch_folder, wants_folder
 from .files import STDOUT, OutputFile, output_file, refuse_same, write_text
 from .grasp_builder import build_grasp
 from .grasp_file import GraspSpec, load_spec
@@ -109,10 +110,19 @@ def _parser() -> argparse.ArgumentParser:
         description="Contacts move with their links: a contact given at the file's q keeps its "
         "position and normal in its link's frame at every configuration.",
     )
-    p.add_argument("file", type=Path, help="grasp file (its q is the reference configuration)")
-    p.add_argument("--configs", type=Path, required=True, help="configurations: .csv or .npy")
-    p.add_argument("--out", type=Path, required=True, help="results: .csv or .jsonl")
+    p.add_argument(
+        "file", type=Path, help="grasp file (its q is the reference configuration), or a .jsonl "
+        "dataset of grasp files")  # fmt: skip
+    p.add_argument("--configs", type=Path, help="configurations: .csv, .npy (or .parquet)")
+    p.add_argument("--out", type=Path, required=True, help="results: .csv, .jsonl, or a folder")
     p.add_argument("--no-quality", action="store_true", help="skip the quality index")
+    # Datasets into a results folder (prehensile.outputs.datasets), on Dask if asked.
+    p.add_argument("--workers", type=int, help="a local Dask cluster of N worker processes")
+    p.add_argument("--scheduler", metavar="ADDRESS", help="a Dask scheduler, tcp://HOST:PORT")
+    p.add_argument("--partition-size", type=int, help="grasps per partition (folder output)")
+    p.add_argument("--format", choices=("parquet", "jsonl"), default="parquet",
+                   help="partition files of a results folder")  # fmt: skip
+    p.add_argument("--no-metrics", action="store_true", help="skip the classic metrics (folder)")
     p.set_defaults(run=_cmd_batch)
 
     for name in ("analyse", "snapshot", "hands", "batch"):
@@ -176,6 +186,10 @@ def _cmd_hands(args: argparse.Namespace) -> int:
 
 
 def _cmd_batch(args: argparse.Namespace) -> int:
+    if wants_folder(args):
+        return run_batch_folder(args)
+    if args.configs is None:
+        raise SpecError(f"--configs: give the table of configurations for {args.file}")
     suffix = args.out.suffix.lower()
     if suffix not in (".csv", ".jsonl"):
         raise SpecError(f"--out: {args.out} must end in .csv or .jsonl")
