@@ -73,8 +73,8 @@ def load_block(report: LoadReport, contacts: Sequence[Contact], hand: Any = None
         unit = _torque_unit(hand, name)
         line("torques", f"largest {100 * fraction:.3g}% of its limit: {name}, τ = {tau:+.4g} "
              f"of {limit:.4g} {unit}")  # fmt: skip
-    elif report.held:
-        line("torques", "no joint has an effort limit: none is near one")
+    elif report.held and report.dof_names:
+        line("torques", "no DoF has an effort limit: none is near one")
     if report.missing_effort_limits:
         names = _names(report.missing_effort_limits)
         line("" if top is not None or report.held else "torques",
