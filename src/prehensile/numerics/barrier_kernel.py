@@ -54,6 +54,7 @@ PARAMETERS = (
     "gap_rtol",
     "margin_tol",
     "initial_gap",
+    "capacity_rtol",
 )
 P_FACTOR = 0
 P_CENTRING = 1

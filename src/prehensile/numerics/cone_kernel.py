@@ -370,18 +370,24 @@ def dual_value(H: F, g: F, c0: float, A: F, b: F, lam: F) -> float:
     return q
 
 
-#: :func:`ray_start` returns the least α whose margin is this fraction of the ray's best.
+#: The optimal grip starts from the least α of :func:`ray_start` whose margin is this
+#: fraction of the ray's best: the least squeeze with room to spare, nearer the least effort
+#: (two fewer interior-point iterations measured on the Allegro loads). The capacity starts
+#: from the best margin itself (fraction 1: the most central start, fewer iterations there).
 START_FRACTION = 0.2
 
 
 @njit(cache=True, error_model="numpy")
-def ray_start(A: F, b: F, d: F, starts: Ints, sizes: Ints) -> tuple[float, float]:
+def ray_start(
+    A: F, b: F, d: F, starts: Ints, sizes: Ints, fraction: float
+) -> tuple[float, float]:  # fmt: skip
     """A cheap start on the ray u(α) = α A d + b, α ≥ 0 (no solve): (α, margin at α).
 
     margin(u(α)) (:func:`margin`) is concave in α, so its maximum over the ray is found by a
     geometric scan of α = 2^k (k = −20 … 40, and α = 0) and a golden-section refinement of the
-    best bracket; when that maximum is positive, the α returned is the least one (by
-    bisection) whose margin is still :data:`START_FRACTION` of it.
+    best bracket; when that maximum is positive and ``fraction`` < 1, the α returned is the
+    least one (by bisection) whose margin is still ``fraction`` of it (see
+    :data:`START_FRACTION`).
     """
     R = b.size
     ad = np.empty(R)
@@ -419,11 +425,9 @@ def ray_start(A: F, b: F, d: F, starts: Ints, sizes: Ints) -> tuple[float, float
     for a, m in ((x1, f1), (x2, f2)):
         if m > best_m:
             best_a, best_m = a, m
-    if best_m <= 0.0:
+    if best_m <= 0.0 or fraction >= 1.0:
         return best_a, best_m
-    # the least α whose margin is still START_FRACTION of the best: the least squeeze with
-    # room to spare, nearer the least effort (two fewer interior-point iterations measured)
-    want = START_FRACTION * best_m
+    want = fraction * best_m
     if value(0.0) >= want:
         return 0.0, value(0.0)
     lo, hi = 0.0, best_a

@@ -42,6 +42,7 @@ P_MAX_OUTER = 3
 P_BOUNDARY = 6
 P_GAP = 7
 P_INITIAL_GAP = 9
+P_CAPACITY = 10
 
 
 @njit(cache=True, error_model="numpy")
@@ -72,7 +73,7 @@ def nt_scaling(s: F, z: F, starts: Ints, sizes: Ints, eta: F, wbar: F, lam: F) -
         for i in range(1, k):
             dot += s[s0 + i] * z[s0 + i] * a * c
         gamma = math.sqrt(0.5 * (1.0 + dot))
-        eta[j] = (ns / nz) ** 0.25
+        eta[j] = math.sqrt(math.sqrt(ns / nz))
         w0 = (s[s0] * a + z[s0] * c) / (2.0 * gamma)
         scale = 1.0 / math.sqrt(2.0 * (w0 + 1.0))
         wbar[s0] = (w0 + 1.0) * scale
@@ -109,6 +110,26 @@ def _apply_w(v: F, starts: Ints, sizes: Ints, eta: F, wbar: F, inverse: bool, ou
             out[s0] = eta[j] * (2.0 * wbar[s0] * dot - v[s0])
             for i in range(1, k):
                 out[s0 + i] = eta[j] * (2.0 * wbar[s0 + i] * dot + v[s0 + i])
+
+
+@njit(cache=True, error_model="numpy")
+def _inverse_w_rows(A: F, starts: Ints, sizes: Ints, eta: F, wbar: F, out: F) -> None:
+    """Set out = W⁻¹ A, block by block of rows (the columns of :func:`_apply_w` at once)."""
+    n = A.shape[1]
+    for j in range(starts.size):
+        s0, k = starts[j], sizes[j]
+        inv = 1.0 / eta[j]
+        if k == 1:
+            for c in range(n):
+                out[s0, c] = A[s0, c] * inv
+            continue
+        for c in range(n):
+            dot = wbar[s0] * A[s0, c]
+            for i in range(1, k):
+                dot -= wbar[s0 + i] * A[s0 + i, c]
+            out[s0, c] = (2.0 * wbar[s0] * dot - A[s0, c]) * inv
+            for i in range(1, k):
+                out[s0 + i, c] = (-2.0 * wbar[s0 + i] * dot + A[s0 + i, c]) * inv
 
 
 @njit(cache=True, error_model="numpy")
@@ -158,15 +179,14 @@ def _pd_direction(
     R, n = A.shape
     _jordan_divide(lam, rs, starts, sizes, t1)
     _apply_w(t1, starts, sizes, eta, wbar, True, t2)  # W⁻¹ q
-    rhs = np.empty(n)
     for c in range(n):
         acc = -rx[c]
         for r in range(R):
             acc += A[r, c] * t2[r]
-        rhs[c] = acc
-    # solve with the factor L (lower triangle of chol)
+        dx[c] = acc
+    # solve with the factor L (lower triangle of chol), in place
     for i in range(n):
-        acc = rhs[i]
+        acc = dx[i]
         for c in range(i):
             acc -= chol[i, c] * dx[c]
         dx[i] = acc / chol[i, i]
@@ -175,7 +195,11 @@ def _pd_direction(
         for c in range(i + 1, n):
             acc -= chol[c, i] * dx[c]
         dx[i] = acc / chol[i, i]
-    rows(A, np.zeros(R), dx, ds)
+    for r in range(R):  # ds = A dx
+        acc = 0.0
+        for c in range(n):
+            acc += A[r, c] * dx[c]
+        ds[r] = acc
     _apply_w(ds, starts, sizes, eta, wbar, True, t2)  # W⁻¹ ds
     for r in range(R):
         t2[r] = t1[r] - t2[r]
@@ -230,13 +254,8 @@ def step(
         for r in range(R):
             acc -= A[r, c] * z[r]
         rx[c] = acc
-    # the matrix H + (W⁻¹A)ᵀ(W⁻¹A)
-    for c in range(n):
-        for r in range(R):
-            t1[r] = A[r, c]
-        _apply_w(t1, starts, sizes, eta, wbar, True, t2)
-        for r in range(R):
-            WA[r, c] = t2[r]
+    # the matrix H + (W⁻¹A)ᵀ(W⁻¹A), W⁻¹A block by block
+    _inverse_w_rows(A, starts, sizes, eta, wbar, WA)
     for c in range(n):
         for e in range(c + 1):
             acc = H[c, e]
@@ -382,7 +401,7 @@ def maximise_scale(
     A linear objective (H = 0) in (s, x), iterated by :func:`step` from x0 (strictly feasible
     at s = 0) and z = μ₀ s⁻¹, with two bounding rows kept out of the dual the caller
     certifies: s ≤ caps[k, 0] and Σ_j u_0,j ≤ caps[k, 1] (every block's first row: a bound
-    on every contact force); caps[k, 2] is the scale of s. Stops when sᵀz ≤ gap_rtol ·
+    on every contact force); caps[k, 2] is the scale of s. Stops when sᵀz ≤ capacity_rtol/10 ·
     max(s, 1e-9 caps[k, 2]) and the dual residual ‖Aᵀz − g‖∞ ≤ 1e-4 gap_rtol (g = −e_s, so that
     making it exact moves z by next to nothing), or once that residual, rising again, shows
     that rounding spoils the iterates (the best one is returned, code 1): z then proves
@@ -454,7 +473,7 @@ def maximise_scale(
             sz = 0.0
             for r in range(R + 2):
                 sz += u[r] * z[r]
-            if sz > params[P_GAP] * max(X[0], 1e-9 * scale):
+            if sz > 0.1 * params[P_CAPACITY] * max(X[0], 1e-9 * scale):
                 continue
             res = 0.0  # ‖Aᵀz − g‖∞ at the new point
             for c in range(M):

@@ -25,7 +25,7 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
-from .cone_kernel import cholesky_factor, ray_start
+from .cone_kernel import START_FRACTION, cholesky_factor, ray_start
 
 F = NDArray[np.float64]
 Ints = NDArray[np.int64]
@@ -346,9 +346,12 @@ def load_data(P: F, G: F, w: F, R: F, r0: F, E: F, M: F) -> tuple[F, F, F, float
 def load_start(
     P: F, G: F, w: F, R: F, r0: F, E: F, M: F, A: F, squeeze: F, starts: Ints, sizes: Ints
 ) -> tuple[F, F, F, float, float, float]:  # fmt: skip
-    """:func:`load_data` and then ``ray_start(A, b, squeeze)``: (p_w, b, g, c, α, margin)."""
+    """One load's data and start: (p_w, b, g, c, α, margin).
+
+    :func:`load_data`, then ``ray_start(A, b, squeeze, START_FRACTION)``.
+    """
     p, b, g, c = load_data(P, G, w, R, r0, E, M)
-    alpha, best = ray_start(A, b, squeeze, starts, sizes)
+    alpha, best = ray_start(A, b, squeeze, starts, sizes, START_FRACTION)
     return p, b, g, c, alpha, best
 
 

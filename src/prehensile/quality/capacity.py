@@ -162,7 +162,7 @@ def _zero_load(problem: GripProblem, params: FloatArray) -> tuple[FloatArray | N
     """
     K = kernels()
     A, b0 = problem.A, problem.r0
-    alpha, best = K.cone.ray_start(A, b0, problem.squeeze, problem.starts, problem.sizes)
+    alpha, best = K.cone.ray_start(A, b0, problem.squeeze, problem.starts, problem.sizes, 1.0)
     if best > 0:
         return alpha * problem.squeeze, 0, None, 1
     z0 = np.empty(A.shape[1])

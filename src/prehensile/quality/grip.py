@@ -258,7 +258,9 @@ def solve_grip(
             dual = problem.repair(problem.add_equalities(zero, rows.eta))
             return _result(problem, "not_held", w, rows, delta, method, dual=dual)
         g, c = problem.objective(rows)
-        alpha, best = K.cone.ray_start(A, rows.b, problem.squeeze, problem.starts, problem.sizes)
+        alpha, best = K.cone.ray_start(
+            A, rows.b, problem.squeeze, problem.starts, problem.sizes, K.cone.START_FRACTION
+        )
     else:  # p_w, b, the effort's g and c, and the squeeze start in one compiled pass
         p_w, b0, g, c, alpha, best = K.rows.load_start(
             part.P, problem.grasp.G, w, problem.R, problem.r0, problem.E, problem.M, A,
