@@ -148,7 +148,7 @@ def _torques(report: Any, hex_colour: Any) -> str:
             f'<div style="width:60px;height:7px;background:#ddd"><div style="width:'
             f'{100 * share:.1f}%;height:7px;background:{colour}"></div></div>'
         )
-        text = f"{100 * float(frac):.3g}%" if bounded else "no limit"
+        text = f"{100 * float(frac):.1f}%" if bounded else "no limit"
         rows.append(
             f"<tr><td>{e(str(name))}</td><td>τ {float(tau):+.3g}</td>"
             f"<td>{e(text)}</td><td>{bar}</td></tr>"
