@@ -171,3 +171,17 @@ def test_a_grasp_given_by_E_uses_the_identity_stiffness(jaw):
 def test_loads_are_json_safe():
     assert json.loads(json.dumps(ph.Load(mass=1.0, gravity=[0, 0, -9.8]).to_dict()))["mass"] == 1
     assert ph.Load(wrench=np.ones(6)).count == 1
+
+
+@pytest.mark.parametrize(
+    ("count", "magnitude"), [(0, 9.81), (2.5, 9.81), ("3", 9.81), (3, 0.0), (3, -1.0), (3, np.nan)]
+)
+def test_bad_gravity_directions_are_refused(count, magnitude):
+    with pytest.raises(ph.InvalidInputError):
+        ph.gravity_directions(count, magnitude=magnitude)
+
+
+def test_one_effort_limit_applies_to_every_joint(jaw):
+    w = np.array([0.0, -2.943, 0.0, 0.0, 0.0, 0.0])
+    one = ph.optimal_grip(jaw, w, effort_limits=50.0)
+    assert one.held and one.torque_fractions[0] == pytest.approx(one.joint_torques[0] / 50.0)

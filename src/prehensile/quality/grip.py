@@ -204,8 +204,9 @@ def optimal_grip(
         grasp: The grasp (its G, E, J, K; a grasp without K uses K = I).
         load: A :class:`Load` of one wrench (one gravity direction), or the wrench itself
             (d entries about ``grasp.object_origin``).
-        effort_limits: τmax per actuated DoF (inf: unbounded; 0: the joint exerts no
-            torque). None: the hand's ``effort_limits`` if it has them, else unbounded.
+        effort_limits: τmax per actuated DoF, or one value for all (inf: unbounded; 0: the
+            joint exerts no torque, J_jᵀp = 0). None: the hand's ``effort_limits`` if it has
+            them, else unbounded.
         effort: ``"torque"`` (½‖Jᵀp‖², the default with a Jacobian) or ``"force"``
             (½‖p‖², the default without one).
         method: ``"exact"`` (the exact cones) or ``"pyramid"`` (the QP on inscribed
