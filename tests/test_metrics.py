@@ -1,15 +1,19 @@
-"""Classic metrics against closed forms and a brute-force facet enumeration."""
+"""Classic metrics against closed forms, a brute-force facet enumeration and qhull."""
 
 import itertools
 
 import numpy as np
 import pytest
+from scipy.spatial import ConvexHull
 
 import prehensile as ph
+from prehensile.quality import metrics
 from prehensile.quality.metrics import (
+    _hull_epsilon,
     classic_metrics,
     isotropy_index,
     min_singular_value,
+    pyramid_wrenches,
     wrench_space,
 )
 
@@ -119,4 +123,65 @@ def test_classic_metrics_linf_is_opt_in():
     assert classic_metrics(g).epsilon_linf is None
     assert classic_metrics(g, linf=True).epsilon_linf == pytest.approx(
         wrench_space(g, "Linf").epsilon
+    )
+
+
+# ------------------------------------------------------------------ the compiled hull
+
+
+def wrench_points(rng: np.random.Generator, n: int, planar: bool, edges: int) -> np.ndarray:
+    from socp_oracle import random_grasp
+
+    g = random_grasp(rng, n=n, planar=planar, models=None, spread=0.3)
+    return np.vstack(pyramid_wrenches(g, edges=edges))
+
+
+def qhull_epsilon_volume(points: np.ndarray) -> tuple[float, float]:
+    """Oracle: qhull through scipy (its default options, which leave the points as they are)."""
+    hull = ConvexHull(points)
+    return max(float(np.min(-hull.equations[:, -1])), 0.0), float(hull.volume)
+
+
+@pytest.mark.parametrize("planar", [False, True], ids=["3d", "planar"])
+def test_hull_kernel_equals_qhull_on_wrench_spaces(rng, planar):
+    # pyramids put k points of a contact on one 2-plane: facets of many points, the
+    # degenerate input the kernel perturbs and then polishes back
+    closed = 0
+    for trial in range(40):
+        n = int(rng.integers(2, 7))
+        edges = int(rng.integers(3, 13))
+        points = wrench_points(rng, n, planar, edges)
+        if np.linalg.matrix_rank(points - points.mean(axis=0)) < points.shape[1]:
+            continue
+        ws_eps, ws_vol = _hull_epsilon(points)
+        eps, vol = qhull_epsilon_volume(points)
+        assert ws_vol == pytest.approx(vol, rel=1e-9), trial
+        assert ws_eps == pytest.approx(eps, rel=1e-9, abs=1e-12), trial
+        closed += eps > 0
+    assert closed >= 5
+
+
+def test_hull_kernel_against_brute_force_facets():
+    # the tetrahedral sphere grasp with 4-edge pyramids: 16 points in 6-D, every facet
+    # enumerated from 6-subsets without any hull code
+    ws = wrench_space(sphere_grasp(0.6), "L1", edges=4)
+    assert ws.epsilon == pytest.approx(brute_force_epsilon(ws.points), rel=1e-9)
+
+
+def test_hull_kernel_decides_like_the_qhull_path(monkeypatch, rng):
+    points = [wrench_points(rng, 4, False, 8) for _ in range(5)]
+    kernel = [_hull_epsilon(p) for p in points]
+    monkeypatch.setattr(metrics, "MAX_KERNEL_POINTS", 0)  # everything through qhull
+    for p, (eps, vol) in zip(points, kernel):
+        q_eps, q_vol = _hull_epsilon(p)
+        assert eps == pytest.approx(q_eps, rel=1e-9, abs=1e-12)
+        assert vol == pytest.approx(q_vol, rel=1e-9)
+
+
+def test_flat_wrench_space_is_zero():
+    # two contacts pushing along one line in the plane: every wrench on a line
+    contacts = [ph.Contact([0, 0], [1, 0]), ph.Contact([1, 0], [1, 0])]
+    assert _hull_epsilon(np.vstack(pyramid_wrenches(ph.Grasp.from_matrices(contacts)))) == (
+        0.0,
+        0.0,
     )

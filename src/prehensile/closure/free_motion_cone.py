@@ -21,6 +21,7 @@ from typing import Any, Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+from scipy.linalg import lapack
 
 from ..errors import InvalidInputError
 from ..model.grasp import Grasp
@@ -32,6 +33,7 @@ from ..numerics.linalg import (
     normalised_wrenches,
     rank,
     sorted_unit_columns,
+    svd,
 )
 from ..results import CertificateCheck
 from .certificates import CERTIFICATE_TOL, as_constraint_matrix, check_free_motion
@@ -306,7 +308,7 @@ def free_motion_cone(
                 # the lineality basis of LAPACK's SVD, as the enumeration has it: any basis
                 # of N(Anᵀ) is exact to rounding there, but mapped to a frame far from the
                 # normalised one (u = Wnᵀu', Wn ill-conditioned) the rounding of some grows
-                lineality_n = np.linalg.svd(An)[0][:, r:]
+                lineality_n = svd(An)[0][:, r:]
                 lineality, rays = _user_frame(Wn, lineality_n, rays_n)
             else:
                 lineality, rays = np.zeros((d, 0)), kernel.user_rays(Wn, rays_n)
@@ -347,7 +349,7 @@ def _user_frame(
     """
     d = Wn.shape[0]
     if lineality_n.shape[1]:
-        lineality = canonical_signs(np.linalg.qr(Wn.T @ lineality_n)[0])
+        lineality = canonical_signs(_orthonormal(Wn.T @ lineality_n))
     else:
         lineality = np.zeros((d, 0))
     if not rays_n.shape[1]:
@@ -358,6 +360,16 @@ def _user_frame(
         for _ in range(2):
             rays = rays - lineality @ (lineality.T @ rays)
     return lineality, sorted_unit_columns(rays)
+
+
+def _orthonormal(M: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Q of M's thin QR (M: d x h, h ≤ d), numpy.linalg.qr's LAPACK calls without its wrapper."""
+    qr, tau, _, info = lapack.dgeqrf(M)
+    if info == 0:
+        q, _, info = lapack.dorgqr(qr, tau)
+        if info == 0:
+            return np.asarray(q, dtype=np.float64)
+    return np.asarray(np.linalg.qr(M)[0], dtype=np.float64)
 
 
 def _images_of_normalised(

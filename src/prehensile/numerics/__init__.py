@@ -8,6 +8,7 @@
 * :mod:`.validation` — input checks shared by the layers below;
 * :mod:`.internal_kernel`, :mod:`.newton_kernel` — the compiled (numba) kernels of Eq. (10)
   and of Algorithm 2's Newton iteration; :mod:`.index_kernel` — that of the Section 4 index;
-  :mod:`.motion_kernel` — the free-motion cone by double description;
+  :mod:`.motion_kernel` — the free-motion cone by double description; :mod:`.hull_kernel` —
+  a convex hull's distance to a point and volume (the Ferrari–Canny wrench space);
 * :mod:`.jsonable` — results to JSON-safe values.
 """

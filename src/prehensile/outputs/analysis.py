@@ -10,12 +10,13 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ..closure.force import ForceClosureResult, force_closure
+from ..closure.force import ForceClosureProblem, ForceClosureResult, force_closure
 from ..closure.form_closure import FormClosureResult, form_closure
 from ..closure.free_motion_cone import FreeMotionCone, free_motion_cone
 from ..errors import InvalidInputError
 from ..model.contact import Contact, contact_patches
 from ..model.grasp import Grasp
+from ..model.grasp_matrix import constraint_matrix
 from ..numerics.jsonable import jsonable
 from ..quality.index import DEFAULT_QUALITY, QualityResult, quality_index
 from ..quality.loads import Load
@@ -215,14 +216,21 @@ def analyse(
         seconds[name] = time.perf_counter() - t0
         return result
 
-    fc = timed("form_closure", form_closure, grasp)
+    # the constraint matrix GN and the force-closure problem are built once: the form
+    # closure's A serves the free-motion cone, Algorithm 2's arrays the quality index
+    fc = timed("form_closure", lambda: form_closure(constraint_matrix(grasp)))
     cone = None
     if free_motion and len(grasp.contacts) <= MAX_CONE_CONTACTS:
-        cone = timed("free_motion", free_motion_cone, grasp)
-    force = timed("force_closure", force_closure, grasp)
+        cone = timed("free_motion", free_motion_cone, fc.A)
+
+    def exact() -> tuple[ForceClosureProblem, ForceClosureResult]:
+        problem = ForceClosureProblem.from_grasp(grasp)
+        return problem, force_closure(problem)
+
+    problem, force = timed("force_closure", exact)
     q = None
     if quality:
-        q = timed("quality", quality_index, grasp, f_min=f_min, f_max=f_max, kappa=kappa)
+        q = timed("quality", quality_index, problem, f_min=f_min, f_max=f_max, kappa=kappa)
     m = timed("metrics", classic_metrics, grasp) if metrics else None
     held = None
     if load is not None:

@@ -15,26 +15,35 @@ Sources:
   The L1 space is the hull of all contact wrenches (total normal force ≤ 1), the L∞ space the
   Minkowski sum of the per-contact hulls (each normal force ≤ 1). Friction cones are cut into
   k-edge pyramids with unit normal force, as GraspIt! does.
+
+The hull's facets and volume come from the compiled kernel of
+:mod:`prehensile.numerics.hull_kernel` (facet planes exact to rounding, checked against every
+point), qhull (through scipy) where that kernel cannot decide and for the large L∞ spaces.
 """
 
 from __future__ import annotations
 
 import itertools
 from dataclasses import dataclass
-from typing import Literal
+from functools import lru_cache
+from typing import Any, Literal
 
 import numpy as np
 from numpy.typing import NDArray
 from scipy.spatial import ConvexHull, QhullError
 
 from ..errors import InvalidInputError
-from ..model.contact import normal_frame
 from ..model.grasp import Grasp
+from ..numerics.linalg import svd
 
 #: Default number of pyramid edges per friction cone.
 DEFAULT_EDGES = 8
 #: The L∞ space has k^n candidate points; above this many, it is refused rather than slow.
 MAX_LINF_POINTS = 200_000
+#: Hulls of up to this many points are computed by the compiled kernel
+#: (:mod:`prehensile.numerics.hull_kernel`, each point added in turn); larger ones, and any
+#: the kernel cannot certify, by qhull.
+MAX_KERNEL_POINTS = 2_000
 
 
 @dataclass(frozen=True)
@@ -104,30 +113,43 @@ def pyramid_wrenches(
         raise InvalidInputError(f"a 3-D friction pyramid needs at least 3 edges, got {edges}")
     if torque_scale <= 0 or not np.isfinite(torque_scale):
         raise InvalidInputError(f"torque_scale must be a positive length, got {torque_scale}")
-    out = []
+    contacts = grasp.contacts
     origin = grasp.object_origin
-    for c in grasp.contacts:
-        if c.model == "frictionless" or c.friction == 0:
-            forces = c.normal[None, :]
-        elif grasp.is_planar:
-            t = np.array([-c.normal[1], c.normal[0]])
-            forces = np.array([c.normal + c.friction * t, c.normal - c.friction * t])
-        else:
-            frame = normal_frame(c.normal)
-            phi = 2 * np.pi * np.arange(edges) / edges
-            forces = (
-                c.normal[None, :]
-                + c.friction * np.cos(phi)[:, None] * frame[:, 0]
-                + c.friction * np.sin(phi)[:, None] * frame[:, 1]
-            )
-        r = c.position - origin
-        if grasp.is_planar:
-            moments = (r[0] * forces[:, 1] - r[1] * forces[:, 0])[:, None]
-        else:
-            moments = np.cross(r, forces)
-        w = np.hstack([forces, moments / torque_scale])
-        out.append(w)
-    return out
+    normals = np.array([c.normal for c in contacts], dtype=float)
+    mu = np.array([0.0 if c.model == "frictionless" else float(c.friction) for c in contacts])
+    r = np.array([c.position for c in contacts], dtype=float) - origin
+    if grasp.is_planar:
+        t = np.column_stack([-normals[:, 1], normals[:, 0]])
+        signs = np.array([1.0, -1.0])
+        forces = normals[:, None, :] + (mu[:, None] * signs)[:, :, None] * t[:, None, :]
+        moments = (r[:, None, 0] * forces[:, :, 1] - r[:, None, 1] * forces[:, :, 0])[..., None]
+    else:
+        t1, t2 = _tangents(normals)
+        phi = 2 * np.pi * np.arange(edges) / edges
+        forces = (
+            normals[:, None, :]
+            + (mu[:, None] * np.cos(phi))[:, :, None] * t1[:, None, :]
+            + (mu[:, None] * np.sin(phi))[:, :, None] * t2[:, None, :]
+        )
+        moments = np.cross(r[:, None, :], forces)
+    wrenches = np.concatenate([forces, moments / torque_scale], axis=2)
+    # frictionless contacts (and μ = 0) push along the normal only: one wrench
+    return [w[:1] if m == 0 else w for w, m in zip(wrenches, mu, strict=True)]
+
+
+def _tangents(n: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Per row of n, the tangents of :func:`prehensile.model.contact.normal_frame`, batched.
+
+    t1 = helper × n / ‖·‖ with helper = x̂ (ŷ when |n_x| ≥ 0.9), t2 = n × t1: the same
+    arithmetic, so the pyramids are the same to the last bit.
+    """
+    x_axis = np.abs(n[:, 0]) < 0.9
+    h = np.zeros_like(n)
+    h[x_axis, 0] = 1.0
+    h[~x_axis, 1] = 1.0
+    t1 = np.cross(h, n)
+    t1 /= np.linalg.norm(t1, axis=1)[:, None]
+    return t1, np.cross(n, t1)
 
 
 def wrench_space(
@@ -197,10 +219,31 @@ def classic_metrics(
 
 
 def _hull_epsilon(points: NDArray[np.float64]) -> tuple[float, float]:
-    """ε and volume of conv(points); (0, 0) for a flat hull."""
-    d = points.shape[1]
-    if points.shape[0] <= d or np.linalg.matrix_rank(points - points.mean(axis=0)) < d:
+    """ε and volume of conv(points); (0, 0) for a flat hull.
+
+    The compiled kernel works on the points whitened (centred, unit singular values); qhull
+    decides where the kernel cannot (see :mod:`prehensile.numerics.hull_kernel`) and for
+    more than :data:`MAX_KERNEL_POINTS` points.
+    """
+    N, d = points.shape
+    if N <= d:
         return 0.0, 0.0
+    centre = points.mean(axis=0)
+    U, s, Vt = svd(points - centre, full=False)
+    # numpy.linalg.matrix_rank's tolerance
+    if not s[-1] > s[0] * max(N, d) * np.finfo(float).eps:
+        return 0.0, 0.0
+    if N <= MAX_KERNEL_POINTS:
+        K = _hull_kernel()
+        X = np.ascontiguousarray(U)
+        distance, volume, _, code = K.hull_metrics(X, np.ascontiguousarray(Vt.T / s), centre)
+        if code == K.OK:
+            return max(float(distance), 0.0), float(volume)
+    return _qhull_epsilon(points)
+
+
+def _qhull_epsilon(points: NDArray[np.float64]) -> tuple[float, float]:
+    """ε and volume of conv(points) by qhull (through scipy); (0, 0) if qhull finds it flat."""
     try:
         hull = ConvexHull(points)
     except QhullError:
@@ -209,3 +252,11 @@ def _hull_epsilon(points: NDArray[np.float64]) -> tuple[float, float]:
     # from the origin to facet j is −offset_j, negative when the origin is outside.
     distance = float(np.min(-hull.equations[:, -1]))
     return max(distance, 0.0), float(hull.volume)
+
+
+@lru_cache(maxsize=1)
+def _hull_kernel() -> Any:
+    """The compiled hull, imported on first use (numba's import is not free)."""
+    from ..numerics import hull_kernel
+
+    return hull_kernel
