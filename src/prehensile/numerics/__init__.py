@@ -9,6 +9,7 @@
 * :mod:`.internal_kernel`, :mod:`.newton_kernel` — the compiled (numba) kernels of Eq. (10)
   and of Algorithm 2's Newton iteration; :mod:`.index_kernel` — that of the Section 4 index;
   :mod:`.motion_kernel` — the free-motion cone by double description; :mod:`.hull_kernel` —
-  a convex hull's distance to a point and volume (the Ferrari–Canny wrench space);
+  a convex hull's distance to a point and volume (the Ferrari–Canny wrench space); both on
+  :mod:`.dense_kernel` (small dense linear algebra: Jacobi SVD, Householder normals);
 * :mod:`.jsonable` — results to JSON-safe values.
 """

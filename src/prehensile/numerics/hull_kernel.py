@@ -33,6 +33,8 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
+from .dense_kernel import det, null_vector
+
 F = NDArray[np.float64]
 Ints = NDArray[np.int64]
 
@@ -80,88 +82,18 @@ def _splitmix(x: int) -> float:
 def _plane(X: F, verts: Ints, n: F, D: F, V: F, col: F, bound: bool) -> float:
     """A unit normal n of the hyperplane through the d points X[verts] (and a rank bound).
 
-    Householder QR of the d − 1 differences X[v_j] − X[v_0] (columns of D, d x (d − 1)):
-    the last column of Q is orthogonal to them. With ``bound``, returns 1/‖R⁻¹‖_F, a lower
-    bound on the differences' smallest singular value (0 when they are dependent); else 1.
-    D (d x (d − 1)), V ((d − 1) x d) and col (d − 1) are workspace.
+    :func:`~prehensile.numerics.dense_kernel.null_vector` of the d − 1 differences
+    X[v_j] − X[v_0] (columns of D); with ``bound``, 1/‖R⁻¹‖_F, a lower bound on their
+    smallest singular value (0 when they are dependent), else 1. D (d x (d − 1)),
+    V ((d − 1) x d) and col (d − 1) are workspace; R is left in D.
     """
     d = n.shape[0]
-    k = d - 1
     v0 = verts[0]
-    for j in range(k):
+    for j in range(d - 1):
         vj = verts[j + 1]
         for a in range(d):
             D[a, j] = X[vj, a] - X[v0, a]
-    for j in range(k):  # reflector j: unit vector V[j, j:]
-        norm2 = 0.0
-        for i in range(j, d):
-            norm2 += D[i, j] * D[i, j]
-        norm = math.sqrt(norm2)
-        if norm == 0.0:
-            return 0.0
-        alpha = -norm if D[j, j] >= 0 else norm
-        top = D[j, j] - alpha
-        vn = math.sqrt(norm2 - D[j, j] * D[j, j] + top * top)
-        if vn == 0.0:
-            return 0.0
-        V[j, j] = top / vn
-        for i in range(j + 1, d):
-            V[j, i] = D[i, j] / vn
-        D[j, j] = alpha
-        for c in range(j + 1, k):
-            acc = 0.0
-            for i in range(j, d):
-                acc += V[j, i] * D[i, c]
-            acc *= 2.0
-            for i in range(j, d):
-                D[i, c] -= acc * V[j, i]
-    for a in range(d):  # n = Q e_d = H_0 ⋯ H_{k−1} e_d
-        n[a] = 0.0
-    n[d - 1] = 1.0
-    for j in range(k - 1, -1, -1):
-        acc = 0.0
-        for i in range(j, d):
-            acc += V[j, i] * n[i]
-        acc *= 2.0
-        for i in range(j, d):
-            n[i] -= acc * V[j, i]
-    if not bound:
-        return 1.0
-    inv2 = 0.0  # ‖R⁻¹‖_F², R = D[:k, :k] upper triangular, column by column
-    for c in range(k):
-        for i in range(k - 1, -1, -1):
-            acc = 1.0 if i == c else 0.0
-            for t in range(i + 1, c + 1):
-                acc -= D[i, t] * col[t]
-            col[i] = acc / D[i, i]
-            inv2 += col[i] * col[i]
-    if not math.isfinite(inv2) or inv2 == 0.0:
-        return 0.0
-    return 1.0 / math.sqrt(inv2)
-
-
-@njit(cache=True)
-def _det(M: F) -> float:
-    """Det M by Gaussian elimination with partial pivoting (M small; overwritten)."""
-    d = M.shape[0]
-    det = 1.0
-    for j in range(d):
-        p = j
-        for i in range(j + 1, d):
-            if abs(M[i, j]) > abs(M[p, j]):
-                p = i
-        if M[p, j] == 0.0:
-            return 0.0
-        if p != j:
-            det = -det
-            for c in range(d):
-                M[j, c], M[p, c] = M[p, c], M[j, c]
-        det *= M[j, j]
-        for i in range(j + 1, d):
-            f = M[i, j] / M[j, j]
-            for c in range(j, d):
-                M[i, c] -= f * M[j, c]
-    return det
+    return null_vector(D, n, V, col, bound)
 
 
 @njit(cache=True)
@@ -503,7 +435,7 @@ def hull_metrics(X: F, T: F, c: F) -> tuple[float, float, int, int]:
         for a in range(d):
             for b in range(d):
                 M[a, b] = X[verts[f, a], b]
-        volume += abs(_det(M)) / factorial
+        volume += abs(det(M)) / factorial
     # the facet planes: one per group of adjacent simplices on one unperturbed hyperplane
     group = np.full(nf, -1, np.int64)
     stack = np.empty(nf, np.int64)
@@ -565,5 +497,5 @@ def hull_metrics(X: F, T: F, c: F) -> tuple[float, float, int, int]:
     for f in range(nf):
         if group[f] < 0:
             return 0.0, 0.0, nf, FLAT  # a sliver on no facet's plane
-    scale = abs(_det(T.copy()))
+    scale = abs(det(T.copy()))
     return distance, volume / scale, nf, OK

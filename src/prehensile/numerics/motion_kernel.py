@@ -19,7 +19,8 @@ ray is checked and made exact to rounding: the constraints active at it must hav
 r − 1 (an extreme ray), and the ray is replaced by the null vector of those constraints,
 from their singular value decomposition; two rays that are one (their active sets together
 still of rank r − 1) are merged. Singular values come from one-sided Jacobi rotations
-(:func:`jacobi_svd`), accurate for the small singular values the rank decisions read.
+(:func:`~prehensile.numerics.dense_kernel.jacobi_svd`), accurate for the small singular
+values the rank decisions read.
 """
 
 from __future__ import annotations
@@ -30,123 +31,15 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
+from .dense_kernel import inverse, null_vector, right_svd
+
 F = NDArray[np.float64]
 Ints = NDArray[np.int64]
 
 #: Bits of an active-set word (int64, the sign bit never used).
 BITS = 62
-#: Two columns count as orthogonal when |xₚᵀx_q| ≤ JACOBI_TOL · m · ‖xₚ‖‖x_q‖ (m rows): the
-#: rounding of the dot product itself, below which no rotation can improve it.
-JACOBI_TOL = 2.220446049250313e-16
-#: Jacobi sweeps before giving up (convergence is quadratic; a handful suffice).
-JACOBI_SWEEPS = 60
 #: Two unit rays this close to parallel (1 − cos) are one ray whatever their active sets.
 ROUND_OFF = 64 * 2.220446049250313e-16
-
-
-@njit(cache=True)
-def jacobi_svd(X: F, V: F, sv: F) -> None:
-    """One-sided Jacobi SVD of X (m x c): V ← its right singular vectors, sv ← σ; X is kept.
-
-    The columns of X are rotated pairwise until orthogonal (Hestenes); their norms are the
-    singular values, sorted in decreasing order with V's columns. Columns that shrink to
-    rounding level (m < c, or X rank-deficient) are left as they are: their σ counts as 0
-    against any rank tolerance above ~m·eps.
-    """
-    m, c = X.shape
-    tol = JACOBI_TOL * max(m, 1)
-    Y = X.T.copy()  # the columns of X as rows, contiguous (a copy: X is kept)
-    total = 0.0
-    for j in range(c):
-        for i in range(m):
-            total += Y[j, i] * Y[j, i]
-    # a column this small is zero to rounding: rotating it against another changes nothing
-    negligible = tol * tol * total
-    V[:] = 0.0
-    for j in range(c):
-        V[j, j] = 1.0
-    for _ in range(JACOBI_SWEEPS):
-        rotated = False
-        for p in range(c - 1):
-            for q in range(p + 1, c):
-                alpha = 0.0
-                beta = 0.0
-                gamma = 0.0
-                for i in range(m):
-                    alpha += Y[p, i] * Y[p, i]
-                    beta += Y[q, i] * Y[q, i]
-                    gamma += Y[p, i] * Y[q, i]
-                if alpha <= negligible or beta <= negligible:
-                    continue
-                if not abs(gamma) > tol * math.sqrt(alpha * beta):
-                    continue
-                rotated = True
-                zeta = (beta - alpha) / (2.0 * gamma)
-                t = (1.0 if zeta >= 0 else -1.0) / (abs(zeta) + math.sqrt(1.0 + zeta * zeta))
-                cs = 1.0 / math.sqrt(1.0 + t * t)
-                sn = cs * t
-                for i in range(m):
-                    yp = Y[p, i]
-                    Y[p, i] = cs * yp - sn * Y[q, i]
-                    Y[q, i] = sn * yp + cs * Y[q, i]
-                for i in range(c):
-                    vp = V[i, p]
-                    V[i, p] = cs * vp - sn * V[i, q]
-                    V[i, q] = sn * vp + cs * V[i, q]
-        if not rotated:
-            break
-    for j in range(c):
-        acc = 0.0
-        for i in range(m):
-            acc += Y[j, i] * Y[j, i]
-        sv[j] = math.sqrt(acc)
-    for j in range(c):  # selection sort, decreasing, V's columns along
-        best = j
-        for i in range(j + 1, c):
-            if sv[i] > sv[best]:
-                best = i
-        if best != j:
-            sv[j], sv[best] = sv[best], sv[j]
-            for i in range(c):
-                V[i, j], V[i, best] = V[i, best], V[i, j]
-
-
-@njit(cache=True)
-def right_svd(X: F, V: F, sv: F) -> None:
-    """:func:`jacobi_svd` of X (m x c), through its triangular factor when m > c.
-
-    X = Q R (Householder) has the singular values and right singular vectors of R (c x c),
-    so that the rotations work on c rows whatever m.
-    """
-    m, c = X.shape
-    if m <= c:
-        jacobi_svd(X, V, sv)
-        return
-    M = X.copy()
-    for j in range(c):
-        norm2 = 0.0
-        for i in range(j, m):
-            norm2 += M[i, j] * M[i, j]
-        norm = math.sqrt(norm2)
-        if norm == 0.0:
-            continue
-        alpha = -norm if M[j, j] >= 0 else norm
-        v0 = M[j, j] - alpha
-        vnorm2 = norm2 - M[j, j] * M[j, j] + v0 * v0
-        if vnorm2 == 0.0:
-            continue
-        M[j, j] = v0  # v = M[j:, j] − α e_1, in place below the diagonal
-        for col in range(j + 1, c):
-            acc = 0.0
-            for i in range(j, m):
-                acc += M[i, j] * M[i, col]
-            f = 2.0 * acc / vnorm2
-            for i in range(j, m):
-                M[i, col] -= f * M[i, j]
-        M[j, j] = alpha
-        for i in range(j + 1, m):
-            M[i, j] = 0.0
-    jacobi_svd(M[:c], V, sv)
 
 
 @njit(cache=True)
@@ -160,97 +53,43 @@ def _count(word: int) -> int:
 
 
 @njit(cache=True)
-def _householder_ray(M: F, k: int, threshold: float, w: F, vs: F, col: F, q: F) -> bool:
-    """For M[:, :k] (r x (r − 1)): True if its rank is r − 1 for sure, its null vector in w.
-
-    Householder QR, M = Q R: the last column of Q spans {v : Mᵀv = 0} when R is invertible,
-    and σ_min(M) = σ_min(R) ≥ 1/‖R⁻¹‖_F, a lower bound within √(r − 1) of the truth; so
-    rank r − 1 is certain when 1/‖R⁻¹‖_F exceeds the threshold (False means "undecided
-    here"). The null vector is signed like w. M is overwritten; vs (r x r), col and q (r)
-    are workspace.
-    """
-    r = M.shape[0]
-    vs[:] = 0.0  # row j: the unit vector of reflector j
-    for j in range(k):
-        norm2 = 0.0
-        for i in range(j, r):
-            norm2 += M[i, j] * M[i, j]
-        norm = math.sqrt(norm2)
-        if norm == 0.0:
-            return False
-        alpha = -norm if M[j, j] >= 0 else norm
-        vnorm2 = norm2 - M[j, j] * M[j, j] + (M[j, j] - alpha) ** 2
-        if vnorm2 == 0.0:
-            return False
-        vn = math.sqrt(vnorm2)
-        vs[j, j] = (M[j, j] - alpha) / vn
-        for i in range(j + 1, r):
-            vs[j, i] = M[i, j] / vn
-        for c in range(j, k):  # M ← (I − 2vvᵀ) M
-            acc = 0.0
-            for i in range(j, r):
-                acc += vs[j, i] * M[i, c]
-            for i in range(j, r):
-                M[i, c] -= 2.0 * acc * vs[j, i]
-    # ‖R⁻¹‖_F from the triangular R = M[:k, :k] (back substitution, column by column)
-    inv2 = 0.0
-    for c in range(k):
-        for i in range(k - 1, -1, -1):
-            acc = 1.0 if i == c else 0.0
-            for t in range(i + 1, k):
-                acc -= M[i, t] * col[t]
-            col[i] = acc / M[i, i]
-            inv2 += col[i] * col[i]
-    if not (math.isfinite(inv2) and 1.0 / math.sqrt(inv2) > threshold):
-        return False
-    q[:] = 0.0  # Q e_r = H_1 ⋯ H_k e_r
-    q[r - 1] = 1.0
-    for j in range(k - 1, -1, -1):
-        acc = 0.0
-        for i in range(j, r):
-            acc += vs[j, i] * q[i]
-        for i in range(j, r):
-            q[i] -= 2.0 * acc * vs[j, i]
-    dot = 0.0
-    for a in range(r):
-        dot += q[a] * w[a]
-    sign = 1.0 if dot >= 0 else -1.0
-    for a in range(r):
-        w[a] = sign * q[a]
-    return True
-
-
-@njit(cache=True)
 def _null_vector(
-    B: F, mask: Ints, r: int, threshold: float, w: F, M: F, vs: F, col: F, q: F
+    B: F, mask: Ints, r: int, threshold: float, w: F, D: F, vs: F, col: F, q: F
 ) -> bool:
     """If the constraints in ``mask`` have rank r − 1, their null vector into w (sign of w).
 
-    r − 1 constraints, the generic case, are decided by :func:`_householder_ray` where its
-    bound is conclusive; otherwise (more constraints, or a rank near the threshold) by the
-    singular values of X (the columns of B in the mask, as rows): the last right singular
-    vector spans {v : B_Zᵀ v = 0} when exactly r − 1 singular values exceed ``threshold``.
-    M (r x n), vs (r x r), col and q (r) are workspace.
+    r − 1 constraints, the generic case, are decided by the Householder QR of
+    :func:`~prehensile.numerics.dense_kernel.null_vector` where its bound on σ_min is
+    conclusive (above the threshold); otherwise (more constraints, or a rank near the
+    threshold) by the singular values of X (the columns of B in the mask, as rows): the
+    last right singular vector spans {v : B_Zᵀ v = 0} when exactly r − 1 singular values
+    exceed ``threshold``. D (r x (r − 1)), vs (r x r), col and q (r) are workspace.
     """
     n = B.shape[1]
     size = 0
     for i in range(n):
         if (mask[i // BITS] >> (i % BITS)) & 1:
-            for a in range(r):
-                M[a, size] = B[a, i]
             size += 1
     if size < r - 1:
         return False
     if size == r - 1:
-        if _householder_ray(M, size, threshold, w, vs, col, q):
-            return True
-        size = 0  # M was overwritten: gather the constraints again
+        # r − 1 constraints: their normal, if their rank is r − 1 for sure
+        col_index = 0
         for i in range(n):
             if (mask[i // BITS] >> (i % BITS)) & 1:
                 for a in range(r):
-                    M[a, size] = B[a, i]
-                size += 1
-    X = np.ascontiguousarray(M[:, :size].T)
+                    D[a, col_index] = B[a, i]
+                col_index += 1
+        if null_vector(D, q, vs, col, True) > threshold:
+            _align(q, w)
+            return True
+    X = np.empty((size, r))
+    row = 0
+    for i in range(n):
+        if (mask[i // BITS] >> (i % BITS)) & 1:
+            for a in range(r):
+                X[row, a] = B[a, i]
+            row += 1
     V = np.empty((r, r))
     sv = np.empty(r)
     right_svd(X, V, sv)
@@ -260,13 +99,20 @@ def _null_vector(
             rank += 1
     if rank != r - 1:
         return False
-    dot = 0.0
-    for a in range(r):
-        dot += V[a, r - 1] * w[a]
-    sign = 1.0 if dot >= 0 else -1.0
-    for a in range(r):
-        w[a] = sign * V[a, r - 1]
+    q[:] = V[:, r - 1]
+    _align(q, w)
     return True
+
+
+@njit(cache=True)
+def _align(q: F, w: F) -> None:
+    """W ← ±q, the sign that keeps w's side."""
+    dot = 0.0
+    for a in range(q.shape[0]):
+        dot += q[a] * w[a]
+    sign = 1.0 if dot >= 0 else -1.0
+    for a in range(q.shape[0]):
+        w[a] = sign * q[a]
 
 
 @njit(cache=True)
@@ -284,36 +130,6 @@ def _active(B: F, norms: F, w: F, tol: float, mask: Ints) -> float:
         elif norms[i] > 0:
             worst = min(worst, acc / norms[i])
     return worst
-
-
-@njit(cache=True)
-def _inverse(M: F) -> F:
-    """M⁻¹ by Gauss–Jordan elimination with partial pivoting (M small and invertible)."""
-    r = M.shape[0]
-    A = M.copy()
-    inv = np.zeros((r, r))
-    for i in range(r):
-        inv[i, i] = 1.0
-    for j in range(r):
-        p = j
-        for i in range(j + 1, r):
-            if abs(A[i, j]) > abs(A[p, j]):
-                p = i
-        if p != j:
-            for c in range(r):
-                A[j, c], A[p, c] = A[p, c], A[j, c]
-                inv[j, c], inv[p, c] = inv[p, c], inv[j, c]
-        pivot = A[j, j]
-        for c in range(r):
-            A[j, c] /= pivot
-            inv[j, c] /= pivot
-        for i in range(r):
-            if i != j and A[i, j] != 0.0:
-                f = A[i, j]
-                for c in range(r):
-                    A[i, c] -= f * A[j, c]
-                    inv[i, c] -= f * inv[j, c]
-    return inv
 
 
 @njit(cache=True)
@@ -353,7 +169,7 @@ def _double_description(B: F, norms: F, tol: float, threshold: float) -> tuple[F
     for a in range(r):
         for b in range(r):
             BI[a, b] = B[b, basis[a]]  # row a: constraint basis[a]
-    inv = _inverse(BI)  # column j: the ray active at every basis constraint but j
+    inv = inverse(BI)  # column j: the ray active at every basis constraint but j
     cap = 64
     rays = np.empty((cap, r))
     act = np.zeros((cap, words), np.int64)
@@ -513,7 +329,7 @@ def cone(An: F, tol: float, rank_rtol: float) -> tuple[int, F, F, int, bool, boo
     d, n = An.shape
     U = np.empty((d, d))
     sv = np.empty(d)
-    right_svd(An.T, U, sv)  # the right singular vectors of Anᵀ: the left ones of An
+    right_svd(np.ascontiguousarray(An.T), U, sv)  # Anᵀ's right singular vectors: An's left
     threshold = rank_rtol * sv[0]
     r = 0
     for a in range(d):
@@ -550,7 +366,7 @@ def cone(An: F, tol: float, rank_rtol: float) -> tuple[int, F, F, int, bool, boo
     keep = np.zeros(N, np.bool_)
     mask = np.empty(words, np.int64)
     w = np.empty(r)
-    M = np.empty((r, n))
+    M = np.empty((r, r - 1))
     vs = np.empty((r, r))
     col = np.empty(r)
     q = np.empty(r)
