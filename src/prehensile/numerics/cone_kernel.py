@@ -21,10 +21,11 @@ The Hessian of the cone barrier is accumulated from its eigen-decomposition,
 a sum of positive semi-definite terms, so that rounding cannot make it indefinite however
 close u is to the boundary. The solvers are :mod:`prehensile.numerics.barrier_kernel`
 (the barrier method: the phase one) and :mod:`prehensile.numerics.pd_kernel` (primal-dual:
-the optimal grip, the capacity); :mod:`prehensile.numerics.rows_kernel` builds the rows.
+the optimal grip; :mod:`prehensile.numerics.capacity_kernel`, the capacity, on its step);
+:mod:`prehensile.numerics.rows_kernel` builds the rows.
 
 numba caches each compiled function by the source of its own module: a change here does
-not recompile the cached functions of those three modules that call it (numba's documented
+not recompile the cached functions of the modules that call it (numba's documented
 limitation). After editing this module, delete their ``*_kernel.*.nbi`` and ``.nbc`` files in
 ``numerics/__pycache__`` (a fresh install compiles everything anyway).
 """

@@ -1,5 +1,9 @@
 """A primal-dual interior-point method for the optimal grip, compiled with numba.
 
+(Its step also serves the capacity: :mod:`prehensile.numerics.capacity_kernel`. numba
+caches that module's functions by its own source: after editing this one, delete its
+``capacity_kernel.*`` cache files in ``numerics/__pycache__``.)
+
 minimise ½ xᵀHx + gᵀx + c₀ subject to s = A x + b ∈ K (H positive definite; problem and
 primitives as in :mod:`prehensile.numerics.cone_kernel`), from a strictly feasible x: the
 primal stays feasible (s = A x + b exactly), the dual z starts at μ₀ s⁻¹ and every iteration
@@ -389,125 +393,3 @@ def minimise(
             best_f = f_new
         rows(A, b, x, s)
     return code, iterations, best_f, best, relative_margin(s, starts, sizes)
-
-
-@njit(cache=True, error_model="numpy")
-def maximise_scale(
-    P: F, A: F, b: F, starts: Ints, sizes: Ints, x0: F, caps: F, params: F, strict: float,
-    s_out: F, x_out: F, lam_out: F, codes: Ints, margins: F,
-) -> int:  # fmt: skip
-    """For each row k of P (N x R): max s such that s P_k + A x + b ∈ K, from (0, x0).
-
-    A linear objective (H = 0) in (s, x), iterated by :func:`step` from x0 (strictly feasible
-    at s = 0) and z = μ₀ s⁻¹, with two bounding rows kept out of the dual the caller
-    certifies: s ≤ caps[k, 0] and Σ_j u_0,j ≤ caps[k, 1] (every block's first row: a bound
-    on every contact force); caps[k, 2] is the scale of s. Stops when sᵀz ≤ capacity_rtol/10 ·
-    max(s, 1e-9 caps[k, 2]) and the dual residual ‖Aᵀz − g‖∞ ≤ 1e-4 gap_rtol (g = −e_s, so that
-    making it exact moves z by next to nothing), or once that residual, rising again, shows
-    that rounding spoils the iterates (the best one is returned, code 1): z then proves
-    s* ≤ s + sᵀz up to that residual. A point inside K by less than ``strict`` times its
-    rows' largest entry is moved toward the start (0, x0), so that forces recomputed from it
-    stay strictly inside despite rounding. Per direction: s_out, x_out, the dual of the R
-    rows (lam_out), codes (1 solved, 0 not), the final margin (:func:`relative_margin`).
-    Returns the total iterations.
-    """
-    N, R = P.shape
-    n = A.shape[1]
-    M = n + 1
-    A1 = np.zeros((R + 2, M))
-    for r in range(R):
-        for c in range(n):
-            A1[r, c + 1] = A[r, c]
-    A1[R, 0] = -1.0
-    for j in range(starts.size):
-        for c in range(n):
-            A1[R + 1, c + 1] -= A[starts[j], c]
-    starts1 = np.empty(starts.size + 2, dtype=np.int64)
-    sizes1 = np.empty(sizes.size + 2, dtype=np.int64)
-    starts1[:-2] = starts
-    sizes1[:-2] = sizes
-    starts1[-2] = R
-    starts1[-1] = R + 1
-    sizes1[-2] = 1
-    sizes1[-1] = 1
-    b1 = np.zeros(R + 2)
-    for r in range(R):
-        b1[r] = b[r]
-    base = 0.0
-    for j in range(starts.size):
-        base -= b[starts[j]]
-    H = np.zeros((M, M))
-    g = np.zeros(M)
-    g[0] = -1.0
-    X = np.empty(M)
-    u = np.empty(R + 2)
-    z = np.empty(R + 2)
-    best_X = np.empty(M)
-    best_z = np.empty(R + 2)
-    inner = np.empty(M)
-    rx = np.empty(M)
-    wr, wn, eta, WA, chol = workspace(R + 2, M, starts1.size)
-    total = 0
-    for k in range(N):
-        for r in range(R):
-            A1[r, 0] = P[k, r]
-        A1[R + 1, 0] = 0.0
-        for j in range(starts.size):
-            A1[R + 1, 0] -= P[k, starts[j]]
-        b1[R] = caps[k, 0]
-        b1[R + 1] = caps[k, 1] + base
-        X[0] = 0.0
-        for c in range(n):
-            X[c + 1] = x0[c]
-        rows(A1, b1, X, u)
-        scale = max(caps[k, 2], 1e-300)
-        centred_dual(u, starts1, sizes1, params[P_INITIAL_GAP] * scale / starts1.size, z)
-        codes[k] = 0
-        best = math.inf
-        best_X[:] = X
-        best_z[:] = z
-        for _ in range(4 * int(params[P_MAX_OUTER])):
-            total += 1
-            if not step(H, g, A1, b1, starts1, sizes1, X, z, u, params, rx, wr, wn, eta, WA, chol):
-                break
-            sz = 0.0
-            for r in range(R + 2):
-                sz += u[r] * z[r]
-            if sz > 0.1 * params[P_CAPACITY] * max(X[0], 1e-9 * scale):
-                continue
-            res = 0.0  # ‖Aᵀz − g‖∞ at the new point
-            for c in range(M):
-                acc = g[c]
-                for r in range(R + 2):
-                    acc -= A1[r, c] * z[r]
-                res = max(res, abs(acc))
-            if res < best:
-                best = res
-                best_X[:] = X
-                best_z[:] = z
-                codes[k] = 1
-            if res <= 1e-4 * params[P_GAP] or res > 3.0 * best:
-                break  # exact enough, or rounding now spoils what was reached
-        if codes[k] == 1:
-            X[:] = best_X
-            z[:] = best_z
-        rows(A1, b1, X, u)
-        here = margin(u, starts1, sizes1)
-        need = strict * max(np.abs(u[:R]).max(), 1e-300)  # the problem's rows, not the caps
-        if here < need:  # toward the start (0, x0), strictly inside, until inside by need
-            inner[0] = 0.0
-            inner[1:] = x0
-            rows(A1, b1, inner, u)
-            there = margin(u, starts1, sizes1)
-            if there > need:
-                theta = min(1.0, (need - here) / (there - here))
-                for c in range(M):
-                    X[c] = (1.0 - theta) * X[c] + theta * inner[c]
-        s_out[k] = X[0]
-        for c in range(n):
-            x_out[k, c] = X[c + 1]
-        for r in range(R):
-            lam_out[k, r] = z[r]
-        rows(A1, b1, X, u)
-        margins[k] = relative_margin(u, starts1, sizes1)
-    return total

@@ -36,10 +36,11 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..errors import InvalidInputError
 from ..model.grasp import Grasp
+from .capacity_certificates import capacity_bounds_many
 from .capacity_result import CAPACITY_ATOL, STATUS_ORDER, CapacityResult
 from .grasp_stiffness import RANGE_RTOL
 from .grip import farkas_dual, infeasible_verdict
-from .grip_certificates import DUAL_RTOL, capacity_bounds_many
+from .grip_certificates import DUAL_RTOL
 from .grip_problem import STRICT_MARGIN, GripProblem, effort_limits_of
 from .grip_settings import DEFAULT_GRIP_SETTINGS, GripSettings
 from .kernels import kernel_params, kernels
@@ -197,7 +198,7 @@ def _maximise(
     out_lam = np.empty((n, b0.size))
     codes = np.zeros(n, dtype=np.int64)
     margins = np.empty(n)
-    steps = K.pd.maximise_scale(Pk, A, b0, problem.starts, problem.sizes, z0, caps, params,
+    steps = K.capacity.maximise_scale(Pk, A, b0, problem.starts, problem.sizes, z0, caps, params,
                                 STRICT_MARGIN, out_s, out_z, out_lam, codes, margins)  # fmt: skip
     y = out_s[:, None] * y_unit[todo] + out_z @ problem.Z.T
     p = out_s[:, None] * P1[todo] + y @ problem.E.T

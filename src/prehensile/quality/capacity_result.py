@@ -15,14 +15,8 @@ from numpy.typing import NDArray
 
 from ..numerics.jsonable import jsonable
 from ..results import CertificateCheck
-from .grip_certificates import (
-    DUAL_RTOL,
-    capacity_bound,
-    check_farkas,
-    check_grip,
-    check_outside_range,
-    check_recession,
-)
+from .capacity_certificates import capacity_bound, check_recession
+from .grip_certificates import DUAL_RTOL, check_farkas, check_grip, check_outside_range
 from .grip_problem import GripProblem
 from .grip_settings import DEFAULT_GRIP_SETTINGS
 

@@ -2,8 +2,9 @@
 
 :func:`kernels` returns :mod:`prehensile.numerics.cone_kernel` (the cones' primitives),
 :mod:`prehensile.numerics.rows_kernel` (the problem's rows), :mod:`prehensile.numerics.
-barrier_kernel` (the phase one) and :mod:`prehensile.numerics.pd_kernel` (the optimal grip,
-the capacity); :func:`kernel_params` the parameter vector of a
+barrier_kernel` (the phase one), :mod:`prehensile.numerics.pd_kernel` (the optimal grip)
+and :mod:`prehensile.numerics.capacity_kernel` (the capacity); :func:`kernel_params` the
+parameter vector of a
 :class:`~prehensile.quality.grip_settings.GripSettings`.
 """
 
@@ -25,14 +26,15 @@ class Kernels(NamedTuple):
     rows: Any
     barrier: Any
     pd: Any
+    capacity: Any
 
 
 @lru_cache(maxsize=1)
 def kernels() -> Kernels:
-    """The four compiled modules, imported (and, on a fresh install, compiled) once."""
-    from ..numerics import barrier_kernel, cone_kernel, pd_kernel, rows_kernel
+    """The five compiled modules, imported (and, on a fresh install, compiled) once."""
+    from ..numerics import barrier_kernel, capacity_kernel, cone_kernel, pd_kernel, rows_kernel
 
-    return Kernels(cone_kernel, rows_kernel, barrier_kernel, pd_kernel)
+    return Kernels(cone_kernel, rows_kernel, barrier_kernel, pd_kernel, capacity_kernel)
 
 
 def kernel_params(settings: GripSettings) -> NDArray[np.float64]:

@@ -18,8 +18,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..numerics.linalg import RANK_RTOL, svd
+from .capacity_certificates import capacity_bound, capacity_bounds_many
 from .grip import farkas_rows
-from .grip_certificates import DUAL_RTOL, capacity_bound, capacity_bounds_many
+from .grip_certificates import DUAL_RTOL
 from .grip_problem import EQUALITY_RTOL, GripProblem
 from .kernels import kernels
 
