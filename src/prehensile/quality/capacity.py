@@ -21,8 +21,9 @@ How it is decided, per direction:
 3. unboundedness (:mod:`prehensile.quality.recession`): a direction d = p_w1 + E dy in every
    cone with J_jᵀd = 0 on every limited joint makes (s, y₀ + s dy) a grip for all s ≥ 0;
    its absence is proven by a certificate that bounds s above (s ≤ s_hi, the bound of
-   :mod:`~prehensile.quality.grip_certificates`);
-4. the maximisation of s by the compiled primal-dual method (all directions in one call), from
+   :mod:`~prehensile.quality.capacity_certificates`);
+4. the maximisation of s by the compiled primal-dual method
+   (:mod:`prehensile.numerics.capacity_kernel`, all directions in one call), from
    the zero-load grip; its dual, made exact (Eᵀv = 0), bounds s* from above, and the grip at
    its s_lo from below: s_lo ≤ s* ≤ s_hi with s_hi − s_lo ≤ ``capacity_rtol`` · s_hi.
 """

@@ -6,8 +6,8 @@ rows of the point contacts with μ = 0) makes (s, y₀ + s dy) a grip for every 
 equalities are solved first: inconsistent, their residual η is a capacity certificate by
 itself (λ = the tangential part Q̃ᵀη, ν from the joints' part, vᵀp_w1 = −‖η‖² < 0); else
 the compiled phase one on the cone rows finds d, or a Farkas certificate of the recession
-system, which bounds s from above (:func:`~prehensile.quality.grip_certificates.
-capacity_bound`).
+system, which bounds s from above
+(:func:`~prehensile.quality.capacity_certificates.capacity_bound`).
 """
 
 from __future__ import annotations
