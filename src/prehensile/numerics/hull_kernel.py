@@ -55,7 +55,6 @@ SUPPORT_TOL = 1e-10
 #: singular value below this (relative) is degenerate: no hyperplane of its own.
 FLAT_TOL = 1e-6
 
-_EMPTY = -1  # a free table slot
 _PAIRED = -2  # a table slot whose two facets have been linked
 
 #: Codes: the hull is valid; the points are flat (no full-dimensional simplex to start);
@@ -255,6 +254,7 @@ def _hull(Y: F, keys: Ints, keys2: Ints) -> tuple[Ints, F, Ints, int]:
     table = np.empty(16, np.int64)
     table_keys = np.empty(16, np.int64)
     table_keys2 = np.empty(16, np.int64)
+    table_stamp = np.zeros(16, np.int64)
     for p in range(N):  # in the order given (a wrench space: contact by contact)
         if used[p]:
             continue
@@ -322,7 +322,8 @@ def _hull(Y: F, keys: Ints, keys2: Ints) -> tuple[Ints, F, Ints, int]:
             table = np.empty(size, np.int64)
             table_keys = np.empty(size, np.int64)
             table_keys2 = np.empty(size, np.int64)
-        table[:size] = _EMPTY
+            table_stamp = np.zeros(size, np.int64)
+        stamp = p + 1  # a slot is in use for this point when stamped with it: no clearing
         pending = 0
         for h in range(start, count):
             for i in range(d):
@@ -336,7 +337,8 @@ def _hull(Y: F, keys: Ints, keys2: Ints) -> tuple[Ints, F, Ints, int]:
                         key2 += keys2[fv[h, a]]
                 slot = key & (size - 1)
                 while True:
-                    if table[slot] == _EMPTY:
+                    if table_stamp[slot] != stamp:
+                        table_stamp[slot] = stamp
                         table[slot] = h * d + i  # waits for its partner
                         table_keys[slot] = key
                         table_keys2[slot] = key2

@@ -229,7 +229,12 @@ def quality_index(
     base = DEFAULT_QUALITY if settings is None else settings
     named: dict[str, Any] = {"kappa": kappa, "max_iterations": max_iterations, "step": step}
     named["decrement_rtol"] = decrement_rtol
-    given = {k: v for k, v in named.items() if v is not None}
+    # a value equal to the base's leaves the settings as they are (and checked)
+    given = {
+        k: v
+        for k, v in named.items()
+        if v is not None and not (isinstance(v, (int, float)) and v == getattr(base, k))
+    }
     s = replace(base, **given) if given else base
     n = problem.n_contacts
     fmin = per_contact(s.f_min if f_min is None else as_force_limit(f_min, "f_min"), 1, n, "f_min")

@@ -131,7 +131,7 @@ def pyramid_wrenches(
             + (mu[:, None] * np.cos(phi))[:, :, None] * t1[:, None, :]
             + (mu[:, None] * np.sin(phi))[:, :, None] * t2[:, None, :]
         )
-        moments = np.cross(r[:, None, :], forces)
+        moments = _cross(np.broadcast_to(r[:, None, :], forces.shape), forces)
     wrenches = np.concatenate([forces, moments / torque_scale], axis=2)
     # frictionless contacts (and μ = 0) push along the normal only: one wrench
     return [w[:1] if m == 0 else w for w, m in zip(wrenches, mu, strict=True)]
@@ -147,9 +147,18 @@ def _tangents(n: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.f
     h = np.zeros_like(n)
     h[x_axis, 0] = 1.0
     h[~x_axis, 1] = 1.0
-    t1 = np.cross(h, n)
-    t1 /= np.linalg.norm(t1, axis=1)[:, None]
-    return t1, np.cross(n, t1)
+    t1 = _cross(h, n)
+    t1 /= np.sqrt((t1 * t1).sum(axis=1))[:, None]
+    return t1, _cross(n, t1)
+
+
+def _cross(a: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np.float64]:
+    """The cross product over the last axis, each component as numpy.cross forms it."""
+    out = np.empty(np.broadcast_shapes(a.shape, b.shape))
+    out[..., 0] = a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1]
+    out[..., 1] = a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2]
+    out[..., 2] = a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
+    return out
 
 
 def wrench_space(
@@ -208,9 +217,11 @@ def classic_metrics(
             space = wrench_space(grasp, "Linf", edges, torque_scale)
         except InvalidInputError:
             space = None
+    s = np.linalg.svd(grasp.G, compute_uv=False)  # both G metrics from one decomposition
+    full = s.size == grasp.d and s[0] > 0
     return ClassicMetrics(
-        min_singular_value=min_singular_value(grasp),
-        isotropy=isotropy_index(grasp),
+        min_singular_value=float(s[-1]) if s.size == grasp.d else 0.0,
+        isotropy=float(s[-1] / s[0]) if full else 0.0,
         epsilon_l1=l1.epsilon,
         volume_l1=l1.volume,
         epsilon_linf=None if space is None else space.epsilon,
