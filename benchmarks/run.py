@@ -2,7 +2,8 @@
 
 Runs the target comparisons (``targets.py``: form closure vs scipy's HiGHS, exact force
 closure vs Clarabel and cvxpy, ``hand.grasp`` vs the bare Pinocchio floor, the full
-``analyse`` of an Allegro grasp, Example 6's sweep) and the scaling sweeps
+``analyse`` of an Allegro grasp, Example 6's sweep; ``analysis_targets.py``: the free-motion
+cone vs cdd, the quality index vs scipy's minimiser) and the scaling sweeps
 (``scaling.py``: contacts, hand DoF, batch size), prints one table, and optionally writes it
 as markdown, as a log-log PNG, or into README.md between ``<!-- bench:start -->`` and
 ``<!-- bench:end -->``.
@@ -35,6 +36,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
+import analysis_targets
 import common
 import scaling
 import targets
@@ -49,8 +51,10 @@ MODULE_TIMEOUT = 600
 #: The target comparisons, in report order: (title, function of ``quick``).
 SECTIONS: tuple[tuple[str, Callable[[bool], list[Row]]], ...] = (
     ("form closure", targets.form_closure_rows),
+    ("free-motion cone", analysis_targets.free_motion_rows),
     ("force closure", targets.force_closure_rows),
     ("hand.grasp", targets.hand_rows),
+    ("quality index", analysis_targets.quality_rows),
     ("analyse", targets.analyse_rows),
     ("Example 6 sweep", targets.sweep_rows),
     ("loads", targets.loads_rows),

@@ -13,7 +13,7 @@ Targets (issue "Benchmarks against the tools users would pick instead"):
   path >= 50x per grasp;
 * ``hand.grasp`` for the Allegro hand with 4 contacts within 5x of the bare Pinocchio
   floor (computeJointJacobians + getFrameJacobian, contact frames added to the model once);
-* the full ``analyse`` of an Allegro grasp (reported);
+* the full ``analyse`` of an Allegro grasp, quality index and classic metrics included: <= 2 ms;
 * Example 6's 121-configuration sweep through the URDF in under 1 s;
 * the optimal grip on the exact cones >= 5x faster than Clarabel on the same SOCP, >= 20x
   faster than the problem written plainly in cvxpy; the capacity of an Allegro grasp over
@@ -445,6 +445,10 @@ def force_closure_rows(quick: bool = False) -> list[Row]:
 
 # ====================================================================== analyse
 
+#: ``analyse`` of the Allegro grasp, quality index and classic metrics included (seconds).
+ANALYSE_TARGET = 2e-3
+ANALYSE_TARGET_TEXT = "<= 2 ms"
+
 
 def analyse_rows(quick: bool = False) -> list[Row]:
     """The full ``analyse`` of the Allegro grasp, alone and after ``hand.grasp``.
@@ -490,13 +494,16 @@ def analyse_rows(quick: bool = False) -> list[Row]:
     )
     fc = report.force_closure
     verdict = "force closure" if fc.is_force_closure else "not force closure"
+    median = timings["analyse"].median
     return [
         Row(
             "analyse",
             "Allegro, 4 contacts",
-            timings["analyse"].median,
+            median,
             compared=2,
             relation="absolute",
+            target=ANALYSE_TARGET_TEXT,
+            met=bool(median <= ANALYSE_TARGET),
             note=f"{verdict} (HiGHS and Clarabel agree); one call: {parts}",
         ),
         Row(

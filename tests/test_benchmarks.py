@@ -41,8 +41,10 @@ def test_benchmarks_run_and_verdicts_agree(tmp_path):
     benchmarks = {row["benchmark"] for row in report["rows"]}
     assert {
         "form closure",
+        "free-motion cone",
         "force closure",
         "hand.grasp",
+        "quality index",
         "analyse",
         "Example 6 sweep",
         "optimal grip",
