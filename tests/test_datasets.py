@@ -97,6 +97,39 @@ def test_each_row_is_the_library_analysis_of_its_grasp_and_example_6_holds(tmp_p
         assert (row["h0"], row["h"], row["defective"]) == (3, 1, True)
 
 
+def test_a_grasp_with_a_load_has_its_capacity_in_its_row(tmp_path):
+    # The parallel jaw holding a box by friction (examples/grasps/parallel_jaw_box_load.yaml):
+    # each pad presses f_n = f_min + W / (2 μ) and the one DoF pushes both, 2 f_n ≤ τmax, so
+    # the largest weight along the pads is W* = μ (τmax − 2 f_min), τmax = 50 N (URDF).
+    base = yaml.safe_load((GRASPS / "parallel_jaw_box_load.yaml").read_text())
+    mu, tau_max, f_min = base["friction"], 50.0, 0.1
+    weight_held = mu * (tau_max - 2 * f_min)
+    heavy = {**base, "load": {**base["load"], "mass": 4.0}}
+    push = {**base, "load": {"wrench": [0.0, 0.0, -10.0, 0.0, 0.0, 0.0]}}
+    plain = {k: v for k, v in base.items() if k != "load"}
+    data = write_jsonl(tmp_path / "loads.jsonl", [base, heavy, push, plain])
+    analyse_dataset(read_dataset(data), tmp_path / "out")
+    rows = read_results(tmp_path / "out")
+    weights = [2.0 * 9.80665, 4.0 * 9.80665, 10.0]  # N along the pads
+    for row, w in zip(rows, weights):
+        s = weight_held / w
+        assert row["capacity"] == pytest.approx(s, rel=1e-6), row
+        assert row["capacity"] <= s * (1 + 1e-9) and row["capacity_upper"] >= s * (1 - 1e-9)
+        assert row["force_capacity"] == pytest.approx(weight_held, rel=1e-6)
+        assert row["held"] is (s >= 1) and row["capacity_status"] == "bounded"
+        assert row["certificate"] is True
+    # the capacity over 64 orientations is at most the one along the pads
+    assert rows[0]["worst_capacity"] <= rows[0]["capacity"] and rows[2]["worst_capacity"] is None
+    assert all(rows[3][c] is None for c in ("held", "capacity", "force_capacity"))
+    # a template's rows carry its load: the same capacity at the template's own q
+    np.save(tmp_path / "q.npy", np.array([[0.07], [0.07]]))
+    template = tmp_path / "t.yaml"
+    template.write_text(yaml.safe_dump(base))
+    analyse_dataset(read_dataset(template, tmp_path / "q.npy"), tmp_path / "t")
+    t_rows = read_results(tmp_path / "t")
+    assert [r["capacity"] for r in t_rows] == pytest.approx([rows[0]["capacity"]] * 2, rel=1e-9)
+
+
 def test_parquet_and_jsonl_partitions_hold_the_same_rows_in_the_documented_schema(tmp_path, rng):
     pa = pytest.importorskip("pyarrow")
     pq = pytest.importorskip("pyarrow.parquet")

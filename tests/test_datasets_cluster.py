@@ -34,9 +34,10 @@ GRASPS, FRICTIONS = 2000, 10
 #: The classic metrics (a convex hull in wrench space) and the free-motion cone with its check
 #: are most of a grasp's cost here; the large runs skip them, a small one keeps them.
 FAST = LabelOptions(metrics=False, free_motion=False)
-#: The columns FAST leaves null (and the certificate message, which lists the parts checked).
+#: The columns FAST leaves null, and the certificate's, which check the parts computed.
 NOT_IN_FAST = {"min_singular_value", "isotropy", "epsilon_l1", "free_dim", "free_rays",
-               "accessible", "strongly_accessible", "certificate_message"}  # fmt: skip
+               "accessible", "strongly_accessible", "certificate",
+               "certificate_message"}  # fmt: skip
 
 
 @pytest.fixture(scope="module")

@@ -27,10 +27,10 @@ from .sources import GraspDataset
 from .writer import FORMATS, MANIFEST, ResultsFolder, manifest_for
 
 #: Grasps per partition unless given. A partition should cost much more than Dask's
-#: per-task overhead (measured by ``benchmarks/bench_datasets.py``: about 10 ms from
-#: submission to the rows written here, with the Parquet write, on 2 shared cores) and be
-#: small enough to balance the workers and lose little when one dies. At 2-10 ms a grasp,
-#: 200 grasps are 0.4-2 s of work: the overhead is under 3 %.
+#: per-task overhead, and be small enough to balance the workers and lose little when one
+#: dies. ``benchmarks/bench_datasets.py`` measures the overhead at about 18 ms of a worker's
+#: time (a fit of runs at 2 to 128 grasps per partition, 2 shared cores) against 3-7 ms a
+#: grasp: at 200 grasps it is 1-3 % of a partition's time.
 DEFAULT_PARTITION_SIZE = 200
 #: Partitions in flight per worker thread: enough to keep a worker busy while its last
 #: result travels back, few enough to bound the memory the driver and workers hold.
@@ -149,8 +149,8 @@ def analyse_dataset(
             folder.write(result.index, result.data)
             tally.add(result)
 
-        if client is None:
-            workers = 1
+        if client is None or len(done) >= count:  # nothing left for a cluster to do
+            workers = 1 if client is None else sum(client.nthreads().values())
             labeller = GraspLabeller(options)
             for part in parts:
                 write(labeller.encoded(part, file_format))

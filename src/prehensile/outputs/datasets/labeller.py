@@ -32,6 +32,7 @@ from ...model.stiffness import Stiffness
 from ..analysis import analyse
 from ..grasp_builder import build_grasp
 from ..grasp_file import GraspSpec, parse_spec
+from ..load_spec import load_options
 from .rows import error_row, report_row
 from .sources import MAX_LINE_BYTES, ConfigRows, Partition, SpecLines, Template
 from .writer import encode
@@ -85,6 +86,7 @@ class _TemplateState:
     reference: Grasp
     carried: CarriedContacts
     stiffness: Stiffness | None
+    keywords: dict[str, Any]
 
 
 class GraspLabeller:
@@ -139,9 +141,9 @@ class GraspLabeller:
             self._hands.popitem(last=False)
         return hand
 
-    def _keywords(self, spec: GraspSpec) -> dict[str, Any]:
-        """The keywords of :func:`~prehensile.analyse`: the options and the file's quality."""
-        return {**self.options.to_dict(), **spec.quality}
+    def _keywords(self, spec: GraspSpec, grasp: Grasp) -> dict[str, Any]:
+        """The keywords of :func:`~prehensile.analyse`: options, the file's quality and load."""
+        return {**self.options.to_dict(), **spec.quality, **load_options(spec.loads, grasp)}
 
     # ------------------------------------------------------------------ grasp files
     def _line_row(self, part: SpecLines, i: int) -> dict[str, Any]:
@@ -159,7 +161,7 @@ class GraspLabeller:
             hand = self.hand(spec)
             grasp = build_grasp(spec, hand=hand)
             hand_name, q = grasp.hand.name, grasp.q
-            report = analyse(grasp, **self._keywords(spec))
+            report = analyse(grasp, **self._keywords(spec, grasp))
             return report_row(grasp_id, name, report)
         except Exception as exc:  # reported in its row: one grasp never stops the run
             text = str(exc)
@@ -182,7 +184,7 @@ class GraspLabeller:
                 continue
             try:
                 grasp = self._carried_grasp(state, q)
-                report = analyse(grasp, **self._keywords(spec))
+                report = analyse(grasp, **state.keywords)
                 rows.append(report_row(grasp_id, spec.name, report))
             except Exception as exc:  # reported in its row: one grasp never stops the run
                 rows.append(error_row(grasp_id, spec.name, exc, where, state.hand.name, q))
@@ -199,7 +201,8 @@ class GraspLabeller:
                 reference.hand, reference.q, reference.contacts, check_limits=False
             )
             stiffness = None if spec.stiffness is None else Stiffness(**spec.stiffness)
-            state = _TemplateState(spec, reference.hand, reference, carried, stiffness)
+            keywords = self._keywords(spec, reference)  # the same hand and d at every row
+            state = _TemplateState(spec, reference.hand, reference, carried, stiffness, keywords)
             self._templates[template.key] = state
         return state
 
