@@ -6,8 +6,10 @@ analyse), contacts carried by link placements computed in the test, and the erro
 broken line was built to raise. The Dask path is tests/test_datasets_cluster.py.
 """
 
+import io
 import json
 import math
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -26,6 +28,7 @@ from prehensile.outputs.datasets import (
     read_dataset,
     read_results,
 )
+from prehensile.outputs.datasets.command import ProgressLine, summary
 from prehensile.outputs.grasp_builder import build_grasp
 from prehensile.outputs.grasp_file import load_spec, parse_spec
 
@@ -328,6 +331,38 @@ def test_batch_command_writes_a_results_folder(tmp_path, rng, capsys):
     assert "name a folder" in capsys.readouterr().err
     assert main(["batch", str(STAR60), "--out", str(tmp_path / "r.csv")]) == 2
     assert "--configs" in capsys.readouterr().err
+
+
+def test_progress_line_and_summary_count_grasps_per_second(tmp_path, rng):
+    out = io.StringIO()
+    line = ProgressLine(out)
+    seen = []
+
+    def progress(p):
+        seen.append(p)
+        line(p)
+
+    data = write_jsonl(tmp_path / "g.jsonl", grasp_lines(rng, 5))
+    run = analyse_dataset(read_dataset(data), tmp_path / "out", partition_size=2, progress=progress)
+    line.end()
+    assert [p.done for p in seen] == [2, 4, 5] and all(p.total == 5 for p in seen)
+    last = seen[-1]
+    assert last.grasps_per_second == pytest.approx(last.done / last.seconds)
+    text = out.getvalue()
+    assert text.count("\r") == 3 and text.endswith("grasps/s, 0 errors\n")
+    assert "5/5 grasps (100 %)" in text
+    assert f"{run.analysed} grasps analysed in" in summary(run)
+    assert "3 partitions of 2: 3 written, 0 already finished" in summary(run)
+
+
+def test_a_hand_given_by_a_path_is_found_beside_the_dataset(tmp_path):
+    shutil.copy(ROOT / "robots" / "star_gripper.urdf", tmp_path / "star.urdf")
+    line = {**yaml.safe_load(STAR60.read_text()), "hand": "star.urdf"}
+    (tmp_path / "sub").mkdir()
+    data = write_jsonl(tmp_path / "sub" / "g.jsonl", [{**line, "hand": "../star.urdf"}])
+    analyse_dataset(read_dataset(data), tmp_path / "out")
+    row = read_results(tmp_path / "out")[0]
+    assert row["error"] is None and row["force_closure"] is True  # Example 6 at 60° (paper)
 
 
 BLOCK_DASK = """

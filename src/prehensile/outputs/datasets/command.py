@@ -55,7 +55,7 @@ def run_batch_folder(args: argparse.Namespace) -> int:
         raise InvalidInputError("give --workers N or --scheduler ADDRESS, not both")
     dataset = read_dataset(args.file, args.configs)
     options = LabelOptions(quality=not args.no_quality, metrics=not args.no_metrics)
-    show = _ProgressLine(sys.stderr) if sys.stderr.isatty() else None
+    show = ProgressLine(sys.stderr) if sys.stderr.isatty() else None
     with _client(args.workers, args.scheduler) as client:
         run = analyse_dataset(
             dataset,
@@ -84,13 +84,14 @@ def summary(run: DatasetRun) -> str:
     return "\n".join(lines) + "\n"
 
 
-class _ProgressLine:
-    """One line on a terminal, rewritten after each partition."""
+class ProgressLine:
+    """The progress callback of the command: one line on a terminal, rewritten each time."""
 
     def __init__(self, out: TextIO) -> None:
         self.out = out
 
     def __call__(self, p: DatasetProgress) -> None:
+        """Rewrite the line: grasps done (resumed ones included), grasps/s, errors."""
         done = p.done + p.resumed
         self.out.write(
             f"\r{done}/{p.total} grasps ({100 * done / p.total:.0f} %), "
@@ -99,6 +100,7 @@ class _ProgressLine:
         self.out.flush()
 
     def end(self) -> None:
+        """End the line (the summary follows on standard output)."""
         self.out.write("\n")
         self.out.flush()
 
