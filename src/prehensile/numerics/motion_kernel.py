@@ -289,7 +289,7 @@ def user_rays(Wn: F, rays_n: F) -> F:
     """
     d = Wn.shape[0]
     k = rays_n.shape[1]
-    R = Wn.T @ rays_n
+    R = Wn.T @ rays_n  # BLAS, as numpy's Wnᵀ rays: check() recomputes it there, bit for bit
     for j in range(k):
         norm = 0.0
         for a in range(d):
@@ -298,7 +298,9 @@ def user_rays(Wn: F, rays_n: F) -> F:
         for a in range(d):
             R[a, j] /= norm
     keys = np.empty((d, k))
-    np.round(R, 9, keys)
+    for j in range(k):  # numpy.round(R, 9): the same multiply, round-half-even and divide
+        for a in range(d):
+            keys[a, j] = np.rint(R[a, j] * 1e9) / 1e9
     order = np.arange(k)
     for j in range(1, k):  # insertion sort: stable, like lexsort
         t = j
@@ -337,7 +339,7 @@ def cone(An: F, tol: float, rank_rtol: float) -> tuple[int, F, F, int, bool, boo
             r += 1
     lineality = U[:, r:].copy()
     Q = U[:, :r].copy()  # orthonormal basis of W⊥ = R(An)
-    B = Q.T @ An  # the constraints in W⊥ coordinates
+    B = _product(np.ascontiguousarray(Q.T), An)  # the constraints in W⊥ coordinates
     norms = np.empty(n)
     for i in range(n):
         acc = 0.0
@@ -412,7 +414,21 @@ def cone(An: F, tol: float, rank_rtol: float) -> tuple[int, F, F, int, bool, boo
     spans = False
     if k >= r:
         spans = _spans(rays_w, rank_rtol)
-    return r, lineality, Q @ rays_w.T, formed, spans, True
+    return r, lineality, _product(Q, np.ascontiguousarray(rays_w.T)), formed, spans, True
+
+
+@njit(cache=True)
+def _product(P: F, M: F) -> F:
+    """P M for small matrices, by loops (no BLAS call to set up)."""
+    rows, inner = P.shape
+    cols = M.shape[1]
+    out = np.zeros((rows, cols))
+    for i in range(rows):
+        for t in range(inner):
+            p = P[i, t]
+            for j in range(cols):
+                out[i, j] += p * M[t, j]
+    return out
 
 
 @njit(cache=True)
