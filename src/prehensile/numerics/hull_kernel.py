@@ -251,6 +251,7 @@ def _hull(Y: F, keys: Ints, keys2: Ints) -> tuple[Ints, F, Ints, int]:
     for s in range(d + 1):
         used[chosen[s]] = True
     dead = np.empty(16, np.int64)
+    heights = np.empty(16)  # p's height above each dead facet
     table = np.empty(16, np.int64)
     table_keys = np.empty(16, np.int64)
     table_keys2 = np.empty(16, np.int64)
@@ -263,11 +264,14 @@ def _hull(Y: F, keys: Ints, keys2: Ints) -> tuple[Ints, F, Ints, int]:
         nd = 0
         for t in range(nlive):
             f = live[t]
-            if _height(fn, fo, f, Y, p) > visible:
+            above = _height(fn, fo, f, Y, p)
+            if above > visible:
                 flags[f, 1] = mark
                 if nd == dead.shape[0]:
                     dead = np.concatenate((dead, np.empty(nd, np.int64)))
+                    heights = np.concatenate((heights, np.empty(nd)))
                 dead[nd] = f
+                heights[nd] = above
                 nd += 1
         if nd == 0:
             continue  # inside (or on) the hull so far
@@ -294,7 +298,7 @@ def _hull(Y: F, keys: Ints, keys2: Ints) -> tuple[Ints, F, Ints, int]:
                 flags[h, 1] = 0
                 # its hyperplane is in the pencil of f's and g's, which meet in the ridge:
                 # (−s_g) H_f + s_f H_g passes through p, outward (s_f > 0 ≥ s_g)
-                s_f = _height(fn, fo, f, Y, p)
+                s_f = heights[t]
                 s_g = _height(fn, fo, g, Y, p)
                 norm = 0.0
                 for a in range(d):
@@ -326,15 +330,16 @@ def _hull(Y: F, keys: Ints, keys2: Ints) -> tuple[Ints, F, Ints, int]:
         stamp = p + 1  # a slot is in use for this point when stamped with it: no clearing
         pending = 0
         for h in range(start, count):
+            every = 0  # the hashes of all d vertices: a ridge's leave one out
+            every2 = 0
+            for a in range(d):
+                every ^= keys[fv[h, a]]
+                every2 += keys2[fv[h, a]]
             for i in range(d):
                 if fv[h, i] == p:
                     continue
-                key = 0
-                key2 = 0
-                for a in range(d):
-                    if a != i:
-                        key ^= keys[fv[h, a]]
-                        key2 += keys2[fv[h, a]]
+                key = every ^ keys[fv[h, i]]
+                key2 = every2 - keys2[fv[h, i]]
                 slot = key & (size - 1)
                 while True:
                     if table_stamp[slot] != stamp:
@@ -474,15 +479,14 @@ def hull_metrics(X: F, T: F, c: F) -> tuple[float, float, int, int]:
                 e = adjacent[g, j]
                 if group[e] >= 0:
                     continue
-                on = True
-                for v in range(d):
-                    acc = -off
-                    for a in range(d):
-                        acc += n[a] * X[verts[e, v], a]
-                    if abs(acc) > limit:
-                        on = False
-                        break
-                if on:
+                # e shares g's ridge (on the plane, as g is): its one other vertex decides
+                k = 0
+                while adjacent[e, k] != g:
+                    k += 1
+                acc = -off
+                for a in range(d):
+                    acc += n[a] * X[verts[e, k], a]
+                if abs(acc) <= limit:
                     group[e] = f
                     stack[top] = e
                     top += 1
