@@ -27,6 +27,7 @@ a proper index although it is not force closure (Corollary 1); check
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field, replace
 from functools import lru_cache
@@ -116,6 +117,8 @@ class QualityResult:
     f_max: FloatArray = field(repr=False)
     settings: QualitySettings = field(default=DEFAULT_QUALITY, repr=False)
     _data: ContactData | None = field(default=None, repr=False)
+    # the problem the contact data come from, for check(): gathered only if it is called
+    _problem: ForceClosureProblem | None = field(default=None, repr=False)
 
     @property
     def status(self) -> Literal["converged", "not_converged"]:
@@ -157,6 +160,8 @@ class QualityResult:
             ``V``, ``value_error``, ``gradient_ratio`` and ``sigma_max``.
         """
         data = self._data
+        if data is None and self._problem is not None:
+            data = self._problem.contact_data(0)
         if data is None:
             return CertificateCheck(False, "none", "no contact data to check against")
         V, grad, terms, sigma_max = _independent_vbar(self, data)
@@ -340,13 +345,11 @@ def _start(c: ConeArrays, fmin: FloatArray, fmax: FloatArray) -> FloatArray:
     """y0 ∝ Eᵀ(stacked cone axes), normal forces scaled to √(f_min f_max)."""
     N = c.N[0]
     y = N.sum(axis=0)
-    if not np.linalg.norm(y) > 1e-12 * np.linalg.norm(N):
+    if not math.sqrt(float(y @ y)) > 1e-12 * math.sqrt(float(np.vdot(N, N))):
         y = np.linalg.pinv(N) @ np.ones(N.shape[0])
-    un = N @ y
-    target = float(np.sqrt(fmin * fmax).min())
-    top = float(np.max(np.abs(un)))
-    scale = target / top if top > 0 else 1.0
-    return np.asarray(y * scale, dtype=float)
+    top = float(np.abs(N @ y).max())
+    target = math.sqrt(float((fmin * fmax).min()))
+    return np.asarray(y * (target / top if top > 0 else 1.0), dtype=float)
 
 
 def _result(
@@ -370,7 +373,7 @@ def _result(
         sigma = np.column_stack([np.zeros(n), fmin[0], -fmax[0]])
         V = float(barrier_value(sigma.T.ravel(), kappa).sum())
     terms = barrier_value(sigma, kappa)
-    i, j = np.unravel_index(int(np.argmax(terms)), terms.shape)
+    i, j = divmod(int(np.argmax(terms)), 3)
     dominant = DominantConstraint(
         contact=int(i),
         label=problem.labels[int(i)],
@@ -392,7 +395,7 @@ def _result(
         f_min=fmin[0].copy(),
         f_max=fmax[0].copy(),
         settings=s,
-        _data=problem.contact_data(0),
+        _problem=problem,
     )
 
 
