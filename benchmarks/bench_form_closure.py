@@ -12,8 +12,10 @@ For each problem family the script times
 
 checks that the verdicts agree, and prints the ratios of median times (rounds of the
 sides interleaved, so machine load hits them alike) and how many margin LPs the exact
-basis solve decided without ProxQP. It also times Algorithm 1
-(``free_motion_cone``) against cdd's double description for reference.
+basis solve decided without ProxQP. It also times the free-motion cone
+(``free_motion_cone``: its compiled double description, and Algorithm 1's enumeration)
+against cdd's double description for reference; the target rows with their answers compared
+are in ``analysis_targets.py``.
 
 Run: ``python benchmarks/bench_form_closure.py`` (about a minute).
 """
@@ -137,7 +139,10 @@ def main() -> int:
         mat = cdd.matrix_from_array(rows, rep_type=cdd.RepType.INEQUALITY)
         return cdd.copy_generators(cdd.polyhedron_from_matrix(mat))
 
-    print("\nfree-motion cone: Algorithm 1 (prehensile) vs cdd's double description")
+    def enumeration(A: np.ndarray) -> object:
+        return ph.free_motion_cone(A, method="enumeration")
+
+    print("\nfree-motion cone: prehensile (double description; Algorithm 1's enumeration) vs cdd")
     for n in (8, 12, 20):
         problems = []
         for _ in range(3):
@@ -145,11 +150,12 @@ def main() -> int:
             points[:, 2] = -np.abs(points[:, 2])  # contacts below, pushing up: a real cone
             normals[:, 2] = np.abs(normals[:, 2])
             problems.append(gn_matrix(points, normals))
-        t_alg, t_cdd = per_call([ph.free_motion_cone, cdd_cone], problems)
+        t_alg, t_enum, t_cdd = per_call([ph.free_motion_cone, enumeration, cdd_cone], problems)
         rays = np.mean([ph.free_motion_cone(A).rays.shape[1] for A in problems])
         print(
-            f"  {n:2d} contacts in space: {t_alg / 1e3:8.2f} ms vs cdd {t_cdd / 1e3:6.2f} ms"
-            f"  ({rays:.0f} rays on average)"
+            f"  {n:2d} contacts in space: {t_alg / 1e3:6.3f} ms"
+            f" (enumeration {t_enum / 1e3:6.2f} ms) vs cdd {t_cdd / 1e3:5.2f} ms:"
+            f" {t_cdd / t_alg:4.1f}x  ({rays:.0f} rays on average)"
         )
     return 1 if disagreements else 0
 
