@@ -222,8 +222,21 @@ def run_fresh(path: Path, limit: int) -> Run:
     return Run(code, out.read_text(), err.read_text(), seconds, usage.ru_maxrss * 1024)
 
 
+def warm_numba_cache() -> None:
+    """Run ``analyse`` once in a fresh interpreter, so that numba's cache holds its kernels.
+
+    On a fresh install the first analysis compiles the kernels (several hundred MiB of LLVM
+    memory, once per install); that is the install's cost, not the input's, and it must not
+    be charged to whichever hostile file happens to run first.
+    """
+    example = Path(__file__).parents[1] / "examples" / "grasps" / "allegro_sphere.yaml"
+    args = [sys.executable, "-m", "prehensile", "analyse", str(example), "--quiet"]
+    subprocess.run(args, check=True, capture_output=True, timeout=600)
+
+
 @pytest.fixture(scope="module")
 def hostile(tmp_path_factory) -> Runs:
+    warm_numba_cache()
     folder = tmp_path_factory.mktemp("hostile")
     paths = {case.name: write_case(case, folder) for case in CASES}
     runner = subprocess.Popen(

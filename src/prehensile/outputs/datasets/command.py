@@ -25,12 +25,14 @@ from .sources import read_dataset
 def wants_folder(args: argparse.Namespace) -> bool:
     """Whether a ``batch`` command line asks for a dataset run into a results folder.
 
-    It does when ``--out`` has no suffix or is a folder, the input is a ``.jsonl`` dataset,
-    the table is Parquet, or Dask is asked for (``--workers``, ``--scheduler``).
+    It does when ``--out`` has no suffix or is a folder not named as a table (``.csv``,
+    ``.jsonl``: such a name asks for one table, and a folder so named is refused as an
+    output), the input is a ``.jsonl`` dataset, the table is Parquet, or Dask is asked for
+    (``--workers``, ``--scheduler``).
     """
     return (
         args.out.suffix == ""
-        or args.out.is_dir()
+        or (args.out.is_dir() and args.out.suffix.lower() not in (".csv", ".jsonl"))
         or args.file.suffix.lower() == ".jsonl"
         or args.workers is not None
         or args.scheduler is not None
