@@ -266,8 +266,9 @@ def free_motion_cone(
     constraint's hyperplane with the 2-face of two adjacent rays it separates. Each ray is
     then checked as above (free, active set of rank d − h − 1) and recomputed as the null
     vector of its active constraints. Its cost grows with the number of rays rather than
-    of subsets: C(20, 5) = 15 504 intersections for 20 contacts in space, about 50 ms by
-    enumeration, some 70 rays by double description, about 1 ms. Where the double
+    of subsets: C(20, 5) = 15 504 intersections for 20 contacts in space, about 45 ms by
+    enumeration, some 70 rays by double description, about 0.3 ms (cdd: 0.8 ms). The first
+    call of a fresh install compiles the kernel (some 15 s, once). Where the double
     description cannot start (no d − h constraints independent to the rank tolerance), the
     enumeration runs.
 
