@@ -42,8 +42,9 @@ DEFAULT_EDGES = 8
 MAX_LINF_POINTS = 200_000
 #: Hulls of up to this many points are computed by the compiled kernel
 #: (:mod:`prehensile.numerics.hull_kernel`, each point added in turn); larger ones, and any
-#: the kernel cannot certify, by qhull.
-MAX_KERNEL_POINTS = 2_000
+#: the kernel cannot certify, by qhull. Measured on wrench spaces of 8-edge pyramids: the
+#: kernel 2-2.7x faster than qhull up to 6 contacts, 1.1-1.3x at 8-12, even near 100 points.
+MAX_KERNEL_POINTS = 96
 
 
 @dataclass(frozen=True)
