@@ -15,8 +15,6 @@ numbers.
 from __future__ import annotations
 
 import json
-import os
-import resource
 import subprocess
 import sys
 import threading
@@ -202,24 +200,41 @@ class Runs:
 FRESH = ("billion_laughs_check_limits", "fifty_megabytes", "nesting_100000_json")
 
 
+#: A fresh interpreter that caps its address space, runs ``prehensile analyse PATH`` and writes
+#: its own peak resident memory (VmHWM, this process image only) to HWM_FILE when it exits.
+#: The child's ``ru_maxrss`` would not do: Linux carries the forking parent's resident size
+#: into it, and the parent here is the whole test session.
+FRESH_RUNNER = """
+import resource, runpy, sys
+limit, path, hwm_file = int(sys.argv[1]), sys.argv[2], sys.argv[3]
+resource.setrlimit(resource.RLIMIT_AS, (limit, limit))
+sys.argv = ["prehensile", "analyse", path]
+try:
+    runpy.run_module("prehensile", run_name="__main__", alter_sys=True)
+finally:
+    with open("/proc/self/status") as status:
+        hwm = next(line for line in status if line.startswith("VmHWM:"))
+    with open(hwm_file, "w") as out:
+        out.write(str(int(hwm.split()[1]) * 1024))
+"""
+
+
 def run_fresh(path: Path, limit: int) -> Run:
-    """``python -m prehensile analyse path`` under an address-space limit and a time bound."""
-
-    def cap() -> None:
-        resource.setrlimit(resource.RLIMIT_AS, (limit, limit))
-
+    """``prehensile analyse path`` in a fresh interpreter under an address-space limit."""
     out, err = path.with_suffix(".fresh.out"), path.with_suffix(".fresh.err")
+    hwm = path.with_suffix(".fresh.hwm")
     t0 = time.perf_counter()
     with out.open("w") as fo, err.open("w") as fe:
-        args = [sys.executable, "-m", "prehensile", "analyse", str(path)]
-        proc = subprocess.Popen(args, stdout=fo, stderr=fe, preexec_fn=cap)
-        timer = threading.Timer(TIMEOUT, proc.kill)
-        timer.start()
-        _, status, usage = os.wait4(proc.pid, 0)
-        timer.cancel()
-        proc.returncode = code = os.waitstatus_to_exitcode(status)
+        args = [sys.executable, "-c", FRESH_RUNNER, str(limit), str(path), str(hwm)]
+        proc = subprocess.Popen(args, stdout=fo, stderr=fe)
+        try:
+            code = proc.wait(timeout=TIMEOUT)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            code = proc.wait()
     seconds = time.perf_counter() - t0
-    return Run(code, out.read_text(), err.read_text(), seconds, usage.ru_maxrss * 1024)
+    peak = int(hwm.read_text()) if hwm.is_file() else 2**62
+    return Run(code, out.read_text(), err.read_text(), seconds, peak)
 
 
 def warm_numba_cache(paths: list[Path]) -> None:
