@@ -79,7 +79,7 @@ def _read_npy(path: Path) -> np.ndarray:
             shape, _, dtype = header(f)
             available = os.fstat(f.fileno()).st_size - f.tell()
     except (ValueError, OSError, EOFError, SyntaxError) as exc:
-        raise SpecError(f"{path}: not a .npy array ({_first_line(exc)})") from None
+        raise SpecError(f"{path}: not a .npy array ({first_line(exc)})") from None
     if dtype.names is not None or dtype.subdtype is not None or dtype.kind not in REAL_KINDS:
         raise SpecError(
             f"{path}: dtype {_dtype_name(dtype)}: a configuration table holds real numbers "
@@ -92,7 +92,7 @@ def _read_npy(path: Path) -> np.ndarray:
     try:
         data = np.load(path, allow_pickle=False)
     except (ValueError, OSError, EOFError) as exc:
-        raise SpecError(f"{path}: not a .npy array ({_first_line(exc)})") from None
+        raise SpecError(f"{path}: not a .npy array ({first_line(exc)})") from None
     return np.asarray(data, dtype=float)
 
 
@@ -116,7 +116,7 @@ def _read_csv(path: Path, names: list[str]) -> np.ndarray:
             f"{path}: not UTF-8 text (byte {exc.start}: {exc.object[exc.start : exc.start + 1]!r})"
         ) from None
     except csv.Error as exc:
-        raise SpecError(f"{path}: not a CSV table ({_first_line(exc)})") from None
+        raise SpecError(f"{path}: not a CSV table ({first_line(exc)})") from None
     except OSError as exc:
         raise SpecError(f"{path}: cannot read ({exc.strerror or exc})") from None
     finally:
@@ -126,7 +126,7 @@ def _read_csv(path: Path, names: list[str]) -> np.ndarray:
     header = [h.strip() for h in rows[0][1]]
     columns = names
     order: list[int] = list(range(len(names)))
-    if not _is_number(header[0]):
+    if not is_number(header[0]):
         missing = [n for n in names if n not in header]
         if missing:
             raise SpecError(f"{path}: header lacks joints {missing}")
@@ -150,14 +150,15 @@ def _read_csv(path: Path, names: list[str]) -> np.ndarray:
                 values.append(float(text))
             except ValueError:
                 raise SpecError(
-                    f"{path}: row {k} (line {line}), column {columns[j]}: {_short(text)} is "
+                    f"{path}: row {k} (line {line}), column {columns[j]}: {short_text(text)} is "
                     "not a number"
                 ) from None
         out.append(values)
     return np.array(out, dtype=float) if out else np.zeros((0, len(names)))
 
 
-def _is_number(text: str) -> bool:
+def is_number(text: str) -> bool:
+    """Whether ``float`` reads ``text`` (a CSV header cell that is a number starts the data)."""
     try:
         float(text)
     except ValueError:
@@ -165,11 +166,13 @@ def _is_number(text: str) -> bool:
     return True
 
 
-def _short(text: str, limit: int = 40) -> str:
+def short_text(text: str, limit: int = 40) -> str:
+    """``text`` quoted, cut to ``limit`` characters, for a one-line message."""
     return repr(text if len(text) <= limit else text[:limit] + "...")
 
 
-def _first_line(exc: BaseException, limit: int = 120) -> str:
+def first_line(exc: BaseException, limit: int = 120) -> str:
+    """The first line of an exception's message, cut to ``limit`` characters."""
     lines = str(exc).strip().splitlines()
     line = lines[0] if lines else type(exc).__name__
     return line if len(line) <= limit else line[:limit] + "..."

@@ -25,6 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from ...errors import SpecError
+from ..configs import first_line, is_number, short_text
 
 #: Widest CSV field read, in characters (a number needs far fewer).
 MAX_FIELD = 1000
@@ -84,7 +85,7 @@ def _read_npy(path: Path, names: list[str]) -> np.ndarray:
     try:
         data = np.load(path, allow_pickle=False, mmap_mode="r")
     except (ValueError, OSError, EOFError) as exc:
-        raise SpecError(f"{path}: not a .npy array ({_first_line(exc)})") from None
+        raise SpecError(f"{path}: not a .npy array ({first_line(exc)})") from None
     dtype = data.dtype
     if dtype.names is not None or dtype.kind not in REAL_KINDS:
         raise SpecError(
@@ -109,7 +110,7 @@ def _read_parquet(path: Path, names: list[str]) -> np.ndarray:
     try:
         schema = pq.read_schema(path)
     except Exception as exc:  # pyarrow raises its own ArrowInvalid, OSError, ...
-        raise SpecError(f"{path}: not a Parquet file ({_first_line(exc)})") from None
+        raise SpecError(f"{path}: not a Parquet file ({first_line(exc)})") from None
     missing = [n for n in names if n not in schema.names]
     if missing:
         raise SpecError(f"{path}: no column for joints {missing} (columns: {schema.names})")
@@ -135,7 +136,7 @@ def _read_csv(path: Path, names: list[str]) -> ConfigTable:
     except UnicodeDecodeError as exc:
         raise SpecError(f"{path}: not UTF-8 text (byte {exc.start})") from None
     except csv.Error as exc:
-        raise SpecError(f"{path}: not a CSV table ({_first_line(exc)})") from None
+        raise SpecError(f"{path}: not a CSV table ({first_line(exc)})") from None
     except OSError as exc:
         raise SpecError(f"{path}: cannot read ({exc.strerror or exc})") from None
     finally:
@@ -144,7 +145,7 @@ def _read_csv(path: Path, names: list[str]) -> ConfigTable:
         raise SpecError(f"{path}: no configurations")
     header = [h.strip() for h in rows[0][1]]
     columns, order = names, list(range(len(names)))
-    if not _is_number(header[0]):
+    if not is_number(header[0]):
         missing = [n for n in names if n not in header]
         if missing:
             raise SpecError(f"{path}: header lacks joints {missing}")
@@ -167,25 +168,7 @@ def _read_csv(path: Path, names: list[str]) -> ConfigTable:
                 try:
                     values[k, i] = float(text)
                 except ValueError:
-                    problem = f"column {columns[j]}: {_short(text)} is not a number"
+                    problem = f"column {columns[j]}: {short_text(text)} is not a number"
                     break
         problems.append(problem)
     return ConfigTable(path, values, tuple(line for line, _ in rows), tuple(problems), place="line")
-
-
-def _is_number(text: str) -> bool:
-    try:
-        float(text)
-    except ValueError:
-        return False
-    return True
-
-
-def _short(text: str, limit: int = 40) -> str:
-    return repr(text if len(text) <= limit else text[:limit] + "...")
-
-
-def _first_line(exc: BaseException, limit: int = 120) -> str:
-    lines = str(exc).strip().splitlines()
-    line = lines[0] if lines else type(exc).__name__
-    return line if len(line) <= limit else line[:limit] + "..."
