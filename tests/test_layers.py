@@ -106,9 +106,11 @@ def test_one_module_per_backend():
                 users[target.split(".")[0]].add(module)
     assert users["proxsuite"] == {"prehensile.numerics.proxqp"}
     assert users["meshcat"] == {"prehensile.outputs.snapshot.recorder"}
-    # numba only in the compiled kernels: the numerics modules named *_kernel
+    # numba only in the compiled kernels (the numerics modules named *_kernel) and the module
+    # that announces their first compilation
     kernels = {m for m in users["numba"] if m.startswith("prehensile.numerics.")}
-    assert users["numba"] == {m for m in kernels if m.endswith("_kernel")}, users["numba"]
+    compiled = {m for m in kernels if m.endswith("_kernel")}
+    assert users["numba"] == compiled | {"prehensile.numerics.compilation"}, users["numba"]
     assert {"prehensile.numerics.newton_kernel", "prehensile.numerics.internal_kernel"} <= kernels
 
 

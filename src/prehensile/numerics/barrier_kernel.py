@@ -26,6 +26,7 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
+from .compilation import announce_compilation
 from .cone_kernel import (
     accumulate,
     barrier_value,
@@ -38,6 +39,8 @@ from .cone_kernel import (
     objective,
     rows,
 )
+
+announce_compilation()
 
 F = NDArray[np.float64]
 Ints = NDArray[np.int64]

@@ -15,6 +15,7 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
+from .compilation import announce_compilation
 from .cone_kernel import margin, rows
 from .pd_kernel import (
     P_CAPACITY,
@@ -26,6 +27,8 @@ from .pd_kernel import (
     step,
     workspace,
 )
+
+announce_compilation()
 
 F = NDArray[np.float64]
 Ints = NDArray[np.int64]

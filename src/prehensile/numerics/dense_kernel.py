@@ -19,6 +19,10 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
+from .compilation import announce_compilation
+
+announce_compilation()
+
 F = NDArray[np.float64]
 
 #: Two columns count as orthogonal when |xₚᵀx_q| ≤ JACOBI_TOL · m · ‖xₚ‖‖x_q‖ (m rows): the

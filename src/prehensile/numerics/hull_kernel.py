@@ -33,7 +33,10 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
+from .compilation import announce_compilation
 from .dense_kernel import det, null_vector
+
+announce_compilation()
 
 F = NDArray[np.float64]
 Ints = NDArray[np.int64]

@@ -36,6 +36,10 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
+from .compilation import announce_compilation
+
+announce_compilation()
+
 F = NDArray[np.float64]
 
 

@@ -31,7 +31,10 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
+from .compilation import announce_compilation
 from .dense_kernel import inverse, null_vector, right_svd
+
+announce_compilation()
 
 F = NDArray[np.float64]
 Ints = NDArray[np.int64]

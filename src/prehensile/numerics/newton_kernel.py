@@ -25,6 +25,10 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
+from .compilation import announce_compilation
+
+announce_compilation()
+
 F = NDArray[np.float64]
 Bools = NDArray[np.bool_]
 Ints = NDArray[np.int64]

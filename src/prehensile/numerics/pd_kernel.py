@@ -35,7 +35,10 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
+from .compilation import announce_compilation
 from .cone_kernel import cholesky_factor, dual_value, margin, max_step, norm_tail, objective, rows
+
+announce_compilation()
 
 F = NDArray[np.float64]
 Ints = NDArray[np.int64]

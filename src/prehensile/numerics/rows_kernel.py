@@ -25,7 +25,10 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
+from .compilation import announce_compilation
 from .cone_kernel import START_FRACTION, cholesky_factor, ray_start
+
+announce_compilation()
 
 F = NDArray[np.float64]
 Ints = NDArray[np.int64]

@@ -125,7 +125,17 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--no-metrics", action="store_true", help="skip the classic metrics (folder)")
     p.set_defaults(run=_cmd_batch)
 
-    for name in ("analyse", "snapshot", "hands", "batch"):
+    p = sub.add_parser(
+        "compile",
+        parents=[common],
+        help="compile the numerical kernels ahead (once after installing)",
+        description="Compiles every numba kernel into numba's cache, so that no later command "
+        "waits for a compilation. Runs once after installing; later runs load the cache.",
+    )
+    p.add_argument("--jobs", type=int, help="processes (default: 2, at most the CPUs)")
+    p.set_defaults(run=_cmd_compile)
+
+    for name in ("analyse", "snapshot", "hands", "batch", "compile"):
         sub.choices[name].set_defaults(debug=False)
     parser.set_defaults(debug=False)
     return parser
@@ -182,6 +192,17 @@ def _cmd_hands(args: argparse.Namespace) -> int:
         except PrehensileError as exc:
             out.write(f"{name:24s} unavailable: {exc}\n")
     sys.stdout.write(out.getvalue())
+    return EXIT_OK
+
+
+def _cmd_compile(args: argparse.Namespace) -> int:
+    from .warmup import compile_kernels
+
+    t0 = time.perf_counter()
+    times = compile_kernels(args.jobs)
+    for t in times:
+        print(f"{t.seconds:7.1f} s  {t.name}")
+    print(f"{time.perf_counter() - t0:7.1f} s  in all: the kernels are compiled and cached")
     return EXIT_OK
 
 

@@ -322,7 +322,8 @@ class ForceClosureProblem:
         arrays = (c.MN, c.E, c.weights, c.axis, c.alpha, c.mu, c.mu_eff, c.frictionless,
                   c.factor, c.Y, c.zero_mu)  # fmt: skip
         return tuple(
-            a if a.flags.c_contiguous and a.flags.writeable else np.array(a) for a in arrays
+            a if a.flags.c_contiguous and a.flags.writeable else np.array(a, order="C")
+            for a in arrays
         )
 
     @property
