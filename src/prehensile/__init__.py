@@ -42,6 +42,7 @@ from .hands.objects import Box, Capsule, ConvexHull, Cylinder, GraspObject, Mesh
 from .model.contact import CONTACT_MODELS, Contact, ContactModel, ContactPatch
 from .model.grasp import Grasp
 from .model.grasp_matrix import constraint_matrix, grasp_matrix
+from .model.grasp_motion import GraspMotion
 from .model.internal_forces import InternalForces, controllable_internal_forces
 from .model.stiffness import Stiffness
 from .outputs.analysis import GraspReport, analyse
@@ -58,6 +59,12 @@ from .quality.index import (
     QualitySettings,
     quality_index,
     sweep,
+)
+from .quality.index_gradient import (
+    QualityGradient,
+    QualityGradientBatch,
+    quality_gradient,
+    quality_gradient_batch,
 )
 from .quality.loads import Load, gravity_directions
 from .quality.metrics import (
@@ -100,6 +107,7 @@ __all__ = [
     "FormClosureResult",
     "FreeMotionCone",
     "Grasp",
+    "GraspMotion",
     "GraspObject",
     "GraspReport",
     "GraspStiffness",
@@ -121,6 +129,8 @@ __all__ = [
     "PenetrationError",
     "PrehensileError",
     "PrehensileWarning",
+    "QualityGradient",
+    "QualityGradientBatch",
     "QualityResult",
     "QualitySettings",
     "Result",
@@ -154,6 +164,8 @@ __all__ = [
     "partial_force_closure",
     "partial_form_closure",
     "planar_force_closure",
+    "quality_gradient",
+    "quality_gradient_batch",
     "quality_index",
     "snapshot",
     "sweep",
