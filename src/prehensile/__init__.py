@@ -36,6 +36,7 @@ from .hands.contact_detection import find_contacts
 from .hands.contact_options import ContactOptions
 from .hands.contact_report import CloseResult, ContactReport, DetectedContact, FingerOutcome
 from .hands.detector import ContactDetector
+from .hands.grasp_derivatives import grasp_motion
 from .hands.hand import Hand
 from .hands.loading import load_hand
 from .hands.objects import Box, Capsule, ConvexHull, Cylinder, GraspObject, Mesh, Sphere
@@ -154,6 +155,7 @@ __all__ = [
     "form_closure",
     "free_motion_cone",
     "grasp_matrix",
+    "grasp_motion",
     "grasp_stiffness",
     "gravity_directions",
     "isotropy_index",
