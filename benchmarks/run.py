@@ -38,6 +38,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import analysis_targets
 import common
+import gradient_targets
 import scaling
 import targets
 from common import MissingTool, Row, VerdictMismatch
@@ -58,6 +59,7 @@ SECTIONS: tuple[tuple[str, Callable[[bool], list[Row]]], ...] = (
     ("analyse", targets.analyse_rows),
     ("Example 6 sweep", targets.sweep_rows),
     ("loads", targets.loads_rows),
+    ("gradients", gradient_targets.gradient_rows),
 )
 
 

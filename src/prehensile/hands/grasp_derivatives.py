@@ -35,6 +35,8 @@ from ..model.grasp_motion import GraspMotion
 from ..numerics.validation import summary
 
 FloatArray = NDArray[np.float64]
+#: (a × b)_i = a_{i+1} b_{i+2} − a_{i+2} b_{i+1}: the cyclic successors of 0, 1, 2.
+_NEXT, _LAST = np.array([1, 2, 0]), np.array([2, 0, 1])
 
 
 def grasp_motion(grasp: Grasp) -> GraspMotion:
@@ -65,6 +67,7 @@ def grasp_motion(grasp: Grasp) -> GraspMotion:
     data = hand.data
     S = np.asarray(hand.coupling, dtype=float)
     nz = S.shape[1]
+    identity = S.shape[0] == nz and bool(np.array_equal(S, np.eye(nz)))
     pin.computeJointJacobians(model, data, hand.q_full(grasp.q))
     pin.computeJointKinematicHessians(model, data)
     contacts = grasp.contacts
@@ -85,15 +88,19 @@ def grasp_motion(grasp: Grasp) -> GraspMotion:
         Jc = Jv - skew(point) @ Jw  # d c/dq (3 x nv)
         Dn = -skew(normal) @ Jw  # d n/dq = ω × n
         # dJc[:, a, b] = d(Jc)_a/dq_b = Hv + Hω × c + ω_a × (Jc)_b
-        dJc = H[:3] - np.einsum("ij,jab->iab", skew(point), H[3:])
-        dJc += np.cross(Jw.T[:, None, :], Jc.T[None, :, :]).transpose(2, 0, 1)
-        dJc_z = dJc @ S  # (3, nv, nz): derivative along z_l in the last axis
-        d_points[:, i] = (Jc @ S)[:dim].T
-        Dn_z = Dn @ S  # (3, nz)
+        nv = Jw.shape[1]
+        dJc = H[:3] - (skew(point) @ H[3:].reshape(3, nv * nv)).reshape(3, nv, nv)
+        # ω_a × (Jc)_b, row by row of the cross product
+        dJc += Jw[_NEXT][:, :, None] * Jc[_LAST][:, None, :]
+        dJc -= Jw[_LAST][:, :, None] * Jc[_NEXT][:, None, :]
+        if identity:
+            rows, JcS, Dn_z = dJc, Jc, Dn
+        else:
+            # rows of J along z: (3, nz [columns], nz [parameters])
+            rows = np.einsum("iak,aj->ijk", dJc @ S, S)
+            JcS, Dn_z = Jc @ S, Dn @ S
+        d_points[:, i] = JcS[:dim].T
         d_normals[:, i] = Dn_z[:dim].T
-        # rows of J: (3, nz [columns], nz [parameters])
-        rows = np.einsum("iak,aj->ijk", dJc_z, S)
-        JcS = Jc @ S
         if c.model == "frictionless":
             block = (Dn_z[:dim].T @ JcS[:dim])[:, None, :] + np.einsum(
                 "i,ijk->kj", normal[:dim], rows[:dim]
@@ -102,7 +109,7 @@ def grasp_motion(grasp: Grasp) -> GraspMotion:
             continue
         d_J[:, sl.start : sl.start + dim] = rows[:dim].transpose(2, 0, 1)
         if c.model == "soft_finger":
-            dJw_z = np.einsum("iak,aj->ijk", H[3:] @ S, S)  # (3, nz, nz)
+            dJw_z = H[3:] if identity else np.einsum("iak,aj->ijk", H[3:] @ S, S)
             torsion = Dn_z.T @ (Jw @ S) + np.einsum("i,ijk->kj", normal, dJw_z)
             d_J[:, sl.start + 3] = torsion
     names = tuple(getattr(hand, "joint_names", ())) or tuple(f"z{i}" for i in range(nz))

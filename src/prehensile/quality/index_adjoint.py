@@ -24,7 +24,8 @@ from numpy.typing import NDArray
 
 from ..closure.force.layout import layout
 from ..closure.force.problem import ForceClosureProblem
-from ..model.contact import Contact
+from ..model.contact import Contact, skew
+from ..numerics.linalg import RANK_RTOL, TINY
 
 FloatArray = NDArray[np.float64]
 
@@ -122,27 +123,30 @@ def subspace_adjoint(
         nullspace: m x h0 orthonormal basis N of N(G).
         J: m x q hand Jacobian, or None (F_hc = N(G), or a given E carried with N(G)).
         C: m x m compliance K⁻¹ (used with J).
-        h: dim F_hc (the rank of M J).
+        h: dim F_hc (the rank of M J); h = dim N(G) means F = N(G), which only G moves.
         g: ∇_p Φ(p*), orthogonal to F_hc.
         p: p* ∈ F_hc.
     """
-    Gt = G.T
     d, m = G.shape
-    if J is None or C is None:
-        w_g = np.asarray(np.linalg.lstsq(Gt, g, rcond=None)[0], dtype=float)
+    # (Gᵀ)⁺ from one SVD of G, for both right-hand sides (rank decided as everywhere)
+    U, sG, Vt = np.linalg.svd(G, full_matrices=False)
+    r = int(np.count_nonzero(sG > RANK_RTOL * max(float(sG[0]), TINY)))
+    U, sG, Vt = U[:, :r], sG[:r], Vt[:r]
+    if J is None or C is None or h == nullspace.shape[1]:
+        # F = N(G) (or a given E carried with it): M g = 0, only G moves the subspace
+        w_g = U @ ((Vt @ g) / sG)
         return SubspaceAdjoint(w_g, np.zeros(d), np.zeros(m), np.zeros(0))
     N = nullspace
-    CN = C @ N
-    B = N.T @ CN
+    B = N.T @ (C @ N)
     # M J and M g: one solve with the SPD B for both right-hand sides
     X = np.linalg.solve(B, N.T @ np.column_stack([J, g]))
     A = N @ X[:, :-1]
     Mg = N @ X[:, -1]
-    U, s, Vt = np.linalg.svd(A, full_matrices=False)
-    lam = Vt[:h].T @ ((U[:, :h].T @ p) / s[:h])
-    w_g = np.asarray(np.linalg.lstsq(Gt, g - C @ Mg, rcond=None)[0], dtype=float)
-    w_a = np.asarray(np.linalg.lstsq(Gt, J @ lam - C @ p, rcond=None)[0], dtype=float)
-    return SubspaceAdjoint(w_g, w_a, Mg, lam)
+    UA, sA, VAt = np.linalg.svd(A, full_matrices=False)
+    lam = VAt[:h].T @ ((UA[:, :h].T @ p) / sA[:h])
+    rhs = np.column_stack([g - C @ Mg, J @ lam - C @ p])
+    W = U @ ((Vt @ rhs) / sG[:, None])
+    return SubspaceAdjoint(W[:, 0], W[:, 1], Mg, lam)
 
 
 def grasp_matrix_adjoint(
@@ -175,14 +179,27 @@ def grasp_matrix_adjoint(
         lam = vp[:, 0]
         f[free] = lam[free, None] * nrm[free]
         if dim == 3:
-            wf, wm = w[:3], w[3:]
-            grad_r += np.cross(f, wm)
-            grad_n[free] += lam[free, None] * (wf + np.cross(wm, r[free]))
+            wf, Sw = w[:3], skew(w[3:])
+            grad_r += f @ Sw  # rows f_i × w_m = f_iᵀ S(w_m)
+            grad_n[free] += lam[free, None] * (wf - r[free] @ Sw)  # w_m × r = −r × w_m
             if lay.soft.size:
-                grad_n[lay.soft] += vp[lay.soft, 3][:, None] * wm
+                grad_n[lay.soft] += vp[lay.soft, 3][:, None] * w[3:]
         else:
             wf2, wz = w[:2], float(w[2])
             grad_r += wz * np.column_stack([f[:, 1], -f[:, 0]])
             lever = np.column_stack([-r[free, 1], r[free, 0]])
             grad_n[free] += lam[free, None] * (wf2 + wz * lever)
     return grad_r, grad_n
+
+
+def cross(a: FloatArray, b: FloatArray) -> FloatArray:
+    """The cross product a × b along the last axis (broadcast), without np.cross's overhead."""
+    out: FloatArray = np.stack(
+        [
+            a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1],
+            a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2],
+            a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0],
+        ],
+        axis=-1,
+    )
+    return out

@@ -202,7 +202,7 @@ def quality_gradient(
         stiffness: The stiffness the grasp was built with (as ``Hand.grasp`` takes it): a
             :class:`~prehensile.Stiffness` (the default isotropic one if None), whose K
             moves with J and the normals, or an m x m matrix, held constant. It must give
-            the grasp's K.
+            the grasp's K; it matters (and is checked) only for a defective grasp (h < h0).
         y0: Warm start, as for :func:`~prehensile.quality_index`.
         settings: The :class:`~prehensile.QualitySettings`.
 
@@ -218,7 +218,8 @@ def quality_gradient(
         raise InvalidInputError(f"quality_gradient takes a Grasp, got {summary(grasp)}")
     if motion is not None:
         _check_motion(grasp, motion)
-    C, model = _compliance(grasp, stiffness)
+    # F = N(G) (h = h0) whatever J and K are: only a defective grasp's K matters
+    C, model = _compliance(grasp, stiffness) if grasp.h < grasp.h0 else (None, None)
     problem = ForceClosureProblem.from_grasp(grasp)
     result = quality_index(problem, f_min, f_max, kappa, y0, settings=settings)
     return _gradient(grasp, problem, result, C, model, motion)
@@ -384,12 +385,13 @@ def _gradient(
     pairs = ((-adj.w_g, p), (-adj.w_a, adj.Mg))
     grad_r, grad_n = grasp_matrix_adjoint(grasp.contacts, grasp.object_origin, pairs)
     grad_n = grad_n + fg.normals
-    J_bar = None
+    J_bar: FloatArray | None = None if grasp.J is None else np.zeros(grasp.J.shape)
     if J is not None:
-        J_bar = np.outer(adj.Mg, adj.lam)
+        outer: FloatArray = np.outer(adj.Mg, adj.lam)
         if model is not None:
             grad_n = grad_n + _contact_compliance_adjoint(grasp, model, adj.Mg, p)
-            J_bar = J_bar - _joint_compliance_adjoint(model, J, adj.Mg, p)
+            outer = outer - _joint_compliance_adjoint(model, J, adj.Mg, p)
+        J_bar = outer
     scale = -1.0 / result.V**2  # d(1/V̄) = −dV̄ / V̄²
     nrm = np.array([c.normal for c in grasp.contacts])
     tangential = grad_n - (grad_n * nrm).sum(axis=1)[:, None] * nrm
