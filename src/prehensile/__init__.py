@@ -36,12 +36,14 @@ from .hands.contact_detection import find_contacts
 from .hands.contact_options import ContactOptions
 from .hands.contact_report import CloseResult, ContactReport, DetectedContact, FingerOutcome
 from .hands.detector import ContactDetector
+from .hands.grasp_derivatives import grasp_motion
 from .hands.hand import Hand
 from .hands.loading import load_hand
 from .hands.objects import Box, Capsule, ConvexHull, Cylinder, GraspObject, Mesh, Sphere
 from .model.contact import CONTACT_MODELS, Contact, ContactModel, ContactPatch
 from .model.grasp import Grasp
 from .model.grasp_matrix import constraint_matrix, grasp_matrix
+from .model.grasp_motion import GraspMotion
 from .model.internal_forces import InternalForces, controllable_internal_forces
 from .model.stiffness import Stiffness
 from .outputs.analysis import GraspReport, analyse
@@ -58,6 +60,12 @@ from .quality.index import (
     QualitySettings,
     quality_index,
     sweep,
+)
+from .quality.index_gradient import (
+    QualityGradient,
+    QualityGradientBatch,
+    quality_gradient,
+    quality_gradient_batch,
 )
 from .quality.loads import Load, gravity_directions
 from .quality.metrics import (
@@ -100,6 +108,7 @@ __all__ = [
     "FormClosureResult",
     "FreeMotionCone",
     "Grasp",
+    "GraspMotion",
     "GraspObject",
     "GraspReport",
     "GraspStiffness",
@@ -121,6 +130,8 @@ __all__ = [
     "PenetrationError",
     "PrehensileError",
     "PrehensileWarning",
+    "QualityGradient",
+    "QualityGradientBatch",
     "QualityResult",
     "QualitySettings",
     "Result",
@@ -144,6 +155,7 @@ __all__ = [
     "form_closure",
     "free_motion_cone",
     "grasp_matrix",
+    "grasp_motion",
     "grasp_stiffness",
     "gravity_directions",
     "isotropy_index",
@@ -154,6 +166,8 @@ __all__ = [
     "partial_force_closure",
     "partial_form_closure",
     "planar_force_closure",
+    "quality_gradient",
+    "quality_gradient_batch",
     "quality_index",
     "snapshot",
     "sweep",
