@@ -48,6 +48,7 @@ from .outputs.analysis import GraspReport, analyse
 from .outputs.load_analysis import LoadReport
 from .outputs.snapshot import snapshot
 from .quality.capacity import load_capacity
+from .quality.capacity_gradient import CapacityGradient, capacity_gradient
 from .quality.capacity_result import CapacityResult
 from .quality.grasp_stiffness import GraspStiffness, grasp_stiffness
 from .quality.grip import GripResult, optimal_grip
@@ -76,6 +77,7 @@ __all__ = [
     "CONTACT_MODELS",
     "BatchForceClosureResult",
     "Box",
+    "CapacityGradient",
     "CapacityResult",
     "Capsule",
     "CarriedContacts",
@@ -133,6 +135,7 @@ __all__ = [
     "__version__",
     "analyse",
     "available_hands",
+    "capacity_gradient",
     "carry_contacts",
     "classic_metrics",
     "close_hand",
