@@ -39,6 +39,9 @@ from .hands.detector import ContactDetector
 from .hands.hand import Hand
 from .hands.loading import load_hand
 from .hands.objects import Box, Capsule, ConvexHull, Cylinder, GraspObject, Mesh, Sphere
+from .hands.refine import refine_grasp
+from .hands.refine_pose import PoseDof
+from .hands.refine_result import RefineIterate, RefineResult
 from .model.contact import CONTACT_MODELS, Contact, ContactModel, ContactPatch
 from .model.grasp import Grasp
 from .model.grasp_matrix import constraint_matrix, grasp_matrix
@@ -119,10 +122,13 @@ __all__ = [
     "OutputError",
     "PartialForceClosureResult",
     "PenetrationError",
+    "PoseDof",
     "PrehensileError",
     "PrehensileWarning",
     "QualityResult",
     "QualitySettings",
+    "RefineIterate",
+    "RefineResult",
     "Result",
     "SolverError",
     "SpecError",
@@ -155,6 +161,7 @@ __all__ = [
     "partial_form_closure",
     "planar_force_closure",
     "quality_index",
+    "refine_grasp",
     "snapshot",
     "sweep",
     "wrench_space",
