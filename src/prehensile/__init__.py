@@ -45,6 +45,7 @@ from .hands.refine_result import RefineIterate, RefineResult
 from .model.contact import CONTACT_MODELS, Contact, ContactModel, ContactPatch
 from .model.grasp import Grasp
 from .model.grasp_matrix import constraint_matrix, grasp_matrix
+from .model.grasp_motion import GraspMotion
 from .model.internal_forces import InternalForces, controllable_internal_forces
 from .model.stiffness import Stiffness
 from .outputs.analysis import GraspReport, analyse
@@ -61,6 +62,12 @@ from .quality.index import (
     QualitySettings,
     quality_index,
     sweep,
+)
+from .quality.index_gradient import (
+    QualityGradient,
+    QualityGradientBatch,
+    quality_gradient,
+    quality_gradient_batch,
 )
 from .quality.loads import Load, gravity_directions
 from .quality.metrics import (
@@ -103,6 +110,7 @@ __all__ = [
     "FormClosureResult",
     "FreeMotionCone",
     "Grasp",
+    "GraspMotion",
     "GraspObject",
     "GraspReport",
     "GraspStiffness",
@@ -125,6 +133,8 @@ __all__ = [
     "PoseDof",
     "PrehensileError",
     "PrehensileWarning",
+    "QualityGradient",
+    "QualityGradientBatch",
     "QualityResult",
     "QualitySettings",
     "RefineIterate",
@@ -160,6 +170,8 @@ __all__ = [
     "partial_force_closure",
     "partial_form_closure",
     "planar_force_closure",
+    "quality_gradient",
+    "quality_gradient_batch",
     "quality_index",
     "refine_grasp",
     "snapshot",
