@@ -29,17 +29,18 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..errors import InvalidInputError, PenetrationError
-from ..model.contact import Contact
 from ..model.grasp import Grasp
+from ..model.grasp_motion import GraspMotion
 from ..numerics.validation import summary
 from ..quality.index import QualityResult, quality_index
+from ..quality.index_gradient import quality_gradient
 from .closing import close_hand
 from .contact_options import ContactOptions
 from .contact_report import ContactReport
 from .detector import ContactDetector
 from .hand import Hand
 from .objects import GraspObject
-from .refine_direction import ascent_direction, tangent_model
+from .refine_direction import ascent_direction, gap_rows, jacobian_motion, tangent_model
 from .refine_pose import PoseDof, PoseMap, pose_dofs_of
 from .refine_result import RefineIterate, RefineResult, StopReason
 
@@ -49,6 +50,7 @@ __all__ = [
     "DEFAULT_MIN_STEP",
     "DEFAULT_RTOL",
     "DEFAULT_STEP",
+    "NEAR_GAP",
     "OBJECTIVES",
     "Refinement",
     "State",
@@ -77,6 +79,9 @@ STATIONARY_RTOL = 1e-12
 OPEN_STEP = 0.02
 #: Openings tried before a trial is refused.
 MAX_OPENINGS = 6
+#: A geometry of a link that does not touch, this close to the object (m), is kept from
+#: closing its gap by the ascent direction (a link about to touch would change the grasp).
+NEAR_GAP = 2e-3
 
 
 @dataclass(frozen=True, eq=False)
@@ -216,6 +221,7 @@ class Refinement:
         self.detector = detector or ContactDetector(hand)
         self.quality_args = (f_min, f_max, kappa)
         self.evaluations = 0
+        self.gradients = 0
         self.links: tuple[str, ...] = ()
 
     # ----------------------------------------------------------------- states
@@ -258,11 +264,11 @@ class Refinement:
         return State(z, xi, obj, found, grasp, result)
 
     def _objective(self, grasp: Grasp, warm: QualityResult | None) -> QualityResult:
-        self.evaluations += 1
         return quality_index(grasp, *self.quality_args, y0=warm)
 
     def project(self, state: State, dx: FloatArray) -> State | None:
         """The trial x + dx put back on the constraints, or None when it is infeasible."""
+        self.evaluations += 1
         hand, nq = self.hand, self.hand.nq
         z = np.clip(state.q + dx[:nq], hand.lower, hand.upper)
         xi = state.xi + dx[nq:]
@@ -288,33 +294,45 @@ class Refinement:
         return self._state(np.array(closed.q), xi, obj, found, state.result)
 
     # ----------------------------------------------------------------- gradient
-    def gradient(self, state: State) -> tuple[FloatArray, FloatArray]:
-        """(∇_x f, A): the objective's gradient and the contacts' gap rows at the state."""
+    def gradient(self, state: State) -> tuple[FloatArray | None, FloatArray, FloatArray | None]:
+        """(∇_x f, A, B): the objective's gradient, the contacts' and the near geometries' gaps.
+
+        ∇_x f is :func:`~prehensile.quality_gradient` along the contacts' first-order motion
+        in x (:mod:`prehensile.hands.refine_direction`), None where the index is not
+        differentiable; A the contacts' gap rows, B those of the geometries apart from the
+        object but within :data:`NEAR_GAP` of it (:meth:`near`), which must not close.
+        """
         model = tangent_model(
             self.hand, state.q, self.pose, state.xi, state.obj, state.contacts, self.detector
         )
-        return self._slopes(state, model.C, model.D), model.A
+        names = tuple(self.hand.joint_names) + tuple(d.name for d in self.pose.dofs)
+        motion = GraspMotion.from_arrays(
+            model.C.transpose(2, 0, 1),
+            model.D.transpose(2, 0, 1),
+            jacobian_motion(model, state.contacts.contacts),
+            names,
+        )
+        self.gradients += 1
+        result = quality_gradient(state.grasp, *self.quality_args, motion=motion, y0=state.result)
+        if not result.differentiable or result.parameters is None:
+            return None, model.A, None
+        apart = gap_rows(self.hand, self.pose, state.xi, state.obj, self.near(state))
+        return np.asarray(result.parameters, dtype=float), model.A, apart
 
-    def _slopes(self, state: State, C: FloatArray, D: FloatArray) -> FloatArray:
-        """∇_x f along the contacts' motion (C, D): one central difference per coordinate."""
-        nq = self.hand.nq
-        k = C.shape[2]
-        out = np.zeros(k)
-        contacts = state.contacts.contacts
-        for j in range(k):
-            h = _FD_STEP
-            values = []
-            for sign in (1.0, -1.0):
-                moved = [
-                    _moved(c, sign * h * C[i, :, j], sign * h * D[i, :, j])
-                    for i, c in enumerate(contacts)
-                ]
-                z = state.q.copy()
-                if j < nq:
-                    z[j] += sign * h
-                g = self.hand.grasp(z, moved, object_origin=state.obj.position, check_limits=False)
-                values.append(self._objective(g, state.result).value)
-            out[j] = (values[0] - values[1]) / (2 * h)
+    def near(self, state: State) -> list[tuple[str, FloatArray, FloatArray]]:
+        """The geometries of links apart from the object, within :data:`NEAR_GAP` of it.
+
+        Each as (link, witness point on the hand, unit normal from the object to the hand).
+        """
+        scene = self.detector.bind(self.hand, state.obj)
+        scene.place(self.hand.q_full(state.q))
+        out = []
+        for i, link in enumerate(scene.links):
+            if link in self.links:
+                continue
+            d, _, p_hand, n_in = scene.distance(i)
+            if d <= NEAR_GAP:
+                out.append((link, p_hand, -n_in))
         return out
 
     # ----------------------------------------------------------------- the ascent
@@ -330,8 +348,11 @@ class Refinement:
         # the object's size: x = scale x̃.
         scale = np.concatenate([np.ones(hand.nq), self.pose.scales])
         for _ in range(max_iterations):
-            g, A = self.gradient(state)
-            d = ascent_direction(g * scale, A * scale, state.q, hand.lower, hand.upper)
+            g, A, B = self.gradient(state)
+            if g is None or B is None:
+                reason = "not_differentiable"
+                break
+            d = ascent_direction(g * scale, A * scale, state.q, hand.lower, hand.upper, B * scale)
             norm = float(np.linalg.norm(d))
             if norm <= STATIONARY_RTOL * float(np.linalg.norm(g * scale)) or norm == 0.0:
                 reason = "stationary"
@@ -366,6 +387,7 @@ class Refinement:
             quality=state.result,
             obj=state.obj,
             evaluations=self.evaluations,
+            gradients=self.gradients,
             tolerance=self.opts.tolerance,
             _scene=self.detector,
         )
@@ -378,22 +400,6 @@ class Refinement:
         for a in (q, xi, pose):
             a.setflags(write=False)
         return RefineIterate(q, pose, xi, state.value, state.contacts, step)
-
-
-#: Central-difference step of the objective's slopes (m, rad).
-_FD_STEP = 1e-6
-
-
-def _moved(c: Contact, dp: FloatArray, dn: FloatArray) -> Contact:
-    return Contact(
-        c.position + dp,
-        c.normal + dn,
-        friction=c.friction,
-        model=c.model,
-        link=c.link,
-        torsional_friction=c.torsional_friction,
-        name=c.name,
-    )
 
 
 def _closing_rate(hand: Hand, direction: ArrayLike | None) -> FloatArray:

@@ -8,21 +8,24 @@ object, N = −n the object's outward normal and W its curvature at c (the shape
 dN = W dc along the surface: (I − N Nᵀ)/R on a sphere, 0 on a face). To first order
 (Montana's contact kinematics, for a ball on a surface):
 
-* the centre moves relative to the object by ṡ_rel = J_s q̇ − V_o(s) ξ̇ (J_s the velocity of
-  the link's point s, LOCAL_WORLD_ALIGNED; V_o(x) ξ̇ the object's velocity at x);
+* the centre moves relative to the object by ṡ_rel = J_s q̇ − V_o(s) ξ̇ (J_s = J_v − [s]× J_ω
+  the velocity of the link's point s from its WORLD-frame Jacobian; V_o(x) ξ̇ the object's
+  velocity at x);
 * the gap grows at Nᵀ ṡ_rel, so a contact stays on the surface when Nᵀ ṡ_rel = 0 (a row
   of the constraint matrix A);
 * the contact point slides on the object by ċ_rel = (I + ρW)⁻¹ P ṡ_rel (P = I − N Nᵀ):
   ċ = V_o(c) ξ̇ + ċ_rel, and the normal turns with the object and the curvature,
   ṅ = [N]× ω ξ̇ − W ċ_rel.
 
-The grasp's J depends on x too: riding its link, a contact's rows change with q (Pinocchio's
-kinematics), and a contact point sliding by δc on its link changes them by
-∂J_c/∂c δc = −[δc]× J_ω (:func:`jacobian_motion`; a frictionless contact's row nᵀJ_c and a
-soft finger's torsion row nᵀJ_ω change with the normal as well). The ascent direction is
-∇_x f projected onto the null space of A (contacts kept to first order) and of the joint
-limits that are active (:func:`ascent_direction`); the refiner's re-closing then restores
-the contacts exactly.
+The grasp's J depends on x too (:func:`jacobian_motion`): q changes a contact's rows at a
+fixed point (the closed-form kinematic Hessian of :func:`link_twists`), and the point sliding
+by δc on its link changes them by ∂J_c/∂c δc = −[δc]× J_ω (a frictionless contact's row
+nᵀJ_c and a soft finger's torsion row nᵀJ_ω turn with the normal as well). The motion
+(ċ, ṅ, J̇) along each coordinate of x is a :class:`~prehensile.GraspMotion`, and
+:func:`~prehensile.quality_gradient` gives ∇_x f along it (envelope theorem, adjoint form).
+The ascent direction is ∇_x f projected onto the null space of A (contacts kept to first
+order) and of the joint limits that are active (:func:`ascent_direction`); the refiner's
+re-closing then restores the contacts exactly.
 """
 
 from __future__ import annotations
@@ -48,7 +51,9 @@ __all__ = [
     "ascent_direction",
     "ball_radius",
     "curvature",
+    "gap_rows",
     "jacobian_motion",
+    "link_twists",
     "tangent_model",
 ]
 
@@ -64,7 +69,7 @@ RANK_RTOL = 1e-9
 #: A contact point this close (m) to a cylinder's or capsule's end plane is on its cap.
 CAP_TOL = 1e-9
 
-_LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+_WORLD = pin.ReferenceFrame.WORLD
 
 
 @dataclass(frozen=True)
@@ -75,17 +80,19 @@ class TangentModel:
         A: n x (nq + k): each contact's gap rate.
         C: n x 3 x (nq + k): each contact point's world velocity, on the surface.
         D: n x 3 x (nq + k): each normal's rate.
-        Cl: n x 3 x nq: each contact point's velocity riding its link.
-        Dl: n x 3 x nq: each normal's rate riding its link.
-        Jw: n x 3 x nq: the angular Jacobian of each contact's link.
+        Jc: n x 3 x nq: the velocity of each contact's link at the contact point.
+        Jw: n x 3 x nq: the angular velocity of each contact's link.
+        dJc: n x nq x 3 x nq: ∂Jc/∂q_l at the fixed world point (index l second).
+        dJw: n x nq x 3 x nq: ∂Jw/∂q_l.
     """
 
     A: FloatArray
     C: FloatArray
     D: FloatArray
-    Cl: FloatArray
-    Dl: FloatArray
+    Jc: FloatArray
     Jw: FloatArray
+    dJc: FloatArray
+    dJw: FloatArray
 
 
 def curvature(obj: GraspObject, c: FloatArray, N: FloatArray) -> FloatArray:
@@ -119,12 +126,29 @@ def ball_radius(scene: HandCollision, geometry: str) -> float:
     return 0.0
 
 
-def link_jacobian(hand: Hand, q_full: FloatArray, link: str) -> tuple[FloatArray, FloatArray]:
-    """(6 x nq, origin): the link's LOCAL_WORLD_ALIGNED frame Jacobian w.r.t. the actuated DoF."""
-    fid = hand.frame_id(link)
-    J = np.asarray(pin.computeFrameJacobian(hand.model, hand.data, q_full, fid, _LWA))
-    origin = np.array(pin.updateFramePlacement(hand.model, hand.data, fid).translation)
-    return J.reshape(6, -1) @ hand.coupling, origin
+def link_twists(hand: Hand, link: str) -> tuple[FloatArray, FloatArray]:
+    """The link's WORLD-frame Jacobian (6 x nq) and its derivatives (nq x 6 x nq) in q.
+
+    After ``pin.computeJointJacobians``. The WORLD Jacobian's column i is joint i's twist
+    S_i (linear part first, at the world origin); it changes only with the joints before it
+    on the link's chain, ∂S_i/∂v_j = S_j × S_i (the motion cross product, j a strict
+    ancestor of i), which is the closed form of Pinocchio's kinematic Hessian in the WORLD
+    frame. Through the coupling v = S z: J = J_full S, ∂J/∂z_l = Σ_j ∂J_full/∂v_j S_jl S.
+    """
+    model, data = hand.model, hand.data
+    joint = model.frames[hand.frame_id(link)].parentJoint
+    Jf = np.asarray(pin.getJointJacobian(model, data, joint, _WORLD)).reshape(6, -1)
+    chain = [int(model.joints[j].idx_v) for j in model.supports[joint] if int(j) > 0]
+    nv = Jf.shape[1]
+    dJf = np.zeros((nv, 6, nv))
+    for a, j in enumerate(chain):
+        v_j, w_j = Jf[:3, j], Jf[3:, j]
+        for i in chain[a + 1 :]:
+            dJf[j, :3, i] = np.cross(w_j, Jf[:3, i]) + np.cross(v_j, Jf[3:, i])
+            dJf[j, 3:, i] = np.cross(w_j, Jf[3:, i])
+    S = hand.coupling
+    dJ = np.einsum("jrc,jl->lrc", dJf, S) @ S
+    return Jf @ S, dJ
 
 
 def tangent_model(
@@ -141,23 +165,22 @@ def tangent_model(
     n = len(detected)
     A = np.zeros((n, nq + k))
     C, D = np.zeros((n, 3, nq + k)), np.zeros((n, 3, nq + k))
-    Cl, Dl, Jws = np.zeros((n, 3, nq)), np.zeros((n, 3, nq)), np.zeros((n, 3, nq))
-    q_full = hand.q_full(q)
+    Jcs, Jws = np.zeros((n, 3, nq)), np.zeros((n, 3, nq))
+    dJcs, dJws = np.zeros((n, nq, 3, nq)), np.zeros((n, nq, 3, nq))
+    pin.computeJointJacobians(hand.model, hand.data, hand.q_full(q))
     Vl, Vw = pose.velocities(xi)
     p = obj.position
     cache: dict[str, tuple[FloatArray, FloatArray]] = {}
     for i, d in enumerate(detected):
         if d.link not in cache:
-            cache[d.link] = link_jacobian(hand, q_full, d.link)
-        J6, o_L = cache[d.link]
+            cache[d.link] = link_twists(hand, d.link)
+        J6, dJ6 = cache[d.link]
         Jv, Jw = J6[:3], J6[3:]
         c = np.asarray(d.point, dtype=float)
-        n_in = np.asarray(d.normal, dtype=float)
-        N = -n_in
+        N = -np.asarray(d.normal, dtype=float)
         rho = ball_radius(scene, d.geometry)
         s = c + rho * N
-        J_s = Jv - skew(s - o_L) @ Jw
-        J_c = Jv - skew(c - o_L) @ Jw
+        J_s = Jv - skew(s) @ Jw  # the velocity of the link's point s
         V_s = Vl - skew(s - p) @ Vw  # the object's velocity at s per dξ
         V_c = Vl - skew(c - p) @ Vw
         B = np.hstack([J_s, -V_s])  # ṡ_rel
@@ -169,62 +192,98 @@ def tangent_model(
         C[i][:, nq:] += V_c
         D[i] = -W @ slide
         D[i][:, nq:] += skew(N) @ Vw
-        Cl[i] = J_c
-        Dl[i] = -skew(n_in) @ Jw
-        Jws[i] = Jw
-    return TangentModel(A, C, D, Cl, Dl, Jws)
+        Jcs[i], Jws[i] = Jv - skew(c) @ Jw, Jw
+        dJcs[i] = dJ6[:, :3] - np.einsum("ab,lbq->laq", skew(c), dJ6[:, 3:])
+        dJws[i] = dJ6[:, 3:]
+    return TangentModel(A, C, D, Jcs, Jws, dJcs, dJws)
 
 
-def jacobian_motion(
-    model: TangentModel,
-    contacts: Sequence[Contact],
-    dc: FloatArray,
-    dn: FloatArray,
-) -> FloatArray:
-    """(k, m, nq): how J's rows change when contact i slides by dc[l, i] and turns by dn[l, i].
+def jacobian_motion(model: TangentModel, contacts: Sequence[Contact]) -> FloatArray:
+    """(nq + k, m, nq): dJ/dx_l, J's rows along each coordinate of x = (q, ξ).
 
-    q fixed: the point of a link's velocity moves with the point, ∂J_c/∂c δc = −[δc]× J_ω;
-    the rows that project on the normal (frictionless nᵀJ_c, a soft finger's nᵀJ_ω) turn
-    with it. Rows in J's order: contact by contact, 3 for a point with friction, 1 for a
+    A contact point moving by δc = C δx on its link changes its rows by
+    ∂J_c/∂c δc = −[δc]× J_ω, and q changes them at the fixed point by ∂J_c/∂q; the rows that
+    project on the normal (frictionless nᵀJ_c, a soft finger's torsion nᵀJ_ω) turn with it,
+    δn = D δx. Rows in J's order: contact by contact, 3 for a point with friction, 1 for a
     frictionless contact, 4 for a soft finger.
     """
-    k = dc.shape[0]
+    nq = model.Jc.shape[2]
+    k = model.C.shape[2]
     blocks = []
     for i, contact in enumerate(contacts):
-        Jw, Jc = model.Jw[i], model.Cl[i]
+        Jw, Jc = model.Jw[i], model.Jc[i]
         n = np.asarray(contact.normal, dtype=float)
-        dJc = np.stack([-skew(dc[j, i]) @ Jw for j in range(k)])  # (k, 3, nq)
+        dc, dn = model.C[i].T, model.D[i].T  # (k, 3)
+        dJc = np.stack([-skew(dc[j]) @ Jw for j in range(k)])  # (k, 3, nq)
+        dJw = np.zeros((k, 3, nq))
+        dJc[:nq] += model.dJc[i]
+        dJw[:nq] += model.dJw[i]
         if contact.model == "frictionless":
-            rows = np.einsum("la,aq->lq", dn[:, i], Jc) + np.einsum("a,laq->lq", n, dJc)
+            rows = dn @ Jc + np.einsum("a,laq->lq", n, dJc)
             blocks.append(rows[:, None, :])
         elif contact.model == "soft_finger":
-            torsion = np.einsum("la,aq->lq", dn[:, i], Jw)[:, None, :]
-            blocks.append(np.concatenate([dJc, torsion], axis=1))
+            torsion = dn @ Jw + np.einsum("a,laq->lq", n, dJw)
+            blocks.append(np.concatenate([dJc, torsion[:, None, :]], axis=1))
         else:
             blocks.append(dJc)
     return np.concatenate(blocks, axis=1)
 
 
+def gap_rows(
+    hand: Hand,
+    pose: PoseMap,
+    xi: FloatArray,
+    obj: GraspObject,
+    near: Sequence[tuple[str, FloatArray, FloatArray]],
+) -> FloatArray:
+    """The gap rates (rows over x = (q, ξ)) of hand geometries near the object but apart.
+
+    ``near`` holds (link, witness point on the hand, unit normal from the object to the
+    hand); the gap between two convex bodies grows at the normal component of their
+    relative velocity at the witness point, Nᵀ(J_x q̇ − V_o(x) ξ̇). After
+    :func:`tangent_model` (which leaves the joint Jacobians computed at q).
+    """
+    rows = np.zeros((len(near), hand.nq + pose.size))
+    Vl, Vw = pose.velocities(xi)
+    for i, (link, x, N) in enumerate(near):
+        J6, _ = link_twists(hand, link)
+        J_x = J6[:3] - skew(x) @ J6[3:]
+        V_x = Vl - skew(x - obj.position) @ Vw
+        rows[i] = N @ np.hstack([J_x, -V_x])
+    return rows
+
+
 def ascent_direction(
-    g: FloatArray, A: FloatArray, q: FloatArray, lower: FloatArray, upper: FloatArray
+    g: FloatArray,
+    A: FloatArray,
+    q: FloatArray,
+    lower: FloatArray,
+    upper: FloatArray,
+    apart: FloatArray | None = None,
 ) -> FloatArray:
     """The gradient g = ∇_x f at x = (q, ξ) projected onto the contacts' tangent space.
 
     The direction lies in the null space of A (every gap kept to first order) and of the
-    active joint limits: a DoF at a limit that the direction would push past is held (the
-    projection is repeated until no other DoF would).
+    active inequalities: a DoF at a limit that the direction would push past is held, and
+    so is the gap of a geometry near the object (a row of ``apart``, :func:`gap_rows`)
+    that the direction would close; the projection is repeated until nothing else would.
     """
     nq = q.size
+    B = np.zeros((0, g.size)) if apart is None else apart
     held = np.zeros(nq, dtype=bool)
+    kept = np.zeros(B.shape[0], dtype=bool)
     d = _null_projection(A, g)
-    for _ in range(nq):
+    for _ in range(nq + B.shape[0]):
         out = ((q <= lower + LIMIT_ACTIVE) & (d[:nq] < 0)) | (
             (q >= upper - LIMIT_ACTIVE) & (d[:nq] > 0)
         )
-        if not (out & ~held).any():
+        closing = B @ d < 0
+        if not (out & ~held).any() and not (closing & ~kept).any():
             break
         held |= out
-        d = _null_projection(np.vstack([A, np.eye(g.size)[np.flatnonzero(held)]]), g)
+        kept |= closing
+        rows = [A, np.eye(g.size)[np.flatnonzero(held)], B[kept]]
+        d = _null_projection(np.vstack(rows), g)
     return d
 
 

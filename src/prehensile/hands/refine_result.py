@@ -30,9 +30,12 @@ FloatArray = NDArray[np.float64]
 
 #: Why the ascent stopped: the projected gradient vanished (``"stationary"``), no improving
 #: feasible step was found down to the smallest step (``"no_improvement"``), an accepted step
-#: gained less than the relative tolerance (``"small_improvement"``), or the iterations ran
-#: out (``"max_iterations"``).
-StopReason = Literal["stationary", "no_improvement", "small_improvement", "max_iterations"]
+#: gained less than the relative tolerance (``"small_improvement"``), the index has no
+#: gradient at the grasp (``"not_differentiable"``: :func:`~prehensile.quality_gradient`
+#: says why), or the iterations ran out (``"max_iterations"``).
+StopReason = Literal[
+    "stationary", "no_improvement", "small_improvement", "not_differentiable", "max_iterations"
+]
 
 
 @dataclass(frozen=True, eq=False)
@@ -91,7 +94,8 @@ class RefineResult:
         quality: The objective's own result at the final grasp (a
             :class:`~prehensile.QualityResult` or a :class:`~prehensile.CapacityResult`).
         obj: The object at its final pose.
-        evaluations: Grasps closed and evaluated (line-search trials included).
+        evaluations: Trial grasps closed onto the object (the line searches' trials).
+        gradients: Gradients of the objective taken (one per iteration).
         tolerance: The contact tolerance (m): every contact ends within it of the object.
     """
 
@@ -103,6 +107,7 @@ class RefineResult:
     quality: Any
     obj: GraspObject
     evaluations: int
+    gradients: int
     tolerance: float
     _scene: HandCollision | None = field(default=None, repr=False)
 
@@ -220,6 +225,7 @@ class RefineResult:
                 "improvement": self.improvement,
                 "iterations": self.iterations,
                 "evaluations": self.evaluations,
+                "gradients": self.gradients,
                 "tolerance": self.tolerance,
                 "path": [it.to_dict() for it in self.path],
             }
