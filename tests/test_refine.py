@@ -139,6 +139,43 @@ def test_example6_refiner_turns_the_prism_to_60_degrees(point_star, star_detecto
     assert theta == pytest.approx(theta0 - np.degrees(r.xi[0]), abs=1e-9)
 
 
+@pytest.fixture(scope="module")
+def flat_star():
+    hand = ph.load_hand("star_gripper")
+    return hand, ph.ContactDetector(hand)
+
+
+@pytest.mark.parametrize("theta0", [40.0, 80.0])
+def test_bundled_flat_pads_also_reach_60_degrees_where_they_start_in_force_closure(
+    flat_star, theta0
+):
+    """The bundled gripper's 10 cm pads touch with a corner (the mirror symmetry holds all
+    the same): from a force-closure start the refiner ends at 60° too."""
+    hand, detector = flat_star
+    closed = detector.close([0.0], prism(theta0), friction=MU, tolerance=CLOSE_TOL)
+    r = ph.refine_grasp(
+        hand, closed.q, prism(theta0), pose_dofs=["rz"], f_min=F_MIN, f_max=F_MAX,
+        kappa=KAPPA, friction=MU, tolerance=CLOSE_TOL, detector=detector,
+    )  # fmt: skip
+    assert abs(prism_theta(r.obj) - 120.0 / 2) <= THETA_TOL
+    assert r.value > r.initial_value and r.check()
+
+
+def test_a_start_that_is_not_force_closure_is_returned_unchanged(flat_star):
+    """At θ = 20° the pads' corner contacts leave the cones: the index is at most κ²/3
+    (Section 4), it has no gradient, and the refiner says so instead of moving."""
+    hand, detector = flat_star
+    closed = detector.close([0.0], prism(20.0), friction=MU, tolerance=CLOSE_TOL)
+    g = hand.grasp(closed.q, closed.contacts.contacts, object_origin=[0, 0, 0])
+    assert ph.quality_index(g, F_MIN, F_MAX, KAPPA).value <= KAPPA**2 / 3
+    r = ph.refine_grasp(
+        hand, closed.q, prism(20.0), pose_dofs=["rz"], f_min=F_MIN, f_max=F_MAX,
+        kappa=KAPPA, friction=MU, tolerance=CLOSE_TOL, detector=detector,
+    )  # fmt: skip
+    assert r.reason == "not_differentiable" and r.iterations == 0
+    np.testing.assert_array_equal(r.q, closed.q)
+
+
 # ---------------------------------------------------------------- the Allegro hand
 
 

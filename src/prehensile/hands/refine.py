@@ -264,7 +264,7 @@ class Refinement:
         return State(z, xi, obj, found, grasp, result)
 
     def _objective(self, grasp: Grasp, warm: QualityResult | None) -> QualityResult:
-        return quality_index(grasp, *self.quality_args, y0=warm)
+        return quality_index(grasp, *self.quality_args, y0=_warm(warm, grasp))
 
     def project(self, state: State, dx: FloatArray) -> State | None:
         """The trial x + dx put back on the constraints, or None when it is infeasible."""
@@ -313,7 +313,9 @@ class Refinement:
             names,
         )
         self.gradients += 1
-        result = quality_gradient(state.grasp, *self.quality_args, motion=motion, y0=state.result)
+        result = quality_gradient(
+            state.grasp, *self.quality_args, motion=motion, y0=_warm(state.result, state.grasp)
+        )
         if not result.differentiable or result.parameters is None:
             return None, model.A, None
         apart = gap_rows(self.hand, self.pose, state.xi, state.obj, self.near(state))
@@ -400,6 +402,20 @@ class Refinement:
         for a in (q, xi, pose):
             a.setflags(write=False)
         return RefineIterate(q, pose, xi, state.value, state.contacts, step)
+
+
+def _warm(previous: QualityResult | None, grasp: Grasp) -> QualityResult | None:
+    """The previous result as a warm start, if its contacts are laid out as the grasp's.
+
+    A trial can touch with another number of contacts than its start (a pad flush with a
+    face gives the corners of a patch, its edge two): the previous forces do not apply.
+    """
+    if previous is None:
+        return None
+    sizes = [f.size for f in previous.contact_forces]
+    return (
+        previous if sum(sizes) == grasp.G.shape[1] and len(sizes) == len(grasp.contacts) else None
+    )
 
 
 def _closing_rate(hand: Hand, direction: ArrayLike | None) -> FloatArray:
