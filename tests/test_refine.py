@@ -24,7 +24,7 @@ import prehensile as ph
 from prehensile.errors import ConfigurationError, InvalidInputError
 from prehensile.hands.catalogue import bundled_dir
 from prehensile.hands.refine import Refinement
-from prehensile.hands.refine_direction import ascent_direction, link_twists
+from prehensile.hands.refine_direction import ascent_direction
 from prehensile.hands.refine_pose import PoseMap, pose_dofs_of
 
 ROOT = Path(__file__).parents[1]
@@ -38,13 +38,7 @@ THETA_TOL = 0.5  # degrees: the issue's ±0.5°
 SURFACE_TOL = 1e-4  # m: the issue's bound on the contacts' distance to the surface
 PENETRATION_TOL = 1e-9  # m: coal's resolution of a touching distance
 SLOPE_RTOL = 1e-3  # gradient along a direction vs central differences of re-closed grasps
-JACOBIAN_ATOL = 1e-8  # dJ/dq vs central differences of J (step 1e-6: error ~1e-12/1e-6)
 POSE_RTOL = 1e-6  # the pose map's velocities vs central differences of its placements
-
-
-def ph_skew(v):
-    """[v]×, written out here."""
-    return np.array([[0, -v[2], v[1]], [v[2], 0, -v[0]], [-v[1], v[0], 0]])
 
 
 def rz(t):
@@ -264,32 +258,6 @@ def test_gradient_is_the_slope_of_the_reclosed_objective(allegro_grasp, dofs, mo
         plus, minus = work.project(state, t * u), work.project(state, -t * u)
         slope = (plus.value - minus.value) / (2 * t)
         assert g @ u == pytest.approx(slope, rel=SLOPE_RTOL, abs=SLOPE_RTOL * np.linalg.norm(g))
-
-
-@pytest.mark.parametrize("name", ["allegro_right", "panda_hand"])
-def test_link_twists_and_their_q_derivatives_match_the_hands_jacobian(name):
-    """J of a link point, and its derivative in q at the fixed point (the closed-form
-    kinematic Hessian), against Hand.contact_jacobian and its central differences."""
-    hand = ph.load_hand(name)
-    rng = np.random.default_rng(3)
-    lo, hi = hand.lower, hand.upper
-    q = lo + rng.uniform(0.2, 0.8, hand.nq) * (hi - lo)
-    link = hand.fingertips[0]
-    point = hand.link_placement(q, link)[:3, 3] + rng.normal(scale=0.02, size=3)
-    contact = [ph.Contact(point, [0, 0, 1], link=link)]
-    pin.computeJointJacobians(hand.model, hand.data, hand.q_full(q))
-    J6, dJ6 = link_twists(hand, link)
-    J_point = J6[:3] - ph_skew(point) @ J6[3:]
-    np.testing.assert_allclose(J_point, hand.contact_jacobian(q, contact), atol=1e-12)
-    h = 1e-6
-    for k in range(hand.nq):
-        e = np.zeros(hand.nq)
-        e[k] = h
-        fd = (hand.contact_jacobian(q + e, contact) - hand.contact_jacobian(q - e, contact)) / (
-            2 * h
-        )
-        mine = dJ6[k, :3] - ph_skew(point) @ dJ6[k, 3:]
-        np.testing.assert_allclose(mine, fd, atol=JACOBIAN_ATOL)
 
 
 def test_pose_map_velocities_are_its_placements_derivatives():

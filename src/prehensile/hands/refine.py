@@ -38,6 +38,7 @@ from .closing import close_hand
 from .contact_options import ContactOptions
 from .contact_report import ContactReport
 from .detector import ContactDetector
+from .grasp_derivatives import grasp_motion
 from .hand import Hand
 from .objects import GraspObject
 from .refine_direction import ascent_direction, gap_rows, jacobian_motion, tangent_model
@@ -305,13 +306,17 @@ class Refinement:
         model = tangent_model(
             self.hand, state.q, self.pose, state.xi, state.obj, state.contacts, self.detector
         )
+        nq = self.hand.nq
+        riding = grasp_motion(state.grasp)  # q moves, the contacts ride their links
+        dc, dn = model.C.transpose(2, 0, 1), model.D.transpose(2, 0, 1)
+        slide_c, slide_n = dc.copy(), dn.copy()
+        slide_c[:nq] -= riding.positions
+        slide_n[:nq] -= riding.normals
+        dJ = jacobian_motion(model, state.contacts.contacts, slide_c, slide_n)
+        if riding.jacobian is not None:
+            dJ[:nq] += riding.jacobian
         names = tuple(self.hand.joint_names) + tuple(d.name for d in self.pose.dofs)
-        motion = GraspMotion.from_arrays(
-            model.C.transpose(2, 0, 1),
-            model.D.transpose(2, 0, 1),
-            jacobian_motion(model, state.contacts.contacts),
-            names,
-        )
+        motion = GraspMotion.from_arrays(dc, dn, dJ, names)
         self.gradients += 1
         result = quality_gradient(
             state.grasp, *self.quality_args, motion=motion, y0=_warm(state.result, state.grasp)

@@ -17,15 +17,16 @@ dN = W dc along the surface: (I − N Nᵀ)/R on a sphere, 0 on a face). To firs
   ċ = V_o(c) ξ̇ + ċ_rel, and the normal turns with the object and the curvature,
   ṅ = [N]× ω ξ̇ − W ċ_rel.
 
-The grasp's J depends on x too (:func:`jacobian_motion`): q changes a contact's rows at a
-fixed point (the closed-form kinematic Hessian of :func:`link_twists`), and the point sliding
-by δc on its link changes them by ∂J_c/∂c δc = −[δc]× J_ω (a frictionless contact's row
-nᵀJ_c and a soft finger's torsion row nᵀJ_ω turn with the normal as well). The motion
-(ċ, ṅ, J̇) along each coordinate of x is a :class:`~prehensile.GraspMotion`, and
-:func:`~prehensile.quality_gradient` gives ∇_x f along it (envelope theorem, adjoint form).
-The ascent direction is ∇_x f projected onto the null space of A (contacts kept to first
-order) and of the joint limits that are active (:func:`ascent_direction`); the refiner's
-re-closing then restores the contacts exactly.
+The grasp's J depends on x too. Riding its link, a contact's rows change with q as
+:func:`~prehensile.grasp_motion` gives them (Pinocchio's kinematic Hessians, the contacts
+and normals fixed in their links); the rolling and sliding above differ from riding the
+link by δc = ċ − J_c q̇ and δn = ṅ − ω_L × n, which change the rows by ∂J_c/∂c δc =
+−[δc]× J_ω (a frictionless contact's row nᵀJ_c and a soft finger's torsion row nᵀJ_ω turn
+with δn too: :func:`jacobian_motion`). The motion (ċ, ṅ, J̇) along each coordinate of x is
+a :class:`~prehensile.GraspMotion`, and :func:`~prehensile.quality_gradient` gives ∇_x f
+along it (envelope theorem, adjoint form). The ascent direction is ∇_x f projected onto the
+null space of A (contacts kept to first order) and of the active inequalities
+(:func:`ascent_direction`); the refiner's re-closing then restores the contacts exactly.
 """
 
 from __future__ import annotations
@@ -53,7 +54,7 @@ __all__ = [
     "curvature",
     "gap_rows",
     "jacobian_motion",
-    "link_twists",
+    "link_twist",
     "tangent_model",
 ]
 
@@ -82,8 +83,6 @@ class TangentModel:
         D: n x 3 x (nq + k): each normal's rate.
         Jc: n x 3 x nq: the velocity of each contact's link at the contact point.
         Jw: n x 3 x nq: the angular velocity of each contact's link.
-        dJc: n x nq x 3 x nq: ∂Jc/∂q_l at the fixed world point (index l second).
-        dJw: n x nq x 3 x nq: ∂Jw/∂q_l.
     """
 
     A: FloatArray
@@ -91,8 +90,6 @@ class TangentModel:
     D: FloatArray
     Jc: FloatArray
     Jw: FloatArray
-    dJc: FloatArray
-    dJw: FloatArray
 
 
 def curvature(obj: GraspObject, c: FloatArray, N: FloatArray) -> FloatArray:
@@ -126,29 +123,15 @@ def ball_radius(scene: HandCollision, geometry: str) -> float:
     return 0.0
 
 
-def link_twists(hand: Hand, link: str) -> tuple[FloatArray, FloatArray]:
-    """The link's WORLD-frame Jacobian (6 x nq) and its derivatives (nq x 6 x nq) in q.
+def link_twist(hand: Hand, link: str) -> FloatArray:
+    """The link's WORLD-frame Jacobian w.r.t. the actuated DoF (6 x nq), linear part first.
 
-    After ``pin.computeJointJacobians``. The WORLD Jacobian's column i is joint i's twist
-    S_i (linear part first, at the world origin); it changes only with the joints before it
-    on the link's chain, ∂S_i/∂v_j = S_j × S_i (the motion cross product, j a strict
-    ancestor of i), which is the closed form of Pinocchio's kinematic Hessian in the WORLD
-    frame. Through the coupling v = S z: J = J_full S, ∂J/∂z_l = Σ_j ∂J_full/∂v_j S_jl S.
+    After ``pin.computeJointJacobians``: the twist at the world origin, so that the velocity
+    of the link's point x is J_v − [x]× J_ω.
     """
-    model, data = hand.model, hand.data
-    joint = model.frames[hand.frame_id(link)].parentJoint
-    Jf = np.asarray(pin.getJointJacobian(model, data, joint, _WORLD)).reshape(6, -1)
-    chain = [int(model.joints[j].idx_v) for j in model.supports[joint] if int(j) > 0]
-    nv = Jf.shape[1]
-    dJf = np.zeros((nv, 6, nv))
-    for a, j in enumerate(chain):
-        v_j, w_j = Jf[:3, j], Jf[3:, j]
-        for i in chain[a + 1 :]:
-            dJf[j, :3, i] = np.cross(w_j, Jf[:3, i]) + np.cross(v_j, Jf[3:, i])
-            dJf[j, 3:, i] = np.cross(w_j, Jf[3:, i])
-    S = hand.coupling
-    dJ = np.einsum("jrc,jl->lrc", dJf, S) @ S
-    return Jf @ S, dJ
+    joint = hand.model.frames[hand.frame_id(link)].parentJoint
+    J = np.asarray(pin.getJointJacobian(hand.model, hand.data, joint, _WORLD)).reshape(6, -1)
+    return J @ hand.coupling
 
 
 def tangent_model(
@@ -166,15 +149,14 @@ def tangent_model(
     A = np.zeros((n, nq + k))
     C, D = np.zeros((n, 3, nq + k)), np.zeros((n, 3, nq + k))
     Jcs, Jws = np.zeros((n, 3, nq)), np.zeros((n, 3, nq))
-    dJcs, dJws = np.zeros((n, nq, 3, nq)), np.zeros((n, nq, 3, nq))
     pin.computeJointJacobians(hand.model, hand.data, hand.q_full(q))
     Vl, Vw = pose.velocities(xi)
     p = obj.position
-    cache: dict[str, tuple[FloatArray, FloatArray]] = {}
+    cache: dict[str, FloatArray] = {}
     for i, d in enumerate(detected):
         if d.link not in cache:
-            cache[d.link] = link_twists(hand, d.link)
-        J6, dJ6 = cache[d.link]
+            cache[d.link] = link_twist(hand, d.link)
+        J6 = cache[d.link]
         Jv, Jw = J6[:3], J6[3:]
         c = np.asarray(d.point, dtype=float)
         N = -np.asarray(d.normal, dtype=float)
@@ -193,36 +175,30 @@ def tangent_model(
         D[i] = -W @ slide
         D[i][:, nq:] += skew(N) @ Vw
         Jcs[i], Jws[i] = Jv - skew(c) @ Jw, Jw
-        dJcs[i] = dJ6[:, :3] - np.einsum("ab,lbq->laq", skew(c), dJ6[:, 3:])
-        dJws[i] = dJ6[:, 3:]
-    return TangentModel(A, C, D, Jcs, Jws, dJcs, dJws)
+    return TangentModel(A, C, D, Jcs, Jws)
 
 
-def jacobian_motion(model: TangentModel, contacts: Sequence[Contact]) -> FloatArray:
-    """(nq + k, m, nq): dJ/dx_l, J's rows along each coordinate of x = (q, ξ).
+def jacobian_motion(
+    model: TangentModel, contacts: Sequence[Contact], dc: FloatArray, dn: FloatArray
+) -> FloatArray:
+    """(k, m, nq): how J's rows change, q fixed, as contact i moves by dc[l, i], turns by dn[l, i].
 
-    A contact point moving by δc = C δx on its link changes its rows by
-    ∂J_c/∂c δc = −[δc]× J_ω, and q changes them at the fixed point by ∂J_c/∂q; the rows that
-    project on the normal (frictionless nᵀJ_c, a soft finger's torsion nᵀJ_ω) turn with it,
-    δn = D δx. Rows in J's order: contact by contact, 3 for a point with friction, 1 for a
-    frictionless contact, 4 for a soft finger.
+    A contact point moving by δc on its link changes its rows by ∂J_c/∂c δc = −[δc]× J_ω;
+    the rows that project on the normal (frictionless nᵀJ_c, a soft finger's torsion
+    nᵀJ_ω) turn with it, by δnᵀJ_c and δnᵀJ_ω. Rows in J's order: contact by contact, 3 for
+    a point with friction, 1 for a frictionless contact, 4 for a soft finger.
     """
-    nq = model.Jc.shape[2]
-    k = model.C.shape[2]
+    k = dc.shape[0]
     blocks = []
     for i, contact in enumerate(contacts):
         Jw, Jc = model.Jw[i], model.Jc[i]
         n = np.asarray(contact.normal, dtype=float)
-        dc, dn = model.C[i].T, model.D[i].T  # (k, 3)
-        dJc = np.stack([-skew(dc[j]) @ Jw for j in range(k)])  # (k, 3, nq)
-        dJw = np.zeros((k, 3, nq))
-        dJc[:nq] += model.dJc[i]
-        dJw[:nq] += model.dJw[i]
+        dJc = np.stack([-skew(dc[j, i]) @ Jw for j in range(k)])  # (k, 3, nq)
         if contact.model == "frictionless":
-            rows = dn @ Jc + np.einsum("a,laq->lq", n, dJc)
+            rows = dn[:, i] @ Jc + np.einsum("a,laq->lq", n, dJc)
             blocks.append(rows[:, None, :])
         elif contact.model == "soft_finger":
-            torsion = dn @ Jw + np.einsum("a,laq->lq", n, dJw)
+            torsion = dn[:, i] @ Jw
             blocks.append(np.concatenate([dJc, torsion[:, None, :]], axis=1))
         else:
             blocks.append(dJc)
@@ -246,7 +222,7 @@ def gap_rows(
     rows = np.zeros((len(near), hand.nq + pose.size))
     Vl, Vw = pose.velocities(xi)
     for i, (link, x, N) in enumerate(near):
-        J6, _ = link_twists(hand, link)
+        J6 = link_twist(hand, link)
         J_x = J6[:3] - skew(x) @ J6[3:]
         V_x = Vl - skew(x - obj.position) @ Vw
         rows[i] = N @ np.hstack([J_x, -V_x])
