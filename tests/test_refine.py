@@ -302,6 +302,12 @@ def test_bad_input_is_refused_with_a_typed_error_naming_it(allegro_grasp):
         ph.refine_grasp(hand, q0, ball, step=-1.0)
     with pytest.raises(InvalidInputError, match="max_iterations"):
         ph.refine_grasp(hand, q0, ball, max_iterations=0)
+    with pytest.raises(InvalidInputError, match="direction"):
+        ph.refine_grasp(hand, q0, ball, direction=np.zeros(hand.nq))
+    with pytest.raises(InvalidInputError, match="twice"):
+        ph.refine_grasp(hand, q0, ball, pose_dofs=["x", ph.PoseDof.about("translation", [2, 0, 0])])
+    with pytest.raises(InvalidInputError, match="friction"):
+        ph.refine_grasp(hand, q0, ball, friction=-1.0)
 
 
 def test_example_script_writes_before_and_after_snapshots(tmp_path):

@@ -7,8 +7,10 @@ while every contact stays on the object's surface, the joints within their limit
 hand geometry inside the object. Each iteration:
 
 1. the ascent direction: the objective's gradient in x = (q, ξ) through the contacts'
-   first-order motion, projected so that every contact keeps touching and no DoF leaves an
-   active limit (:mod:`prehensile.hands.refine_direction`);
+   first-order motion (:func:`~prehensile.quality_gradient` along a
+   :class:`~prehensile.GraspMotion`), projected so that every contact keeps touching, no
+   other link within :data:`NEAR_GAP` of the object closes on it and no DoF leaves an active
+   limit (:mod:`prehensile.hands.refine_direction`);
 2. a backtracking line search along it: each trial x + t u is projected back onto the
    constraints, q clipped to its limits, the object placed at ξ, the fingers opened along
    the closing direction and closed onto the object again (:func:`~prehensile.close_hand`:
@@ -141,7 +143,8 @@ def refine_grasp(
             (translations along the object's initial axes, m), ``"rx"``, ``"ry"``, ``"rz"``
             (rotations about them through its origin, rad), or :class:`PoseDof`; none if
             None (only q moves).
-        objective: ``"quality"``: 1/V̄ of Section 4 (:func:`~prehensile.quality_index`).
+        objective: ``"quality"``: 1/V̄ of Section 4 (:func:`~prehensile.quality_index`),
+            the one objective offered (:data:`OBJECTIVES`).
         f_min: Minimum normal force of the index (its default if None).
         f_max: Maximum contact force of the index.
         kappa: κ of the index.

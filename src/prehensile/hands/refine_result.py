@@ -87,12 +87,12 @@ class RefineResult:
 
     Attributes:
         path: The accepted iterates, the start first.
-        objective: ``"quality"`` (1/V̄ of Section 4) or ``"capacity"``.
+        objective: ``"quality"`` (1/V̄ of Section 4).
         pose_dofs: The names of the free pose coordinates.
         reason: Why the ascent stopped (:data:`StopReason`).
         grasp: The final grasp (hand, q, contacts, the object where it ended).
         quality: The objective's own result at the final grasp (a
-            :class:`~prehensile.QualityResult` or a :class:`~prehensile.CapacityResult`).
+            :class:`~prehensile.QualityResult`).
         obj: The object at its final pose.
         evaluations: Trial grasps closed onto the object (the line searches' trials).
         gradients: Gradients of the objective taken (one per iteration).
