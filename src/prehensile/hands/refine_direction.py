@@ -6,7 +6,9 @@ ball of radius ρ fixed on its link (ρ = 0 for a corner or an edge of the hand'
 a sphere's or a capsule's radius), centred at s = c + ρ N, with c the contact point on the
 object, N = −n the object's outward normal and W its curvature at c (the shape operator,
 dN = W dc along the surface: (I − N Nᵀ)/R on a sphere, 0 on a face). To first order
-(Montana's contact kinematics, for a ball on a surface):
+(Montana's contact kinematics, for a ball on a surface; a capsule is taken as the ball of
+its radius and a flat pad as a corner, first-order approximations there that only the
+direction uses: the line search measures every trial on re-closed contacts):
 
 * the centre moves relative to the object by ṡ_rel = J_s q̇ − V_o(s) ξ̇ (J_s = J_v − [s]× J_ω
   the velocity of the link's point s from its WORLD-frame Jacobian; V_o(x) ξ̇ the object's
