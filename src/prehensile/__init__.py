@@ -40,6 +40,9 @@ from .hands.grasp_derivatives import grasp_motion
 from .hands.hand import Hand
 from .hands.loading import load_hand
 from .hands.objects import Box, Capsule, ConvexHull, Cylinder, GraspObject, Mesh, Sphere
+from .hands.refine import refine_grasp
+from .hands.refine_pose import PoseDof
+from .hands.refine_result import RefineIterate, RefineResult
 from .model.contact import CONTACT_MODELS, Contact, ContactModel, ContactPatch
 from .model.grasp import Grasp
 from .model.grasp_matrix import constraint_matrix, grasp_matrix
@@ -130,12 +133,15 @@ __all__ = [
     "OutputError",
     "PartialForceClosureResult",
     "PenetrationError",
+    "PoseDof",
     "PrehensileError",
     "PrehensileWarning",
     "QualityGradient",
     "QualityGradientBatch",
     "QualityResult",
     "QualitySettings",
+    "RefineIterate",
+    "RefineResult",
     "Result",
     "SolverError",
     "SpecError",
@@ -172,6 +178,7 @@ __all__ = [
     "quality_gradient",
     "quality_gradient_batch",
     "quality_index",
+    "refine_grasp",
     "snapshot",
     "sweep",
     "wrench_space",
