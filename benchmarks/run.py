@@ -40,6 +40,7 @@ import analysis_targets
 import common
 import gradient_targets
 import scaling
+import startup_targets
 import targets
 from common import MissingTool, Row, VerdictMismatch
 
@@ -60,6 +61,7 @@ SECTIONS: tuple[tuple[str, Callable[[bool], list[Row]]], ...] = (
     ("Example 6 sweep", targets.sweep_rows),
     ("loads", targets.loads_rows),
     ("gradients", gradient_targets.gradient_rows),
+    ("start-up", startup_targets.startup_rows),
 )
 
 
