@@ -4,12 +4,12 @@ The cases: the "billion laughs" YAML, a 50 MB file, nesting 3,000 to 100,000 dee
 integers, magnitudes that overflow the analysis, repeated keys, and the other grasp-file
 failures of issue 19. Each runs the command line's entry point exactly as
 ``python -m prehensile analyse FILE`` does (``runpy`` on the package's ``__main__``) in a
-process of its own whose address space is capped at what ``import prehensile`` needs plus
-256 MB, with a 20 s wall-time bound. Importing prehensile takes about 2 s of CPU, so the
-processes are forked from one interpreter that has imported it (its ``VmPeak`` is the
-baseline), and three of the cases also run as a fresh ``python -m prehensile`` under the same
-cap. In-process tests below cover the loader's other refusals and the YAML 1.2 reading of
-numbers.
+process of its own whose address space is capped at what importing the command line needs
+(``import prehensile.outputs.cli``: every library an analysis uses) plus 256 MB, with a 20 s
+wall-time bound. That import takes about 2 s of CPU, so the processes are forked from one
+interpreter that has made it (its ``VmPeak`` is the baseline), and three of the cases also
+run as a fresh ``python -m prehensile`` under the same cap. In-process tests below cover the
+loader's other refusals and the YAML 1.2 reading of numbers.
 """
 
 from __future__ import annotations
@@ -36,17 +36,17 @@ from prehensile.outputs.document_loader import (
 from prehensile.outputs.grasp_builder import build_grasp
 from prehensile.outputs.grasp_file import load_spec
 
-#: Address space a run may use above the baseline of ``import prehensile``.
+#: Address space a run may use above the baseline of ``import prehensile.outputs.cli``.
 HEADROOM = 256 * 2**20
 #: Wall-time bound of one run.
 TIMEOUT = 20.0
-#: The forking runner: imports prehensile, reports its VmPeak and VmHWM, then for each line
+#: The forking runner: imports the command line, reports its VmPeak and VmHWM, then for each line
 #: of stdin (JSON: file, stdout path, stderr path) forks a child that caps its address space
 #: and runs ``python -m prehensile analyse FILE`` as runpy does, and answers with JSON (exit
 #: code, seconds, peak RSS in bytes).
 RUNNER = f"""
 import json, os, resource, runpy, signal, sys, time
-import prehensile
+import prehensile.outputs.cli
 status = dict(line.split(":", 1) for line in open("/proc/self/status"))
 peak, rss = (int(status[k].split()[0]) * 1024 for k in ("VmPeak", "VmHWM"))
 print(json.dumps([peak, rss]), flush=True)
@@ -191,7 +191,7 @@ class Run:
 
 @dataclass(frozen=True)
 class Runs:
-    baseline: tuple[int, int]  # VmPeak and VmHWM of ``import prehensile``, bytes
+    baseline: tuple[int, int]  # VmPeak and VmHWM of ``import prehensile.outputs.cli``, bytes
     forked: dict[str, tuple[Path, Run]]
     fresh: dict[str, tuple[Path, Run]]
 
@@ -305,7 +305,8 @@ def test_hostile_file_is_refused_by_a_fresh_interpreter(hostile, name):
 def test_hostile_runs_stay_within_memory_and_time(hostile):
     peak, rss = hostile.baseline
     print(
-        f"\nbaseline (import prehensile): VmPeak {peak / 2**20:.0f} MiB, RSS {rss / 2**20:.0f} MiB"
+        f"\nbaseline (import prehensile.outputs.cli): VmPeak {peak / 2**20:.0f} MiB, "
+        f"RSS {rss / 2**20:.0f} MiB"
     )
     runs = [(name, "forked", run) for name, (_, run) in hostile.forked.items()]
     runs += [(name, "fresh", run) for name, (_, run) in hostile.fresh.items()]
