@@ -13,8 +13,6 @@ from pathlib import Path
 import coal
 import numpy as np
 from numpy.typing import NDArray
-from scipy.spatial import ConvexHull as _QHull
-from scipy.spatial import QhullError
 
 from ..errors import InvalidInputError, MeshError
 
@@ -78,8 +76,10 @@ def convex_hull(
     points: NDArray[np.float64], label: str
 ) -> tuple[NDArray[np.float64], NDArray[np.int64], NDArray[np.float64]]:
     """Corners, outward triangles and facet planes (n·p + b ≤ 0 inside) of a point set."""
+    from scipy.spatial import ConvexHull, QhullError  # deferred: only hulls need it
+
     try:
-        hull = _QHull(points)
+        hull = ConvexHull(points)
     except (QhullError, ValueError) as exc:
         first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
         raise InvalidInputError(

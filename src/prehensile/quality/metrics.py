@@ -30,7 +30,6 @@ from typing import Any, Literal
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.spatial import ConvexHull, QhullError
 
 from ..errors import InvalidInputError
 from ..model.grasp import Grasp
@@ -256,6 +255,8 @@ def _hull_epsilon(points: NDArray[np.float64]) -> tuple[float, float]:
 
 def _qhull_epsilon(points: NDArray[np.float64]) -> tuple[float, float]:
     """ε and volume of conv(points) by qhull (through scipy); (0, 0) if qhull finds it flat."""
+    from scipy.spatial import ConvexHull, QhullError  # deferred: rarely needed, slow to import
+
     try:
         hull = ConvexHull(points)
     except QhullError:
