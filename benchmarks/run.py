@@ -39,6 +39,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import analysis_targets
 import common
 import gradient_targets
+import load_shapes
 import scaling
 import startup_targets
 import targets
@@ -60,6 +61,7 @@ SECTIONS: tuple[tuple[str, Callable[[bool], list[Row]]], ...] = (
     ("analyse", targets.analyse_rows),
     ("Example 6 sweep", targets.sweep_rows),
     ("loads", targets.loads_rows),
+    ("loads, every call shape", load_shapes.load_shape_rows),
     ("gradients", gradient_targets.gradient_rows),
     ("start-up", startup_targets.startup_rows),
 )
