@@ -28,19 +28,36 @@ by stationarity in s (−vᵀp_w1 = 1, v = λ − J(ν⁺ − ν⁻) the contact
   at r adds f × u_m − κ_f × β_m to ds*/dr (u_m, β_m the moment parts) and a frictionless
   contact's or a soft finger's normal enters G too.
 
-J and K are held fixed (the object-centric case: the hand's Jacobian and stiffness as they
-are; K of the default model depends on J alone); G and E follow the contacts. Normals'
-gradients are tangent to the unit sphere: the derivative along n ← (n + ε t)/‖n + ε t‖ is
-the gradient's dot product with t.
+For the contacts' gradients J is held fixed (the object-centric case: the hand's Jacobian
+as it is), and so is K unless a stiffness model makes it depend on the normals; G and E
+follow the contacts. Normals' gradients are tangent to the unit sphere: the derivative
+along n ← (n + ε t)/‖n + ε t‖ is the gradient's dot product with t.
+
+Along a motion (a :class:`~prehensile.GraspMotion`: dc/dθ, dn/dθ, dJ/dθ, e.g. the hand's
+joints with the contacts riding their links, :func:`prehensile.grasp_motion`), J moves too,
+and with it the torque rows, the controllable internal forces and, for a stiffness model,
+K = (Ks⁻¹ + J Kq⁻¹ Jᵀ)⁻¹ (:mod:`prehensile.model.stiffness`). The same Lagrangian gives
+
+    ∂L/∂J = −p νᵀ − κ αᵀ + ∇_J(κᵀ C p),   ν = ν⁺ − ν⁻,
+
+the first from the torque rows ν⁺ᵀ(τmax − Jᵀp) + ν⁻ᵀ(τmax + Jᵀp), the second from the
+constraint C p ⊥ N(G) ∩ N(Jᵀ) (written Bᵀ C p = 0 with B a basis of the passive forces; B
+moves with [G; Jᵀ] as dB = −[G; Jᵀ]⁺ [dG; dJᵀ] B, which with C p = Gᵀβ + Jα gives the
+−β κᵀ of ∂L/∂G and this −κ αᵀ), the third from C moving with J (κᵀ J = 0 leaves
+κ (Kq⁻¹ Jᵀp)ᵀ; :mod:`prehensile.model.motion_adjoint`); a model's Ks⁻¹(n) adds
+∇_n(κᵀ Ks⁻¹ p) to the normals. Then ds*/dθ = Σ_i (∇_r_i·dc_i + ∇_n_i·dn_i) + ⟨∂L/∂J, dJ⟩.
+On a defective hand whose J is rank-deficient, dim(R(J) + R(Gᵀ)) stays constant along the
+motion only when Bᵀ dJ N(J) = 0 (else a passive force becomes controllable: the capacity
+may jump), checked to :data:`MOTION_RTOL` (``"controllable_dimension"`` otherwise).
 
 Where s* is not differentiable, the result says why instead of giving a number: the status
 is not ``"bounded"`` or s* = 0, the optimum is degenerate (a tie of active constraints, a
 dual or primal optimum that is not unique, not strictly complementary), the grasp has
 equalities (a point contact with μ = 0 or a zero effort limit, not handled), or — for the
 contacts and the load only — rank G < d (a small move takes the load out of R(G): capacity
-0), the dimension of F_hc may change (R(J) ∩ R(Gᵀ) ≠ {0} on a defective hand), or E was
-given without a stiffness. The gradients that remain valid (effort limits, friction) are
-still given then.
+0), the dimension of F_hc may change (R(J) ∩ R(Gᵀ) ≠ {0} on a defective hand, or the
+motion makes a passive force controllable), or E was given without a stiffness. The
+gradients that remain valid (effort limits, friction) are still given then.
 """
 
 from __future__ import annotations
@@ -53,8 +70,16 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..errors import InvalidInputError
 from ..model.grasp import Grasp
+from ..model.grasp_motion import GraspMotion
+from ..model.motion_adjoint import (
+    check_motion,
+    checked_compliance,
+    contact_compliance_adjoint,
+    joint_compliance_adjoint,
+)
+from ..model.stiffness import Stiffness
 from ..numerics.jsonable import jsonable
-from ..numerics.linalg import RANK_RTOL, TINY, normalised_wrenches, rank, svd
+from ..numerics.linalg import RANK_RTOL, TINY, normalised_wrenches, rank, svd, svd_nullspace
 from .capacity import load_capacity
 from .capacity_gradient_kkt import Optimum, lstsq, polish
 from .capacity_result import CapacityResult
@@ -72,6 +97,10 @@ SPLIT_RTOL = 1e-8
 #: Directions whose capacities are within this fraction of the worst one tie with it: the
 #: worst capacity (a minimum over directions) is then not differentiable.
 TIE_RTOL = 1e-8
+#: A motion keeps dim(R(J) + R(Gᵀ)) when ``|Bᵀ dJ_l N(J)|`` is below this fraction of
+#: ``|dJ_l|`` (B, N(J) orthonormal): zero but for rounding (a column of J that no contact
+#: moves, and that the motion leaves zero).
+MOTION_RTOL = 1e-9
 
 
 @dataclass(frozen=True, eq=False)
@@ -100,6 +129,10 @@ class CapacityGradient:
         normals: ds*/dn_i tangent to the unit sphere, n x 3 (n x 2).
         friction: ds*/dμ_i (n,), 0 for frictionless contacts.
         torsional_friction: ds*/dμ_t,i (n,), 0 but for soft fingers.
+        jacobian: ds*/dJ (m x q), contacts fixed, K moving with J for a stiffness model
+            (module docstring); None for a grasp without J.
+        parameters: ds*/dθ (k,) along the motion's parameters, or None without one.
+        parameter_names: The motion's parameter names (empty without one).
         conditions: What was measured: ``kkt_residual``, ``complementarity``,
             ``dual_sigma``, ``primal_sigma`` (see
             :mod:`~prehensile.quality.capacity_gradient_kkt`), ``tie_gap`` at the top.
@@ -117,6 +150,9 @@ class CapacityGradient:
     normals: FloatArray | None = None
     friction: FloatArray | None = None
     torsional_friction: FloatArray | None = None
+    jacobian: FloatArray | None = None
+    parameters: FloatArray | None = None
+    parameter_names: tuple[str, ...] = ()
     conditions: dict[str, float] = field(default_factory=dict)
     directions: tuple[CapacityGradient, ...] = ()
 
@@ -135,6 +171,9 @@ class CapacityGradient:
                 "normals": self.normals,
                 "friction": self.friction,
                 "torsional_friction": self.torsional_friction,
+                "jacobian": self.jacobian,
+                "parameters": self.parameters,
+                "parameter_names": list(self.parameter_names),
                 "conditions": self.conditions,
                 "directions": [d.to_dict() for d in self.directions],
             }
@@ -147,6 +186,8 @@ def capacity_gradient(
     load: Load | ArrayLike,
     effort_limits: ArrayLike | None = None,
     *,
+    motion: GraspMotion | None = None,
+    stiffness: ArrayLike | Stiffness | None = None,
     settings: GripSettings | None = None,
 ) -> CapacityGradient:
     """ds*/dθ of the load capacity (module docstring), for every direction of the load.
@@ -156,9 +197,16 @@ def capacity_gradient(
     multipliers; several grasps take one call each.
 
     Args:
-        grasp: The grasp (J and K held fixed; a grasp without K uses K = I).
+        grasp: The grasp (a grasp without K uses K = I).
         load: A :class:`Load` or wrenches, as :func:`~prehensile.load_capacity` takes them.
         effort_limits: τmax per actuated DoF, as :func:`~prehensile.load_capacity`.
+        motion: Derivatives of the contacts and of J along parameters θ (e.g.
+            :func:`prehensile.grasp_motion` for the hand's joints): gives ``parameters``.
+        stiffness: The stiffness the grasp was built with (as ``Hand.grasp`` takes it): a
+            :class:`~prehensile.Stiffness` (the default isotropic one if None), whose K
+            moves with J and the normals, or an m x m matrix, held constant. It matters
+            (and is checked against the grasp's K) only for a defective grasp (h < h0),
+            with a motion or a stiffness given; without either, K is held.
         settings: Tolerances and f_min (:class:`GripSettings`).
 
     Returns:
@@ -166,14 +214,18 @@ def capacity_gradient(
         ``directions``.
 
     Raises:
-        InvalidInputError: naming the argument, as :func:`~prehensile.load_capacity`.
+        InvalidInputError: naming the argument, as :func:`~prehensile.load_capacity`; a
+            motion that does not match the grasp (shapes), a stiffness that does not give
+            the grasp's K.
     """
     if not isinstance(grasp, Grasp):
         raise InvalidInputError(f"grasp must be a Grasp, got {type(grasp).__name__}")
+    if motion is not None:
+        check_motion(grasp, motion)
     s = DEFAULT_GRIP_SETTINGS if settings is None else settings
     result = load_capacity(grasp, load, effort_limits, settings=s)
     problem = GripProblem(grasp, effort_limits_of(grasp, effort_limits), "force", s)
-    model = _Model(grasp, problem)
+    model = _Model(grasp, problem, _stiffness_model(grasp, stiffness, motion), motion)
     forces = None
     if isinstance(load, Load) and load.mass is not None:
         forces = result.wrenches[:, : result.wrenches.shape[1] // 2]
@@ -196,12 +248,31 @@ def capacity_gradient(
     return replace(top, conditions=conditions, directions=each)
 
 
+def _stiffness_model(
+    grasp: Grasp, stiffness: ArrayLike | Stiffness | None, motion: GraspMotion | None
+) -> Stiffness | None:
+    """The stiffness model whose K moves with J and n, where it matters; None: K held."""
+    if grasp.J is None or grasp.K is None or grasp.h == grasp.h0:
+        return None  # F_hc = N(G) (or no stiffness at all): K plays no part
+    if motion is None and stiffness is None:
+        return None  # J fixed, and the default model's K does not depend on the normals
+    return checked_compliance(grasp, stiffness)[1]
+
+
 class _Model:
     """What the contacts' gradient needs from the grasp model, decided once per grasp."""
 
-    def __init__(self, grasp: Grasp, problem: GripProblem) -> None:
+    def __init__(
+        self,
+        grasp: Grasp,
+        problem: GripProblem,
+        stiffness: Stiffness | None = None,
+        motion: GraspMotion | None = None,
+    ) -> None:
         self.grasp = grasp
         self.problem = problem
+        self.stiffness = stiffness
+        self.motion = motion
         G, J = grasp.G, grasp.J
         self.reason: str | None = None
         self.B = np.zeros((grasp.m, 0))
@@ -226,6 +297,9 @@ class _Model:
         self.B = np.ascontiguousarray(Vt[r:].T)  # N(G) ∩ N(Jᵀ): the passive forces
         if self.B.shape[1] != grasp.h0 - grasp.h:
             self.reason = "controllable_dimension"
+        elif motion is not None and motion.jacobian is not None and self.B.shape[1]:
+            if _motion_grows_controllable(self.B, J, motion.jacobian):
+                self.reason = "controllable_dimension"
 
     def splits(
         self, v: FloatArray, p: FloatArray
@@ -323,9 +397,19 @@ def _gradients(
         if parts is None:
             reason = "not_converged"
         else:
-            u, kappa, beta, _ = parts
+            u, kappa, beta, alpha = parts
             out["positions"], g_normals = _through_G(grasp, u, p, beta, kappa)
+            stiff = model.stiffness
+            if stiff is not None:
+                g_normals += contact_compliance_adjoint(
+                    grasp.contacts, grasp.slices, stiff, kappa, p
+                )
             out["normals"] = _tangent(grasp, g_normals + cone_normals)
+            if grasp.J is not None:
+                out["jacobian"] = _through_J(grasp.J, stiff, p, nu_plus - nu_minus, kappa, alpha)
+            if model.motion is not None:
+                out["parameters"] = _along(model.motion, out)
+                out["parameter_names"] = model.motion.names
     return CapacityGradient(
         reason is None, reason or "", s, k, effort_limits=nu_plus + nu_minus,
         friction=d_friction, torsional_friction=d_torsion, conditions=opt.values, **out,
@@ -356,6 +440,41 @@ def _through_G(
             elif c.model == "soft_finger":
                 d_nrm[i] += x[3] * um
     return d_pos, d_nrm
+
+
+def _through_J(
+    J: FloatArray, stiffness: Stiffness | None, p: FloatArray, nu: FloatArray,
+    kappa: FloatArray, alpha: FloatArray,
+) -> FloatArray:  # fmt: skip
+    """∂L/∂J = −p νᵀ − κ αᵀ + ∇_J(κᵀ C p) (module docstring); κ = 0 on a hand not defective."""
+    out: FloatArray = -np.outer(p, nu)
+    if alpha.size:
+        out -= np.outer(kappa, alpha)
+    if stiffness is not None:
+        out += joint_compliance_adjoint(stiffness, J, kappa, p)
+    return out
+
+
+def _along(motion: GraspMotion, grads: dict[str, Any]) -> FloatArray:
+    """ds*/dθ_l = Σ_i (∇_r_i·dc_i + ∇_n_i·dn_i) + ⟨∂L/∂J, dJ_l⟩ for each parameter l."""
+    ds = np.einsum("nd,knd->k", grads["positions"], motion.positions)
+    ds += np.einsum("nd,knd->k", grads["normals"], motion.normals)
+    if motion.jacobian is not None and grads.get("jacobian") is not None:
+        ds += np.einsum("mq,kmq->k", grads["jacobian"], motion.jacobian)
+    out: FloatArray = ds
+    return out
+
+
+def _motion_grows_controllable(B: FloatArray, J: FloatArray, dJ: FloatArray) -> bool:
+    """Whether the motion makes a passive force controllable: Bᵀ dJ_l N(J) ≠ 0 for some l."""
+    null = svd_nullspace(J)[0]  # N(J), q x (q − rank J)
+    if not null.shape[1]:
+        return False  # J has full column rank: R(J) + R(Gᵀ) keeps its dimension
+    for dJ_l in dJ:
+        size = float(np.linalg.norm(dJ_l))
+        if float(np.linalg.norm(B.T @ dJ_l @ null)) > MOTION_RTOL * max(size, TINY):
+            return True
+    return False
 
 
 def _tangent(grasp: Grasp, g: FloatArray) -> FloatArray:
