@@ -1,13 +1,15 @@
-"""Better grasps, not only verdicts: :func:`refine_grasp` climbs the quality index.
+"""Better grasps, not only verdicts: :func:`refine_grasp` climbs the quality index or the capacity.
 
 From a grasp (a hand at q touching an object), the refiner raises the objective (the
-quality index 1/V̄ of Section 4) by moving the hand's DoF q and, optionally, a few of the
-object's pose coordinates ξ relative to the palm (:mod:`prehensile.hands.refine_pose`),
+quality index 1/V̄ of Section 4, or the capacity s* of a load,
+:mod:`prehensile.hands.refine_objective`) by moving the hand's DoF q and, optionally, a few
+of the object's pose coordinates ξ relative to the palm (:mod:`prehensile.hands.refine_pose`),
 while every contact stays on the object's surface, the joints within their limits and no
 hand geometry inside the object. Each iteration:
 
 1. the ascent direction: the objective's gradient in x = (q, ξ) through the contacts'
-   first-order motion (:func:`~prehensile.quality_gradient` along a
+   first-order motion (:func:`~prehensile.quality_gradient` or
+   :func:`~prehensile.capacity_gradient` along a
    :class:`~prehensile.GraspMotion`), projected so that every contact keeps touching, no
    other link within :data:`NEAR_GAP` of the object closes on it and no DoF leaves an active
    limit (:mod:`prehensile.hands.refine_direction`);
@@ -18,7 +20,8 @@ hand geometry inside the object. Each iteration:
    the contacts found again; a trial counts only when the same links touch as at the start,
    nothing penetrates, and the objective grows by Armijo's fraction of the slope;
 3. stop on a vanishing projected gradient, when no step down to ``min_step`` improves, on a
-   relative gain below ``rtol``, or after ``max_iterations``, with the reason.
+   relative gain below ``rtol``, where the objective has no gradient (with the gradient's
+   reason), or after ``max_iterations``, with the reason.
 """
 
 from __future__ import annotations
@@ -34,8 +37,8 @@ from ..errors import InvalidInputError, PenetrationError
 from ..model.grasp import Grasp
 from ..model.grasp_motion import GraspMotion
 from ..numerics.validation import summary
-from ..quality.index import QualityResult, quality_index
-from ..quality.index_gradient import quality_gradient
+from ..quality.grip_settings import GripSettings
+from ..quality.loads import Load
 from .closing import close_hand
 from .contact_options import ContactOptions
 from .contact_report import ContactReport
@@ -44,6 +47,7 @@ from .grasp_derivatives import grasp_motion
 from .hand import Hand
 from .objects import GraspObject
 from .refine_direction import ascent_direction, gap_rows, jacobian_motion, tangent_model
+from .refine_objective import CapacityObjective, QualityObjective
 from .refine_pose import PoseDof, PoseMap, pose_dofs_of
 from .refine_result import RefineIterate, RefineResult, StopReason
 
@@ -62,8 +66,8 @@ __all__ = [
 
 FloatArray = NDArray[np.float64]
 
-#: The objectives the refiner climbs.
-OBJECTIVES = ("quality",)
+#: The objectives the refiner climbs: the quality index 1/V̄, the capacity s* of a load.
+OBJECTIVES = ("quality", "capacity")
 
 #: Accepted steps at most.
 DEFAULT_MAX_ITERATIONS = 40
@@ -97,7 +101,9 @@ class State:
         obj: The object there.
         contacts: The contacts found there.
         grasp: The grasp of those contacts.
-        result: The objective's result.
+        result: The objective's result (a :class:`~prehensile.QualityResult` or a
+            :class:`~prehensile.CapacityResult`).
+        value: The objective.
     """
 
     q: FloatArray
@@ -105,12 +111,8 @@ class State:
     obj: GraspObject
     contacts: ContactReport
     grasp: Grasp
-    result: QualityResult
-
-    @property
-    def value(self) -> float:
-        """The objective."""
-        return float(self.result.value)
+    result: Any
+    value: float
 
 
 def refine_grasp(
@@ -123,6 +125,9 @@ def refine_grasp(
     f_min: float | None = None,
     f_max: float | None = None,
     kappa: float | None = None,
+    load: Load | ArrayLike | None = None,
+    effort_limits: ArrayLike | None = None,
+    grip_settings: GripSettings | None = None,
     max_iterations: int = DEFAULT_MAX_ITERATIONS,
     step: float = DEFAULT_STEP,
     min_step: float = DEFAULT_MIN_STEP,
@@ -132,7 +137,7 @@ def refine_grasp(
     detector: ContactDetector | None = None,
     **contact_options: Any,
 ) -> RefineResult:
-    """Raise a grasp's quality index by moving q and the object's free pose coordinates.
+    """Raise a grasp's quality index (or a load's capacity) by moving q and the object's pose.
 
     Args:
         hand: The hand.
@@ -143,11 +148,18 @@ def refine_grasp(
             (translations along the object's initial axes, m), ``"rx"``, ``"ry"``, ``"rz"``
             (rotations about them through its origin, rad), or :class:`PoseDof`; none if
             None (only q moves).
-        objective: ``"quality"``: 1/V̄ of Section 4 (:func:`~prehensile.quality_index`),
-            the one objective offered (:data:`OBJECTIVES`).
+        objective: ``"quality"``: 1/V̄ of Section 4 (:func:`~prehensile.quality_index`);
+            ``"capacity"``: the capacity s* of ``load`` (:func:`~prehensile.load_capacity`,
+            the worst of its directions), its gradient from the optimal duals
+            (:func:`~prehensile.capacity_gradient`; :data:`OBJECTIVES`).
         f_min: Minimum normal force of the index (its default if None).
         f_max: Maximum contact force of the index.
         kappa: κ of the index.
+        load: The load of ``objective="capacity"`` (a :class:`~prehensile.Load` or
+            wrenches about the object's origin): fixed in the world, a mass's centre of
+            mass riding the object (:mod:`~prehensile.hands.refine_objective`).
+        effort_limits: τmax per actuated DoF for the capacity (the hand's if None).
+        grip_settings: The capacity's :class:`~prehensile.GripSettings` (f_min, tolerances).
         max_iterations: Accepted steps at most.
         step: Length of the first trial step ‖Δx‖ (rad and m alike).
         min_step: The line search gives up below this step length.
@@ -166,8 +178,10 @@ def refine_grasp(
     Raises:
         InvalidInputError: naming the argument: an unknown objective or pose coordinate,
             an object that is not a prehensile object, a bad step or iteration bound, an
-            initial configuration where the hand does not touch the object, or a hand
-            with no closing direction.
+            initial configuration where the hand does not touch the object, a hand
+            with no closing direction, a capacity objective without a load (or a load,
+            effort limits or grip settings for the quality index), a bad load or effort
+            limits, or an initial grasp whose objective is undecided.
         ConfigurationError: for a q of the wrong size, not finite, or outside the limits.
         PenetrationError: if the hand penetrates the object at q.
     """
@@ -182,6 +196,7 @@ def refine_grasp(
         raise InvalidInputError(
             f"objective must be one of {', '.join(map(repr, OBJECTIVES))}, got {summary(objective)}"
         )
+    _objective_arguments(objective, load, effort_limits, grip_settings)
     _positive_int(max_iterations, "max_iterations")
     step = _positive(step, "step")
     min_step = _positive(min_step, "min_step")
@@ -191,9 +206,12 @@ def refine_grasp(
     opts = ContactOptions.of(options, contact_options)
     z0 = hand.check_configuration(q, opts.check_limits)
     rate = _closing_rate(hand, direction)
-    problem = Refinement(
-        hand, obj, pose_dofs_of(pose_dofs), opts, rate, detector, f_min, f_max, kappa
-    )
+    dofs = pose_dofs_of(pose_dofs)
+    goal = None
+    if objective == "capacity":
+        assert load is not None  # _objective_arguments refused a capacity without a load
+        goal = CapacityObjective(load, effort_limits, grip_settings, PoseMap(obj, dofs))
+    problem = Refinement(hand, obj, dofs, opts, rate, detector, f_min, f_max, kappa, goal)
     return problem.run(z0, int(max_iterations), step, min_step, rtol)
 
 
@@ -203,7 +221,8 @@ class Refinement:
     :func:`refine_grasp` makes one and calls :meth:`run`; :meth:`start`, :meth:`project`
     and :meth:`gradient` are its steps (a state at q, a trial put back on the constraints,
     the gradient and the gap rows), public so that a test can check the gradient against
-    the objective of re-closed grasps.
+    the objective of re-closed grasps. The objective is the quality index of f_min, f_max
+    and κ unless ``objective`` is given (:mod:`prehensile.hands.refine_objective`).
     """
 
     def __init__(
@@ -217,23 +236,26 @@ class Refinement:
         f_min: float | None,
         f_max: float | None,
         kappa: float | None,
+        objective: QualityObjective | CapacityObjective | None = None,
     ) -> None:
         self.hand = hand
         self.pose = PoseMap(obj, dofs)
         self.opts = opts
         self.rate = rate
         self.detector = detector or ContactDetector(hand)
-        self.quality_args = (f_min, f_max, kappa)
+        self.objective = QualityObjective(f_min, f_max, kappa) if objective is None else objective
         self.evaluations = 0
         self.gradients = 0
         self.links: tuple[str, ...] = ()
+        self.reason = ""  # why the last gradient was not given
 
     # ----------------------------------------------------------------- states
     def start(self, z0: FloatArray) -> State:
         """The initial state: the contacts found at z0 (no closing), the object at ξ = 0.
 
         Raises:
-            InvalidInputError: if nothing touches, or the index does not converge there.
+            InvalidInputError: if nothing touches, or the objective is undecided there (the
+                index does not converge, the capacity is not decided); a bad load.
             PenetrationError: if the hand is deeper than the tolerance inside the object.
         """
         xi = np.zeros(self.pose.size)
@@ -250,7 +272,9 @@ class Refinement:
         self.links = tuple(sorted(found.links))
         state = self._state(z0, xi, obj, found, None)
         if state is None:
-            raise InvalidInputError("q: the quality index does not converge at the initial grasp")
+            what = {"quality": "the quality index does not converge", "capacity":
+                    "the load capacity is undecided"}[self.objective.name]  # fmt: skip
+            raise InvalidInputError(f"q: {what} at the initial grasp")
         return state
 
     def _state(
@@ -259,16 +283,13 @@ class Refinement:
         xi: FloatArray,
         obj: GraspObject,
         found: ContactReport,
-        warm: QualityResult | None,
+        warm: Any,
     ) -> State | None:
         grasp = self.hand.grasp(z, found.contacts, object_origin=obj.position, obj=obj)
-        result = self._objective(grasp, warm)
-        if not result.converged:
+        result = self.objective.evaluate(grasp, obj, xi, warm)
+        if result is None:
             return None
-        return State(z, xi, obj, found, grasp, result)
-
-    def _objective(self, grasp: Grasp, warm: QualityResult | None) -> QualityResult:
-        return quality_index(grasp, *self.quality_args, y0=_warm(warm, grasp))
+        return State(z, xi, obj, found, grasp, result, self.objective.value(result))
 
     def project(self, state: State, dx: FloatArray) -> State | None:
         """The trial x + dx put back on the constraints, or None when it is infeasible."""
@@ -301,10 +322,12 @@ class Refinement:
     def gradient(self, state: State) -> tuple[FloatArray | None, FloatArray, FloatArray | None]:
         """(∇_x f, A, B): the objective's gradient, the contacts' and the near geometries' gaps.
 
-        ∇_x f is :func:`~prehensile.quality_gradient` along the contacts' first-order motion
-        in x (:mod:`prehensile.hands.refine_direction`), None where the index is not
-        differentiable; A the contacts' gap rows, B those of the geometries apart from the
-        object but within :data:`NEAR_GAP` of it (:meth:`near`), which must not close.
+        ∇_x f is the objective's gradient (:func:`~prehensile.quality_gradient`,
+        :func:`~prehensile.capacity_gradient`) along the contacts' first-order motion in x
+        (:mod:`prehensile.hands.refine_direction`), None where the objective is not
+        differentiable (:attr:`reason` then says why); A the contacts' gap rows, B those of
+        the geometries apart from the object but within :data:`NEAR_GAP` of it
+        (:meth:`near`), which must not close.
         """
         model = tangent_model(
             self.hand, state.q, self.pose, state.xi, state.obj, state.contacts, self.detector
@@ -321,13 +344,12 @@ class Refinement:
         names = tuple(self.hand.joint_names) + tuple(d.name for d in self.pose.dofs)
         motion = GraspMotion.from_arrays(dc, dn, dJ, names)
         self.gradients += 1
-        result = quality_gradient(
-            state.grasp, *self.quality_args, motion=motion, y0=_warm(state.result, state.grasp)
-        )
-        if not result.differentiable or result.parameters is None:
+        result = self.objective.gradient(state.grasp, motion, state.obj, state.xi, state.result)
+        self.reason = result.reason
+        if result.parameters is None:
             return None, model.A, None
         apart = gap_rows(self.hand, self.pose, state.xi, state.obj, self.near(state))
-        return np.asarray(result.parameters, dtype=float), model.A, apart
+        return result.parameters, model.A, apart
 
     def near(self, state: State) -> list[tuple[str, FloatArray, FloatArray]]:
         """The geometries of links apart from the object, within :data:`NEAR_GAP` of it.
@@ -390,7 +412,7 @@ class Refinement:
             step = max(min(2 * t, 1.0), min_step)
         return RefineResult(
             path=tuple(path),
-            objective="quality",
+            objective=self.objective.name,
             pose_dofs=tuple(d.name for d in self.pose.dofs),
             reason=reason,
             grasp=state.grasp,
@@ -399,6 +421,7 @@ class Refinement:
             evaluations=self.evaluations,
             gradients=self.gradients,
             tolerance=self.opts.tolerance,
+            detail=self.reason if reason == "not_differentiable" else "",
             _scene=self.detector,
         )
 
@@ -412,18 +435,33 @@ class Refinement:
         return RefineIterate(q, pose, xi, state.value, state.contacts, step)
 
 
-def _warm(previous: QualityResult | None, grasp: Grasp) -> QualityResult | None:
-    """The previous result as a warm start, if its contacts are laid out as the grasp's.
-
-    A trial can touch with another number of contacts than its start (a pad flush with a
-    face gives the corners of a patch, its edge two): the previous forces do not apply.
-    """
-    if previous is None:
-        return None
-    sizes = [f.size for f in previous.contact_forces]
-    return (
-        previous if sum(sizes) == grasp.G.shape[1] and len(sizes) == len(grasp.contacts) else None
-    )
+def _objective_arguments(
+    objective: str, load: object, effort_limits: object, grip_settings: object
+) -> None:
+    """A capacity objective has a load; the quality index takes no load arguments."""
+    if objective == "capacity":
+        if load is None:
+            raise InvalidInputError(
+                'load: objective="capacity" needs the load whose capacity is raised (a '
+                "ph.Load or wrenches)"
+            )
+        if grip_settings is not None and not isinstance(grip_settings, GripSettings):
+            raise InvalidInputError(
+                f"grip_settings must be GripSettings, got {summary(grip_settings)}"
+            )
+        return
+    given = [
+        name
+        for name, value in (
+            ("load", load), ("effort_limits", effort_limits), ("grip_settings", grip_settings)
+        )
+        if value is not None
+    ]  # fmt: skip
+    if given:
+        raise InvalidInputError(
+            f'{", ".join(given)}: only objective="capacity" takes them (the quality index '
+            "has f_min, f_max and kappa)"
+        )
 
 
 def _closing_rate(hand: Hand, direction: ArrayLike | None) -> FloatArray:

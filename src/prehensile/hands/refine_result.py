@@ -3,7 +3,8 @@
 :class:`RefineIterate` is one accepted grasp of the ascent (q, the object's pose, the
 objective, the contacts found there); :class:`RefineResult` holds the path, the improvement,
 why the ascent stopped, and the final grasp. Its :meth:`RefineResult.check` re-verifies the
-final grasp without trusting the refiner: the quality index's own certificate, every
+final grasp without trusting the refiner: the objective's own certificate (the quality
+index's, or every direction's of the capacity), every
 contact's distance to the object measured again with coal, the joints within their limits,
 no hand geometry inside the object, and an objective that did not decrease.
 """
@@ -30,9 +31,10 @@ FloatArray = NDArray[np.float64]
 
 #: Why the ascent stopped: the projected gradient vanished (``"stationary"``), no improving
 #: feasible step was found down to the smallest step (``"no_improvement"``), an accepted step
-#: gained less than the relative tolerance (``"small_improvement"``), the index has no
-#: gradient at the grasp (``"not_differentiable"``: :func:`~prehensile.quality_gradient`
-#: says why), or the iterations ran out (``"max_iterations"``).
+#: gained less than the relative tolerance (``"small_improvement"``), the objective has no
+#: gradient at the grasp (``"not_differentiable"``: :func:`~prehensile.quality_gradient` or
+#: :func:`~prehensile.capacity_gradient` says why, :attr:`RefineResult.detail`), or the
+#: iterations ran out (``"max_iterations"``).
 StopReason = Literal[
     "stationary", "no_improvement", "small_improvement", "not_differentiable", "max_iterations"
 ]
@@ -87,16 +89,20 @@ class RefineResult:
 
     Attributes:
         path: The accepted iterates, the start first.
-        objective: ``"quality"`` (1/V̄ of Section 4).
+        objective: ``"quality"`` (1/V̄ of Section 4) or ``"capacity"`` (the load's s*).
         pose_dofs: The names of the free pose coordinates.
         reason: Why the ascent stopped (:data:`StopReason`).
         grasp: The final grasp (hand, q, contacts, the object where it ended).
         quality: The objective's own result at the final grasp (a
-            :class:`~prehensile.QualityResult`).
+            :class:`~prehensile.QualityResult`, or a :class:`~prehensile.CapacityResult`
+            for the capacity).
         obj: The object at its final pose.
         evaluations: Trial grasps closed onto the object (the line searches' trials).
         gradients: Gradients of the objective taken (one per iteration).
         tolerance: The contact tolerance (m): every contact ends within it of the object.
+        detail: Why the objective has no gradient, for ``reason == "not_differentiable"``
+            (the gradient's own reason: ``"dual_not_unique"``, ``"zero_capacity"``, ...);
+            "" otherwise.
     """
 
     path: tuple[RefineIterate, ...]
@@ -109,6 +115,7 @@ class RefineResult:
     evaluations: int
     gradients: int
     tolerance: float
+    detail: str = ""
     _scene: HandCollision | None = field(default=None, repr=False)
 
     @property
@@ -220,6 +227,7 @@ class RefineResult:
                 "objective": self.objective,
                 "pose_dofs": self.pose_dofs,
                 "reason": self.reason,
+                "detail": self.detail,
                 "initial_value": self.initial_value,
                 "value": self.value,
                 "improvement": self.improvement,
