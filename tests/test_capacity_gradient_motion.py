@@ -266,6 +266,37 @@ def test_default_stiffness_moves_with_J_on_defective_grasps():
     assert max(k_terms) > K_TERM_MIN  # the test would see K's derivative missing
 
 
+def test_an_anisotropic_stiffness_moves_with_the_normals_and_J():
+    """K = (Ks⁻¹(n) + J Kq⁻¹ Jᵀ)⁻¹ of a stiffness model with k_n ≠ k_t and joint springs ≠ 1:
+    re-built with the same model at the moved contacts and J (K recomputed)."""
+    rng = np.random.default_rng(8)
+    model = ph.Stiffness(normal=3.0, tangential=0.5, torsional=2.0, joint=1.7)
+    errors = []
+    for _ in range(60):
+        g0 = random_grasp(rng)
+        g = ph.Grasp.from_matrices(g0.contacts, J=g0.J, K=model)
+        limits = rng.uniform(20.0, 60.0, size=g.J.shape[1])
+        load = rng.normal(size=6) * rng.uniform(0.2, 2.0)
+        motion = random_motion(g, rng)
+        grad = capacity_gradient(g, load, limits, motion=motion, stiffness=model)
+        if not grad.differentiable:
+            continue
+
+        def f(e, g=g, motion=motion, load=load, limits=limits):
+            return capacity(moved(g, motion, e, model), load, limits)
+
+        scale = max(
+            float(np.linalg.norm(grad.positions)) + float(np.linalg.norm(grad.jacobian)),
+            ZERO_FLOOR * grad.capacity,
+        )
+        err = relative_error(float(grad.parameters[0]), central(f, STEP), scale)
+        if not np.isnan(err):
+            errors.append(err)
+        if len(errors) >= 15:
+            break
+    assert len(errors) >= 12, len(errors)
+
+
 def test_jacobian_gradient_is_the_motion_of_J_alone():
     """``jacobian`` contracts with any dJ: a motion of J alone gives ⟨∂s*/∂J, dJ⟩."""
     rng = np.random.default_rng(5)

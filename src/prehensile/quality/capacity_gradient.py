@@ -54,10 +54,10 @@ Where s* is not differentiable, the result says why instead of giving a number: 
 is not ``"bounded"`` or s* = 0, the optimum is degenerate (a tie of active constraints, a
 dual or primal optimum that is not unique, not strictly complementary), the grasp has
 equalities (a point contact with μ = 0 or a zero effort limit, not handled), or — for the
-contacts and the load only — rank G < d (a small move takes the load out of R(G): capacity
-0), the dimension of F_hc may change (R(J) ∩ R(Gᵀ) ≠ {0} on a defective hand, or the
-motion makes a passive force controllable), or E was given without a stiffness. The
-gradients that remain valid (effort limits, friction) are still given then.
+contacts, the load, J and a motion only — rank G < d (a small move takes the load out of
+R(G): capacity 0), the dimension of F_hc may change (R(J) ∩ R(Gᵀ) ≠ {0} on a defective
+hand, or the motion makes a passive force controllable), or E was given without a
+stiffness. The gradients that remain valid (effort limits, friction) are still given then.
 """
 
 from __future__ import annotations
@@ -129,8 +129,9 @@ class CapacityGradient:
         normals: ds*/dn_i tangent to the unit sphere, n x 3 (n x 2).
         friction: ds*/dμ_i (n,), 0 for frictionless contacts.
         torsional_friction: ds*/dμ_t,i (n,), 0 but for soft fingers.
-        jacobian: ds*/dJ (m x q), contacts fixed, K moving with J for a stiffness model
-            (module docstring); None for a grasp without J.
+        jacobian: ds*/dJ (m x q), contacts fixed (module docstring): K moves with J on a
+            defective grasp when a motion or a stiffness model is given (the default model
+            with a motion alone), and is held otherwise; None for a grasp without J.
         parameters: ds*/dθ (k,) along the motion's parameters, or None without one.
         parameter_names: The motion's parameter names (empty without one).
         conditions: What was measured: ``kkt_residual``, ``complementarity``,
