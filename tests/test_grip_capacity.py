@@ -110,3 +110,19 @@ def test_allegro_capacity_over_100_orientations_is_certified():
     assert grip.held and grip.check()
     over = ph.optimal_grip(g, ph.Load(wrench=1.001 * r.upper_bound * r.wrenches[k]))
     assert over.status == "not_held" and over.check()
+
+
+@pytest.mark.parametrize("size", [1e-200, 1e-12, 1e12, 1e29])
+def test_the_capacity_is_that_of_the_loads_direction_whatever_its_size(jaw, size):
+    # s* is homogeneous of degree -1 in w: the closed form of the module docstring for a
+    # weight m g scaled by `size`, in two directions of different size (different norms)
+    a = np.radians([90.0, 30.0])
+    gravity = GRAVITY * np.column_stack([np.cos(a), -np.sin(a), np.zeros_like(a)])
+    gravity[1] *= 3.0
+    r = ph.load_capacity(jaw, ph.Load(mass=MASS * size, gravity=gravity), effort_limits=[TAU_MAX])
+    assert r.statuses == ("bounded", "bounded"), r.statuses
+    assert r.check(), r.check().message
+    weight = MASS * size * np.array([1.0, 3.0]) * GRAVITY
+    expected = (TAU_MAX - 2 * F_MIN) / (weight * (abs(np.cos(a)) + abs(np.sin(a)) / MU))
+    np.testing.assert_allclose(r.capacities, expected, rtol=RTOL)
+    assert r.worst_direction == int(np.argmin(expected))

@@ -84,7 +84,18 @@ def load_capacity(
     return _capacity(problem, W, s)
 
 
-def _capacity(problem: GripProblem, W: FloatArray, s: GripSettings) -> CapacityResult:
+def _capacity(problem: GripProblem, W_given: FloatArray, s: GripSettings) -> CapacityResult:
+    """Steps 1–4 on each direction's unit load w/‖w‖; :func:`_result` divides by ‖w‖.
+
+    s* of w is s* of w/‖w‖ divided by ‖w‖, and the stages' tolerances (the recession
+    system's, the bounds' closing) are for a unit load: a load of 1e-12 N or of 1e12 N has
+    the capacity of its direction, not a verdict of its size.
+    """
+    top = np.abs(W_given).max(axis=1, initial=0.0)
+    top = np.where(top > 0, top, 1.0)
+    unit = top * np.linalg.norm(W_given / top[:, None], axis=1)  # no underflow at 1e-200
+    unit = np.where(unit > 0, unit, 1.0)
+    W = W_given / unit[:, None]
     N, _ = W.shape
     m = problem.E.shape[0]
     q = problem.limits.size
@@ -112,7 +123,7 @@ def _capacity(problem: GripProblem, W: FloatArray, s: GripSettings) -> CapacityR
         if zero_dual is not None:
             for arr, v in zip(duals, zero_dual, strict=True):
                 arr[:] = v
-        return _result(problem, W, P1, out, None, steps, s)
+        return _result(problem, W, P1, out, None, steps, s, unit)
     zero_rows = problem.rows_for(np.zeros(W.shape[1]), np.zeros(m), 0.0, W[0])
     zero_grip = problem.forces(zero_rows, z0)[1]
     outside = frac > RANGE_RTOL
@@ -153,7 +164,7 @@ def _capacity(problem: GripProblem, W: FloatArray, s: GripSettings) -> CapacityR
         todo = live[np.array([v == "bounded" for v in verdicts], dtype=bool)]
         if todo.size:
             steps += _maximise(problem, P1, columns, y_unit, todo, z0, out, s)
-    return _result(problem, W, P1, out, zero_grip, steps, s)
+    return _result(problem, W, P1, out, zero_grip, steps, s, unit)
 
 
 def _zero_load(problem: GripProblem, params: FloatArray) -> tuple[FloatArray | None, int, Any, int]:
@@ -234,10 +245,17 @@ def _store(arrays: tuple[FloatArray, FloatArray, FloatArray], k: int, dual: Any)
 
 def _result(
     problem: GripProblem, W: FloatArray, P1: FloatArray, out: tuple[Any, ...],
-    zero_grip: FloatArray | None, steps: int, s: GripSettings,
+    zero_grip: FloatArray | None, steps: int, s: GripSettings, unit: FloatArray,
 ) -> CapacityResult:  # fmt: skip
-    """The :class:`CapacityResult`: the worst direction first by status, then by s_lo."""
+    """The :class:`CapacityResult` of the loads ``unit`` · W (W the unit loads solved).
+
+    The bounds s divide by ``unit``, the loads and recession directions multiply by it
+    (grips, duals and motions are the same); the worst direction is the first by status,
+    then by s_lo.
+    """
     statuses, s_lo, s_hi, grips, duals, recession, motions = out
+    s_lo, s_hi = s_lo / unit, s_hi / unit
+    W, P1, recession = (x * unit[:, None] for x in (W, P1, recession))
     rank = [(STATUS_ORDER.index(st), float(s_lo[k]), k) for k, st in enumerate(statuses)]
     worst = min(rank)[2]
     k = W.shape[1] // 2
@@ -264,6 +282,7 @@ def _result(
         zero_grip=zero_grip,
         iterations=steps,
         capacity_rtol=s.capacity_rtol,
+        load_norms=unit,
         _problem=problem,
         _loads=P1,
     )

@@ -24,8 +24,9 @@ FloatArray = NDArray[np.float64]
 CapacityStatus = Literal[
     "bounded", "unbounded", "zero_load_not_held", "outside_range", "marginal", "undecided"
 ]
-#: Besides ``capacity_rtol`` · s_hi, the bounds may differ by this much in s (a multiple of
-#: the load): a capacity of 0 is closed to 1e-12 of the load.
+#: Besides ``capacity_rtol`` · s_hi, the bounds may differ by this much in s ‖w‖ (a multiple
+#: of the unit load w/‖w‖, whatever the load's size): a capacity of 0 is closed to 1e-12 of
+#: the unit load.
 CAPACITY_ATOL = 1e-12
 #: The statuses from worst to best: the worst direction is the first by this order, then
 #: the smallest capacity.
@@ -63,6 +64,8 @@ class CapacityResult:
         zero_grip: A grip at s = 0 (m,), or None when the zero load is not held.
         iterations: Newton steps of the compiled stages.
         capacity_rtol: The tolerance the bounds were closed to (the settings').
+        load_norms: ‖w‖ per direction (1 for a zero load): the bounds were closed on the
+            unit loads w/‖w‖ (:data:`CAPACITY_ATOL` is in their units).
     """
 
     status: CapacityStatus
@@ -82,6 +85,7 @@ class CapacityResult:
     zero_grip: FloatArray | None
     iterations: int
     capacity_rtol: float = DEFAULT_GRIP_SETTINGS.capacity_rtol
+    load_norms: FloatArray | None = None
     _problem: GripProblem | None = field(default=None, repr=False)
     _loads: FloatArray | None = field(default=None, repr=False)
 
@@ -108,8 +112,12 @@ class CapacityResult:
         failed: list[tuple[int, str]] = []
         worst_gap = 0.0
         zero = np.zeros(data.E.shape[0])
+        norms = (
+            np.linalg.norm(self.wrenches, axis=1) if self.load_norms is None else self.load_norms
+        )
         for k, status in enumerate(self.statuses):
             dual = tuple(d[k] for d in self.duals)
+            atol = CAPACITY_ATOL / max(float(norms[k]), 1e-300)
             if status == "bounded":
                 s_lo = float(self.capacities[k])
                 grip = check_grip(
@@ -122,7 +130,7 @@ class CapacityResult:
                     failed.append((k, grip.message))
                 elif not (ok and residual <= DUAL_RTOL and s_hi >= s_lo * (1 - 1e-12)):
                     failed.append((k, f"upper bound: residual {residual:.1e}, admissible {ok}"))
-                elif not (s_hi - s_lo <= rtol * s_hi + CAPACITY_ATOL):
+                elif not (s_hi - s_lo <= rtol * s_hi + atol):
                     failed.append((k, f"s_hi − s_lo = {s_hi - s_lo:.3g} > {rtol} s_hi"))
             elif status == "unbounded":
                 assert self.zero_grip is not None
