@@ -174,11 +174,18 @@ def test_loads_are_json_safe():
 
 
 @pytest.mark.parametrize(
-    ("count", "magnitude"), [(0, 9.81), (2.5, 9.81), ("3", 9.81), (3, 0.0), (3, -1.0), (3, np.nan)]
-)
+    ("count", "magnitude"),
+    [(0, 9.81), (2.5, 9.81), ("3", 9.81), (3, 0.0), (3, -1.0), (3, np.nan), (np.nan, 9.81),
+     (np.inf, 9.81), (-np.inf, 9.81)],
+)  # fmt: skip
 def test_bad_gravity_directions_are_refused(count, magnitude):
-    with pytest.raises(ph.InvalidInputError):
+    with pytest.raises(ph.InvalidInputError, match=r"count|magnitude"):
         ph.gravity_directions(count, magnitude=magnitude)
+
+
+def test_gravity_directions_planar_must_be_a_bool():
+    with pytest.raises(ph.InvalidInputError, match="planar"):
+        ph.gravity_directions(3, planar="no")  # type: ignore[arg-type]
 
 
 def test_one_effort_limit_applies_to_every_joint(jaw):

@@ -219,10 +219,16 @@ def gravity_directions(
 
     Raises:
         InvalidInputError: for a count that is not a positive integer (at most
-            ``MAX_COUNT``) or a magnitude that is not finite and > 0.
+            ``MAX_COUNT``), a ``planar`` that is not a bool, or a magnitude that is not
+            finite and > 0.
     """
-    if not (is_real_number(count) and int(count) == count and 1 <= count <= MAX_COUNT):
-        raise InvalidInputError(f"count = {summary(count)} must be an integer >= 1")
+    # 1 <= count <= MAX_COUNT first: it refuses NaN and inf before int() sees them
+    if not (is_real_number(count) and 1 <= count <= MAX_COUNT and int(count) == count):
+        raise InvalidInputError(
+            f"count = {summary(count)} must be an integer from 1 to {MAX_COUNT}"
+        )
+    if not isinstance(planar, (bool, np.bool_)):
+        raise InvalidInputError(f"planar = {summary(planar)} must be True or False")
     g = as_scalar(magnitude, "magnitude", limit=REPRESENTABLE)
     if not g > 0:
         raise InvalidInputError(f"magnitude = {g} must be > 0")
