@@ -11,6 +11,7 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
+from problems import example6
 
 import prehensile as ph
 
@@ -90,3 +91,50 @@ def test_an_unbounded_capacity_with_a_bad_recession_direction_fails():
     assert r.status == "unbounded" and r.check()
     assert not replace(r, recession=-r.recession).check()  # outside the cones
     assert not replace(r, recession=r.recession + 0.01).check()  # not p_w1 + E dy
+
+
+def example6_grasp() -> ph.Grasp:
+    """Example 6 at 60° (tests/problems.py): 9 force components, rank G = 6, h = 1."""
+    points, normals, J, _ = example6(60.0)
+    contacts = [ph.Contact(c, n, friction=1.0) for c, n in zip(points, normals, strict=True)]
+    return ph.Grasp.from_matrices(contacts, J=J)
+
+
+def uncontrollable_internal_force(g: ph.Grasp) -> np.ndarray:
+    """A unit n with G n = 0 and Eᵀn = 0: an internal force the hand cannot command."""
+    null = np.linalg.svd(g.G)[2][np.linalg.matrix_rank(g.G) :].T  # N(G), from numpy
+    n = null[:, 0] - g.E @ (g.E.T @ null[:, 0])
+    if np.linalg.norm(n) < 1e-6:
+        n = null[:, 1] - g.E @ (g.E.T @ null[:, 1])
+    return n / np.linalg.norm(n)
+
+
+def test_a_grip_stated_with_other_particular_forces_fails():
+    # p' = p + n and p_w' = p_w + n, n an internal force outside R(E): G p' + w = 0 and
+    # p' − p_w' ∈ R(E) still hold, but p' is not a force the hand produces (p_w' is not
+    # −K Gᵀ δ); small enough to stay inside the cones
+    g = example6_grasp()
+    w = np.array([0.3, -0.2, 0.0, 0.0, 0.0, 0.0])
+    r = ph.optimal_grip(g, w, effort_limits=[10.0])
+    assert r.held and r.check()
+    n = 1e-3 * uncontrollable_internal_force(g)
+    forged = replace(
+        r,
+        particular_forces=r.particular_forces + n,
+        contact_forces=tuple((r.p + n)[s] for s in g.slices),
+    )
+    check = forged.check()
+    assert not check, check.message
+    assert check.values["particular_residual"] > 1e-6
+
+
+def test_a_farkas_certificate_or_capacity_with_other_particular_forces_fails():
+    g = example6_grasp()
+    w = np.array([30.0, -20.0, 0.0, 0.0, 0.0, 0.0])
+    r = ph.optimal_grip(g, w, effort_limits=[1.0])
+    assert r.status == "not_held" and r.check()
+    n = uncontrollable_internal_force(g)
+    assert not replace(r, particular_forces=r.particular_forces + n).check()
+    cap = ph.load_capacity(g, w, effort_limits=[10.0])
+    assert cap.status == "bounded" and cap.check(), cap.check().message
+    assert not replace(cap, _loads=cap._loads + n).check()

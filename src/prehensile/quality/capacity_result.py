@@ -16,7 +16,14 @@ from numpy.typing import NDArray
 from ..numerics.jsonable import jsonable
 from ..results import CertificateCheck
 from .capacity_certificates import capacity_bound, check_recession
-from .grip_certificates import DUAL_RTOL, check_farkas, check_grip, check_outside_range
+from .grip_certificates import (
+    CHECK_RTOL,
+    DUAL_RTOL,
+    check_farkas,
+    check_grip,
+    check_outside_range,
+    particular_residual,
+)
 from .grip_problem import GripProblem
 from .grip_settings import DEFAULT_GRIP_SETTINGS
 
@@ -97,7 +104,9 @@ class CapacityResult:
     def check(self) -> CertificateCheck:
         """Verify every direction's certificates from the grasp's matrices alone.
 
-        Per status: ``"bounded"``: the grip at s_lo w (equilibrium, cones, torques), the
+        Per status: ``"bounded"`` and ``"unbounded"``: the unit load's particular forces
+        p_w1 (:func:`~prehensile.quality.grip_certificates.particular_residual`);
+        ``"bounded"``: the grip at s_lo w (equilibrium, cones, torques), the
         upper bound recomputed from its dual (λ ∈ K*, ν admissible, ‖Eᵀv‖ ≤ DUAL_RTOL ‖v‖)
         and s_hi − s_lo ≤ ``capacity_rtol`` · s_hi; ``"unbounded"``: the grip at 0 and the
         recession direction; ``"zero_load_not_held"``: the Farkas certificate at p_w = 0;
@@ -118,6 +127,11 @@ class CapacityResult:
         for k, status in enumerate(self.statuses):
             dual = tuple(d[k] for d in self.duals)
             atol = CAPACITY_ATOL / max(float(norms[k]), 1e-300)
+            if status in ("bounded", "unbounded"):  # the loads s multiplies: w's p_w1
+                particular = particular_residual(data, self.wrenches[k], P1[k])
+                if not particular <= CHECK_RTOL:
+                    failed.append((k, f"particular forces: residual {particular:.1e}"))
+                    continue
             if status == "bounded":
                 s_lo = float(self.capacities[k])
                 grip = check_grip(

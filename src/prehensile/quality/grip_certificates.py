@@ -1,7 +1,10 @@
 """The certificates of a grip, of a load that cannot be held, and of a capacity, checked.
 
-Everything here is recomputed from the grasp's matrices (G, E, J), the contacts' cones, the
-effort limits τmax and the load, never from a solver's internals.
+Everything here is recomputed from the grasp's matrices (G, E, J, K), the contacts' cones,
+the effort limits τmax and the load, never from a solver's internals: the particular forces
+p_w a certificate is stated with are checked too (:func:`particular_residual`), since a p_w
+that were any other solution of G p_w + w = 0 would make forces the hand cannot produce
+look controllable.
 
 The grip's constraints (p = p_w + E y, Eq. 9)
     p_i − f_min n̄_i ∈ K_i for every contact, K_i = {p : μ_i n̄ᵀp ≥ ‖D (p − n̄ n̄ᵀp)‖}
@@ -49,7 +52,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from ..numerics.linalg import norm2, normalised_wrenches
+from ..numerics.linalg import RANK_RTOL, norm2, normalised_wrenches
 from ..results import CertificateCheck
 
 FloatArray = NDArray[np.float64]
@@ -72,6 +75,7 @@ class GripData:
 
     Attributes:
         G: d x m grasp matrix.
+        K: m x m stiffness of the particular forces p_w = −K Gᵀ δ (the grasp's, or I).
         E: m x h controllable internal forces.
         J: m x q Jacobian, or None (no joints).
         effort_limits: (q,) τmax (inf: none).
@@ -87,6 +91,7 @@ class GripData:
     """
 
     G: FloatArray
+    K: FloatArray
     E: FloatArray
     J: FloatArray | None
     effort_limits: FloatArray
@@ -157,6 +162,29 @@ def equilibrium_residual(G: FloatArray, p: FloatArray, w: FloatArray) -> float:
     scale_n = norm2(Gn) * float(np.linalg.norm(p)) + float(np.linalg.norm(wn))
     normalised = float(np.linalg.norm(Gn @ p + wn)) / scale_n if scale_n > 0 else 0.0
     return max(user, normalised)
+
+
+def particular_residual(data: GripData, w: FloatArray, p_w: FloatArray) -> float:
+    """How far p_w is from the stiffness's particular forces of the load w (0: they are).
+
+    p_w = −K Gᵀ δ for the displacement δ with G p_w + w = 0
+    (:mod:`prehensile.quality.grasp_stiffness`): the larger of p_w's equilibrium residual
+    (:func:`equilibrium_residual`) and its distance from R(K Gᵀ), ‖p_w − Π p_w‖ / ‖p_w‖
+    (Π the orthogonal projector onto R(K Gᵀ), from the SVD of its columns scaled to unit
+    norm, singular values below RANK_RTOL of the largest dropped).
+    """
+    eq = equilibrium_residual(data.G, p_w, w)
+    size = float(np.linalg.norm(p_w))
+    if size == 0:
+        return eq
+    B = data.K @ data.G.T
+    norms = np.linalg.norm(B, axis=0)
+    B = B[:, norms > 0] / norms[norms > 0]
+    if B.shape[1] == 0:
+        return np.inf
+    U, sv, _ = np.linalg.svd(B, full_matrices=False)
+    U = U[:, sv > RANK_RTOL * sv[0]]
+    return max(eq, float(np.linalg.norm(p_w - U @ (U.T @ p_w))) / size)
 
 
 def span_residual(E: FloatArray, x: FloatArray, scale: float = 0.0) -> float:
@@ -277,11 +305,13 @@ def check_grip(
 ) -> CertificateCheck:
     """A held load: equilibrium, controllable, strictly inside, torques, and optimality.
 
-    ``values``: ``equilibrium_residual``, ``span_residual``, ``cone_margin`` (the least
+    ``values``: ``equilibrium_residual``, ``particular_residual`` (of ``p_w``,
+    :func:`particular_residual`), ``span_residual``, ``cone_margin`` (the least
     margin of :func:`cone_margins` at f_min), ``torque_slack``, ``effort``,
     ``dual_value`` (q(λ, ν), −inf without a dual) and ``gap`` (effort − dual value).
     """
     eq = equilibrium_residual(data.G, p, w)
+    particular = particular_residual(data, w, p_w)
     span = span_residual(data.E, p - p_w, max(float(np.linalg.norm(p)), float(np.linalg.norm(p_w))))
     cone = float(cone_margins(data, p, data.f_min).min(initial=np.inf))
     slack = torque_slack(data, p)
@@ -289,6 +319,7 @@ def check_grip(
     q = -np.inf if dual is None else dual_function(data, p_w, *dual)
     values = {
         "equilibrium_residual": eq,
+        "particular_residual": particular,
         "span_residual": span,
         "cone_margin": cone,
         "torque_slack": slack,
@@ -296,12 +327,18 @@ def check_grip(
         "dual_value": q,
         "gap": f - q,
     }
-    feasible = eq <= CHECK_RTOL and span <= CHECK_RTOL and cone >= 0 and slack >= 0
+    feasible = (
+        eq <= CHECK_RTOL
+        and particular <= CHECK_RTOL
+        and span <= CHECK_RTOL
+        and cone >= 0
+        and slack >= 0
+    )
     optimal = f - q <= max(gap, 0.0) + GAP_SLACK * abs(f)
     if not feasible:
         msg = (
-            f"not a grip: ‖Gp + w‖ rel {eq:.1e}, span {span:.1e}, least cone margin "
-            f"{cone:.3g}, torque slack {slack:.3g}"
+            f"not a grip: ‖Gp + w‖ rel {eq:.1e}, particular forces {particular:.1e}, span "
+            f"{span:.1e}, least cone margin {cone:.3g}, torque slack {slack:.3g}"
         )
         return CertificateCheck(False, "grip", msg, values)
     if dual is not None and not optimal:
@@ -314,13 +351,20 @@ def check_grip(
 
 
 def check_farkas(
-    data: GripData, p_w: FloatArray, dual: tuple[FloatArray, FloatArray, FloatArray]
+    data: GripData,
+    p_w: FloatArray,
+    dual: tuple[FloatArray, FloatArray, FloatArray],
+    w: FloatArray | None = None,
 ) -> CertificateCheck:
     """A load that cannot be held: λ ∈ K*, ν admissible, Eᵀv ≈ 0 and a negative value.
 
+    With the load ``w``, p_w is checked to be its particular forces
+    (:func:`particular_residual` ≤ CHECK_RTOL); without it, p_w is taken as given (the
+    zero load's p_w = 0, or the solver's own use).
+
     ``values``: ``value``, ``residual`` (‖Eᵀv‖ / :func:`dual_size`), ``dual_margin`` (least of
-    :func:`dual_margins`) and ``force_bound`` (no grip with ‖y‖ below it; inf when the
-    residual is 0).
+    :func:`dual_margins`), ``force_bound`` (no grip with ‖y‖ below it; inf when the
+    residual is 0) and, with w, ``particular_residual``.
     """
     value, residual, magnitude, ok = farkas(data, p_w, *dual)
     v = combined(data, *dual)
@@ -333,11 +377,14 @@ def check_farkas(
         "force_bound": bound,
     }
     valid = ok and residual <= DUAL_RTOL and value < -DUAL_RTOL * magnitude
+    if w is not None:
+        values["particular_residual"] = particular_residual(data, w, p_w)
+        valid = valid and values["particular_residual"] <= CHECK_RTOL
     msg = (
         f"no grip holds the load: the Farkas value {value:.3g} < 0 (residual {residual:.1e})"
         if valid
         else f"Farkas certificate fails: value {value:.3g}, residual {residual:.1e}, "
-        f"admissible {ok}"
+        f"admissible {ok}, particular forces {values.get('particular_residual', 0.0):.1e}"
     )
     return CertificateCheck(bool(valid), "farkas", msg, values)
 

@@ -212,7 +212,7 @@ class GripProblem:
         """The plain data of the certificate checks (:class:`GripData`)."""
         g = self.grasp
         return GripData(
-            g.G, self.E, g.J, self.limits, g.slices,
+            g.G, self.particular.K, self.E, g.J, self.limits, g.slices,
             tuple(c.cone_axis for c in g.contacts),
             tuple(c.norm_weights for c in g.contacts),
             np.array([c.friction for c in g.contacts], dtype=float),

@@ -16,7 +16,14 @@ from numpy.typing import NDArray
 
 from ..numerics.jsonable import jsonable
 from ..results import CertificateCheck
-from .grip_certificates import DUAL_RTOL, check_farkas, check_grip, check_outside_range, farkas
+from .grip_certificates import (
+    CHECK_RTOL,
+    DUAL_RTOL,
+    check_farkas,
+    check_grip,
+    check_outside_range,
+    farkas,
+)
 from .grip_problem import GripProblem
 
 FloatArray = NDArray[np.float64]
@@ -90,6 +97,8 @@ class GripResult:
         1e-9, controllable, strictly inside every exact cone, torques within limits, and
         the dual bound within ``gap``; a ``"pyramid"`` grip is checked as a grip only).
         Not held or marginal: :func:`~prehensile.quality.grip_certificates.check_farkas`.
+        Both also check that ``particular_forces`` are the stiffness's response to the
+        load (:func:`~prehensile.quality.grip_certificates.particular_residual`).
         Outside range: :func:`~prehensile.quality.grip_certificates.check_outside_range`.
         """
         if self._problem is None:
@@ -99,10 +108,11 @@ class GripResult:
             dual = self.dual if self.method == "exact" else None
             return check_grip(data, self.wrench, self.particular_forces, self.p, dual, self.gap)
         if self.status in ("not_held", "marginal") and self.dual is not None:
-            out = check_farkas(data, self.particular_forces, self.dual)
+            out = check_farkas(data, self.particular_forces, self.dual, self.wrench)
             if self.status == "marginal":
                 value, residual, magnitude, ok = farkas(data, self.particular_forces, *self.dual)
                 valid = ok and residual <= DUAL_RTOL and value <= DUAL_RTOL * magnitude
+                valid = valid and out.values["particular_residual"] <= CHECK_RTOL
                 msg = (
                     f"no grip with a margin: the Farkas value {value:.3g} is at most 0 to "
                     f"{DUAL_RTOL:g} (residual {residual:.1e})"
