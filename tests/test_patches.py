@@ -373,6 +373,8 @@ def test_bad_patches_are_refused() -> None:
         ph.Contact([0, 0, 0], [0, 0, 1], patch=3)  # type: ignore[arg-type]
     with pytest.raises(InvalidInputError, match="friction > 0"):
         ph.ContactOptions(patches="soft_finger", friction=0.0)
+    with pytest.raises(ContactError, match="friction is not a number"):  # not numpy's error
+        ph.ContactOptions(patches="soft_finger", friction=np.array([0.0, 1.0]))  # type: ignore[arg-type]
 
 
 # ----------------------------------------------------------------- PR2 and TALOS

@@ -91,11 +91,6 @@ class ContactOptions:
                 f"{summary(self.patches)}"
             )
         set_field(self, "patches", cast(PatchMode, str(self.patches)))
-        if self.patches == "soft_finger" and self.friction == 0:
-            raise InvalidInputError(
-                'patches="soft_finger" needs friction > 0: the equivalent soft finger\'s '
-                "torsional friction is μ times the patch's mean radius"
-            )
         probe = Contact(
             *_PROBE,
             friction=self.friction,
@@ -105,6 +100,11 @@ class ContactOptions:
         )  # raises ContactError naming the option
         set_field(self, "friction", probe.friction)
         set_field(self, "torsional_friction", probe.torsional_friction)
+        if self.patches == "soft_finger" and self.friction == 0:  # a float now
+            raise InvalidInputError(
+                'patches="soft_finger" needs friction > 0: the equivalent soft finger\'s '
+                "torsional friction is μ times the patch's mean radius"
+            )
         set_field(self, "links", _link_names(self.links))
         for name in ("all_links", "check_limits"):
             value = getattr(self, name)
