@@ -446,6 +446,39 @@ def test_a_transmission_that_is_no_linear_coupling_is_refused(tmp_path) -> None:
     assert ph.load_hand(path, coupling=np.eye(2)).nq == 2
 
 
+SHARED_MOTOR = """<?xml version="1.0"?>
+<robot name="one_motor_two_reducers">
+  <link name="base"/><link name="a"/><link name="b"/>
+  <joint name="j1" type="revolute">
+    <parent link="base"/><child link="a"/><axis xyz="0 0 1"/>
+    <limit lower="-1" upper="1" effort="1" velocity="1"/>
+  </joint>
+  <joint name="j2" type="revolute">
+    <parent link="base"/><child link="b"/><origin xyz="0.1 0 0"/><axis xyz="0 0 1"/>
+    <limit lower="-1" upper="1" effort="1" velocity="1"/>
+  </joint>
+  <transmission name="t1"><joint name="j1"/>
+    <actuator name="motor"><mechanicalReduction>R1</mechanicalReduction></actuator>
+  </transmission>
+  <transmission name="t2"><joint name="j2"/>
+    <actuator name="motor"><mechanicalReduction>R2</mechanicalReduction></actuator>
+  </transmission>
+</robot>
+"""
+
+
+@pytest.mark.parametrize(("r1", "r2"), [("1e-300", "1e300"), ("1e300", "1e-300")])
+def test_reductions_whose_ratio_overflows_are_refused(tmp_path, r1, r2) -> None:
+    # 1e300 / 1e-300 is inf (a NaN pose), 1e-300 / 1e300 is 0 (a joint that never moves)
+    path = tmp_path / "reducers.urdf"
+    path.write_text(SHARED_MOTOR.replace("R1", r1).replace("R2", r2))
+    with pytest.raises(URDFError, match=r'transmissions "t2" and "t1" share an actuator'):
+        ph.load_hand(path)
+    path.write_text(SHARED_MOTOR.replace("R1", "2").replace("R2", "0.5"))
+    hand = ph.load_hand(path)  # comparable reductions: j2 follows j1 at 0.5 / 2
+    np.testing.assert_array_equal(hand.coupling[:, 0], [1.0, 0.25])
+
+
 # ------------------------------------------------------------------------ effort limits
 
 EFFORTS = """<?xml version="1.0"?>

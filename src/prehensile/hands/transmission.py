@@ -143,7 +143,7 @@ def transmission_mimics(
         URDFError: for a transmission that drives more free joints than it has actuators,
             which no linear coupling read from the file describes.
     """
-    shared: dict[str, list[tuple[str, float]]] = {}
+    shared: dict[str, list[tuple[str, float, str]]] = {}
     driver: dict[str, str] = {}  # joint -> the actuator of its one-joint transmission
     for t in transmissions:
         joints = [j for j in t.joints if j in free]
@@ -158,7 +158,7 @@ def transmission_mimics(
                     f'"{t.actuators[0]}", transmission "{t.name}"): not a coupling a joint can '
                     "follow; give one (load_hand(coupling=...)) or lock the joint",
                 )
-            shared.setdefault(t.actuators[0], []).append((joints[0], t.rate))
+            shared.setdefault(t.actuators[0], []).append((joints[0], t.rate, t.name))
         elif len(t.actuators) < len([j for j in joints if j not in locked]):
             raise URDFError(
                 path,
@@ -167,18 +167,36 @@ def transmission_mimics(
                 "as a linear coupling; give one (load_hand(coupling={dof: {joint: rate}}) or a "
                 "grasp file's coupling), <mimic> tags, or lock the joints",
             )
-    return _mimics(shared)
+    return _mimics(path, shared)
 
 
-def _mimics(shared: Mapping[str, list[tuple[str, float]]]) -> dict[str, tuple[str, float, float]]:
+def _mimics(
+    path: Path, shared: Mapping[str, list[tuple[str, float, str]]]
+) -> dict[str, tuple[str, float, float]]:
+    """The mimics of the joints that share an actuator (module docstring).
+
+    Raises:
+        URDFError: for two reductions whose ratio is not a finite non-zero number (1e300
+            and 1e-300: the follower would move infinitely fast, or not at all).
+    """
     out: dict[str, tuple[str, float, float]] = {}
     for group in shared.values():
-        joints = list(dict.fromkeys(j for j, _ in group))
+        joints = list(dict.fromkeys(j for j, _, _ in group))
         if len(joints) < 2:
             continue
-        rates = dict(group)
+        rates = {j: r for j, r, _ in group}
+        names = {j: n for j, _, n in group}
         leader = next((j for j in joints if rates[j] == 1.0), joints[0])
         for joint in joints:
             if joint != leader:
-                out[joint] = (leader, rates[joint] / rates[leader], 0.0)
+                ratio = rates[joint] / rates[leader]
+                if not (math.isfinite(ratio) and ratio != 0):
+                    raise URDFError(
+                        path,
+                        f'transmissions "{names[joint]}" and "{names[leader]}" share an '
+                        f"actuator with mechanicalReductions {rates[joint]:g} and "
+                        f'{rates[leader]:g}: joint "{joint}" would follow "{leader}" at the '
+                        f"rate {ratio:g}; give reductions of comparable size, or a coupling",
+                    )
+                out[joint] = (leader, ratio, 0.0)
     return out
