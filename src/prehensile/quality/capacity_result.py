@@ -35,6 +35,10 @@ CapacityStatus = Literal[
 #: of the unit load w/‖w‖, whatever the load's size): a capacity of 0 is closed to 1e-12 of
 #: the unit load.
 CAPACITY_ATOL = 1e-12
+#: A certified upper bound s_hi may fall below the lower bound s_lo by this fraction of s_lo
+#: (both recomputed by the check, each with its own rounding); below that, the two
+#: certificates contradict each other and the check fails.
+BOUND_ORDER_RTOL = 1e-12
 #: The statuses from worst to best: the worst direction is the first by this order, then
 #: the smallest capacity.
 STATUS_ORDER = (
@@ -142,7 +146,7 @@ class CapacityResult:
                 worst_gap = max(worst_gap, gap)
                 if not grip.valid:
                     failed.append((k, grip.message))
-                elif not (ok and residual <= DUAL_RTOL and s_hi >= s_lo * (1 - 1e-12)):
+                elif not (ok and residual <= DUAL_RTOL and s_hi >= s_lo * (1 - BOUND_ORDER_RTOL)):
                     failed.append((k, f"upper bound: residual {residual:.1e}, admissible {ok}"))
                 elif not (s_hi - s_lo <= rtol * s_hi + atol):
                     failed.append((k, f"s_hi − s_lo = {s_hi - s_lo:.3g} > {rtol} s_hi"))
