@@ -46,7 +46,7 @@ from .grip_problem import STRICT_MARGIN, GripProblem, effort_limits_of
 from .grip_settings import DEFAULT_GRIP_SETTINGS, GripSettings
 from .kernels import kernel_params, kernels
 from .loads import Load, wrenches_of
-from .recession import Recession
+from .recession import Recession, store_dual
 
 FloatArray = NDArray[np.float64]
 
@@ -140,7 +140,7 @@ def _capacity(problem: GripProblem, W_given: FloatArray, s: GripSettings) -> Cap
             rows = problem.rows_for(W[k], P1[k], 0.0, W[k])
             if not rows.consistent:  # only s = 0 meets the equalities: s* = 0
                 nothing = (np.zeros(m), np.zeros(q), np.zeros(q))
-                _store(duals, int(k), problem.repair(problem.add_equalities(nothing, rows.eta)))
+                store_dual(duals, int(k), problem.repair(problem.add_equalities(nothing, rows.eta)))
                 statuses[k], s_hi[k], grips[k] = "bounded", 0.0, zero_grip
                 continue
             columns[k], y_unit[k] = rows.b - b0, rows.y_p
@@ -158,7 +158,7 @@ def _capacity(problem: GripProblem, W_given: FloatArray, s: GripSettings) -> Cap
                 statuses[k], s_lo[k], s_hi[k], recession[k] = "unbounded", np.inf, np.inf, rec_d[i]
             elif verdicts[i] == "bounded":
                 s_hi[k] = bounds[i]
-                _store(duals, int(k), tuple(d[i] for d in rec_dual))
+                store_dual(duals, int(k), tuple(d[i] for d in rec_dual))
             else:
                 statuses[k] = verdicts[i]
         todo = live[np.array([v == "bounded" for v in verdicts], dtype=bool)]
@@ -236,11 +236,6 @@ def _maximise(
     closed = s_hi[todo] - out_s <= s.capacity_rtol * s_hi[todo] + CAPACITY_ATOL
     statuses[todo] = np.where(certified & closed, "bounded", "undecided")
     return int(steps)
-
-
-def _store(arrays: tuple[FloatArray, FloatArray, FloatArray], k: int, dual: Any) -> None:
-    for arr, v in zip(arrays, dual, strict=True):
-        arr[k] = v
 
 
 def _result(

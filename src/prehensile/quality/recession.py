@@ -22,10 +22,10 @@ from .capacity_certificates import capacity_bound, capacity_bounds_many
 from .grip import farkas_rows
 from .grip_certificates import DUAL_RTOL
 from .grip_problem import EQUALITY_RTOL, GripProblem
+from .grip_result import Dual
 from .kernels import kernels
 
 FloatArray = NDArray[np.float64]
-Dual = tuple[FloatArray, FloatArray, FloatArray]
 
 
 class Recession:
@@ -104,7 +104,7 @@ class Recession:
                 for k in np.flatnonzero(good):
                     verdicts[k] = "bounded"
                     bounds[k] = hi[k]
-                    _store(dual, int(k), tuple(x[k] for x in found))
+                    store_dual(dual, int(k), tuple(x[k] for x in found))
             solve = np.flatnonzero(~loose)
         for k in solve:
             verdict, bound, direction, found_k, k_steps = self.decide(P1[k], params)
@@ -114,7 +114,7 @@ class Recession:
             if direction is not None:
                 rec[k] = direction
             if found_k is not None:
-                _store(dual, int(k), found_k)
+                store_dual(dual, int(k), found_k)
         return verdicts, bounds, rec, dual, steps
 
     def decide(self, p1: FloatArray, params: FloatArray) -> tuple[str, float, Any, Any, int]:
@@ -153,6 +153,7 @@ class Recession:
         return "undecided", np.inf, None, None, steps
 
 
-def _store(arrays: Dual, k: int, dual: Any) -> None:
+def store_dual(arrays: Dual, k: int, dual: Any) -> None:
+    """Row k of the N-row arrays (λ, ν⁺, ν⁻) set to the dual ``dual``."""
     for arr, v in zip(arrays, dual, strict=True):
         arr[k] = v
