@@ -8,9 +8,11 @@ and its displacement under a load from that.
 from __future__ import annotations
 
 import json
+from fractions import Fraction
 
 import numpy as np
 import pytest
+from problems import example6
 
 import prehensile as ph
 from prehensile.quality.loads import STANDARD_GRAVITY
@@ -157,6 +159,42 @@ def test_the_displacement_under_a_load_and_its_particular_forces(jaw):
     np.testing.assert_allclose(r.displacement, w / 2, atol=1e-15)
     np.testing.assert_allclose(r.particular_forces, [0, 1.4715, 0, 0, 1.4715, 0], atol=1e-12)
     assert not r.assumed_identity_stiffness
+
+
+def exact_particular_forces(G: np.ndarray, k: np.ndarray, w: np.ndarray) -> np.ndarray:
+    """p_w = −K Gᵀ (G K Gᵀ)⁻¹ w for K = diag(k), in exact rational arithmetic (G full rank)."""
+    Gf = [[Fraction(x) for x in row] for row in G.tolist()]
+    kf = [Fraction(x) for x in k.tolist()]
+    d, m = G.shape
+    A = [[sum(Gf[i][a] * kf[a] * Gf[j][a] for a in range(m)) for j in range(d)] for i in range(d)]
+    A = [[*row, Fraction(x)] for row, x in zip(A, w.tolist(), strict=True)]
+    for c in range(d):  # Gauss–Jordan on [K_o | w]
+        pivot = next(r for r in range(c, d) if A[r][c] != 0)
+        A[c], A[pivot] = A[pivot], A[c]
+        for r in range(d):
+            if r != c and A[r][c] != 0:
+                f = A[r][c] / A[c][c]
+                A[r] = [x - f * y for x, y in zip(A[r], A[c], strict=True)]
+    delta = [A[i][d] / A[i][i] for i in range(d)]
+    return np.array([float(-kf[a] * sum(Gf[i][a] * delta[i] for i in range(d))) for a in range(m)])
+
+
+def test_the_particular_forces_balance_the_load_with_a_badly_conditioned_stiffness():
+    # Example 6 with three components a billion times stiffer than the rest: the capacity's
+    # unit-load forces are refined against G p + w = 0 (a refinement of the wrong sign
+    # doubled the residual, 2e-8 here, and the capacity's grip failed its check)
+    points, normals, J, _ = example6(60.0)
+    contacts = [ph.Contact(c, n, friction=1.0) for c, n in zip(points, normals, strict=True)]
+    k = np.r_[1e9 * np.ones(3), np.ones(6)]
+    g = ph.Grasp.from_matrices(contacts, J=J, K=np.diag(k))
+    w = np.array([0.3, -0.2, 0.0, 0.0, 0.0, 0.0])
+    cap = ph.load_capacity(g, w, effort_limits=[10.0])
+    assert cap.status == "bounded" and cap.check(), cap.check().message
+    grip, s = cap.grips[0], cap.capacity
+    assert np.linalg.norm(g.G @ grip + s * w) <= 1e-13 * np.linalg.norm(s * w)
+    expected = exact_particular_forces(g.G, k, w)
+    r = ph.optimal_grip(g, w, effort_limits=[10.0])
+    np.testing.assert_allclose(r.particular_forces, expected, rtol=0, atol=1e-14)
 
 
 def test_a_grasp_given_by_E_uses_the_identity_stiffness(jaw):

@@ -94,10 +94,13 @@ class ParticularForces:
         self.D = (W.T @ IW) / (c * c)
 
     def forces(self, w: FloatArray) -> FloatArray:
-        """p_w for each row of w (N x d -> N x m), with one step of iterative refinement."""
+        """p_w for each row of w (N x d -> N x m), with one step of iterative refinement.
+
+        G P = −I on R(G), so the residual r = G p + w is removed by p + P r.
+        """
         p = w @ self.P.T
         residual = p @ self._G.T + w
-        return p - residual @ self.P.T
+        return p + residual @ self.P.T
 
     def outside(self, w: FloatArray) -> tuple[FloatArray, FloatArray]:
         """For each row of w: the relative size of its part outside R(G), and the motion u.
