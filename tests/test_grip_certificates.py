@@ -138,3 +138,25 @@ def test_a_farkas_certificate_or_capacity_with_other_particular_forces_fails():
     cap = ph.load_capacity(g, w, effort_limits=[10.0])
     assert cap.status == "bounded" and cap.check(), cap.check().message
     assert not replace(cap, _loads=cap._loads + n).check()
+
+
+@pytest.mark.parametrize("stiff", [1e6, 1e12])
+def test_the_particular_forces_check_holds_with_a_badly_conditioned_stiffness(stiff):
+    # three components `stiff` times stiffer than the rest: p_w is exact (its own test in
+    # tests/test_loads.py), and the check must not fail it for K's conditioning; a forged
+    # p_w still fails
+    points, normals, J, _ = example6(60.0)
+    contacts = [ph.Contact(c, n, friction=1.0) for c, n in zip(points, normals, strict=True)]
+    rotation = np.linalg.qr(np.random.default_rng(3).normal(size=(9, 9)))[0]
+    K = np.diag(np.r_[stiff * np.ones(3), np.ones(6)])
+    for k in (K, rotation @ K @ rotation.T):
+        g = ph.Grasp.from_matrices(contacts, J=J, K=0.5 * (k + k.T))
+        r = ph.optimal_grip(g, np.array([0.3, -0.2, 0.0, 0.0, 0.0, 0.0]), effort_limits=[10.0])
+        assert r.held and r.check(), r.check().message
+        n = 1e-3 * uncontrollable_internal_force(g)
+        forged = replace(
+            r,
+            particular_forces=r.particular_forces + n,
+            contact_forces=tuple((r.p + n)[s] for s in g.slices),
+        )
+        assert not forged.check()

@@ -168,23 +168,27 @@ def particular_residual(data: GripData, w: FloatArray, p_w: FloatArray) -> float
     """How far p_w is from the stiffness's particular forces of the load w (0: they are).
 
     p_w = −K Gᵀ δ for the displacement δ with G p_w + w = 0
-    (:mod:`prehensile.quality.grasp_stiffness`): the larger of p_w's equilibrium residual
-    (:func:`equilibrium_residual`) and its distance from R(K Gᵀ), ‖p_w − Π p_w‖ / ‖p_w‖
-    (Π the orthogonal projector onto R(K Gᵀ), from the SVD of its columns scaled to unit
-    norm, singular values below RANK_RTOL of the largest dropped).
+    (:mod:`prehensile.quality.grasp_stiffness`), i.e. x = K⁻¹ p_w ∈ R(Gᵀ): the larger of
+    p_w's equilibrium residual (:func:`equilibrium_residual`) and ‖x − Π x‖ / s, Π the
+    orthogonal projector onto R(Gᵀ) (from the SVD of G normalised, singular values below
+    RANK_RTOL of the largest dropped) and s = ‖ ``|K⁻¹|`` (``|p_w|`` + ``|K| |x|``) ‖ the
+    size the rounding of p_w and of the solve for x is bounded by (entrywise absolute
+    values: a stiffness of 1e12 N/m beside 1 N/m is no reason to fail).
     """
+    top = max(float(np.abs(p_w).max(initial=0.0)), float(np.abs(w).max(initial=0.0)))
+    if top > 0:  # homogeneous in (w, p_w): scaled so that no norm under- or overflows
+        p_w, w = p_w / top, w / top
     eq = equilibrium_residual(data.G, p_w, w)
-    size = float(np.linalg.norm(p_w))
-    if size == 0:
+    if not np.any(p_w):
         return eq
-    B = data.K @ data.G.T
-    norms = np.linalg.norm(B, axis=0)
-    B = B[:, norms > 0] / norms[norms > 0]
-    if B.shape[1] == 0:
-        return np.inf
-    U, sv, _ = np.linalg.svd(B, full_matrices=False)
-    U = U[:, sv > RANK_RTOL * sv[0]]
-    return max(eq, float(np.linalg.norm(p_w - U @ (U.T @ p_w))) / size)
+    K_inv = np.linalg.inv(data.K)
+    x = K_inv @ p_w
+    scale = float(np.linalg.norm(np.abs(K_inv) @ (np.abs(p_w) + np.abs(data.K) @ np.abs(x))))
+    Gn, _ = normalised_wrenches(data.G)
+    _, sv, Vt = np.linalg.svd(Gn, full_matrices=False)
+    V = Vt[sv > RANK_RTOL * sv[0]].T if sv.size and sv[0] > 0 else np.zeros((x.size, 0))
+    outside = float(np.linalg.norm(x - V @ (V.T @ x)))
+    return max(eq, outside / scale if scale > 0 else np.inf)
 
 
 def span_residual(E: FloatArray, x: FloatArray, scale: float = 0.0) -> float:
