@@ -318,6 +318,28 @@ def test_a_folder_of_another_run_or_of_other_files_is_refused(tmp_path, rng):
         read_dataset(STAR60)
 
 
+@pytest.mark.parametrize(
+    ("call", "field"),
+    [
+        (lambda data, out: read_dataset(3), "path"),
+        (lambda data, out: read_dataset(STAR60, 3), "configs"),
+        (lambda data, out: analyse_dataset(read_dataset(data), 3), "out"),
+        (lambda data, out: analyse_dataset(read_dataset(data), out, file_format=["jsonl"]),
+         "file_format"),
+        (lambda data, out: analyse_dataset(read_dataset(data), out, options=3), "options"),
+        (lambda data, out: analyse_dataset(read_dataset(data), out, progress=3), "progress"),
+        (lambda data, out: LabelOptions(quality="yes"), "LabelOptions.quality"),
+    ],
+)  # fmt: skip
+def test_arguments_of_the_wrong_type_are_refused_before_any_work(tmp_path, rng, call, field):
+    # before, numpy/pathlib raised TypeError or AttributeError (progress only after the
+    # first partition was analysed, options from its to_dict)
+    data = write_jsonl(tmp_path / "g.jsonl", grasp_lines(rng, 2))
+    with pytest.raises(ph.InvalidInputError, match=field):
+        call(data, tmp_path / "out")
+    assert not (tmp_path / "out").exists()
+
+
 def test_batch_command_writes_a_results_folder(tmp_path, rng, capsys):
     data = write_jsonl(tmp_path / "g.jsonl", grasp_lines(rng, 6))
     out = tmp_path / "results"

@@ -22,6 +22,7 @@ from pathlib import Path
 from typing import Any
 
 from ...errors import InvalidInputError
+from ...numerics.validation import summary
 from .labeller import GraspLabeller, LabelledPartition, LabelOptions
 from .sources import GraspDataset
 from .writer import FORMATS, MANIFEST, ResultsFolder, manifest_for
@@ -126,14 +127,22 @@ def analyse_dataset(
         :func:`~prehensile.outputs.datasets.read_results`.
 
     Raises:
-        InvalidInputError: for a partition size that is not a positive integer, or an
-            unknown format.
+        InvalidInputError: for a partition size that is not a positive integer, an unknown
+            format, or an argument of the wrong type (out, options, progress).
         OutputError: for a folder that cannot be written, or holds another run's results.
     """
     if not isinstance(dataset, GraspDataset):
         raise InvalidInputError(f"dataset must be a GraspDataset, got {type(dataset).__name__}")
-    if file_format not in FORMATS:
-        raise InvalidInputError(f"file_format must be one of {list(FORMATS)}, got {file_format!r}")
+    if not isinstance(out, str | os.PathLike):
+        raise InvalidInputError(f"out must be a folder path, got {summary(out)}")
+    if not isinstance(file_format, str) or file_format not in FORMATS:
+        raise InvalidInputError(
+            f"file_format must be one of {list(FORMATS)}, got {summary(file_format)}"
+        )
+    if options is not None and not isinstance(options, LabelOptions):
+        raise InvalidInputError(f"options must be LabelOptions, got {summary(options)}")
+    if progress is not None and not callable(progress):
+        raise InvalidInputError(f"progress must be a callable or None, got {summary(progress)}")
     options = LabelOptions() if options is None else options
     size = _partition_size(partition_size, Path(out))
     count = dataset.partition_count(size)

@@ -23,12 +23,13 @@ from typing import Any
 
 import numpy as np
 
-from ...errors import PrehensileError, SpecError
+from ...errors import InvalidInputError, PrehensileError, SpecError
 from ...hands.carried import CarriedContacts, carry_contacts
 from ...hands.loading import load_hand
 from ...model.contact import Contact
 from ...model.grasp import Grasp
 from ...model.stiffness import Stiffness
+from ...numerics.validation import summary
 from ..analysis import analyse
 from ..grasp_builder import build_grasp
 from ..grasp_file import GraspSpec, parse_spec
@@ -71,6 +72,13 @@ class LabelOptions:
     quality: bool = True
     free_motion: bool = True
     metrics: bool = True
+
+    def __post_init__(self) -> None:
+        for name, value in self.to_dict().items():
+            if not isinstance(value, bool):
+                raise InvalidInputError(
+                    f"LabelOptions.{name} must be True or False, got {summary(value)}"
+                )
 
     def to_dict(self) -> dict[str, bool]:
         """The options by name (they are part of a results folder's manifest)."""

@@ -30,7 +30,8 @@ from typing import Any, BinaryIO
 
 import numpy as np
 
-from ...errors import SpecError
+from ...errors import InvalidInputError, SpecError
+from ...numerics.validation import summary
 from ..document_loader import MAX_FILE_BYTES
 from ..grasp_builder import build_grasp
 from ..grasp_file import GraspSpec, load_spec
@@ -255,7 +256,11 @@ def read_dataset(
         SpecError: for a missing or unreadable file, a template that does not build, a table
             that cannot be read at all (a bad row is not an error here: it is reported in its
             results row).
+        InvalidInputError: for a path that is not a str or os.PathLike.
     """
+    for name, value in (("path", path), ("configs", configs)):
+        if not (isinstance(value, str | os.PathLike) or (name == "configs" and value is None)):
+            raise InvalidInputError(f"{name} must be a file path, got {summary(value)}")
     p = Path(path)
     if configs is None:
         if p.suffix.lower() != ".jsonl":
