@@ -16,7 +16,14 @@ from numpy.typing import NDArray
 from ..numerics.jsonable import jsonable
 from ..results import CertificateCheck
 from .capacity_certificates import capacity_bound, check_recession
-from .grip_certificates import DUAL_RTOL, check_farkas, check_grip, check_outside_range
+from .grip_certificates import (
+    CHECK_RTOL,
+    DUAL_RTOL,
+    check_farkas,
+    check_grip,
+    check_outside_range,
+    particular_residual,
+)
 from .grip_problem import GripProblem
 from .grip_settings import DEFAULT_GRIP_SETTINGS
 
@@ -24,9 +31,14 @@ FloatArray = NDArray[np.float64]
 CapacityStatus = Literal[
     "bounded", "unbounded", "zero_load_not_held", "outside_range", "marginal", "undecided"
 ]
-#: Besides ``capacity_rtol`` · s_hi, the bounds may differ by this much in s (a multiple of
-#: the load): a capacity of 0 is closed to 1e-12 of the load.
+#: Besides ``capacity_rtol`` · s_hi, the bounds may differ by this much in s ‖w‖ (a multiple
+#: of the unit load w/‖w‖, whatever the load's size): a capacity of 0 is closed to 1e-12 of
+#: the unit load.
 CAPACITY_ATOL = 1e-12
+#: A certified upper bound s_hi may fall below the lower bound s_lo by this fraction of s_lo
+#: (both recomputed by the check, each with its own rounding); below that, the two
+#: certificates contradict each other and the check fails.
+BOUND_ORDER_RTOL = 1e-12
 #: The statuses from worst to best: the worst direction is the first by this order, then
 #: the smallest capacity.
 STATUS_ORDER = (
@@ -63,6 +75,8 @@ class CapacityResult:
         zero_grip: A grip at s = 0 (m,), or None when the zero load is not held.
         iterations: Newton steps of the compiled stages.
         capacity_rtol: The tolerance the bounds were closed to (the settings').
+        load_norms: ‖w‖ per direction (1 for a zero load): the bounds were closed on the
+            unit loads w/‖w‖ (:data:`CAPACITY_ATOL` is in their units).
     """
 
     status: CapacityStatus
@@ -82,6 +96,7 @@ class CapacityResult:
     zero_grip: FloatArray | None
     iterations: int
     capacity_rtol: float = DEFAULT_GRIP_SETTINGS.capacity_rtol
+    load_norms: FloatArray | None = None
     _problem: GripProblem | None = field(default=None, repr=False)
     _loads: FloatArray | None = field(default=None, repr=False)
 
@@ -93,7 +108,9 @@ class CapacityResult:
     def check(self) -> CertificateCheck:
         """Verify every direction's certificates from the grasp's matrices alone.
 
-        Per status: ``"bounded"``: the grip at s_lo w (equilibrium, cones, torques), the
+        Per status: ``"bounded"`` and ``"unbounded"``: the unit load's particular forces
+        p_w1 (:func:`~prehensile.quality.grip_certificates.particular_residual`);
+        ``"bounded"``: the grip at s_lo w (equilibrium, cones, torques), the
         upper bound recomputed from its dual (λ ∈ K*, ν admissible, ‖Eᵀv‖ ≤ DUAL_RTOL ‖v‖)
         and s_hi − s_lo ≤ ``capacity_rtol`` · s_hi; ``"unbounded"``: the grip at 0 and the
         recession direction; ``"zero_load_not_held"``: the Farkas certificate at p_w = 0;
@@ -108,8 +125,17 @@ class CapacityResult:
         failed: list[tuple[int, str]] = []
         worst_gap = 0.0
         zero = np.zeros(data.E.shape[0])
+        norms = (
+            np.linalg.norm(self.wrenches, axis=1) if self.load_norms is None else self.load_norms
+        )
         for k, status in enumerate(self.statuses):
             dual = tuple(d[k] for d in self.duals)
+            atol = CAPACITY_ATOL / max(float(norms[k]), 1e-300)
+            if status in ("bounded", "unbounded"):  # the loads s multiplies: w's p_w1
+                particular = particular_residual(data, self.wrenches[k], P1[k])
+                if not particular <= CHECK_RTOL:
+                    failed.append((k, f"particular forces: residual {particular:.1e}"))
+                    continue
             if status == "bounded":
                 s_lo = float(self.capacities[k])
                 grip = check_grip(
@@ -120,9 +146,9 @@ class CapacityResult:
                 worst_gap = max(worst_gap, gap)
                 if not grip.valid:
                     failed.append((k, grip.message))
-                elif not (ok and residual <= DUAL_RTOL and s_hi >= s_lo * (1 - 1e-12)):
+                elif not (ok and residual <= DUAL_RTOL and s_hi >= s_lo * (1 - BOUND_ORDER_RTOL)):
                     failed.append((k, f"upper bound: residual {residual:.1e}, admissible {ok}"))
-                elif not (s_hi - s_lo <= rtol * s_hi + CAPACITY_ATOL):
+                elif not (s_hi - s_lo <= rtol * s_hi + atol):
                     failed.append((k, f"s_hi − s_lo = {s_hi - s_lo:.3g} > {rtol} s_hi"))
             elif status == "unbounded":
                 assert self.zero_grip is not None
