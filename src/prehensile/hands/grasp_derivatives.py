@@ -24,26 +24,29 @@ hand that moves in that plane. The result is a :class:`~prehensile.GraspMotion`,
 
 from __future__ import annotations
 
+import weakref
+from functools import lru_cache
+from typing import Any
+
 import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
 from ..errors import InvalidInputError
-from ..model.contact import skew
 from ..model.grasp import Grasp
 from ..model.grasp_motion import GraspMotion
 from ..numerics.validation import summary
 
 FloatArray = NDArray[np.float64]
-#: (a × b)_i = a_{i+1} b_{i+2} − a_{i+2} b_{i+1}: the cyclic successors of 0, 1, 2.
-_NEXT, _LAST = np.array([1, 2, 0]), np.array([2, 0, 1])
 
 
 def grasp_motion(grasp: Grasp) -> GraspMotion:
     """The derivatives d c_i/dz, d n_i/dz and dJ/dz of a grasp made by ``Hand.grasp``.
 
     Contacts fixed in their links' frames, the object fixed (module docstring); one
-    parameter per actuated DoF of the hand, named after it.
+    parameter per actuated DoF of the hand, named after it. Pinocchio's kinematic Hessians
+    are computed once, read once per joint that carries a contact, and combined for every
+    contact in one compiled call (:mod:`prehensile.numerics.grasp_motion_kernel`).
 
     Args:
         grasp: A grasp from ``hand.grasp(q, contacts)`` (its ``hand`` and ``q`` set).
@@ -65,63 +68,79 @@ def grasp_motion(grasp: Grasp) -> GraspMotion:
         )
     model = hand.model
     data = hand.data
-    S = np.asarray(hand.coupling, dtype=float)
-    nz = S.shape[1]
-    identity = S.shape[0] == nz and bool(np.array_equal(S, np.eye(nz)))
+    S, identity, links = _hand_arrays(hand)
     pin.computeJointJacobians(model, data, hand.q_full(grasp.q))
     pin.computeJointKinematicHessians(model, data)
     contacts = grasp.contacts
     dim = contacts[0].dim
-    n, m = len(contacts), grasp.m
-    d_points = np.empty((nz, n, dim))
-    d_normals = np.empty((nz, n, dim))
-    d_J = np.empty((nz, m, nz))
-    for i, (c, sl) in enumerate(zip(contacts, grasp.slices, strict=True)):
-        joint = model.frames[hand.frame_id(c.link)].parentJoint
-        twist = np.asarray(pin.getJointJacobian(model, data, joint, pin.WORLD))
-        H = _hessian(pin.getJointKinematicHessian(model, data, joint, pin.WORLD), model.nv)
-        point = np.zeros(3)
-        point[:dim] = c.position
-        normal = np.zeros(3)
-        normal[:dim] = c.normal
-        Jv, Jw = twist[:3], twist[3:]
-        Jc = Jv - skew(point) @ Jw  # d c/dq (3 x nv)
-        Dn = -skew(normal) @ Jw  # d n/dq = ω × n
-        # dJc[:, a, b] = d(Jc)_a/dq_b = Hv + Hω × c + ω_a × (Jc)_b
-        nv = Jw.shape[1]
-        dJc = H[:3] - (skew(point) @ H[3:].reshape(3, nv * nv)).reshape(3, nv, nv)
-        # ω_a × (Jc)_b, row by row of the cross product
-        dJc += Jw[_NEXT][:, :, None] * Jc[_LAST][:, None, :]
-        dJc -= Jw[_LAST][:, :, None] * Jc[_NEXT][:, None, :]
-        if identity:
-            rows, JcS, Dn_z = dJc, Jc, Dn
-        else:
-            # rows of J along z: (3, nz [columns], nz [parameters])
-            rows = np.einsum("iak,aj->ijk", dJc @ S, S)
-            JcS, Dn_z = Jc @ S, Dn @ S
-        d_points[:, i] = JcS[:dim].T
-        d_normals[:, i] = Dn_z[:dim].T
-        if c.model == "frictionless":
-            block = (Dn_z[:dim].T @ JcS[:dim])[:, None, :] + np.einsum(
-                "i,ijk->kj", normal[:dim], rows[:dim]
-            )[:, None, :]
-            d_J[:, sl] = block
-            continue
-        d_J[:, sl.start : sl.start + dim] = rows[:dim].transpose(2, 0, 1)
-        if c.model == "soft_finger":
-            dJw_z = H[3:] if identity else np.einsum("iak,aj->ijk", H[3:] @ S, S)
-            torsion = Dn_z.T @ (Jw @ S) + np.einsum("i,ijk->kj", normal, dJw_z)
-            d_J[:, sl.start + 3] = torsion
-    names = tuple(getattr(hand, "joint_names", ())) or tuple(f"z{i}" for i in range(nz))
+    n = len(contacts)
+    joints: dict[int, int] = {}  # Pinocchio joint -> its row in the stacks below
+    which = np.empty(n, dtype=np.int64)
+    points = np.zeros((n, 3))
+    normals = np.zeros((n, 3))
+    for i, c in enumerate(contacts):
+        which[i] = joints.setdefault(_joint_of(hand, links, c.link), len(joints))
+        points[i, :dim] = c.position
+        normals[i, :dim] = c.normal
+    twists = np.empty((len(joints), 6, model.nv))
+    hessians = np.empty((len(joints), 6 * model.nv * model.nv))
+    for joint, row in joints.items():
+        twists[row] = pin.getJointJacobian(model, data, joint, pin.WORLD)
+        # the binding hands the Eigen tensor's column-major storage over as a C-ordered
+        # array of the same shape: its C-order ravel is that storage, which the kernel reads
+        hessians[row] = np.asarray(
+            pin.getJointKinematicHessian(model, data, joint, pin.WORLD), dtype=float
+        ).ravel()
+    d_points, d_normals, d_J = _kernel().contact_motion(
+        twists, hessians, which, points, normals, _kinds(tuple(c.model for c in contacts)),
+        S, identity, dim, grasp.m,
+    )  # fmt: skip
+    names = tuple(getattr(hand, "joint_names", ())) or tuple(f"z{i}" for i in range(S.shape[1]))
     return GraspMotion(d_points, d_normals, d_J, names)
 
 
-def _hessian(H: object, nv: int) -> FloatArray:
-    """Pinocchio's (6, nv, nv) kinematic Hessian as an array with H[:, a, b] = d col_a/dq_b.
+# ====================================================================== internals
 
-    The Python binding hands the Eigen tensor's column-major storage over as a C-ordered
-    array of the same shape: the entries are read back in Fortran order.
-    """
-    arr = np.asarray(H, dtype=float)
-    out: FloatArray = arr.ravel(order="C").reshape((6, nv, nv), order="F")
+#: Per hand: its coupling S (a writeable float copy: one array type for the kernel), whether
+#: S is the identity, and the Pinocchio joint carrying each link met so far.
+_HANDS: weakref.WeakKeyDictionary[Any, tuple[FloatArray, bool, dict[str | None, int]]] = (
+    weakref.WeakKeyDictionary()
+)
+
+
+def _hand_arrays(hand: Any) -> tuple[FloatArray, bool, dict[str | None, int]]:
+    """(S, S is the identity, link -> Pinocchio joint) of a hand, computed once per hand."""
+    cached = _HANDS.get(hand)
+    if cached is None:
+        S = np.array(hand.coupling, dtype=float, order="C")
+        nz = S.shape[1]
+        identity = S.shape[0] == nz and bool(np.array_equal(S, np.eye(nz)))
+        cached = _HANDS[hand] = (S, identity, {})
+    return cached
+
+
+def _joint_of(hand: Any, links: dict[str | None, int], link: str | None) -> int:
+    """The Pinocchio joint whose body carries ``link`` (remembered in ``links``)."""
+    joint = links.get(link)
+    if joint is None:
+        joint = links[link] = int(hand.model.frames[hand.frame_id(link)].parentJoint)
+    return joint
+
+
+@lru_cache(maxsize=1)
+def _kernel() -> Any:
+    """The compiled kernel, imported on first use (numba's import is not free)."""
+    from ..numerics import grasp_motion_kernel
+
+    return grasp_motion_kernel
+
+
+@lru_cache(maxsize=256)
+def _kinds(models: tuple[str, ...]) -> NDArray[np.int64]:
+    """The kernel's code of each contact model (read-only, shared per layout)."""
+    from ..numerics import index_adjoint_kernel as k
+
+    codes = {"frictionless": k.FRICTIONLESS, "soft_finger": k.SOFT}
+    out = np.array([codes.get(mdl, k.POINT) for mdl in models], dtype=np.int64)
+    out.setflags(write=False)
     return out

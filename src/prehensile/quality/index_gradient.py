@@ -81,7 +81,7 @@ from ..numerics.jsonable import jsonable
 from ..numerics.validation import as_matrix, summary
 from ..results import CertificateCheck
 from .index import QualityResult, quality_index
-from .index_adjoint import force_gradient, grasp_matrix_adjoint, subspace_adjoint
+from .index_adjoint import index_adjoint
 from .index_settings import QualitySettings
 
 FloatArray = NDArray[np.float64]
@@ -377,68 +377,19 @@ def _gradient(
         return _not_differentiable(
             result, f"not prehensile: σ = {worst:.3g} ≥ 0 at ȳ (the index is at most κ²/3)"
         )
-    s = result.settings
-    fg = force_gradient(problem, result.y, result.f_min, result.f_max, s.kappa, s.norm_smoothing)
-    g, p = fg.g, fg.p
-    J = None if C is None else grasp.J
-    adj = subspace_adjoint(grasp.G, grasp.internal.nullspace, J, C, grasp.h, g, p)
-    pairs = ((-adj.w_g, p), (-adj.w_a, adj.Mg))
-    grad_r, grad_n = grasp_matrix_adjoint(grasp.contacts, grasp.object_origin, pairs)
-    grad_n = grad_n + fg.normals
-    J_bar: FloatArray | None = None if grasp.J is None else np.zeros(grasp.J.shape)
-    if J is not None:
-        outer: FloatArray = np.outer(adj.Mg, adj.lam)
-        if model is not None:
-            grad_n = grad_n + _contact_compliance_adjoint(grasp, model, adj.Mg, p)
-            outer = outer - _joint_compliance_adjoint(model, J, adj.Mg, p)
-        J_bar = outer
-    scale = -1.0 / result.V**2  # d(1/V̄) = −dV̄ / V̄²
-    nrm = np.array([c.normal for c in grasp.contacts])
-    tangential = grad_n - (grad_n * nrm).sum(axis=1)[:, None] * nrm
-    parameters = None
-    names: tuple[str, ...] = ()
-    if motion is not None:
-        dV = np.einsum("nd,knd->k", grad_r, motion.positions)
-        dV += np.einsum("nd,knd->k", grad_n, motion.normals)
-        if motion.jacobian is not None and J_bar is not None:
-            dV += np.einsum("mq,kmq->k", J_bar, motion.jacobian)
-        parameters = scale * dV
-        names = motion.names
+    adj = index_adjoint(grasp, problem, result, C, model, motion)
+    if not adj.finite:
+        return _not_differentiable(
+            result, "the adjoint's solves gave a non-finite entry (a singular subspace)"
+        )
     return QualityGradient(
         result.value,
         True,
         "",
-        scale * grad_r,
-        scale * tangential,
-        None if J_bar is None else scale * J_bar,
-        parameters,
-        names,
+        adj.positions,
+        adj.normals,
+        None if grasp.J is None else adj.jacobian,
+        None if motion is None else adj.parameters,
+        () if motion is None else motion.names,
         result,
     )
-
-
-def _contact_compliance_adjoint(
-    grasp: Grasp, model: Stiffness, Mg: FloatArray, p: FloatArray
-) -> FloatArray:
-    """∇_n of −(M g)ᵀ Ks⁻¹(n) p*: the force block is I/k_t + (1/k_n − 1/k_t) n nᵀ."""
-    dim = grasp.contacts[0].dim
-    out = np.zeros((len(grasp.contacts), dim))
-    coef = 1.0 / model.normal - 1.0 / model.tangential
-    if coef == 0.0:
-        return out
-    for i, (c, sl) in enumerate(zip(grasp.contacts, grasp.slices, strict=True)):
-        if c.model == "frictionless":
-            continue  # its one component is along n: 1/k_n whatever n is
-        a, f = Mg[sl][:dim], p[sl][:dim]
-        out[i] = -coef * ((c.normal @ f) * a + (c.normal @ a) * f)
-    return out
-
-
-def _joint_compliance_adjoint(
-    model: Stiffness, J: FloatArray, Mg: FloatArray, p: FloatArray
-) -> FloatArray:
-    """∇_J of (M g)ᵀ (J Kq⁻¹ Jᵀ) p*: M g (Kq⁻¹Jᵀp*)ᵀ + p* (Kq⁻¹JᵀM g)ᵀ."""
-    kq = np.broadcast_to(np.asarray(model.joint, dtype=float).reshape(-1), (J.shape[1],))
-    inv = 1.0 / kq  # rigid joints (inf): no joint compliance
-    out: FloatArray = np.outer(Mg, inv * (J.T @ p)) + np.outer(p, inv * (J.T @ Mg))
-    return out
