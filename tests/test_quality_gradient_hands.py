@@ -24,6 +24,9 @@ PER_HAND = {
 }
 #: Random contact offsets from a fingertip link's origin (m), and normal tilt.
 OFFSET, TILT = 0.01, 0.3
+#: grasp_motion against central differences of the kinematics with step 1e-6: truncation
+#: h² ‖third derivative‖ / 6 and rounding eps / h, both ≲ 1e-10 on these unit-sized hands.
+KINEMATICS_ATOL = 1e-8
 
 
 @pytest.fixture(scope="module")
@@ -170,3 +173,39 @@ def test_grasp_motion_needs_a_hand():
         ph.grasp_motion(ph.Grasp.from_matrices(contacts))
     with pytest.raises(ph.InvalidInputError, match="Grasp"):
         ph.grasp_motion(None)
+
+
+@pytest.mark.parametrize("name", ["underactuated_gripper", "allegro_right"])
+def test_grasp_motion_of_contacts_sharing_a_link_matches_differences(hands, name):
+    """Three contacts per fingertip link (one of each model), on a coupled hand (S is 4 x 2)
+    and on the Allegro hand: each link's Hessian is read once and serves all three contacts.
+    d c/dz, d n/dz and dJ/dz against central differences of carry_contacts and
+    hand.contact_jacobian."""
+    hand = hands[name]
+    rng = np.random.default_rng(12)
+    lo, hi = hand.lower, hand.upper
+    z = 0.5 * (lo + hi) + 0.15 * (hi - lo) * rng.uniform(-1, 1, size=hand.nq)
+    contacts = []
+    for tip in hand.fingertips:
+        origin = hand.link_placement(z, tip)[:3, 3]
+        for model in ("point_with_friction", "frictionless", "soft_finger"):
+            normal = rng.normal(size=3)
+            contacts.append(
+                ph.Contact(origin + OFFSET * rng.normal(size=3), normal / np.linalg.norm(normal),
+                           friction=0.8, model=model, link=tip, torsional_friction=0.01)
+            )  # fmt: skip
+    g = hand.grasp(z, contacts)
+    motion = ph.grasp_motion(g)
+    assert motion.jacobian.shape == (hand.nq, g.m, hand.nq)
+    at = carried(hand, z, contacts)
+    h = 1e-6
+    for k in range(hand.nq):
+        e = np.zeros(hand.nq)
+        e[k] = h
+        plus, minus = at(z + e), at(z - e)
+        dc = np.array([(p.position - m.position) / (2 * h) for p, m in zip(plus, minus)])
+        dn = np.array([(p.normal - m.normal) / (2 * h) for p, m in zip(plus, minus)])
+        dJ = (hand.contact_jacobian(z + e, plus) - hand.contact_jacobian(z - e, minus)) / (2 * h)
+        assert np.abs(motion.positions[k] - dc).max() <= KINEMATICS_ATOL
+        assert np.abs(motion.normals[k] - dn).max() <= KINEMATICS_ATOL
+        assert np.abs(motion.jacobian[k] - dJ).max() <= KINEMATICS_ATOL

@@ -27,6 +27,7 @@ from ..closure.force.planar import planar_force_closure
 from ..closure.form_closure import form_closure, partial_form_closure
 from ..closure.free_motion_cone import free_motion_cone
 from ..errors import InvalidInputError
+from ..hands.grasp_derivatives import grasp_motion
 from ..hands.loading import load_hand
 from ..model.contact import Contact
 from ..model.grasp import Grasp
@@ -37,6 +38,7 @@ from ..quality.capacity import load_capacity
 from ..quality.grasp_stiffness import grasp_stiffness
 from ..quality.grip import optimal_grip
 from ..quality.index import quality_index, sweep
+from ..quality.index_gradient import quality_gradient
 from ..quality.loads import Load, gravity_directions
 from ..quality.metrics import classic_metrics
 
@@ -78,6 +80,7 @@ def _hands_family() -> None:
         partial_force_closure(g)
     g = _star_grasp(star, 50.0, "point_with_friction", stiffness=Stiffness(normal=2.0, joint=3.0))
     force_closure(g)
+    grasp_motion(g)
     jaw = load_hand("parallel_jaw")
     for model in _MODELS:
         contacts = [
@@ -133,6 +136,13 @@ def _matrices_family() -> None:
             classic_metrics(g)
             quality_index(g)
             sweep([g, g])
+    # Example 6's prism held by three contacts (prehensile): the index's compiled gradient
+    a = 1 / (2 * np.sqrt(3))
+    prism = [
+        Contact([a * np.cos(t), a * np.sin(t), 0.0], [-np.cos(t), -np.sin(t), 0.0], friction=1.0)
+        for t in np.radians([90.0, 210.0, 330.0])
+    ]
+    quality_gradient(Grasp.from_matrices(contacts=prism, object_origin=np.zeros(3)))
 
 
 #: The families :func:`compile_kernels` runs, one process each.

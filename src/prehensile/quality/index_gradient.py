@@ -189,8 +189,9 @@ def quality_gradient(
 ) -> QualityGradient:
     """The index 1/V̄ of Section 4 and its gradient (envelope theorem, adjoint form).
 
-    One minimisation of V̄ (:func:`~prehensile.quality_index`) and a few small solves,
-    whatever the number of coordinates: the derivation is the module docstring's.
+    One minimisation of V̄ (:func:`~prehensile.quality_index`) and one call of the compiled
+    adjoint (:mod:`prehensile.quality.index_adjoint`: a few small solves), whatever the
+    number of coordinates: the derivation is the module docstring's.
 
     Args:
         grasp: The grasp.
@@ -240,7 +241,7 @@ def quality_gradient_batch(
 
     Each grasp's ȳ comes from the compiled Newton iteration, warm-started from the
     previous grasp's contact forces (as :func:`~prehensile.sweep` does) when
-    ``warm_start``; the adjoint of each is a few small dense solves.
+    ``warm_start``; the adjoint of each is one call of the compiled kernel.
 
     Args:
         grasps: Grasps of one contact layout (the same models, the same dimension).
