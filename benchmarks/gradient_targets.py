@@ -24,6 +24,8 @@ import prehensile as ph
 TARGET_RATIO = 3.0
 #: Central-difference step (rad or m) and agreement of the check (relative to ‖∇‖ ‖δ‖).
 FD_STEP, FD_RTOL = 1e-6, 1e-6
+#: The batch row: Example 6 at this many prism rotations θ in [30°, 90°] (quick: fewer).
+BATCH, BATCH_QUICK = 20, 5
 
 
 def _settings(quick: bool) -> dict[str, Any]:
@@ -47,6 +49,21 @@ def star_gripper_setup() -> tuple[ph.Hand, np.ndarray, list[ph.Contact]]:
         for t, link in tips
     ]
     return hand, np.array([0.8 - a]), contacts
+
+
+def example6_batch(hand: ph.Hand, q: np.ndarray, count: int) -> list[ph.Grasp]:
+    """Example 6 with the prism turned by θ in [30°, 90°] (the fingers at q), one layout."""
+    a = 1 / (2 * np.sqrt(3))
+    grasps = []
+    for theta in np.linspace(30.0, 90.0, count):
+        contacts = []
+        for i, t in enumerate((90.0, 210.0, 330.0)):
+            phi = np.radians(t + theta - 60.0)
+            point = [a * np.cos(phi), a * np.sin(phi), 0.0]
+            normal = [-np.cos(phi), -np.sin(phi), 0.0]
+            contacts.append(ph.Contact(point, normal, friction=1.0, link=f"finger_{i + 1}_tip"))
+        grasps.append(hand.grasp(q, contacts))
+    return grasps
 
 
 def check_q_gradient(hand: ph.Hand, q: np.ndarray, contacts: list, grad: Any, name: str) -> float:
@@ -109,4 +126,40 @@ def gradient_rows(quick: bool = False) -> list[Row]:
             row.target = f"<= {TARGET_RATIO:g}x floor"
             row.met = bool(row.overhead <= TARGET_RATIO)
             rows.append(row)
+    rows.append(_batch_row(quick))
     return rows
+
+
+def _batch_row(quick: bool) -> Row:
+    """quality_gradient_batch of Example 6's rotations against the sweep of their indices.
+
+    Both warm-start each grasp from the previous one's forces, so the index values agree
+    exactly (checked).
+    """
+    hand, q, _ = star_gripper_setup()
+    grasps = example6_batch(hand, q, BATCH_QUICK if quick else BATCH)
+    timings, results = interleaved(
+        {
+            "sweep": lambda: ph.sweep(grasps),
+            "batch": lambda: ph.quality_gradient_batch(grasps),
+        },
+        **_settings(quick),
+    )
+    values = [r.value for r in results["sweep"]]
+    batch = results["batch"]
+    if not (bool(batch.differentiable.all()) and batch.values.tolist() == values):
+        raise common.VerdictMismatch("gradients, batch: not the sweep's index values")
+    row = Row(
+        "gradients",
+        f"Example 6, {len(grasps)} rotations: quality_gradient_batch, d/d(contacts)",
+        timings["batch"].median,
+        "sweep of the indices",
+        timings["sweep"].median,
+        inputs=len(grasps),
+        compared=len(grasps),
+        note="warm-started alike; the same index values",
+        relation="floor",
+    )
+    row.target = f"<= {TARGET_RATIO:g}x floor"
+    row.met = bool(row.overhead <= TARGET_RATIO)
+    return row

@@ -36,6 +36,7 @@ FloatArray = NDArray[np.float64]
 # only reads them)
 _NO_MOTION = np.zeros((0, 0, 0))
 _NO_JOINTS = np.zeros(0)
+_NO_COMPLIANCE = np.zeros((0, 0))
 
 
 class IndexAdjoint(NamedTuple):
@@ -71,31 +72,30 @@ def index_adjoint(
     c = problem.cones
     s = result.settings
     fmin = result.f_min
-    J = grasp.J
-    m = grasp.m
     nullspace = grasp.internal.nullspace
+    m = nullspace.shape[0]
+    J = grasp.J
     defective = C is not None and J is not None and grasp.h != nullspace.shape[1]
-    q = 0 if J is None else J.shape[1]
-    J_arr = np.zeros((m, 0)) if J is None else J
+    if J is None:
+        J = np.zeros((m, 0))
     coef, joint_inv = 0.0, _NO_JOINTS
     if defective and model is not None:
-        coef = 1.0 / model.normal - 1.0 / model.tangential
-        kq = np.broadcast_to(np.asarray(model.joint, dtype=float).reshape(-1), (q,))
-        joint_inv = 1.0 / kq  # rigid joints (inf): no joint compliance
+        coef, joint_inv = _model_compliances(model, J.shape[1])
     d_points = d_normals = d_J = _NO_MOTION
     if motion is not None:
         d_points, d_normals = _floats(motion.positions), _floats(motion.normals)
         if defective:
-            d_J = np.zeros((motion.size, m, q)) if motion.jacobian is None else motion.jacobian
-            d_J = _floats(d_J)
-    points, normals = _contact_arrays(grasp)
+            dJ = motion.jacobian
+            d_J = np.zeros((motion.size, *J.shape)) if dJ is None else _floats(dJ)
+    points = np.array([x.position for x in grasp.contacts], dtype=float)
+    normals = np.array([x.normal for x in grasp.contacts], dtype=float)
     out = _kernel().gradient(
         _floats(c.M[0]), _floats(problem.E[0]), _floats(result.y), _floats(c.axis[0]),
         _floats(c.weights[0]), _floats(c.alpha[0]), _kinds(problem.models), fmin, result.f_max,
         (s.norm_smoothing * fmin) ** 2, s.kappa, result.V, _floats(grasp.G), _floats(nullspace),
-        _floats(J_arr), _floats(np.zeros((0, 0)) if C is None else C), grasp.h, defective,
-        points, normals, _floats(grasp.object_origin), model is not None, coef,
-        _floats(joint_inv), d_points, d_normals, d_J, RANK_RTOL, TINY,
+        _floats(J), _NO_COMPLIANCE if C is None else _floats(C), grasp.h, defective, points,
+        normals, _floats(grasp.object_origin), model is not None, coef, joint_inv, d_points,
+        d_normals, d_J, RANK_RTOL, TINY,
     )  # fmt: skip
     return IndexAdjoint(out[0], out[1], out[2], out[3], bool(out[4]))
 
@@ -121,11 +121,13 @@ def _kinds(models: tuple[str, ...]) -> NDArray[np.int64]:
     return out
 
 
-def _contact_arrays(grasp: Grasp) -> tuple[FloatArray, FloatArray]:
-    """(n, dim) contact points and unit normals, fresh."""
-    points = np.array([c.position for c in grasp.contacts], dtype=float)
-    normals = np.array([c.normal for c in grasp.contacts], dtype=float)
-    return points, normals
+def _model_compliances(model: Stiffness, q: int) -> tuple[float, FloatArray]:
+    """1/k_n − 1/k_t of a model's contact compliance, and its (q,) 1/k_q (0: rigid joint)."""
+    coef = 1.0 / model.normal - 1.0 / model.tangential
+    joint = model.joint
+    if isinstance(joint, (int, float)):
+        return coef, np.full(q, 1.0 / joint)
+    return coef, 1.0 / np.broadcast_to(np.asarray(joint, dtype=float).reshape(-1), (q,))
 
 
 def _floats(a: Any) -> FloatArray:
