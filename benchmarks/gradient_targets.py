@@ -1,13 +1,15 @@
 """The gradient of the quality index against one evaluation of the index itself.
 
-``ph.quality_gradient`` (one minimisation of V̄, then the adjoint: a few small solves,
+``ph.quality_gradient`` (one minimisation of V̄, then the adjoint: one compiled call,
 whatever the number of coordinates) against ``ph.quality_index`` on the same grasp, both in
 one process, interleaved: the target is a gradient costing at most 3 index evaluations.
 Two gradients per grasp: w.r.t. the contacts (object-centric), and w.r.t. the hand's
 actuated DoF through ``ph.grasp_motion`` (Pinocchio's kinematic Hessians included in the
 time). The answers are checked, untimed: the same index value, and the q-gradient against
 central differences of the index of the grasp rebuilt at q ± h δ (contacts carried with
-their links) to 1e-6 relative, or the benchmark fails.
+their links) to 1e-6 relative, or the benchmark fails. A last row times
+``ph.quality_gradient_batch`` on Example 6's rotations against ``ph.sweep`` of their indices
+(both warm-started from the previous grasp; the same index values, checked).
 """
 
 from __future__ import annotations
