@@ -264,3 +264,62 @@ def test_a_motion_of_the_contacts_gives_the_directional_derivative():
         assert grad.parameter_names == ("t",)
         scale = size * np.sqrt((dp**2).sum() + (dn**2).sum())
         assert abs(grad.parameters[0] - fd) <= FD_RTOL * scale
+
+
+def test_isotropic_stiffness_other_than_the_default():
+    """An isotropic model (C = J Jᵀ/k_q + I/k, formed by the compiled kernel) other than the
+    default, on defective grasps: the gradient against central differences, and the grasp
+    refused by name when the default model is given instead of its own."""
+    model = ph.Stiffness(normal=2.5, tangential=2.5, torsional=2.5, joint=0.4)
+    rng = np.random.default_rng(21)
+    done = 0
+    while done < 10:
+        g0 = random_grasp(rng, n=3, planar=bool(done % 2))
+        m = g0.m
+        J = rng.normal(size=(m, int(rng.integers(1, m))))
+        pos, nrm = [c.position for c in g0.contacts], [c.normal for c in g0.contacts]
+        g = moved(g0, pos, nrm, J=J, K=model)
+        grad = ph.quality_gradient(g, stiffness=model, settings=TIGHT)
+        if not grad.differentiable or not g.is_defective:
+            continue
+        with pytest.raises(ph.InvalidInputError, match="stiffness"):
+            ph.quality_gradient(g)  # the default isotropic model is not this grasp's
+
+        def rebuild(grasp, pos, nrm):
+            return moved(grasp, pos, nrm, J=grasp.J, K=model)
+
+        assert directional_error(grad, rebuild, g, rng) <= FD_RTOL
+        done += 1
+
+
+@pytest.mark.parametrize(
+    "model",
+    [
+        ph.Stiffness(normal=2.5, tangential=2.5, torsional=2.5, joint=0.4),
+        ph.Stiffness(normal=3.0, tangential=0.5, torsional=2.0, joint=0.7),
+        ph.Stiffness(normal=3.0, tangential=0.5, torsional=2.0, joint=np.inf),
+    ],
+    ids=["isotropic", "anisotropic", "rigid joints"],
+)
+def test_jacobian_gradient_matches_central_differences_of_J(model):
+    """d(1/V̄)/dJ with the contacts fixed: J moves F_hc, and K = (Ks⁻¹ + J Kq⁻¹ Jᵀ)⁻¹ with
+    it (not for rigid joints). The grasp rebuilt with J ± h δJ (the same model)."""
+    rng = np.random.default_rng(22)
+    done = 0
+    while done < 10:
+        g0 = random_grasp(rng, n=3, planar=bool(done % 2))
+        m = g0.m
+        J = rng.normal(size=(m, int(rng.integers(1, m))))
+        pos, nrm = [c.position for c in g0.contacts], [c.normal for c in g0.contacts]
+        g = moved(g0, pos, nrm, J=J, K=model)
+        grad = ph.quality_gradient(g, stiffness=model, settings=TIGHT)
+        if not grad.differentiable or not g.is_defective:
+            continue
+        dJ = rng.normal(size=J.shape)
+        plus = index(moved(g0, pos, nrm, J=J + STEP * dJ, K=model))
+        minus = index(moved(g0, pos, nrm, J=J - STEP * dJ, K=model))
+        fd = (plus - minus) / (2 * STEP)
+        exact = float((grad.jacobian * dJ).sum())
+        size = float(np.linalg.norm(grad.jacobian) * np.linalg.norm(dJ))
+        assert abs(fd - exact) <= FD_RTOL * size, (fd, exact)
+        done += 1
