@@ -28,6 +28,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..errors import InvalidInputError
+from ..numerics.linalg import internal_kernel_module
 from ..numerics.validation import as_matrix, summary
 from .contact import Contact
 from .grasp import Grasp
@@ -90,13 +91,20 @@ def checked_compliance(
     model: Stiffness | None
     if stiffness is None or isinstance(stiffness, Stiffness):
         model = DEFAULT_STIFFNESS if stiffness is None else stiffness
-        C = model.compliance(grasp.contacts, J)
+        iso = model.isotropic_coefficients()
+        if iso is None:
+            C = model.compliance(grasp.contacts, J)
+        else:  # C = a J Jᵀ + b I, formed by the compiled kernel (as Hand.grasp forms it)
+            C = np.empty((grasp.m, grasp.m))
+            internal_kernel_module().isotropic_compliance(J, iso[0], iso[1], C)
     else:
         model = None
         K = as_matrix(stiffness, "stiffness", (grasp.m, grasp.m), context="the grasp's m")
         C = np.asarray(np.linalg.inv(K), dtype=float)
     if grasp.K is not None:
-        mismatch = float(np.abs(grasp.K @ C - np.eye(grasp.m)).max())
+        residual = grasp.K @ C
+        residual.flat[:: grasp.m + 1] -= 1.0  # K C − I
+        mismatch = float(np.abs(residual).max())
         if not mismatch <= STIFFNESS_MATCH_TOL:
             raise InvalidInputError(
                 f"stiffness: the grasp's K is not this stiffness's (max |K C − I| = "

@@ -76,20 +76,16 @@ from ..closure.force.problem import ForceClosureProblem
 from ..errors import InvalidInputError
 from ..model.grasp import Grasp
 from ..model.grasp_motion import GraspMotion
-from ..model.stiffness import DEFAULT_STIFFNESS, Stiffness
+from ..model.motion_adjoint import check_motion, checked_compliance
+from ..model.stiffness import Stiffness
 from ..numerics.jsonable import jsonable
-from ..numerics.linalg import internal_kernel_module
-from ..numerics.validation import as_matrix, summary
+from ..numerics.validation import summary
 from ..results import CertificateCheck
 from .index import QualityResult, quality_index
 from .index_adjoint import index_adjoint
 from .index_settings import QualitySettings
 
 FloatArray = NDArray[np.float64]
-
-#: The grasp's K must be the inverse of the stiffness model's compliance C (the one the
-#: gradient differentiates) to this tolerance on max |K C − I|.
-STIFFNESS_MATCH_TOL = 1e-6
 
 
 @dataclass(frozen=True, eq=False)
@@ -219,9 +215,9 @@ def quality_gradient(
     if not isinstance(grasp, Grasp):
         raise InvalidInputError(f"quality_gradient takes a Grasp, got {summary(grasp)}")
     if motion is not None:
-        _check_motion(grasp, motion)
+        check_motion(grasp, motion)
     # F = N(G) (h = h0) whatever J and K are: only a defective grasp's K matters
-    C, model = _compliance(grasp, stiffness) if grasp.h < grasp.h0 else (None, None)
+    C, model = checked_compliance(grasp, stiffness) if grasp.h < grasp.h0 else (None, None)
     problem = ForceClosureProblem.from_grasp(grasp)
     result = quality_index(problem, f_min, f_max, kappa, y0, settings=settings)
     return _gradient(grasp, problem, result, C, model, motion)
@@ -309,59 +305,6 @@ def quality_gradient_batch(
 def _layout_key(g: Any) -> tuple[int, tuple[str, ...]]:
     """(dimension, models) of a grasp's contacts: what a batch must share."""
     return g.contacts[0].dim, tuple(c.model for c in g.contacts)
-
-
-def _check_motion(grasp: Grasp, motion: GraspMotion) -> None:
-    """A motion of this grasp's shape (n contacts of its dimension, J's shape)."""
-    if not isinstance(motion, GraspMotion):
-        raise InvalidInputError(f"motion must be a GraspMotion, got {summary(motion)}")
-    n, dim = len(grasp.contacts), grasp.contacts[0].dim
-    if motion.positions.shape[1:] != (n, dim):
-        raise InvalidInputError(
-            f"motion.positions has shape {motion.positions.shape} for a grasp of {n} "
-            f"{dim}-D contacts (expected (k, {n}, {dim}))"
-        )
-    if motion.jacobian is not None:
-        if grasp.J is None:
-            raise InvalidInputError("motion.jacobian is given but the grasp has no J")
-        if motion.jacobian.shape[1:] != grasp.J.shape:
-            raise InvalidInputError(
-                f"motion.jacobian has shape {motion.jacobian.shape}, the grasp's J {grasp.J.shape}"
-            )
-
-
-def _compliance(
-    grasp: Grasp, stiffness: ArrayLike | Stiffness | None
-) -> tuple[FloatArray | None, Stiffness | None]:
-    """C = K⁻¹ as the stiffness model gives it, and the model (None for a fixed matrix).
-
-    Only a grasp with J has a K that matters (Eq. 10); it must match the model's.
-    """
-    J = grasp.J
-    if J is None:
-        return None, None
-    if stiffness is None or isinstance(stiffness, Stiffness):
-        model = DEFAULT_STIFFNESS if stiffness is None else stiffness
-        iso = model.isotropic_coefficients()
-        if iso is None:
-            C = model.compliance(grasp.contacts, J)
-        else:  # C = a J Jᵀ + b I, formed by the compiled kernel (as Hand.grasp forms it)
-            C = np.empty((grasp.m, grasp.m))
-            internal_kernel_module().isotropic_compliance(J, iso[0], iso[1], C)
-    else:
-        model = None
-        K = as_matrix(stiffness, "stiffness", (grasp.m, grasp.m), context="the grasp's m")
-        C = np.asarray(np.linalg.inv(K), dtype=float)
-    if grasp.K is not None:
-        residual = grasp.K @ C
-        residual.flat[:: grasp.m + 1] -= 1.0  # K C − I
-        mismatch = float(np.abs(residual).max())
-        if not mismatch <= STIFFNESS_MATCH_TOL:
-            raise InvalidInputError(
-                f"stiffness: the grasp's K is not this stiffness's (max |K C − I| = "
-                f"{mismatch:.2g}); pass the stiffness the grasp was built with"
-            )
-    return C, model
 
 
 def _not_differentiable(result: QualityResult, reason: str) -> QualityGradient:
