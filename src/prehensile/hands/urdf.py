@@ -1,11 +1,14 @@
 """URDF files read and checked before Pinocchio sees them, and the text Pinocchio gets.
 
-Checks, in order: a regular file (not a link loop), well-formed XML, every number of the
-links, joints and materials finite and of the right count (``<origin xyz>``, ``<axis>``,
-``<limit>``, ...), a connected tree of named links and joints, limits on revolute and prismatic
-joints (and a non-negative effort), a non-zero axis on every movable joint, mimic leaders that
-exist (and no mimic cycle), every mesh file found and looking like a mesh of its format, then
-yourdfpy's own validation. A ``<mimic>`` on a fixed joint is dropped with a
+Checks, in order: a regular file (not a link loop), well-formed XML, every element and
+attribute a URDF must have (:mod:`prehensile.hands.urdf_schema`: names, joint types and ends,
+limits, geometry, materials, inertials), every number of the links, joints and materials finite
+and of the right count (``<origin xyz>``, ``<axis>``, ``<limit>``, ...), a connected tree of
+uniquely named links and joints, ordered limits on revolute and prismatic joints (and a
+non-negative effort), a non-zero axis on every movable joint, mimic leaders that exist (and no
+mimic cycle), every mesh file found and looking like a mesh of its format. The checks read the
+XML tree alone: loading a hand imports no URDF library (nor trimesh, until a mesh's triangles
+are read). A ``<mimic>`` on a fixed joint is dropped with a
 :class:`~prehensile.errors.PrehensileWarning`, as Pinocchio and ROS ignore it. The
 ``<transmission>`` elements are read too (:mod:`prehensile.hands.transmission`).
 Each problem raises :class:`~prehensile.errors.URDFError` naming the file and the element (a
@@ -21,14 +24,12 @@ and locks joints; :func:`pinocchio_xml` drops the ``<mimic>`` tags (the coupling
 from __future__ import annotations
 
 import dataclasses
-import io
 import math
 import warnings
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-import yourdfpy
 from lxml import etree
 
 from ..errors import PrehensileWarning, URDFError
@@ -36,10 +37,10 @@ from . import mjcf_document
 from .catalogue import package_dirs
 from .transmission import Transmission, read_transmissions
 from .urdf_checks import check_axis, check_mesh_file, check_numbers
+from .urdf_schema import check_schema
 
 #: Joint types that carry one DoF.
 MOVABLE = ("revolute", "prismatic", "continuous")
-_JOINT_TYPES = (*MOVABLE, "fixed", "floating", "planar")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -91,7 +92,7 @@ class CheckedUrdf:
 
 
 def read_urdf(path: str | Path, extra_package_dirs: Sequence[str | Path] = ()) -> CheckedUrdf:
-    """Read and check a URDF file (structure, limits, mimics, meshes, yourdfpy validation).
+    """Read and check a URDF file (required elements, numbers, structure, limits, mimics, meshes).
 
     Args:
         path: The URDF file.
@@ -135,6 +136,7 @@ def check_urdf(
     path = Path(path)
     if root.tag != "robot":
         raise URDFError(path, f"the root element is <{root.tag}>, expected <robot>")
+    check_schema(path, root)
     check_numbers(path, root)
     links = _read_links(path, root)
     joints = _read_joints(path, root, links)
@@ -143,7 +145,6 @@ def check_urdf(
     transmissions = read_transmissions(path, root)
     dirs = [Path(d) for d in extra_package_dirs] + package_dirs()
     meshes = _resolve_meshes(path, links, dirs)
-    _yourdfpy_validate(path, root)
     return CheckedUrdf(path, root, links, joints, root_link, meshes, transmissions)
 
 
@@ -166,10 +167,8 @@ def _where(element: Any) -> str:
 
 
 def _new_name(path: Path, el: Any, seen: Mapping[str, Any]) -> str:
-    """The name of a <link> or <joint> element, which it must have and share with none seen."""
+    """The name of a <link> or <joint> element (it has one), which it shares with none seen."""
     name = el.get("name")
-    if not name:
-        raise URDFError(path, f"a <{el.tag}>{_where(el)} has no name")
     if name in seen:
         raise URDFError(path, f'{el.tag} "{name}"{_where(el)} is defined twice')
     return str(name)
@@ -189,11 +188,6 @@ def _read_joints(path: Path, root: Any, links: Mapping[str, Any]) -> dict[str, U
     for el in root.findall("joint"):
         name = _new_name(path, el, joints)
         kind = el.get("type")
-        if kind not in _JOINT_TYPES:
-            raise URDFError(
-                path,
-                f'joint "{name}"{_where(el)}: type "{kind}" is not one of {list(_JOINT_TYPES)}',
-            )
         if kind not in (*MOVABLE, "fixed"):
             raise URDFError(
                 path,
@@ -202,10 +196,7 @@ def _read_joints(path: Path, root: Any, links: Mapping[str, Any]) -> dict[str, U
             )
         ends = {}
         for end in ("parent", "child"):
-            sub = el.find(end)
-            link = sub.get("link") if sub is not None else None
-            if not link:
-                raise URDFError(path, f'joint "{name}"{_where(el)} has no <{end} link="...">')
+            link = el.find(end).get("link")
             if link not in links:
                 raise URDFError(
                     path, f'joint "{name}"{_where(el)}: {end} link "{link}" is not defined'
@@ -222,10 +213,8 @@ def _read_joints(path: Path, root: Any, links: Mapping[str, Any]) -> dict[str, U
                     path, f'joint "{name}"{_where(limit)}: <limit effort="{effort:g}"> is negative'
                 )
         if kind in ("revolute", "prismatic"):
-            if limit is None:
-                raise URDFError(path, f'joint "{name}"{_where(el)} ({kind}) has no <limit>')
-            lower = _float(path, limit.get("lower", "0"), f'joint "{name}" <limit lower>')
-            upper = _float(path, limit.get("upper", "0"), f'joint "{name}" <limit upper>')
+            lower = _float(path, limit.get("lower"), f'joint "{name}" <limit lower>')
+            upper = _float(path, limit.get("upper"), f'joint "{name}" <limit upper>')
             if not lower <= upper:
                 raise URDFError(
                     path, f'joint "{name}"{_where(el)}: limit lower {lower} > upper {upper}'
@@ -234,8 +223,6 @@ def _read_joints(path: Path, root: Any, links: Mapping[str, Any]) -> dict[str, U
         mel = el.find("mimic")
         if mel is not None:
             leader = mel.get("joint")
-            if not leader:
-                raise URDFError(path, f'joint "{name}"{_where(mel)}: <mimic> has no joint')
             mult = _float(path, mel.get("multiplier", "1"), f'joint "{name}" <mimic multiplier>')
             off = _float(path, mel.get("offset", "0"), f'joint "{name}" <mimic offset>')
             mimic = (leader, mult, off)
@@ -328,10 +315,6 @@ def _resolve_meshes(path: Path, links: Mapping[str, Any], dirs: Sequence[Path]) 
         for kind in ("visual", "collision"):
             for el in link.iterfind(f"{kind}/geometry/mesh"):
                 filename = el.get("filename")
-                if not filename:
-                    raise URDFError(
-                        path, f'link "{link_name}"{_where(el)}: {kind} <mesh> has no filename'
-                    )
                 if filename in found:
                     continue
                 candidates = _mesh_candidates(filename, path, dirs)
@@ -396,25 +379,6 @@ def _mesh_candidates(filename: str, urdf: Path, dirs: Sequence[Path]) -> list[Pa
         return [Path(filename[len("file://") :])]
     p = Path(filename)
     return [p if p.is_absolute() else urdf.parent / p]
-
-
-def _yourdfpy_validate(path: Path, root: Any) -> None:
-    # yourdfpy reads the tree from memory; its mesh folder is the file's, as for a file.
-    text = io.BytesIO(etree.tostring(root, xml_declaration=True, encoding="utf-8"))
-    try:
-        urdf = yourdfpy.URDF.load(
-            text, build_scene_graph=False, load_meshes=False, mesh_dir=str(path.parent)
-        )
-    except Exception as exc:  # yourdfpy raises bare ValueError/KeyError/AttributeError
-        raise URDFError(path, f"yourdfpy cannot read it: {exc}") from None
-    errors: list[Any] = []
-
-    def collect(errs: list[Any]) -> bool:
-        errors.extend(errs)
-        return not errs
-
-    if not urdf.validate(validation_fn=collect):
-        raise URDFError(path, "yourdfpy validation failed: " + "; ".join(map(str, errors)))
 
 
 def copy_element(el: Any) -> Any:

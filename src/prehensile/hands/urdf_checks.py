@@ -1,7 +1,8 @@
 """Checks of a URDF's values: numbers, joint axes, mesh files.
 
-They run before yourdfpy or Pinocchio parse the file, whose messages are many lines of
-parser output.
+They run before Pinocchio parses the file (whose messages are lines of parser output on
+stderr), after :func:`prehensile.hands.urdf_schema.check_schema` has found every element and
+attribute a URDF must have.
 
 - :func:`check_numbers`: every numeric attribute URDF defines (``<origin xyz rpy>``,
   ``<axis xyz>``, ``<limit lower upper effort velocity>``, ``<mass value>``, ``<box size>``,
