@@ -134,8 +134,9 @@ def _check_joint(path: Path, joint: Any) -> None:
         )
     for end in ("parent", "child"):
         sub = joint.find(end)
-        if sub is None or _missing(sub, "link"):
+        if sub is None:
             raise URDFError(path, f'joint "{name}"{_line(joint)} has no <{end} link="...">')
+        _require(path, joint, sub, "link")
     limit = joint.find("limit")
     if kind in ("revolute", "prismatic"):
         if limit is None:
