@@ -4,7 +4,7 @@ Each case is a whole process (``python -c ...`` or the ``prehensile`` command), 
 interleaved with the others, so that load hits them alike:
 
 * ``import prehensile`` against ``import pinocchio`` (the floor a hand library pays anyway);
-* the first verdict of a script that loads a hand (Pinocchio, yourdfpy, numba's cached kernels);
+* the first verdict of a script that loads a hand (Pinocchio, coal, numba's cached kernels);
 * a warm ``prehensile analyse`` of Example 6, the whole command;
 * unless ``quick``: one cold first ``prehensile analyse`` with an empty ``NUMBA_CACHE_DIR``
   (a fresh install: every kernel it calls is compiled), and ``prehensile compile`` the same way.

@@ -2,8 +2,8 @@
 
 The public names, with the module that defines each, are listed in ``__init__.pyi`` (the stub
 type checkers read). A name's module is imported when the name is first used, so ``import
-prehensile`` costs next to nothing and a script pays only for what it calls: numba, Pinocchio,
-yourdfpy and meshcat are slow to import, and a hand-less analysis needs none of the last three.
+prehensile`` costs next to nothing and a script pays only for what it calls: numba, Pinocchio
+and meshcat are slow to import, and a hand-less analysis needs neither of the last two.
 """
 
 from __future__ import annotations
