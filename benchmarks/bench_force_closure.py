@@ -47,6 +47,60 @@ def grasps_3d(rng: np.random.Generator, count: int, n: int) -> list[ph.Grasp]:
     ]
 
 
+def defective_grasps(rng: np.random.Generator, count: int, n: int) -> list[ph.Grasp]:
+    """Random 3-D grasps of n point contacts by defective hands: 0 < h < h0 (Eq. 10).
+
+    Hand Jacobians of fewer DoF than the internal forces, so that the hand controls only
+    part of N(G); drawn until ``count`` are defective with some controllable force.
+    """
+    out: list[ph.Grasp] = []
+    while len(out) < count:
+        g = random_grasp(rng, n=n, planar=False, models="point_with_friction")
+        dof = int(rng.integers(1, g.h0 + 1))
+        g = ph.Grasp.from_matrices(g.contacts, J=rng.normal(size=(g.m, dof)))
+        if 0 < g.h < g.h0:
+            out.append(g)
+    return out
+
+
+def allegro_grasps(count: int) -> list[ph.Grasp]:
+    """``count`` copies of the Allegro grasp of ``targets.allegro_setup`` (hand.grasp, 16 DoF).
+
+    4 fingertip contacts, object origin at the fingertips' centroid (as planners pass it).
+    """
+    from targets import allegro_setup
+
+    hand, q, contacts = allegro_setup()
+    centre = np.mean([c.position for c in contacts], axis=0)
+    g = hand.grasp(q, contacts, object_origin=centre)
+    return [g] * count
+
+
+def call_shapes(rng: np.random.Generator, count: int) -> list[tuple[str, list[ph.Grasp]]]:
+    """The call shapes users make, each a family of ``count`` grasps (named for the report).
+
+    Point contacts with friction at 4, 10 and 20 contacts; soft fingers; frictionless
+    contacts (10 and 20: in space fewer than 7 leave no internal force); a planar grasp; a
+    defective hand's grasp; and the Allegro hand's grasp from its URDF. Hands range from
+    1 DoF to full rank (``tests/socp_oracle.random_grasp``).
+    """
+
+    def family(n: int, models: str, planar: bool = False) -> list[ph.Grasp]:
+        return [random_grasp(rng, n=n, planar=planar, models=models) for _ in range(count)]
+
+    return [
+        ("point, 4 contacts", family(4, "point_with_friction")),
+        ("point, 10 contacts", family(10, "point_with_friction")),
+        ("point, 20 contacts", family(20, "point_with_friction")),
+        ("soft finger, 4 contacts", family(4, "soft_finger")),
+        ("frictionless, 10 contacts", family(10, "frictionless")),
+        ("frictionless, 20 contacts", family(20, "frictionless")),
+        ("planar, 4 contacts", family(4, "point_with_friction", planar=True)),
+        ("defective hand, 4 contacts", defective_grasps(rng, count, 4)),
+        ("Allegro hand.grasp, 4 contacts", allegro_grasps(count)),
+    ]
+
+
 def run(count: int, n: int, rounds: int, budget: float, cvxpy_count: int, large: int) -> int:
     rng = np.random.default_rng(4)
     grasps = grasps_3d(rng, count, n)

@@ -8,9 +8,11 @@ are reused where they provide the alternative's code. ``benchmarks/run.py`` call
 
 Targets (issue "Benchmarks against the tools users would pick instead"):
 
-* form closure: >= 10x faster than scipy's HiGHS;
-* exact force closure: >= 5x faster than Clarabel called directly, per grasp; the batch
-  path >= 50x per grasp;
+* form closure: >= 15x faster than scipy's HiGHS (random 3-D contact sets of 10 and 20
+  contacts, a plain A or a Grasp; also Example 1 and planar sets);
+* exact force closure: a single call >= 20x faster than Clarabel called directly, for every
+  call shape (point contacts at 4, 10 and 20 contacts, soft fingers, frictionless contacts,
+  planar, a defective hand, the Allegro hand's grasp); the batch path >= 50x per grasp;
 * ``hand.grasp`` for the Allegro hand with 4 contacts within 5x of the bare Pinocchio
   floor (computeJointJacobians + getFrameJacobian, contact frames added to the model once);
 * the full ``analyse`` of an Allegro grasp, quality index and classic metrics included: <= 2 ms;
@@ -73,7 +75,29 @@ def form_closure_rows(quick: bool = False) -> list[Row]:
     rows = []
     for name, problems in families:
         rows.append(_form_closure_row(name, problems, highs_textbook, quick))
+    for n in (10, 20):
+        grasps = _form_closure_grasps(rng, n, count)
+        rows.append(_form_closure_row(f"from a Grasp, {n} contacts", grasps, highs_textbook, quick))
     return rows
+
+
+def _form_closure_grasps(rng: np.random.Generator, n: int, count: int) -> list[ph.Grasp]:
+    """Grasps of n frictionless contacts from the random 3-D contact sets (no hand).
+
+    ``ph.form_closure(grasp)`` builds the constraint matrix itself; the HiGHS side is given
+    ``ph.constraint_matrix(grasp)``, built inside its timed call too.
+    """
+    from problems import random_contacts
+
+    spreads = (0.1, 0.3, 1.0)
+    out = []
+    for i in range(count):
+        points, normals = random_contacts(rng, n, False, spreads[i % 3])
+        contacts = [
+            ph.Contact(p, v, friction=0.0, model="frictionless") for p, v in zip(points, normals)
+        ]
+        out.append(ph.Grasp.from_matrices(contacts))
+    return out
 
 
 def highs_verdict(A: np.ndarray, margin: float) -> bool:
@@ -81,13 +105,16 @@ def highs_verdict(A: np.ndarray, margin: float) -> bool:
     return bool(margin > MARGIN_TOL and np.linalg.matrix_rank(A) == A.shape[0])
 
 
-def _form_closure_row(name: str, problems: Sequence[np.ndarray], highs: Any, quick: bool) -> Row:
+def _form_closure_row(
+    name: str, problems: Sequence[np.ndarray | ph.Grasp], highs: Any, quick: bool
+) -> Row:
     def ours() -> list[ph.FormClosureResult]:
         return [ph.form_closure(A) for A in problems]
 
     def theirs() -> list[tuple[float, bool]]:
         out = []
-        for A in problems:
+        for P in problems:
+            A = ph.constraint_matrix(P) if isinstance(P, ph.Grasp) else P
             margin = highs(A)
             out.append((margin, highs_verdict(A, margin)))
         return out
@@ -117,7 +144,7 @@ def _form_closure_row(name: str, problems: Sequence[np.ndarray], highs: Any, qui
         compared=compared,
         note=f"{closed}/{n} form closure",
     )
-    return speedup_target(row, 10)
+    return speedup_target(row, 15)
 
 
 # ====================================================================== hand.grasp
@@ -321,7 +348,7 @@ def force_closure_pair(
                 compared=compared,
                 note=note,
             ),
-            5,
+            20,
         )
     ]
     if batch:
@@ -386,15 +413,20 @@ def force_closure_rows(quick: bool = False) -> list[Row]:
     """Exact force closure vs Clarabel direct (single, batched) and vs cvxpy + Clarabel.
 
     Random 3-D grasps of 3 point contacts with friction, random μ, hand Jacobians from 1 DoF
-    (defective) to full rank (``tests/socp_oracle.random_grasp``). Clarabel solves the margin
-    SOCP of ``tests/socp_oracle.py`` (max t, ‖f_t,i‖ ≤ μ_i f_n,i − t, Σ f_n = 1, p = E y);
-    prehensile iff t* > 0.
+    (defective) to full rank (``tests/socp_oracle.random_grasp``), single and batched; then
+    a single call on every call shape of ``bench_force_closure.call_shapes``. Clarabel
+    solves the margin SOCP of ``tests/socp_oracle.py`` (max t, ‖f_t,i‖ ≤ μ_i f_n,i − t,
+    Σ f_n = 1, p = E y); prehensile iff t* > 0.
     """
+    from bench_force_closure import call_shapes
+
     from prehensile.closure.force import force_closure
 
     rng = np.random.default_rng(4)
     grasps = _fc_inputs(rng, 6 if quick else 200, 3)
     rows, _ = force_closure_pair(grasps, quick, case=", 3 contacts")
+    for shape, family in call_shapes(np.random.default_rng(17), 4 if quick else 60):
+        rows += force_closure_pair(family, quick, batch=False, case=f", {shape}")[0]
     few = grasps[: 4 if quick else 40]
     try:
         need("cvxpy")

@@ -79,6 +79,14 @@ def test_soft_finger_index_equals_the_written_out_minimum(f_max):
         y0 = interior_start(g, F_MIN, f_max)
         assert np.isfinite(V(y0))
         best = minimize(V, y0, method="BFGS", options={"gtol": 1e-12, "maxiter": 10_000})
+        for _ in range(3):
+            if best.success:
+                break
+            # BFGS stuck on rounding in the steep continuation (which start gets stuck
+            # changes with the start's last digits): a derivative-free polish moves it on
+            options = {"xatol": 1e-12, "fatol": 1e-15, "maxiter": 20_000}
+            polished = minimize(V, best.x, method="Nelder-Mead", options=options)
+            best = minimize(V, polished.x, method="BFGS", options={"gtol": 1e-12})
         # a restart from there resets BFGS's Hessian estimate and polishes the minimum
         best = minimize(V, best.x, method="BFGS", options={"gtol": 1e-14, "maxiter": 10_000})
         oracle = 1 / best.fun

@@ -93,46 +93,63 @@ def _barrier_value(x: float, kappa: float) -> float:
 
 
 @njit(cache=True)
-def _least_squares(A: F, b: F, x: F) -> None:
-    """Least squares: x = argmin ‖A x − b‖ by Householder QR (A: m x h, m ≥ h).
+def _row_dot(A: F, r: int, s: int, start: int, stop: int) -> float:
+    """Σ_{i=start}^{stop−1} A[r, i] A[s, i], in four interleaved partial sums.
 
-    A and b are overwritten. A rank-deficient A gives a zero pivot and a non-finite x,
-    which the caller tests.
+    Four independent chains of additions instead of one: the sum of a long row costs a
+    quarter of the latency of the adds (its rounding differs from the sequential sum's by
+    a few units in the last place).
     """
-    m, h = A.shape
+    a0 = 0.0
+    a1 = 0.0
+    a2 = 0.0
+    a3 = 0.0
+    i = start
+    while i + 4 <= stop:
+        a0 += A[r, i] * A[s, i]
+        a1 += A[r, i + 1] * A[s, i + 1]
+        a2 += A[r, i + 2] * A[s, i + 2]
+        a3 += A[r, i + 3] * A[s, i + 3]
+        i += 4
+    while i < stop:
+        a0 += A[r, i] * A[s, i]
+        i += 1
+    return (a0 + a1) + (a2 + a3)
+
+
+@njit(cache=True)
+def _least_squares(At: F, x: F) -> None:
+    """Least squares x = argmin ‖A x − b‖ by Householder QR, A (m x h, m ≥ h) given as Aᵀ.
+
+    ``At`` is [Aᵀ; bᵀ] ((h + 1) x m, row-major): the columns of A and b are its rows, so
+    that every reflection reads and updates contiguous memory. At is overwritten. A
+    rank-deficient A gives a zero pivot and a non-finite x, which the caller tests.
+    """
+    h = At.shape[0] - 1
+    m = At.shape[1]
     for j in range(h):
-        norm2 = 0.0
-        for i in range(j, m):
-            norm2 += A[i, j] * A[i, j]
+        norm2 = _row_dot(At, j, j, j, m)
         norm = math.sqrt(norm2)
         if norm == 0.0:
             continue
-        alpha = -norm if A[j, j] >= 0 else norm
-        v0 = A[j, j] - alpha  # v = A[j:, j] − α e_1, kept in place below the diagonal
-        vnorm2 = norm2 - A[j, j] * A[j, j] + v0 * v0
-        A[j, j] = v0
+        ajj = At[j, j]
+        alpha = -norm if ajj >= 0 else norm
+        v0 = ajj - alpha  # v = A[j:, j] − α e_1, kept in place below the diagonal
+        vnorm2 = norm2 - ajj * ajj + v0 * v0
+        At[j, j] = v0
         if vnorm2 == 0.0:
-            A[j, j] = alpha
+            At[j, j] = alpha
             continue
-        for c in range(j + 1, h):
-            acc = 0.0
+        for c in range(j + 1, h + 1):  # the columns right of j, and b (row h)
+            f = 2.0 * _row_dot(At, j, c, j, m) / vnorm2
             for i in range(j, m):
-                acc += A[i, j] * A[i, c]
-            f = 2.0 * acc / vnorm2
-            for i in range(j, m):
-                A[i, c] -= f * A[i, j]
-        acc = 0.0
-        for i in range(j, m):
-            acc += A[i, j] * b[i]
-        f = 2.0 * acc / vnorm2
-        for i in range(j, m):
-            b[i] -= f * A[i, j]
-        A[j, j] = alpha  # R's diagonal
+                At[c, i] -= f * At[j, i]
+        At[j, j] = alpha  # R's diagonal
     for j in range(h - 1, -1, -1):
-        acc = b[j]
+        acc = At[h, j]
         for c in range(j + 1, h):
-            acc -= A[j, c] * x[c]
-        x[j] = acc / A[j, j]
+            acc -= At[c, j] * x[c]
+        x[j] = acc / At[j, j]
 
 
 @njit(cache=True)
@@ -511,8 +528,7 @@ def _solve(
     direction = np.empty(h)
     y_t = np.empty(h)
     rows = 2 * n + n * k
-    R = np.empty((rows + h, h))
-    rhs = np.empty(rows + h)
+    Rt = np.empty((h + 1, rows + h))  # [Rᵀ; rhsᵀ], for _least_squares
     Ai = np.empty(h)
 
     V = _evaluate(MN, y, n, k, alpha, fmin, eps2, kappa, uu, q, sig)
@@ -566,8 +582,7 @@ def _solve(
             break
         # Newton's step: least squares on a square-root factor R of the Hessian (Eq. 19),
         # Rᵀ R = H and Rᵀ rhs = ∇V, plus a Levenberg term
-        R[:] = 0.0
-        rhs[:] = 0.0
+        Rt[:] = 0.0
         for i in range(n):
             s = math.sqrt(q[i] + eps2[i])
             for c in range(h):
@@ -582,23 +597,23 @@ def _solve(
             cb = c_i * b_i / s
             for c in range(h):
                 Nc = MN[i * k1 + k, c]
-                R[i, c] = root_f * (alpha[i] * Ai[c] - Nc)
-                R[n + i, c] = root_m * Nc
+                Rt[c, i] = root_f * (alpha[i] * Ai[c] - Nc)
+                Rt[c, n + i] = root_m * Nc
                 # √c (I − βûûᵀ) M_i: the square root of the curvature term of Eq. (19)
                 for j in range(k):
-                    R[2 * n + i * k + j, c] = c_i * MN[i * k1 + j, c] - cb * uu[i * k1 + j] * Ai[c]
-            rhs[i] = slope[i] / root_f
-            rhs[n + i] = -slope[n + i] / root_m
+                    Rt[c, 2 * n + i * k + j] = c_i * MN[i * k1 + j, c] - cb * uu[i * k1 + j] * Ai[c]
+            Rt[h, i] = slope[i] / root_f
+            Rt[h, n + i] = -slope[n + i] / root_m
         fro = 0.0
         for r in range(rows):
             for c in range(h):
-                fro += R[r, c] * R[r, c]
+                fro += Rt[c, r] * Rt[c, r]
         reg = regularisation * math.sqrt(fro)
         for c in range(h):
-            R[rows + c, c] = reg
+            Rt[c, rows + c] = reg
         if not (math.isfinite(fro) and math.isfinite(V)):
             break
-        _least_squares(R, rhs, direction)
+        _least_squares(Rt, direction)
         decrement = 0.0
         for c in range(h):
             direction[c] = -direction[c]
@@ -679,49 +694,206 @@ def _solve(
 
 
 @njit(cache=True)
-def run(
-    MN: F, E: F, weights: F, axis: F, alpha: F, mu: F, mu_eff: F, free: Bools, factor: F, Y: F,
-    zero_mu: Bools, fmin: F, y: F, params: F,
-) -> tuple[Ints, F, F, F]:  # fmt: skip
-    """Algorithm 2 for each grasp b of a batch (arrays with a leading B axis; y updated).
+def _unpack(E: F, normals: F, coefficients: F, layout: Ints) -> tuple[Ints, Bools, Bools, F, F]:
+    """The layout's rows, frictionless and soft masks, and μ, μ_t; shapes checked once.
 
-    Returns, packed (each returned array costs the caller a boxing):
+    The loops of the kernels index without bounds checks: everything they index is
+    checked here.
+    """
+    B, m, _ = E.shape
+    n = layout.shape[0]
+    k = layout.shape[1] - 2
+    dim = normals.shape[2]
+    if k < 1 or normals.shape[:2] != (B, n) or coefficients.shape != (2, B, n):
+        raise ValueError("normals must be B x n x dim, coefficients 2 x B x n, layout n x (k+2)")
+    rows = np.ascontiguousarray(layout[:, :k])
+    free = layout[:, k] != 0
+    soft = layout[:, k + 1] != 0
+    for i in range(n):
+        if soft[i] and (k < 4 or dim != 3):
+            raise ValueError("a soft finger needs 4 components and 3-D normals")
+        if not free[i] and dim > k:
+            raise ValueError("a contact with friction needs k >= the normals' dim")
+        for j in range(k):
+            if rows[i, j] < 0 or rows[i, j] > m:
+                raise ValueError("the layout's rows must index E's rows (m for padding)")
+    return rows, free, soft, coefficients[0], coefficients[1]
+
+
+@njit(cache=True)
+def _cones(
+    E: F, normals: F, friction: F, torsion: F, rows: Ints, free: Bools, soft: Bools, Ep: F,
+    MN: F, weights: F, axis: F, alpha: F, mu_eff: F, norm_factor: F,
+) -> tuple[float, float, bool]:  # fmt: skip
+    """One grasp's cone arrays (:class:`prehensile.closure.barrier.ConeArrays`) into the outputs.
+
+    From E (m x h), the unit normals (n x dim), μ and μ_t (n) and the layout (``rows``:
+    row of E of component j of contact i, m for padding; the frictionless contacts and the
+    soft fingers): the blocks E_i, M_i = D_i E_i with N_i = n̄_iᵀM_i appended (``MN``),
+    D_i's diagonal, the cone axes, α_i (0 frictionless), μ_i (1 for frictionless contacts
+    and where μ = 0) and 1/(α_i min D_i) (1 frictionless). Returns the dual bound's
+    constants: max_i 1/(α_i min D_i), Y of ``certificates.dual_bound``, and whether a
+    contact with friction has μ = 0.
+    """
+    m, h = E.shape
+    n, k = rows.shape
+    dim = normals.shape[1]
+    k1 = k + 1
+    zero_mu = False
+    factor = 0.0
+    top_d = 0.0  # max_i 1/min D_i
+    top_y = 0.0  # max_i (1 + μ_i)/min D_i
+    inv_sum = 0.0  # Σ 1/μ_i
+    for i in range(n):
+        mu = friction[i]
+        for j in range(k):
+            weights[i, j] = 1.0
+            axis[i, j] = 0.0
+        dmin = 1.0
+        if free[i]:
+            axis[i, 0] = 1.0
+            alpha[i] = 0.0
+            mu_eff[i] = 1.0
+            norm_factor[i] = 1.0
+        else:
+            for j in range(dim):
+                axis[i, j] = normals[i, j]
+            alpha[i] = 1.0 / math.hypot(1.0, mu)
+            if soft[i]:
+                weights[i, 3] = mu / torsion[i]
+                dmin = min(1.0, weights[i, 3])
+            norm_factor[i] = 1.0 / (max(alpha[i], 1e-300) * dmin)
+            if mu <= 0:
+                zero_mu = True
+                mu_eff[i] = 1.0
+            else:
+                mu_eff[i] = mu
+        inv_d = 1.0 if free[i] else norm_factor[i] * alpha[i]  # 1 / min D_i
+        factor = max(factor, norm_factor[i])
+        top_d = max(top_d, inv_d)
+        top_y = max(top_y, (1.0 + mu_eff[i]) * inv_d)
+        inv_sum += 1.0 / mu_eff[i]
+        for c in range(h):
+            acc = 0.0
+            for j in range(k):
+                r = rows[i, j]
+                v = E[r, c] if r < m else 0.0
+                Ep[i, j, c] = v
+                mv = weights[i, j] * v
+                MN[i * k1 + j, c] = mv
+                acc += axis[i, j] * mv
+            MN[i * k1 + k, c] = acc
+    Y = top_y * (1.0 + 2.0 * inv_sum) + n * top_d
+    return factor, Y, zero_mu
+
+
+@njit(cache=True)
+def cone_arrays(E: F, normals: F, coefficients: F, layout: Ints) -> tuple[F, F, F, F, F, F]:
+    """The cone arrays of B grasps of one layout (leading B axis; see :func:`_cones`).
+
+    Arguments as :func:`run`'s. Returns E_i blocks (B, n, k, h), MN (B, n (k + 1), h), D's
+    diagonals (B, n, k), cone axes (B, n, k), per contact (3, B, n): α, μ_eff and
+    1/(α min D), and per grasp (3, B): max 1/(α min D), Y and zero_mu (1.0 or 0.0).
+    """
+    rows, free, soft, friction, torsion = _unpack(E, normals, coefficients, layout)
+    B, _, h = E.shape
+    n, k = rows.shape
+    Ep = np.empty((B, n, k, h))
+    MN = np.empty((B, n * (k + 1), h))
+    weights = np.empty((B, n, k))
+    axis = np.empty((B, n, k))
+    contact = np.empty((3, B, n))
+    grasp = np.empty((3, B))
+    for b in range(B):
+        factor, Y, zero_mu = _cones(
+            E[b], normals[b], friction[b], torsion[b], rows, free, soft, Ep[b], MN[b],
+            weights[b], axis[b], contact[0, b], contact[1, b], contact[2, b],
+        )  # fmt: skip
+        grasp[0, b] = factor
+        grasp[1, b] = Y
+        grasp[2, b] = 1.0 if zero_mu else 0.0
+    return Ep, MN, weights, axis, contact, grasp
+
+
+@njit(cache=True)
+def run(
+    E: F, normals: F, coefficients: F, layout: Ints, fmin: F, y: F, params: F
+) -> tuple[Ints, F]:
+    """Algorithm 2 for each grasp b of a batch of one layout (leading B axis; y updated).
+
+    Each grasp's cone arrays are built in scratch space (:func:`_cones`) from E (B, m, h),
+    the unit normals (B, n, dim), ``coefficients`` (2, B, n: μ, and μ_t read for soft
+    fingers) and the ``layout`` (n, k + 2): per contact the rows of E of its k components
+    (m for padding), then 1 if frictionless, then 1 if a soft finger. A call from a Grasp
+    is this one compiled call. A grasp without internal forces (h = 0) is not prehensile,
+    its dual the cone axes. Returns, packed (each returned array costs the caller a boxing):
 
     * ints (B, 2): the code and the Newton iterations;
-    * floats (B, 3): the lower and upper bounds on t*, and V;
-    * dual (B, n, k): the dual certificate, NaN where there is none;
-    * forces (B, n, k + 2): u_i, u_n,i and σ_f,i = α_i‖u_i‖ − u_n,i (Eq. 11) at the final y.
+    * out (B, 3 + 2n + 2m), by columns: the lower and upper bounds on t* (upper inf when
+      prehensile) and V; σ_f,i = α_i‖u_i‖ − u_n,i (Eq. 11) at the final y (n); n̄_iᵀλ_i of
+      the dual certificate in cone coordinates (n); the contact forces p = E y (m); the
+      dual certificate in p-space, λ_p = D λ (m). The dual's columns are NaN where there is
+      no dual (always where prehensile).
     """
-    B, n, k, h = E.shape
+    rows, free, soft, friction, torsion = _unpack(E, normals, coefficients, layout)
+    B, m, h = E.shape
+    n, k = rows.shape
     k1 = k + 1
-    # the loops below index without bounds checks: shapes are checked once here
-    if MN.shape != (B, n * k1, h) or weights.shape != (B, n, k) or axis.shape != (B, n, k):
-        raise ValueError("run: MN, weights and axis do not match E's (B, n, k, h)")
-    if alpha.shape != (B, n) or mu.shape != (B, n) or mu_eff.shape != (B, n):
-        raise ValueError("run: alpha, mu and mu_eff must be B x n")
-    if free.shape != (n,) or factor.shape != (B,) or Y.shape != (B,) or zero_mu.shape != (B,):
-        raise ValueError("run: free must have n entries; factor, Y and zero_mu B")
     if fmin.shape != (B, n) or y.shape != (B, h) or params.shape[0] < N_PARAMS:
         raise ValueError("run: fmin must be B x n, y B x h, params N_PARAMS long")
     ints = np.zeros((B, 2), np.int64)
-    floats = np.empty((B, 3))
-    dual = np.full((B, n, k), np.nan)
-    forces = np.empty((B, n, k + 2))
+    out = np.empty((B, 3 + 2 * n + 2 * m))
+    c_sigma = 3
+    c_parts = 3 + n
+    c_p = 3 + 2 * n
+    c_dual = 3 + 2 * n + m
     lam = np.empty((n, k))
+    Ep = np.empty((n, k, h))
+    MN = np.empty((n * k1, h))
+    weights = np.empty((n, k))
+    axis = np.empty((n, k))
+    alpha = np.empty(n)
+    mu_eff = np.empty(n)
+    norm_factor = np.empty(n)
     for b in range(B):
-        c, it, lo, up, has, Vb, uu, qb = _solve(
-            MN[b], E[b], weights[b], axis[b], alpha[b], mu[b], mu_eff[b], free, factor[b],
-            Y[b], zero_mu[b], fmin[b], y[b], params, lam,
+        factor, Y, zero_mu = _cones(
+            E[b], normals[b], friction[b], torsion[b], rows, free, soft, Ep, MN, weights,
+            axis, alpha, mu_eff, norm_factor,
         )  # fmt: skip
-        ints[b, 0] = c
+        if h == 0:
+            # no internal force: p = 0 is never strictly inside a cone; λ_i = n̄_i
+            code, it, lo, up, has, Vb = 2, 0, -math.inf, 0.0, True, 0.0
+            lam[:] = axis
+            for i in range(n):
+                out[b, c_sigma + i] = 0.0
+        else:
+            code, it, lo, up, has, Vb, uu, qb = _solve(
+                MN, Ep, weights, axis, alpha, friction[b], mu_eff, free, factor, Y, zero_mu,
+                fmin[b], y[b], params, lam,
+            )  # fmt: skip
+            for i in range(n):
+                out[b, c_sigma + i] = alpha[i] * math.sqrt(qb[i]) - uu[i * k1 + k]
+        ints[b, 0] = code
         ints[b, 1] = it
-        floats[b, 0] = lo
-        floats[b, 1] = up
-        floats[b, 2] = Vb
-        if has:
-            dual[b] = lam
-        for i in range(n):
-            for j in range(k1):
-                forces[b, i, j] = uu[i * k1 + j]
-            forces[b, i, k1] = alpha[b, i] * math.sqrt(qb[i]) - uu[i * k1 + k]
-    return ints, floats, dual, forces
+        out[b, 0] = lo
+        out[b, 1] = math.inf if code == 1 else up
+        out[b, 2] = Vb
+        for r in range(m):
+            acc = 0.0
+            for c in range(h):
+                acc += E[b, r, c] * y[b, c]
+            out[b, c_p + r] = acc
+        if has and code != 1:
+            for i in range(n):
+                share = 0.0
+                for j in range(k):
+                    share += lam[i, j] * axis[i, j]
+                    if rows[i, j] < m:
+                        out[b, c_dual + rows[i, j]] = lam[i, j] * weights[i, j]
+                out[b, c_parts + i] = share
+        else:
+            for i in range(n):
+                out[b, c_parts + i] = math.nan
+            for r in range(m):
+                out[b, c_dual + r] = math.nan
+    return ints, out

@@ -2,15 +2,18 @@
 
 :func:`solve_standard_lp` is Dantzig's self-dual parametric method: on the form-closure LP
 with 6 rows and 20 columns it needs about two pivots on average and less than half of
-ProxQP's time. It rechecks nothing; its callers verify the basis they get (a weak-duality
-bound, a certificate) and fall back to ProxQP (:mod:`prehensile.numerics.proxqp`) when it
-fails. Its statuses are those of :class:`~prehensile.numerics.lp.LPStatus`.
+ProxQP's time. The tableau is set up here (one LAPACK solve) and pivoted by the compiled
+loop of :mod:`prehensile.numerics.simplex_kernel`. It rechecks nothing; its callers verify
+the basis they get (a weak-duality bound, a certificate) and fall back to ProxQP
+(:mod:`prehensile.numerics.proxqp`) when it fails. Its statuses are those of
+:class:`~prehensile.numerics.lp.LPStatus`.
 """
 
 from __future__ import annotations
 
-import math
+import functools
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -29,6 +32,13 @@ BASIS_RCOND = 1e-10
 #: Pivot cap of :func:`solve_standard_lp` (then ``MAX_ITER_REACHED``; cycling on a
 #: degenerate problem ends there too).
 MAX_PIVOTS = 64
+#: The statuses by the codes of :func:`prehensile.numerics.simplex_kernel.pivots`.
+_STATUSES = (
+    LPStatus.SOLVED,
+    LPStatus.MAX_ITER_REACHED,
+    LPStatus.PRIMAL_INFEASIBLE,
+    LPStatus.DUAL_INFEASIBLE,
+)
 
 
 @dataclass(frozen=True)
@@ -101,7 +111,6 @@ def solve_standard_lp(
     W[:m, :n] = A
     W[:m, n] = b
     W[:m, n + 2 :] = identity(m)
-    tol = pivot_tol
     lu, _, T, info = lapack.dgesv(A[:, S], W[:m])
     diag = np.abs(lu.diagonal())
     # singular to working precision: LU's pivots spread over more than 1/BASIS_RCOND
@@ -113,61 +122,12 @@ def solve_standard_lp(
     W[m] -= c[S] @ W[:m]
     W[m + 1, :n] = 1.0
     W[m + 1, S] = 0.0
-    status = LPStatus.MAX_ITER_REACHED
+    code, farkas, pivots = _kernel().pivots(W, S, m, n, float(pivot_tol), int(max_pivots))
+    status = _STATUSES[code]
     ray = None
-    pivots = 0
-    rows = range(m)
-    cols = range(n)
-    # the ratio tests run on Python floats: for these few rows and columns a loop is
-    # cheaper than a dozen numpy calls on tiny arrays
-    while True:
-        b_now = W[:m, n].tolist()
-        b_pert = W[:m, n + 1].tolist()
-        r_now = W[m, :n].tolist()
-        r_pert = W[m + 1, :n].tolist()
-        # μ at which the basis stops being optimal: the larger of the two, primal
-        # feasibility (b + μβ ≥ 0) and dual feasibility (r + μγ ≥ 0)
-        mu_b, p = _critical_mu(b_now, b_pert, tol)
-        mu_r, q = _critical_mu(r_now, r_pert, tol)
-        if mu_b <= 0.0 and mu_r <= 0.0:
-            status = LPStatus.SOLVED
-            break
-        if pivots >= max_pivots:
-            break
-        if mu_b >= mu_r:
-            # dual pivot: basic variable p leaves; entering column by the dual ratio test
-            # (the smallest (r_j + μγ_j)/(−W_pj) over W_pj < 0)
-            row = W[p, :n].tolist()
-            best = -math.inf
-            q = -1
-            for j in cols:
-                if row[j] < -tol:
-                    ratio = (r_now[j] + mu_b * r_pert[j]) / row[j]
-                    if ratio > best:
-                        best, q = ratio, j
-            if q < 0:
-                # row p reads (B⁻¹A)_p ≥ 0 with (B⁻¹b)_p < 0: infeasible (Farkas)
-                status = LPStatus.PRIMAL_INFEASIBLE
-                ray = W[p, n + 2 :].copy()  # row p of B⁻¹: yᵀA = (B⁻¹A)_p, yᵀb = (B⁻¹b)_p
-                break
-        else:
-            # primal pivot: column q enters; leaving row by the primal ratio test
-            col = W[:m, q].tolist()
-            best = math.inf
-            p = -1
-            for i in rows:
-                if col[i] > tol:
-                    ratio = (b_now[i] + mu_r * b_pert[i]) / col[i]
-                    if ratio < best:
-                        best, p = ratio, i
-            if p < 0:
-                status = LPStatus.DUAL_INFEASIBLE
-                break
-        pivot = W[p] / W[p, q]
-        W -= W[:, q, None] * pivot
-        W[p] = pivot
-        S[p] = q
-        pivots += 1
+    if status is LPStatus.PRIMAL_INFEASIBLE:
+        # row p of B⁻¹: yᵀA = (B⁻¹A)_p, yᵀb = (B⁻¹b)_p
+        ray = W[farkas, n + 2 :].copy()
     x = np.zeros(n)
     if status is LPStatus.SOLVED:
         x[S] = W[:m, n]
@@ -175,18 +135,9 @@ def solve_standard_lp(
     return BasisSolution(status, S, x, np.zeros(n), ray, pivots)
 
 
-def _critical_mu(now: list[float], pert: list[float], tol: float) -> tuple[float, int]:
-    """The smallest μ ≥ 0 with now + μ·pert ≥ 0 on every entry of pert > tol, and its entry.
+@functools.lru_cache(maxsize=1)
+def _kernel() -> Any:
+    """The compiled pivots (:mod:`prehensile.numerics.simplex_kernel`), imported on first use."""
+    from . import simplex_kernel
 
-    max of −now_i/pert_i over the pert_i > tol, clipped at 0 from below (which is all the
-    test μ ≤ 0 needs), with the first entry reaching it (0 if none does). On Python
-    floats: for these few entries a loop is cheaper than numpy calls on tiny arrays.
-    """
-    mu = 0.0
-    at = 0
-    for i in range(len(pert)):
-        if pert[i] > tol:
-            ratio = -now[i] / pert[i]
-            if ratio > mu:
-                mu, at = ratio, i
-    return mu, at
+    return simplex_kernel

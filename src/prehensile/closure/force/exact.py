@@ -9,8 +9,8 @@ outputs.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
-from dataclasses import dataclass
 from functools import lru_cache
 from typing import Any, NamedTuple
 
@@ -114,8 +114,6 @@ def force_closure(
     run = _prepared(settings, kappa, max_iterations, step, decrement_rtol, margin_tol)
     if f_min is not None:
         f_min = as_force_limit(f_min, "f_min")
-    if problem.h == 0:
-        return _run(problem, None, f_min, run)[0]
     return _solve_one(problem, y_start, f_min, run)
 
 
@@ -241,34 +239,28 @@ def _solve_one(
     run: _Prepared,
 ) -> ForceClosureResult:
     """Algorithm 2 for one grasp (the compiled kernel on a batch of one)."""
-    y, ints, floats, kernel_dual, forces = _kernel_run(
-        problem, None if y0 is None else y0[None], f_min, run
-    )
+    y, ints, out = _kernel_run(problem, None if y0 is None else y0[None], f_min, run)
+    n = len(problem.models)
+    m = problem.E.shape[1]
     code, its = ints[0].tolist()
-    lower, upper, V = floats[0].tolist()
-    prehensile = code == 1
-    p = problem.E[0] @ y[0]
-    dual = None
+    row = out[0]
+    lower, upper, V = row[:3].tolist()
+    lam = None
     normal_parts = None
-    if not prehensile and not np.isnan(kernel_dual[0, 0, 0]):
-        c = problem.cones
-        lam = kernel_dual[0]  # (n, k) cone coordinates
-        lam_p = lam * c.weights[0]
-        if lam.size == p.size:  # every contact has k components: rows of a fresh array
-            dual = tuple(lam_p)
-        else:
-            dual = tuple(lam_p[i, : s.stop - s.start] for i, s in enumerate(problem.slices))
-        normal_parts = (lam * c.axis[0]).sum(axis=1).tolist()
+    if not math.isnan(row[3 + n]):  # the kernel's dual: views of a fresh array
+        dual = row[3 + 2 * n + m :]
+        lam = tuple([dual[s] for s in problem.slices])
+        normal_parts = row[3 + n : 3 + 2 * n].tolist()
     return exact_result(
         problem,
         0,
         STATUS_CODES[code],
         y[0],
-        p,
-        forces[0, :, -1],
-        dual,
+        row[3 + 2 * n : 3 + 2 * n + m],
+        row[3 : 3 + n],
+        lam,
         normal_parts,
-        (lower, np.inf if prehensile else upper),
+        (lower, upper),
         its,
         V,
     )
@@ -283,14 +275,21 @@ def _kernel_run(
     """Algorithm 2 on every grasp of ``problem`` by the compiled kernel.
 
     Returns y (B, h) and the kernel's packed outputs
-    (:func:`prehensile.numerics.newton_kernel.run`): codes and iterations, bounds on t* and
-    V, dual vectors, and the forces at y.
+    (:func:`prehensile.numerics.newton_kernel.run`): codes and iterations, and by columns
+    the bounds on t* and V, the friction margins, the dual's normal parts, the contact
+    forces and the dual vectors.
     """
-    B, n, _, h = problem.cones.shape
-    fmin = per_contact(run.settings.f_min if f_min is None else f_min, B, n, "f_min")
-    params = run.default_start if y0 is None else run.given_start
-    y = np.zeros((B, h)) if y0 is None else np.array(y0, dtype=float, order="C")
-    if y0 is not None:
+    B = problem.E.shape[0]
+    h = problem.E.shape[2]
+    fmin = per_contact(
+        run.settings.f_min if f_min is None else f_min, B, len(problem.models), "f_min"
+    )
+    if y0 is None:
+        params = run.default_start
+        y = np.zeros((B, h))
+    else:
+        params = run.given_start
+        y = np.array(y0, dtype=float, order="C")
         # only a start's direction matters: one beyond force_limit · f_min would end at once
         cap = run.settings.warm_start_limit * float(fmin.min())
         squares = np.einsum("bh,bh->b", y, y)  # entries <= MAX_FORCE: no overflow
@@ -326,20 +325,7 @@ def _prepare(
     return _Prepared(s, s.kernel_params(order, True), s.kernel_params(order, False))
 
 
-# ====================================================================== the iteration
-
-
-@dataclass
-class _State:
-    """Per-grasp outcome arrays of a batch run."""
-
-    code: NDArray[np.int_]
-    y: FloatArray
-    V: FloatArray
-    iterations: NDArray[np.int_]
-    lower: FloatArray
-    upper: FloatArray
-    dual: FloatArray  # (B, n, k) cone-coordinate dual vectors (NaN until set)
+# ====================================================================== the batch
 
 
 def _run(
@@ -349,56 +335,22 @@ def _run(
     run: _Prepared,
 ) -> BatchForceClosureResult:
     """Algorithm 2 on a batch: damped Newton on V(0, y) for each grasp until it is decided."""
-    c = problem.cones
-    B, n, k, h = c.shape
-    if h == 0:
-        # No internal force at all: p = 0 is never strictly inside a cone; λ_i = n̄_i.
-        per_contact(run.settings.f_min if f_min is None else f_min, B, n, "f_min")
-        state = _State(
-            code=np.full(B, 2),
-            y=np.zeros((B, 0)),
-            V=np.zeros(B),
-            iterations=np.zeros(B, dtype=int),
-            lower=np.full(B, -np.inf),
-            upper=np.zeros(B),
-            dual=c.axis.copy(),
-        )
-        return _finish(problem, state, np.zeros((B, n, k + 2)))  # p = 0: u = 0, σ_f = 0
-    y, ints, floats, dual, forces = _kernel_run(problem, y0, f_min, run)
-    state = _State(ints[:, 0], y, floats[:, 2], ints[:, 1], floats[:, 0], floats[:, 1], dual)
-    return _finish(problem, state, forces)
-
-
-def _finish(
-    problem: ForceClosureProblem, state: _State, forces: FloatArray
-) -> BatchForceClosureResult:
-    """The batch result; ``forces`` (B, n, k + 2) is the kernel's u_i, u_n,i, σ_f,i at y."""
-    c = problem.cones
-    B, _, k, _ = c.shape
-    y = state.y
-    p = np.einsum("bmh,bh->bm", problem.E, y)
-    sigma_f = forces[:, :, k + 1]
-    status = _STATUS_NAMES[state.code]
-    prehensile = state.code == 1
-    # dual certificates to p-space (λ_p = D λ_u), stacked like p
-    dual = np.full((B, problem.E.shape[1]), np.nan)
-    lam_p = state.dual * c.weights
-    for i, s in enumerate(problem.slices):
-        dual[:, s] = lam_p[:, i, : s.stop - s.start]
-    dual[prehensile] = np.nan
-    upper = np.where(prehensile, np.inf, state.upper)
-    lower = state.lower
+    y, ints, out = _kernel_run(problem, y0, f_min, run)
+    n = len(problem.models)
+    m = problem.E.shape[1]
+    code = ints[:, 0]
+    prehensile = code == 1
     return BatchForceClosureResult(
-        status=status,
+        status=_STATUS_NAMES[code],
         is_prehensile=prehensile,
         is_force_closure=prehensile & problem.full_rank,
         y=y,
-        contact_forces=p,
-        friction_margins=sigma_f,
-        dual=dual,
-        margin_lower=lower,
-        margin_upper=upper,
-        iterations=state.iterations,
-        V=state.V,
+        contact_forces=out[:, 3 + 2 * n : 3 + 2 * n + m],
+        friction_margins=out[:, 3 : 3 + n],
+        dual=out[:, 3 + 2 * n + m :],
+        margin_lower=out[:, 0],
+        margin_upper=out[:, 1],
+        iterations=ints[:, 1],
+        V=out[:, 2],
         problem=problem,
     )

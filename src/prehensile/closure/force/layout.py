@@ -30,19 +30,20 @@ class Layout:
         soft: Indices of the soft fingers.
         force_mask: (n, k) True for force components (not torsion, not padding), or None
             when no contact is a soft finger.
-        plain: Only point contacts with friction: E's rows are the blocks, D_i = I.
-        ones: (1, n, k) read-only weights of a plain layout.
+        soft_mask: (n,) True for soft fingers.
+        kernel: (n, k + 2) the layout as the compiled kernel takes it: ``rows``, then 1 for
+            a frictionless contact, then 1 for a soft finger.
     """
 
-    rows: NDArray[np.intp]
+    rows: NDArray[np.int64]
     slices: tuple[slice, ...]
     frictionless: NDArray[np.bool_]
     frictionless_idx: NDArray[np.intp]
     frictional: NDArray[np.intp]
     soft: NDArray[np.intp]
     force_mask: NDArray[np.bool_] | None
-    plain: bool
-    ones: FloatArray
+    soft_mask: NDArray[np.bool_]
+    kernel: NDArray[np.int64]
 
 
 def component_count(model: str, dim: int) -> int:
@@ -55,23 +56,25 @@ def layout(models: tuple[str, ...], dim: int) -> Layout:
     """The :class:`Layout` of a contact layout (a pure function of it, hence memoised)."""
     sizes = [component_count(mdl, dim) for mdl in models]
     n, k, m = len(sizes), max(sizes), sum(sizes)
-    rows = np.full((n, k), m)
+    rows = np.full((n, k), m, dtype=np.int64)
     slices = []
     start = 0
     for i, size in enumerate(sizes):
         rows[i, :size] = np.arange(start, start + size)
         slices.append(slice(start, start + size))
         start += size
-    frictionless = np.array([mdl == "frictionless" for mdl in models])
-    soft = np.flatnonzero([mdl == "soft_finger" for mdl in models])
+    frictionless = np.array([mdl == "frictionless" for mdl in models], dtype=bool)
+    soft_mask = np.array([mdl == "soft_finger" for mdl in models], dtype=bool)
+    soft = np.flatnonzero(soft_mask)
     force_mask = None
     if soft.size:
         force_mask = np.zeros((n, k), dtype=bool)
         for i, size in enumerate(sizes):
             force_mask[i, : min(size, 3)] = True
         force_mask.setflags(write=False)
-    ones = np.ones((1, n, k))
-    for arr in (rows, frictionless, soft, ones):
+    kernel = np.concatenate([rows, frictionless[:, None], soft_mask[:, None]], axis=1)
+    kernel = kernel.astype(np.int64)
+    for arr in (rows, frictionless, soft, soft_mask, kernel):
         arr.setflags(write=False)
     return Layout(
         rows,
@@ -81,6 +84,6 @@ def layout(models: tuple[str, ...], dim: int) -> Layout:
         np.flatnonzero(~frictionless),
         soft,
         force_mask,
-        all(mdl == "point_with_friction" for mdl in models),
-        ones,
+        soft_mask,
+        kernel,
     )

@@ -1,8 +1,12 @@
 """The arrays Algorithm 2 needs, gathered once per grasp or batch of grasps.
 
-:class:`ForceClosureProblem` holds the per-contact cone arrays of the barrier
-(:class:`~prehensile.closure.barrier.ConeArrays`), E, G and the rank of G for B grasps of one
-contact layout; :class:`ContactData` is the plain per-contact data a certificate check reads,
+:class:`ForceClosureProblem` holds, for B grasps of one contact layout, E, G, the rank of G
+and the contacts' normals and friction coefficients: what the compiled kernel
+(:func:`prehensile.numerics.newton_kernel.run`) turns into the cone arrays of the barrier
+itself, grasp by grasp, so that a test from a Grasp is one gathering and one compiled call.
+The arrays (:class:`~prehensile.closure.barrier.ConeArrays`) are built on first use of
+:attr:`ForceClosureProblem.cones` (the quality index reads them), by the same kernel's
+builder. :class:`ContactData` is the plain per-contact data a certificate check reads,
 independent of the solver's arrays. :func:`warm_start` and :func:`per_contact` check the
 inputs the entry points of force closure and of the quality index share.
 """
@@ -12,25 +16,25 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
-from functools import cached_property
+from functools import cached_property, lru_cache
 from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ...errors import InvalidInputError
-from ...model.contact import CONTACT_MODELS, Contact, cone_cosine
+from ...model.contact import CONTACT_MODELS
 from ...model.grasp import Grasp
 from ...numerics.linalg import wrench_rank
 from ..barrier import ConeArrays
-from .layout import component_count, layout
+from .layout import Layout, component_count, layout
 
 FloatArray = NDArray[np.float64]
 
 
 @dataclass(frozen=True, eq=False)
 class ForceClosureProblem:
-    """The arrays Algorithm 2 needs, for one grasp or a batch of grasps of one shape.
+    """The data Algorithm 2 needs, for one grasp or a batch of grasps of one shape.
 
     Build it once with :meth:`from_grasp`, :meth:`from_grasps` or :meth:`from_arrays` and
     pass it to :func:`force_closure`, :func:`force_closure_batch` or
@@ -40,17 +44,18 @@ class ForceClosureProblem:
     columns of E.
 
     Attributes:
-        cones: The per-contact arrays of the barrier (see ``prehensile._barrier``).
-        E: (B, m, h) controllable internal forces, one grasp per row.
+        E: (B, m, h) controllable internal forces, one grasp per row (C-contiguous).
         G: (B, d, m) grasp matrices, or None when given only ``full_rank``.
         full_rank: (B,) True when rank G = d.
         models: Contact model of each contact position.
         labels: Name of each contact position, for messages.
         slices: Force components of each contact in p.
         dim: Dimension of contact points (3, or 2 for planar grasps).
+        normals: (B, n, dim) unit normals into the object.
+        coefficients: (2, B, n): the Coulomb coefficients μ (:attr:`friction`) and the
+            torsional coefficients μ_t (:attr:`torsion`, read for soft fingers only).
     """
 
-    cones: ConeArrays
     E: FloatArray
     G: FloatArray | None
     full_rank: NDArray[np.bool_]
@@ -58,67 +63,14 @@ class ForceClosureProblem:
     labels: tuple[str, ...]
     slices: tuple[slice, ...]
     dim: int
+    normals: FloatArray
+    coefficients: FloatArray
 
     # ------------------------------------------------------------------ construction
     @classmethod
     def from_grasp(cls, grasp: Grasp) -> ForceClosureProblem:
-        """The data of one grasp (a batch of one).
-
-        Point contacts with friction only (the common case) take a short path: E's rows
-        already are the per-contact blocks, the cone axes are the normals and the bound
-        constants are a few scalars, so the arrays come from a handful of numpy calls.
-        """
-        contacts = grasp.contacts
-        models = tuple(c.model for c in contacts)
-        dim = contacts[0].dim
-        lay = layout(models, dim)
-        if not lay.plain:
-            return cls.from_grasps([grasp])
-        n, k = lay.rows.shape
-        E = grasp.E
-        h = E.shape[1]
-        Ep = np.array(E).reshape(1, n, k, h)  # a writeable copy: the kernel's input
-        axis = np.array([c.normal for c in contacts], dtype=float)[None]
-        mu = [float(c.friction) for c in contacts]
-        # the constants of ConeArrays.build for D_i = I, no frictionless contact
-        alpha = cone_cosine(mu).tolist()
-        mu_eff = [m if m > 0 else 1.0 for m in mu]
-        inv_sum = sum(1.0 / m for m in mu_eff)
-        Y = max(1.0 + m for m in mu_eff) * (1.0 + 2.0 * inv_sum) + n
-        factor = [1.0 / max(a, 1e-300) for a in alpha]
-        rows = np.array([alpha, mu, factor, mu_eff])  # one array, viewed row by row
-        scalars = np.array([max(factor), Y])
-        N = np.matmul(axis[0][:, None, :], Ep[0])  # (n, 1, h): n̄_iᵀ M_i
-        MN = np.concatenate((Ep[0], N), axis=1).reshape(1, n * (k + 1), h)
-        weights = np.ones((1, n, k))
-        free = np.zeros(n, dtype=bool)
-        zero_mu = np.array([min(mu) <= 0])
-        cones = ConeArrays(
-            Ep,
-            Ep,
-            N.reshape(1, n, h),
-            MN,
-            axis,
-            weights,
-            rows[0:1],
-            rows[1:2],
-            free,
-            None,
-            rows[2:3],
-            rows[3:4],
-            zero_mu,
-            scalars[0:1],
-            scalars[1:2],
-        )
-        labels = tuple(_label(c, i) for i, c in enumerate(contacts))
-        full = np.array([grasp.rank_G == grasp.d])
-        problem = cls(cones, E[None], grasp.G[None], full, models, labels, lay.slices, dim)
-        # fresh, contiguous arrays: what the kernel_arrays property would check and copy
-        problem.__dict__["kernel_arrays"] = (
-            MN, Ep, weights, axis, rows[0:1], rows[1:2], rows[3:4], free, scalars[0:1],
-            scalars[1:2], zero_mu,
-        )  # fmt: skip
-        return problem
+        """The data of one grasp (a batch of one, :meth:`from_grasps`)."""
+        return cls.from_grasps((grasp,))
 
     @classmethod
     def from_grasps(cls, grasps: Sequence[Grasp]) -> ForceClosureProblem:
@@ -127,48 +79,43 @@ class ForceClosureProblem:
         Raises:
             InvalidInputError: if the sequence is empty or the layouts differ.
         """
-        grasps = list(grasps)
         if not grasps:
             raise InvalidInputError("force closure needs at least one grasp; got none")
         first = grasps[0]
-        models = tuple(c.model for c in first.contacts)
-        dim = first.contacts[0].dim
+        contacts = first.contacts
+        models = tuple([c.model for c in contacts])
+        dim = contacts[0].position.size
         B = len(grasps)
         n = len(models)
-        # one flat pass over all contacts; the per-grasp loop only to name a culprit
-        every = [c for g in grasps for c in g.contacts]
-        stacked = np.concatenate([c.normal for c in every])
-        if stacked.size != B * n * dim or [c.model for c in every] != list(models) * B:
-            for b, g in enumerate(grasps[1:], start=1):
-                if tuple(c.model for c in g.contacts) != models or g.contacts[0].dim != dim:
-                    raise InvalidInputError(
-                        f"grasp {b} has {g.contacts[0].dim}-D contacts "
-                        f"{[c.model for c in g.contacts]} but grasp 0 has {dim}-D contacts "
-                        f"{list(models)}; a batch needs one contact layout"
-                    )
-            raise InvalidInputError("the grasps do not share one contact layout")
-        Es = [g.internal.E for g in grasps]
-        hs = [e.shape[1] for e in Es]
-        h = max(hs)
         if B == 1:
-            E = Es[0][None]
-        elif min(hs) == h:
-            E = np.stack(Es)
+            every = contacts
         else:
+            # one flat pass over all contacts; the per-grasp loop only to name a culprit
+            every = tuple([c for g in grasps for c in g.contacts])
+            if len(every) != B * n or [c.model for c in every] != list(models) * B:
+                _layout_error(grasps, models, dim)
+        try:
+            normals = np.array([c.normal for c in every]).reshape(B, n, dim)
+        except ValueError:  # planar and spatial contacts mixed
+            _layout_error(grasps, models, dim)
+        coefficients = np.array(
+            [[c.friction for c in every], [c.torsional_friction for c in every]]
+        ).reshape(2, B, n)
+        lay = layout(models, dim)
+        if B == 1:
+            E = _kernel_ready(first.internal.E)[None]
+            G = first.G[None]
+            full = np.array([first.internal.rank_G == first.G.shape[0]])
+        else:
+            Es = [g.internal.E for g in grasps]
+            h = max(e.shape[1] for e in Es)
             E = np.zeros((B, first.m, h))
             for b, e in enumerate(Es):
                 E[b, :, : e.shape[1]] = e
-        G = np.stack([g.G for g in grasps]) if B > 1 else first.G[None]
-        normals = stacked.reshape(B, n, dim)
-        friction = np.array([c.friction for c in every], dtype=float).reshape(B, n)
-        if "soft_finger" in models:
-            torsion = np.array([c.torsional_friction for c in every], dtype=float).reshape(B, n)
-        else:
-            torsion = np.zeros((B, n))  # only soft fingers have torsional friction
-        d = G.shape[1]
-        full = np.array([g.internal.rank_G == d for g in grasps])
-        labels = tuple(_label(c, i) for i, c in enumerate(first.contacts))
-        return cls._build(E, G, full, normals, friction, torsion, models, labels)
+            G = np.stack([g.G for g in grasps])
+            full = np.array([g.internal.rank_G == g.G.shape[0] for g in grasps])
+        labels = tuple([c.name or c.link or f"contact {i}" for i, c in enumerate(contacts)])
+        return cls._new(E, G, full, models, labels, lay, dim, normals, coefficients)
 
     @classmethod
     def from_arrays(
@@ -250,80 +197,108 @@ class ForceClosureProblem:
         names = tuple(labels) if labels is not None else tuple(f"contact {i}" for i in range(n))
         if len(names) != n:
             raise InvalidInputError(f"labels has {len(names)} entries for {n} contacts")
-        return cls._build(E_arr, G_arr, full, nrm, mu, mu_t, tuple(model_list), names)
+        models_t = tuple(model_list)
+        lay = layout(models_t, dim)
+        return cls._new(E_arr, G_arr, full, models_t, names, lay, dim, nrm, np.stack([mu, mu_t]))
 
     @classmethod
-    def _build(
+    def _new(
         cls,
         E: FloatArray,
         G: FloatArray | None,
         full_rank: NDArray[np.bool_],
-        normals: FloatArray,
-        friction: FloatArray,
-        torsion: FloatArray,
         models: tuple[str, ...],
         labels: tuple[str, ...],
+        lay: Layout,
+        dim: int,
+        normals: FloatArray,
+        coefficients: FloatArray,
     ) -> ForceClosureProblem:
-        B, _, h = E.shape
-        dim = normals.shape[2]
-        lay = layout(models, dim)
-        n, k = lay.rows.shape
-        E_ext = np.concatenate([E, np.zeros((B, 1, h))], axis=1)
-        Ep = E_ext[:, lay.rows]  # (B, n, k, h)
-        axis = np.zeros((B, n, k))
-        if lay.frictional.size:
-            axis[:, lay.frictional, :dim] = normals[:, lay.frictional]
-        axis[:, lay.frictionless_idx, 0] = 1.0
-        weights = np.ones((B, n, k))
-        if lay.soft.size:
-            weights[:, lay.soft, 3] = friction[:, lay.soft] / torsion[:, lay.soft]
-        alpha = np.where(lay.frictionless, 0.0, cone_cosine(friction))
-        M = weights[..., None] * Ep if lay.soft.size else Ep
-        dmin = np.ones((B, n))
-        if lay.soft.size:
-            dmin[:, lay.soft] = np.minimum(1.0, weights[:, lay.soft, 3])
-        norm_factor = np.where(lay.frictionless, 1.0, 1.0 / (np.maximum(alpha, 1e-300) * dmin))
-        cones = ConeArrays.build(
-            Ep,
-            M,
-            axis,
-            weights,
-            alpha,
-            np.array(friction, dtype=float),
-            lay.frictionless,
-            lay.force_mask,
-            norm_factor,
-        )
-        slices = lay.slices
-        return cls(cones, E, G, full_rank, models, labels, slices, dim)
+        """The problem of these fields, as the dataclass's ``__init__`` would make it.
+
+        Without its frozen per-field ``object.__setattr__`` (~0.3 µs a field, a tenth of a
+        single test's Python time); a test checks that every field is set, equal.
+        """
+        self = object.__new__(cls)
+        self.__dict__.update(
+            E=E, G=G, full_rank=full_rank, models=models, labels=labels, slices=lay.slices,
+            dim=dim, normals=normals, coefficients=coefficients, contact_layout=lay,
+        )  # fmt: skip
+        return self
 
     # ------------------------------------------------------------------ views
     def single(self, b: int) -> ForceClosureProblem:
         """The one-grasp problem of grasp b of this batch."""
-        index = np.array([b])
-        return ForceClosureProblem(
-            self.cones.take(index),
+        index = slice(b, b + 1 if b != -1 else None)
+        return self._new(
             self.E[index],
             None if self.G is None else self.G[index],
             self.full_rank[index],
             self.models,
             self.labels,
-            self.slices,
+            self.contact_layout,
             self.dim,
+            self.normals[index],
+            self.coefficients[:, index],
         )
 
     @cached_property
-    def kernel_arrays(self) -> tuple[NDArray[Any], ...]:
-        """The cone arrays the compiled kernel takes, built once per problem.
+    def contact_layout(self) -> Layout:
+        """The contact layout's index structure (:func:`~.layout.layout`, memoised)."""
+        return layout(self.models, self.dim)
 
-        C-contiguous and writeable (read-only arrays would compile a second kernel).
+    @property
+    def friction(self) -> FloatArray:
+        """(B, n) Coulomb coefficients μ."""
+        return self.coefficients[0]
+
+    @property
+    def torsion(self) -> FloatArray:
+        """(B, n) torsional coefficients μ_t (read for soft fingers only)."""
+        return self.coefficients[1]
+
+    @cached_property
+    def kernel_arrays(self) -> tuple[NDArray[Any], ...]:
+        """What the compiled kernel takes, in its order: E, normals, μ and μ_t, the layout.
+
+        C-contiguous and writeable (read-only arrays would compile a second kernel); the
+        layout's array is always read-only.
         """
-        c = self.cones
-        arrays = (c.MN, c.E, c.weights, c.axis, c.alpha, c.mu, c.mu_eff, c.frictionless,
-                  c.factor, c.Y, c.zero_mu)  # fmt: skip
-        return tuple(
-            a if a.flags.c_contiguous and a.flags.writeable else np.array(a, order="C")
-            for a in arrays
+        return (
+            _kernel_ready(self.E),
+            _kernel_ready(self.normals),
+            _kernel_ready(self.coefficients),
+            self.contact_layout.kernel,
+        )
+
+    @cached_property
+    def cones(self) -> ConeArrays:
+        """The per-contact arrays of the barrier (:class:`~prehensile.closure.barrier.ConeArrays`).
+
+        Built on first use by the compiled kernel's builder
+        (:func:`prehensile.numerics.newton_kernel.cone_arrays`), the one that
+        :func:`prehensile.force_closure` runs in scratch space.
+        """
+        Ep, MN, weights, axis, contact, grasp = _newton_module().cone_arrays(*self.kernel_arrays)
+        B, n, k, h = Ep.shape
+        blocks = MN.reshape(B, n, k + 1, h)
+        lay = self.contact_layout
+        return ConeArrays(
+            Ep,
+            blocks[:, :, :k],
+            blocks[:, :, k],
+            MN,
+            axis,
+            weights,
+            contact[0],
+            self.friction,
+            lay.frictionless,
+            lay.force_mask,
+            contact[2],
+            contact[1],
+            grasp[2] > 0,
+            grasp[0],
+            grasp[1],
         )
 
     @property
@@ -347,19 +322,33 @@ class ForceClosureProblem:
         return 6 if self.dim == 3 else 3
 
     def contact_data(self, b: int) -> ContactData:
-        """The plain per-contact data of grasp b, for certificate checks."""
-        c = self.cones
-        axes = tuple(c.axis[b, i, : s.stop - s.start].copy() for i, s in enumerate(self.slices))
-        weights = tuple(
-            c.weights[b, i, : s.stop - s.start].copy() for i, s in enumerate(self.slices)
-        )
+        """The plain per-contact data of grasp b, for certificate checks.
+
+        Read from the contacts' normals and coefficients, not from the solver's arrays.
+        """
+        axes = []
+        weights = []
+        for i, model in enumerate(self.models):
+            if model == "frictionless":
+                axes.append(np.ones(1))
+                weights.append(np.ones(1))
+                continue
+            normal = self.normals[b, i]
+            if model == "soft_finger":
+                axes.append(np.append(normal, 0.0))
+                w = np.ones(4)
+                w[3] = self.friction[b, i] / self.torsion[b, i]
+                weights.append(w)
+            else:
+                axes.append(normal.copy())
+                weights.append(np.ones(normal.size))
         return ContactData(
             E=self.E[b],
             G=None if self.G is None else self.G[b],
             slices=self.slices,
-            axes=axes,
-            weights=weights,
-            friction=c.mu[b].copy(),
+            axes=tuple(axes),
+            weights=tuple(weights),
+            friction=self.friction[b].copy(),
             models=self.models,
             labels=self.labels,
         )
@@ -450,8 +439,31 @@ def per_contact(value: float | ArrayLike, B: int, n: int, name: str) -> FloatArr
     return out
 
 
-def _label(c: Contact, i: int) -> str:
-    return c.name or c.link or f"contact {i}"
+def _layout_error(grasps: Sequence[Grasp], models: tuple[str, ...], dim: int) -> Any:
+    """Raise the error naming the first grasp whose contact layout differs from grasp 0's."""
+    for b, g in enumerate(grasps[1:], start=1):
+        if tuple(c.model for c in g.contacts) != models or g.contacts[0].dim != dim:
+            raise InvalidInputError(
+                f"grasp {b} has {g.contacts[0].dim}-D contacts "
+                f"{[c.model for c in g.contacts]} but grasp 0 has {dim}-D contacts "
+                f"{list(models)}; a batch needs one contact layout"
+            )
+    raise InvalidInputError("the grasps do not share one contact layout")
+
+
+def _kernel_ready(a: FloatArray) -> FloatArray:
+    """``a`` itself if C-contiguous, writeable float64, else such a copy (the kernel's type)."""
+    if a.dtype == np.float64 and a.flags.c_contiguous and a.flags.writeable:
+        return a
+    return np.array(a, dtype=np.float64, order="C")
+
+
+@lru_cache(maxsize=1)
+def _newton_module() -> Any:
+    """The compiled kernel, imported on first use (numba's import is not free)."""
+    from ...numerics import newton_kernel
+
+    return newton_kernel
 
 
 def _batch_array(value: ArrayLike, name: str, ndim: int) -> FloatArray:

@@ -236,12 +236,18 @@ def _single_result(batch: BatchForceClosureResult, b: int) -> ForceClosureResult
 
 
 def _normal_parts(problem: ForceClosureProblem, b: int, lam: FloatArray) -> list[float]:
-    """n̄_iᵀλ_i in cone coordinates (λ_u = D⁻¹λ_p) of grasp b's stacked p-space dual."""
-    c = problem.cones
+    """n̄_iᵀλ_i in cone coordinates of grasp b's stacked p-space dual.
+
+    The cone axis n̄_i has no torsion component, where alone λ_u = D⁻¹λ_p differs from λ_p:
+    n̄_iᵀλ_i is the normal's product with the force components of λ_p (1 frictionless).
+    """
+    normals = problem.normals[b]
     share = []
-    for i, s in enumerate(problem.slices):
-        lu = lam[s] / c.weights[b, i, : s.stop - s.start]
-        share.append(float(c.axis[b, i, : s.stop - s.start] @ lu))
+    for i, (s, model) in enumerate(zip(problem.slices, problem.models, strict=True)):
+        if model == "frictionless":
+            share.append(float(lam[s.start]))
+        else:
+            share.append(float(normals[i] @ lam[s.start : s.start + problem.dim]))
     return share
 
 
@@ -321,23 +327,16 @@ def grasp_result(
     reduction); ``data`` is what :meth:`ForceClosureResult.check` verifies against.
     """
     prehensile = status == "prehensile"
-    return ForceClosureResult(
-        status=status,
-        is_prehensile=prehensile,
-        is_force_closure=prehensile and full,
-        full_rank=full,
-        y=y,
-        contact_forces=forces,
-        friction_margins=sigma_f,
-        dual=dual,
-        margin_bounds=margin_bounds,
-        iterations=iterations,
-        V=V,
-        reason=reason,
-        blocking_contacts=blocking,
-        method=method,
-        _data=data,
-    )
+    # the dataclass's __init__ without its frozen per-field object.__setattr__ (~0.3 µs a
+    # field, a fifth of a single test's Python time); a test checks every field, equal
+    result = object.__new__(ForceClosureResult)
+    result.__dict__.update(
+        status=status, is_prehensile=prehensile, is_force_closure=prehensile and full,
+        full_rank=full, y=y, contact_forces=forces, friction_margins=sigma_f, dual=dual,
+        margin_bounds=margin_bounds, iterations=iterations, V=V, reason=reason,
+        blocking_contacts=blocking, method=method, _data=data,
+    )  # fmt: skip
+    return result
 
 
 def blocking_labels(labels: Sequence[str], normal_parts: Sequence[float]) -> tuple[str, ...]:
