@@ -52,9 +52,12 @@ Where the time goes
     contacts is a few hundred floating-point operations, so in Python the interpreter's and
     numpy's per-call overhead would cost ~100 µs; compiled it costs microseconds, and the
     batch entry point runs the same kernel grasp after grasp at the same cost per grasp.
-    What is left of a single call is gathering the grasp's arrays
-    (:meth:`ForceClosureProblem.from_grasp`) and building the result. The kernel compiles
-    on first use (tens of seconds, once: numba caches it next to the module).
+    The kernel also builds each grasp's cone arrays from E, the normals, μ, μ_t and the
+    contact layout, and returns the contact forces, margins and dual certificate in
+    p-space, so that a single call, whatever its contact models, planar or not, is one
+    gathering of the grasp's arrays (:meth:`ForceClosureProblem.from_grasp`), one compiled
+    call and the result. The kernel compiles on first use (tens of seconds, once: numba
+    caches it next to the module).
     :func:`prehensile.quality_index` uses the paper's values, where κ does change the index
     (and continues in κ for the numerics).
 

@@ -223,6 +223,10 @@ class ForceClosureProblem:
         self.__dict__.update(
             E=E, G=G, full_rank=full_rank, models=models, labels=labels, slices=lay.slices,
             dim=dim, normals=normals, coefficients=coefficients, contact_layout=lay,
+            kernel_arrays=(
+                _kernel_ready(E), _kernel_ready(normals), _kernel_ready(coefficients),
+                lay.kernel,
+            ),
         )  # fmt: skip
         return self
 
