@@ -273,3 +273,27 @@ def phase_one(
             return (2 if upper < -tol else 3), t, upper, steps
         T *= params[P_FACTOR]
     return 0, X[n + 1], math.inf, steps
+
+
+@njit(cache=True, error_model="numpy")
+def phase_one_many(
+    A: F, B: F, starts: Ints, sizes: Ints, params: F, codes: Ints, x_out: F, lam: F,
+) -> int:  # fmt: skip
+    """:func:`phase_one` from x0 = 0 for each row b of B (N x R), in one call.
+
+    Per row k: codes[k], x_out[k] (meaningful for code 1) and lam[k] (R + 1 entries,
+    meaningful for codes 2 and 3), as :func:`phase_one` returns them. Returns the total
+    Newton steps.
+    """
+    N = B.shape[0]
+    x0 = np.zeros(A.shape[1])
+    x = np.empty(A.shape[1])
+    lam1 = np.empty(B.shape[1] + 1)
+    total = 0
+    for k in range(N):
+        code, _, _, steps = phase_one(A, B[k], starts, sizes, x0, params, x, lam1)
+        codes[k] = code
+        x_out[k] = x
+        lam[k] = lam1
+        total += steps
+    return total

@@ -254,6 +254,23 @@ def farkas_rows(
     return lam - theta * e
 
 
+def farkas_rows_many(
+    A: FloatArray, B: FloatArray, starts: NDArray[np.int64], L1: FloatArray
+) -> FloatArray:
+    """:func:`farkas_rows` of N phase ones at once (rows b of B, rows (λ₁, ρ) of L1)."""
+    R = B.shape[1]
+    lam, rho = L1[:, :R], L1[:, R]
+    e = np.zeros(R)
+    e[starts] = 1.0
+    Ae = A.T @ e
+    last = B @ e + 1.0
+    dot = float(Ae @ Ae) + last * last
+    num = (lam @ A) @ Ae + last * (np.einsum("ij,ij->i", B, lam) + rho)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        theta = np.where(dot > 0, num / np.where(dot > 0, dot, 1.0), 0.0)
+    return lam - theta[:, None] * e
+
+
 def _result(
     problem: GripProblem,
     status: GripStatus,

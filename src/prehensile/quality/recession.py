@@ -19,7 +19,7 @@ from numpy.typing import NDArray
 
 from ..numerics.linalg import RANK_RTOL, svd
 from .capacity_certificates import capacity_bound, capacity_bounds_many
-from .grip import farkas_rows
+from .grip import farkas_rows, farkas_rows_many
 from .grip_certificates import DUAL_RTOL
 from .grip_problem import EQUALITY_RTOL, GripProblem
 from .kernels import kernels
@@ -106,16 +106,57 @@ class Recession:
                     bounds[k] = hi[k]
                     _store(dual, int(k), tuple(x[k] for x in found))
             solve = np.flatnonzero(~loose)
-        for k in solve:
-            verdict, bound, direction, found_k, k_steps = self.decide(P1[k], params)
-            steps += k_steps
-            verdicts[k] = verdict
-            bounds[k] = bound
-            if direction is not None:
-                rec[k] = direction
-            if found_k is not None:
-                _store(dual, int(k), found_k)
+        if solve.size:
+            steps += self._phase_ones(P1, solve, params, verdicts, bounds, rec, dual)
         return verdicts, bounds, rec, dual, steps
+
+    def _phase_ones(
+        self, P1: FloatArray, solve: NDArray[np.intp], params: FloatArray, verdicts: list[str],
+        bounds: FloatArray, rec: FloatArray, dual: Dual,
+    ) -> int:  # fmt: skip
+        """:meth:`decide`'s phase one for the directions ``solve`` (consistent equalities).
+
+        One compiled call for all of them, then their certificates at once; fills the
+        verdicts, bounds, recession directions and duals in place. Returns the Newton steps.
+        """
+        p = self.problem
+        E = p.E
+        P = P1[solve]
+        Y = -(P @ self.Qt.T) @ self.pinv.T  # zeros without equalities
+        B = np.ascontiguousarray((P + Y @ E.T) @ self.Rc.T)
+        n, R = self.A.shape[1], B.shape[1]
+        codes = np.zeros(solve.size, dtype=np.int64)
+        Zs = np.zeros((solve.size, n))
+        L1 = np.zeros((solve.size, R + 1))
+        steps = kernels().barrier.phase_one_many(
+            self.A, B, self.starts, self.sizes, params, codes, Zs, L1
+        )
+        for i, k in enumerate(solve):
+            if codes[i] == 1:
+                verdicts[k], bounds[k] = "unbounded", np.inf
+                rec[k] = P[i] + E @ (Y[i] + self.Z @ Zs[i])
+            elif codes[i] != 2:
+                verdicts[k] = "marginal" if codes[i] == 3 else "undecided"
+        far = np.flatnonzero(codes == 2)
+        if far.size:
+            lam = farkas_rows_many(self.A, B[far], self.starts, L1[far]) @ self.Rc
+            eta_fit = -(lam @ E) @ self.pinv
+            nt = self.n_tangent
+            if nt:
+                lam = lam + eta_fit[:, :nt] @ self.Qt[:nt]
+            nu = np.zeros((far.size, p.limits.size))
+            if self.joints.size:
+                nu[:, self.joints] = -eta_fit[:, nt:] / p.row_scale[self.joints]
+            found = p.project_many((lam, np.maximum(nu, 0.0), np.maximum(-nu, 0.0)))
+            hi, residual, ok = capacity_bounds_many(p.data, P[far], found)
+            good = ok & (residual <= DUAL_RTOL) & np.isfinite(hi)
+            for i, k in enumerate(solve[far]):
+                if good[i]:
+                    verdicts[k], bounds[k] = "bounded", hi[i]
+                    _store(dual, int(k), tuple(x[i] for x in found))
+                else:
+                    verdicts[k] = "undecided"
+        return int(steps)
 
     def decide(self, p1: FloatArray, params: FloatArray) -> tuple[str, float, Any, Any, int]:
         """(verdict, s_hi, recession direction, dual, Newton steps) for the unit load p1."""
