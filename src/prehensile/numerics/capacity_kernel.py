@@ -16,7 +16,7 @@ from numba import njit
 from numpy.typing import NDArray
 
 from .compilation import announce_compilation
-from .cone_kernel import margin, rows
+from .cone_kernel import rows
 from .pd_kernel import (
     P_CAPACITY,
     P_GAP,
@@ -35,6 +35,37 @@ Ints = NDArray[np.int64]
 
 
 @njit(cache=True, error_model="numpy")
+def _block_scales(u: F, starts: Ints, sizes: Ints, out: F) -> None:
+    """Max ``|u|`` over each block's rows (the caps' two blocks, after them, left at 0)."""
+    for j in range(starts.size):
+        top = 1e-300
+        for r in range(starts[j], starts[j] + sizes[j]):
+            top = max(top, abs(u[r]))
+        out[j] = top
+
+
+@njit(cache=True, error_model="numpy")
+def _short_of(u: F, starts: Ints, sizes: Ints, scales: F, strict: float) -> float:
+    """min_j of block j's margin u_0 − ‖ū‖ minus ``strict`` times its scale (concave in u).
+
+    Each block is asked a margin in proportion to its own entries, the size of its own
+    rounding: a limit row far from binding (τmax/‖J_j‖ large for a small column J_j) then
+    asks nothing of the contacts' cones.
+    """
+    out = math.inf
+    for j in range(starts.size):
+        s0, k = starts[j], sizes[j]
+        m = u[s0]
+        if k > 1:
+            acc = 0.0
+            for r in range(s0 + 1, s0 + k):
+                acc += u[r] * u[r]
+            m -= math.sqrt(acc)
+        out = min(out, m - strict * scales[j])
+    return out
+
+
+@njit(cache=True, error_model="numpy")
 def maximise_scale(
     P: F, A: F, b: F, starts: Ints, sizes: Ints, x0: F, caps: F, params: F, strict: float,
     s_out: F, x_out: F, lam_out: F, codes: Ints, margins: F,
@@ -49,10 +80,10 @@ def maximise_scale(
     making it exact moves z by next to nothing), or once that residual, rising again, shows
     that rounding spoils the iterates (the best one is returned, code 1): z then proves
     s* ≤ s + sᵀz up to that residual. A point inside K by less than ``strict`` times its
-    rows' largest entry is moved toward the start (0, x0), so that forces recomputed from it
-    stay strictly inside despite rounding. Per direction: s_out, x_out, the dual of the R
-    rows (lam_out), codes (1 solved, 0 not), the final margin (:func:`relative_margin`).
-    Returns the total iterations.
+    block's largest entry (:func:`_short_of`) is moved toward the start (0, x0), so that
+    forces recomputed from it stay strictly inside despite rounding. Per direction: s_out,
+    x_out, the dual of the R rows (lam_out), codes (1 solved, 0 not), the final margin
+    (:func:`relative_margin`). Returns the total iterations.
     """
     N, R = P.shape
     n = A.shape[1]
@@ -90,6 +121,7 @@ def maximise_scale(
     inner = np.empty(M)
     rx = np.empty(M)
     wr, wn, eta, WA, chol = workspace(R + 2, M, starts1.size)
+    need_b = np.zeros(starts1.size)
     total = 0
     for k in range(N):
         for r in range(R):
@@ -135,15 +167,15 @@ def maximise_scale(
             X[:] = best_X
             z[:] = best_z
         rows(A1, b1, X, u)
-        here = margin(u, starts1, sizes1)
-        need = strict * max(np.abs(u[:R]).max(), 1e-300)  # the problem's rows, not the caps
-        if here < need:  # toward the start (0, x0), strictly inside, until inside by need
+        _block_scales(u, starts, sizes, need_b)  # the problem's rows, not the caps
+        here = _short_of(u, starts1, sizes1, need_b, strict)
+        if here < 0.0:  # toward the start (0, x0), strictly inside, until inside by need
             inner[0] = 0.0
             inner[1:] = x0
             rows(A1, b1, inner, u)
-            there = margin(u, starts1, sizes1)
-            if there > need:
-                theta = min(1.0, (need - here) / (there - here))
+            there = _short_of(u, starts1, sizes1, need_b, strict)
+            if there > 0.0:
+                theta = min(1.0, -here / (there - here))
                 for c in range(M):
                     X[c] = (1.0 - theta) * X[c] + theta * inner[c]
         s_out[k] = X[0]
@@ -154,3 +186,106 @@ def maximise_scale(
         rows(A1, b1, X, u)
         margins[k] = relative_margin(u, starts1, sizes1)
     return total
+
+
+@njit(cache=True, error_model="numpy")
+def _margins(lam: F, axes: F, inv_weights: F, cstarts: Ints, csizes: Ints, mu: F, ray: Ints,
+             out: F) -> None:  # fmt: skip
+    """n̄ᵀλ_i − μ_i ‖D⁻¹(λ_i − n̄ n̄ᵀλ_i)‖ per contact of one dual λ (n̄ᵀλ_i for a ray)."""
+    for i in range(cstarts.size):
+        a, k = cstarts[i], csizes[i]
+        ln = 0.0
+        for j in range(a, a + k):
+            ln += axes[j] * lam[j]
+        if ray[i]:
+            out[i] = ln
+            continue
+        tt = 0.0
+        for j in range(a, a + k):
+            t = (lam[j] - ln * axes[j]) * inv_weights[j]
+            tt += t * t
+        out[i] = ln - mu[i] * math.sqrt(tt)
+
+
+@njit(cache=True, error_model="numpy")
+def certify_many(
+    lam: F, nu_plus: F, nu_minus: F, P1: F, E: F, J: F, limits: F, axes: F, inv_weights: F,
+    cstarts: Ints, csizes: Ints, mu: F, ray: Ints, f_min: float,
+    s_hi: F, residual: F, ok: NDArray[np.bool_],
+) -> None:  # fmt: skip
+    """N capacity duals made exact and bounded, in place (rows of lam, nu_plus, nu_minus).
+
+    Per row, as :meth:`prehensile.quality.grip_problem.GripProblem.project_many` then
+    :func:`prehensile.quality.capacity_certificates.capacity_bounds_many` compute it: λ −=
+    E Eᵀv (v = λ − J(ν⁺ − ν⁻), E with orthonormal columns); each λ_i outside K_i* moved
+    along n̄_i by its margin (1 + 1e-9) plus 1e-15 ``max |λ|``; then s_hi = (τmaxᵀ(ν⁺ + ν⁻)
+    − f_min Σλᵀn̄) / (−vᵀp_w1) (+inf unless vᵀp_w1 < 0; the limits' term counted only when
+    the dual is admissible, ``ok``), and residual ‖Eᵀv‖ / (‖λ‖ + ‖J‖_F ‖ν⁺ − ν⁻‖).
+    ``limits`` holds τmax (inf: no limit, where ν± must be 0).
+    """
+    N, m = lam.shape
+    h = E.shape[1]
+    q = J.shape[1]
+    J_norm = math.sqrt((J * J).sum())
+    nu = np.empty(q)
+    v = np.empty(m)
+    r = np.empty(h)
+    marg = np.empty(cstarts.size)
+    for k in range(N):
+        admissible = True
+        limit_sum = 0.0
+        nu_size = 0.0
+        for j in range(q):
+            nu[j] = nu_plus[k, j] - nu_minus[k, j]
+            nu_size += nu[j] * nu[j]
+            if nu_plus[k, j] < 0 or nu_minus[k, j] < 0:
+                admissible = False
+            if math.isfinite(limits[j]):
+                limit_sum += (nu_plus[k, j] + nu_minus[k, j]) * limits[j]
+            elif nu_plus[k, j] != 0 or nu_minus[k, j] != 0:
+                admissible = False
+        for _ in range(2):  # the projection, then v again for the bound
+            for i in range(m):
+                acc = lam[k, i]
+                for j in range(q):
+                    acc -= J[i, j] * nu[j]
+                v[i] = acc
+            for c in range(h):
+                acc = 0.0
+                for i in range(m):
+                    acc += E[i, c] * v[i]
+                r[c] = acc
+            if _ == 0:
+                for i in range(m):
+                    acc = 0.0
+                    for c in range(h):
+                        acc += E[i, c] * r[c]
+                    lam[k, i] -= acc
+                _margins(lam[k], axes, inv_weights, cstarts, csizes, mu, ray, marg)
+                size = 0.0
+                for i in range(m):
+                    size = max(size, abs(lam[k, i]))
+                for b in range(cstarts.size):
+                    if marg[b] < 0:
+                        delta = -marg[b] * (1 + 1e-9) + 1e-15 * size
+                        for i in range(cstarts[b], cstarts[b] + csizes[b]):
+                            lam[k, i] += delta * axes[i]
+        _margins(lam[k], axes, inv_weights, cstarts, csizes, mu, ray, marg)
+        for b in range(cstarts.size):
+            if marg[b] < 0:
+                admissible = False
+        a = 0.0
+        normal = 0.0
+        lam_size = 0.0
+        for i in range(m):
+            a += v[i] * P1[k, i]
+            normal += lam[k, i] * axes[i]
+            lam_size += lam[k, i] * lam[k, i]
+        top = (limit_sum if admissible else 0.0) - f_min * normal
+        s_hi[k] = top / -a if a < 0 else math.inf
+        size = math.sqrt(lam_size) + J_norm * math.sqrt(nu_size)
+        rr = 0.0
+        for c in range(h):
+            rr += r[c] * r[c]
+        residual[k] = math.sqrt(rr) / size if size > 0 else math.inf
+        ok[k] = admissible

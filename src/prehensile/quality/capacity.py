@@ -212,9 +212,9 @@ def _maximise(
             np.array([x[1] for x in parts]),
             np.array([x[2] for x in parts]),
         )
+        hi, residual, ok = capacity_bounds_many(problem.data, P1[todo], dual)
     else:
-        dual = problem.project_many(dual)
-    hi, residual, ok = capacity_bounds_many(problem.data, P1[todo], dual)
+        dual, hi, residual, ok = problem.certify_many(P1[todo], dual)
     better = ok & (residual <= DUAL_RTOL) & (hi < s_hi[todo])
     for arr, d in zip(duals, dual, strict=True):
         arr[todo[better]] = d[better]

@@ -382,6 +382,41 @@ class GripProblem:
                 lam[:, sl] += delta[:, None] * self.data.axes[i]
         return lam, nu_plus, nu_minus
 
+    @cached_property
+    def _cone_arrays(self) -> tuple[FloatArray, ...]:
+        """The contacts' stacked axes, inverse weights, block starts and sizes, μ, ray flags."""
+        d = self.data
+        pairs = zip(d.models, d.friction, strict=True)
+        rays = [model == "frictionless" or float(mu) == 0.0 for model, mu in pairs]
+        return (
+            np.concatenate(d.axes), 1.0 / np.concatenate(d.weights),
+            np.array([s.start for s in d.slices], dtype=np.int64),
+            np.array([s.stop - s.start for s in d.slices], dtype=np.int64),
+            np.asarray(d.friction, dtype=float), np.array(rays, dtype=np.int64),
+        )  # fmt: skip
+
+    def certify_many(
+        self, P1: FloatArray, dual: tuple[FloatArray, FloatArray, FloatArray]
+    ) -> tuple[tuple[FloatArray, FloatArray, FloatArray], FloatArray, FloatArray, Any]:
+        """:meth:`project_many` then ``capacity_bounds_many`` of N capacity duals, compiled.
+
+        (:func:`~prehensile.numerics.capacity_kernel.certify_many`.) Returns the dual made
+        exact, s_hi, the residuals and the admissibility flags, per row of P1.
+        """
+        lam = np.array(dual[0], dtype=float, order="C")
+        N, m = lam.shape
+        q = self.limits.size
+        J = self.grasp.J
+        nu_plus = np.ascontiguousarray(dual[1], dtype=float).reshape(N, q)
+        nu_minus = np.ascontiguousarray(dual[2], dtype=float).reshape(N, q)
+        s_hi, residual, ok = np.empty(N), np.empty(N), np.empty(N, dtype=bool)
+        kernels().capacity.certify_many(
+            lam, nu_plus, nu_minus, np.ascontiguousarray(P1), self.E,
+            np.zeros((m, 0)) if J is None else J, self.limits, *self._cone_arrays,
+            self.f_min, s_hi, residual, ok,
+        )  # fmt: skip
+        return (lam, nu_plus, nu_minus), s_hi, residual, ok
+
     def __repr__(self) -> str:
         return (
             f"GripProblem(rows={self.R.shape[0]}, y={self.E.shape[1]}, z={self.Z.shape[1]}, "

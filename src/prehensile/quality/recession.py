@@ -18,7 +18,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..numerics.linalg import RANK_RTOL, svd
-from .capacity_certificates import capacity_bound, capacity_bounds_many
+from .capacity_certificates import capacity_bound
 from .grip import farkas_rows, farkas_rows_many
 from .grip_certificates import DUAL_RTOL
 from .grip_problem import EQUALITY_RTOL, GripProblem
@@ -98,8 +98,9 @@ class Recession:
                 nu = np.zeros((N, q))
                 if self.joints.size:
                     nu[:, self.joints] = -eta[:, nt:] / p.row_scale[self.joints]
-                found = p.project_many((lam, np.maximum(nu, 0.0), np.maximum(-nu, 0.0)))
-                hi, residual, ok = capacity_bounds_many(p.data, P1, found)
+                found, hi, residual, ok = p.certify_many(
+                    P1, (lam, np.maximum(nu, 0.0), np.maximum(-nu, 0.0))
+                )
                 good = loose & ok & (residual <= DUAL_RTOL) & np.isfinite(hi)
                 for k in np.flatnonzero(good):
                     verdicts[k] = "bounded"
@@ -147,8 +148,9 @@ class Recession:
             nu = np.zeros((far.size, p.limits.size))
             if self.joints.size:
                 nu[:, self.joints] = -eta_fit[:, nt:] / p.row_scale[self.joints]
-            found = p.project_many((lam, np.maximum(nu, 0.0), np.maximum(-nu, 0.0)))
-            hi, residual, ok = capacity_bounds_many(p.data, P[far], found)
+            found, hi, residual, ok = p.certify_many(
+                P[far], (lam, np.maximum(nu, 0.0), np.maximum(-nu, 0.0))
+            )
             good = ok & (residual <= DUAL_RTOL) & np.isfinite(hi)
             for i, k in enumerate(solve[far]):
                 if good[i]:
