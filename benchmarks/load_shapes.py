@@ -85,7 +85,10 @@ def _clarabel_capacity(g: ph.Grasp, w: np.ndarray, limits: np.ndarray) -> float:
 
 
 def load_shape_rows(quick: bool = False) -> list[Row]:
-    """Optimal grip (per load) and capacity (per call of all directions) for each shape."""
+    """Optimal grip (per load) and capacity (per call of all directions) for each shape.
+
+    Also the capacity over 100 gravity directions of each shape, against its 20 ms target.
+    """
     need("clarabel")
     count = 4 if quick else 20
     rows: list[Row] = []
@@ -133,5 +136,17 @@ def load_shape_rows(quick: bool = False) -> list[Row]:
                     "Clarabel, one SOCP per direction", t2["clarabel"].median, inputs=count,
                     compared=compared)
             , 5)
+        )  # fmt: skip
+        W100 = _loads(g, 100)
+        load100 = ph.Load(wrench=W100)
+        t3, r3 = interleaved(
+            {"ours": lambda g=g, load=load100, lim=limits: ph.load_capacity(g, load, lim)},
+            **(_settings(quick) | {"rounds": 3 if quick else 11}),
+        )
+        seconds, check = t3["ours"].median, r3["ours"].check()
+        rows.append(  # a failed check is reported (open: a residual above the check's bound)
+            Row("capacity", f"{name}, 100 gravity directions", seconds, inputs=100,
+                target="< 20 ms", met=bool(seconds < 0.020 and check), relation="absolute",
+                note="bounds certified on both sides" if check else check.message)
         )  # fmt: skip
     return rows

@@ -16,7 +16,7 @@ from numba import njit
 from numpy.typing import NDArray
 
 from .compilation import announce_compilation
-from .cone_kernel import rows
+from .cone_kernel import margin, rows
 from .pd_kernel import (
     P_CAPACITY,
     P_GAP,
@@ -35,37 +35,6 @@ Ints = NDArray[np.int64]
 
 
 @njit(cache=True, error_model="numpy")
-def _block_scales(u: F, starts: Ints, sizes: Ints, out: F) -> None:
-    """Max ``|u|`` over each block's rows (the caps' two blocks, after them, left at 0)."""
-    for j in range(starts.size):
-        top = 1e-300
-        for r in range(starts[j], starts[j] + sizes[j]):
-            top = max(top, abs(u[r]))
-        out[j] = top
-
-
-@njit(cache=True, error_model="numpy")
-def _short_of(u: F, starts: Ints, sizes: Ints, scales: F, strict: float) -> float:
-    """min_j of block j's margin u_0 − ‖ū‖ minus ``strict`` times its scale (concave in u).
-
-    Each block is asked a margin in proportion to its own entries, the size of its own
-    rounding: a limit row far from binding (τmax/‖J_j‖ large for a small column J_j) then
-    asks nothing of the contacts' cones.
-    """
-    out = math.inf
-    for j in range(starts.size):
-        s0, k = starts[j], sizes[j]
-        m = u[s0]
-        if k > 1:
-            acc = 0.0
-            for r in range(s0 + 1, s0 + k):
-                acc += u[r] * u[r]
-            m -= math.sqrt(acc)
-        out = min(out, m - strict * scales[j])
-    return out
-
-
-@njit(cache=True, error_model="numpy")
 def maximise_scale(
     P: F, A: F, b: F, starts: Ints, sizes: Ints, x0: F, caps: F, params: F, strict: float,
     s_out: F, x_out: F, lam_out: F, codes: Ints, margins: F,
@@ -80,10 +49,10 @@ def maximise_scale(
     making it exact moves z by next to nothing), or once that residual, rising again, shows
     that rounding spoils the iterates (the best one is returned, code 1): z then proves
     s* ≤ s + sᵀz up to that residual. A point inside K by less than ``strict`` times its
-    block's largest entry (:func:`_short_of`) is moved toward the start (0, x0), so that
-    forces recomputed from it stay strictly inside despite rounding. Per direction: s_out,
-    x_out, the dual of the R rows (lam_out), codes (1 solved, 0 not), the final margin
-    (:func:`relative_margin`). Returns the total iterations.
+    rows' largest entry is moved toward the start (0, x0), so that forces recomputed from it
+    stay strictly inside despite rounding. Per direction: s_out, x_out, the dual of the R
+    rows (lam_out), codes (1 solved, 0 not), the final margin (:func:`relative_margin`).
+    Returns the total iterations.
     """
     N, R = P.shape
     n = A.shape[1]
@@ -121,7 +90,6 @@ def maximise_scale(
     inner = np.empty(M)
     rx = np.empty(M)
     wr, wn, eta, WA, chol = workspace(R + 2, M, starts1.size)
-    need_b = np.zeros(starts1.size)
     total = 0
     for k in range(N):
         for r in range(R):
@@ -167,15 +135,15 @@ def maximise_scale(
             X[:] = best_X
             z[:] = best_z
         rows(A1, b1, X, u)
-        _block_scales(u, starts, sizes, need_b)  # the problem's rows, not the caps
-        here = _short_of(u, starts1, sizes1, need_b, strict)
-        if here < 0.0:  # toward the start (0, x0), strictly inside, until inside by need
+        here = margin(u, starts1, sizes1)
+        need = strict * max(np.abs(u[:R]).max(), 1e-300)  # the problem's rows, not the caps
+        if here < need:  # toward the start (0, x0), strictly inside, until inside by need
             inner[0] = 0.0
             inner[1:] = x0
             rows(A1, b1, inner, u)
-            there = _short_of(u, starts1, sizes1, need_b, strict)
-            if there > 0.0:
-                theta = min(1.0, -here / (there - here))
+            there = margin(u, starts1, sizes1)
+            if there > need:
+                theta = min(1.0, (need - here) / (there - here))
                 for c in range(M):
                     X[c] = (1.0 - theta) * X[c] + theta * inner[c]
         s_out[k] = X[0]
