@@ -35,10 +35,12 @@ CapacityStatus = Literal[
 #: of the unit load w/‖w‖, whatever the load's size): a capacity of 0 is closed to 1e-12 of
 #: the unit load.
 CAPACITY_ATOL = 1e-12
-#: A certified upper bound s_hi may fall below the lower bound s_lo by this fraction of s_lo
-#: (both recomputed by the check, each with its own rounding); below that, the two
-#: certificates contradict each other and the check fails.
-BOUND_ORDER_RTOL = 1e-12
+#: A certified upper bound s_hi may fall below the lower bound s_lo by this fraction of s_lo;
+#: below that, the two certificates contradict each other and the check fails. s_hi is a
+#: bound only up to its dual's residual ‖Eᵀv‖, which the check admits up to DUAL_RTOL
+#: (relative), so the two may cross by as much: 1e-12 failed certificates whose crossing,
+#: 1.2e-11 of s_lo, came from a residual of 7.2e-12.
+BOUND_ORDER_RTOL = DUAL_RTOL
 #: The statuses from worst to best: the worst direction is the first by this order, then
 #: the smallest capacity.
 STATUS_ORDER = (
