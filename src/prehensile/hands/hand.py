@@ -27,11 +27,13 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
-from ..errors import ConfigurationError, NameNotFoundError
+from ..errors import ConfigurationError, InvalidInputError, NameNotFoundError
 from ..model.contact import Contact, checked_contacts
 from ..model.grasp import Grasp
-from ..model.stiffness import Stiffness
-from ..numerics.linalg import RANK_RTOL, internal_kernel_module
+from ..model.grasp_matrix import as_origin
+from ..model.internal_forces import InternalForces
+from ..model.stiffness import Stiffness, compliance_model, singular_compliance
+from ..numerics.linalg import RANK_RTOL, internal_kernel_module, kernel_tolerances
 from ..numerics.validation import as_floats
 from .closing import CloseResult, close_hand
 from .contact_detection import ContactReport, find_contacts
@@ -211,15 +213,7 @@ class Hand:
         Raises:
             ConfigurationError: naming the entry, its joint, its value and its limits.
         """
-        if type(q) is np.ndarray and q.dtype.kind in "fiu":  # the planners' case, inline
-            z = np.array(q, dtype=float)
-        else:
-            z = as_floats(q, "q", "a vector", error=ConfigurationError)  # real numbers only
-        if z.shape != self._shape:
-            raise ConfigurationError(
-                f'q has shape {z.shape}; hand "{self.name}" has {self.nq} actuated DoF: '
-                f"{', '.join(self.joint_names)}"
-            )
+        z = self._vector(q)
         # One compiled pass for the common case: NaN and ±inf fail these bounds, as do values
         # outside the (tolerance-widened) limits; the slow path below says which.
         lo, hi = self._bounds if check_limits else self._finite
@@ -234,6 +228,19 @@ class Hand:
                 raise ConfigurationError(
                     f'hand "{self.name}": {problem}; pass check_limits=False to analyse it anyway'
                 )
+        return z
+
+    def _vector(self, q: ArrayLike) -> NDArray[np.float64]:
+        """The configuration as a new float vector of length nq (values not checked)."""
+        if type(q) is np.ndarray and q.dtype.kind in "fiu":  # the planners' case, inline
+            z = np.array(q, dtype=float)
+        else:
+            z = as_floats(q, "q", "a vector", error=ConfigurationError)  # real numbers only
+        if z.shape != self._shape:
+            raise ConfigurationError(
+                f'q has shape {z.shape}; hand "{self.name}" has {self.nq} actuated DoF: '
+                f"{', '.join(self.joint_names)}"
+            )
         return z
 
     def q_full(self, q: ArrayLike) -> NDArray[np.float64]:
@@ -317,7 +324,9 @@ class Hand:
             ContactError: for an empty or mixed (planar and 3-D) contact set, or contacts
                 that are not a sequence of :class:`~prehensile.Contact`.
         """
-        return self._checked_matrices(q, contacts, check_limits, None, False)[0]
+        prepared = self._prepared(_contact_tuple(contacts))
+        z = self.check_configuration(q, check_limits)
+        return self._jacobians.jacobian(prepared, self._jacobians.joint_jacobians(self._q_full(z)))
 
     def grasp(
         self,
@@ -329,6 +338,10 @@ class Hand:
         obj: Any = None,
     ) -> Grasp:
         """The grasp of these contacts by the hand at configuration q.
+
+        One route for every call: Pinocchio's joint twists at q, then one compiled call
+        (:mod:`prehensile.numerics.grasp_kernel`) for J, G, K and E whatever the contact
+        models, the origin, the coupling or the stiffness.
 
         Args:
             q: Actuated configuration (``joint_names`` order).
@@ -350,58 +363,46 @@ class Hand:
             InvalidInputError: for an ``object_origin`` that is not a finite point within
                 ``MAX_COORDINATE``, or a bad ``stiffness``.
         """
-        contacts = _contact_tuple(contacts)
-        J, G, z, origin = self._checked_matrices(q, contacts, check_limits, object_origin, True)
+        cs = _contact_tuple(contacts)
+        prepared = self._prepared(cs)
+        layout = prepared[0]
+        # q's bounds are checked by the kernel; q only needs its shape before Pinocchio,
+        # and its values before a coupling's arithmetic (joints driven by several DoF are
+        # checked on q_full)
+        z = self._vector(q)
+        if not self._identity:
+            z = self.check_configuration(z, check_limits)
+        Jw = self._jacobians.joint_jacobians(self._q_full(z))
+        springs, C, K_given = compliance_model(stiffness, cs, self.nq, layout.m)
+        origin = _origin(object_origin, layout.dim)
+        bounds = (z, *(self._bounds if check_limits else self._finite))
+        try:
+            J, G, K, N, E, rank_G, flags = self._jacobians.grasp(
+                prepared, Jw, origin, springs, C, kernel_tolerances(), bounds
+            )
+        except np.linalg.LinAlgError as exc:
+            raise singular_compliance(exc) from exc
+        if flags:
+            self.check_configuration(z, check_limits)  # raises, naming the entry
+            as_origin(object_origin, layout.dim)  # raises, naming the bad coordinate
+            raise InvalidInputError(f"hand_grasp: bad input (flags {flags})")
         z.setflags(write=False)
-        # G and J are d x m and m x nq and finite here (a checked q, checked contacts).
-        return Grasp.from_checked(
-            contacts, G, J, stiffness, origin, RANK_RTOL, hand=self, q=z, obj=obj
+        internal = InternalForces(E, N, rank_G, J, RANK_RTOL)
+        return Grasp.from_parts(
+            cs, G, J, K if K_given is None else K_given, internal, origin, self, z, obj
         )
 
-    def _kinematics(
-        self, q: ArrayLike, contacts: tuple[Contact, ...], check_limits: bool
-    ) -> tuple[Prepared, NDArray[np.float64], NDArray[np.float64]]:
-        """What J and G of a contact set need at q, checked.
+    def _prepared(self, contacts: tuple[Contact, ...]) -> Prepared:
+        """The prepared contact set; an item that is not a Contact is named.
 
-        Returns the prepared contact set (links and dimensions checked first), the checked q,
-        and the joint twists at q (Pinocchio's WORLD-frame ``data.J``, 6 x nv).
+        Not an AttributeError: the type of each contact is checked only when reading it
+        fails, so the valid path pays nothing for the check.
         """
-        prepared = self._jacobians.prepare(contacts)
-        z = self.check_configuration(q, check_limits)
-        return prepared, z, self._jacobians.joint_jacobians(self._q_full(z))
-
-    def _checked_matrices(
-        self,
-        q: ArrayLike,
-        contacts: Sequence[Contact],
-        check_limits: bool,
-        object_origin: ArrayLike | None,
-        with_G: bool,
-    ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
-        """:meth:`_matrices`; an item that is not a Contact is named, not an AttributeError.
-
-        The type of each contact is checked only when the kinematics fail to read it, so the
-        valid path pays nothing for the check.
-        """
-        cs = _contact_tuple(contacts)
         try:
-            return self._matrices(q, cs, check_limits, object_origin, with_G)
+            return self._jacobians.prepare(contacts)
         except AttributeError:
-            checked_contacts(cs)  # raises ContactError naming the item that is not a Contact
+            checked_contacts(contacts)  # raises ContactError naming the item that is not a Contact
             raise
-
-    def _matrices(
-        self,
-        q: ArrayLike,
-        contacts: tuple[Contact, ...],
-        check_limits: bool,
-        object_origin: ArrayLike | None,
-        with_G: bool,
-    ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
-        """J w.r.t. the actuated DoF, G (Eq. 7, if with_G), the checked q and the origin."""
-        prepared, z, Jw = self._kinematics(q, contacts, check_limits)
-        J, G, origin = self._jacobians.assemble(contacts, prepared, Jw, object_origin, with_G)
-        return J, G, z, origin
 
     # ----------------------------------------------------------------- geometry
     @cached_property
@@ -452,11 +453,24 @@ class Hand:
 def _contact_tuple(contacts: object) -> tuple[Contact, ...]:
     """A list or tuple as a tuple, anything else through :func:`checked_contacts`.
 
-    The items of a list or tuple are checked where they are read (:meth:`Hand._checked_matrices`).
+    The items of a list or tuple are checked where they are read
+    (:meth:`Hand._prepared`).
     """
     if type(contacts) is tuple or type(contacts) is list:
         return tuple(contacts)
     return checked_contacts(contacts)
+
+
+def _origin(origin: ArrayLike | None, k: int) -> NDArray[np.float64]:
+    """The reference point as a new float k-vector (the kernel checks that it is finite).
+
+    Anything but None or a float array of k entries goes through :func:`as_origin`.
+    """
+    if origin is None:
+        return np.zeros(k)
+    if type(origin) is np.ndarray and origin.dtype == np.float64 and origin.shape == (k,):
+        return origin.copy()
+    return as_origin(origin, k)
 
 
 def _frozen(a: ArrayLike) -> NDArray[np.float64]:

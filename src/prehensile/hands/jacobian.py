@@ -5,6 +5,9 @@ point of L at c, with [Jv; Jω] the frame Jacobian of L in LOCAL_WORLD_ALIGNED a
 origin. It is computed from the joints' WORLD-frame Jacobian (Pinocchio's ``data.J`` after
 ``computeJointJacobians``, every joint's twist taken at the world origin) as Jv − S(c) Jω:
 one Pinocchio call for the whole contact set. The rows of J match the columns of G (Eq. 7).
+J, G, K and E of Eq. (10) then come from one compiled call
+(:mod:`prehensile.numerics.grasp_kernel`), whatever the contact models, the reference point
+of the moments, the coupling or the stiffness.
 
 What depends only on the contact set's shape (its dimension, links and contact models) is
 kept in a :class:`ContactLayout`, made once per shape.
@@ -19,18 +22,12 @@ from typing import Any
 
 import numpy as np
 import pinocchio as pin
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import NDArray
 
 from ..model.contact import Contact
-from ..model.grasp_matrix import (
-    as_origin,
-    contact_dimension,
-    grasp_matrix,
-    point_grasp_matrix,
-)
+from ..model.grasp_matrix import MODEL_CODES, contact_dimension
 
-_EMPTY = np.zeros((0, 0))
-_ONE = np.ones(1)  # the homogeneous coordinate appended to stacked contact points
+_NO_COUPLING = np.zeros((0, 0))  # the kernel's "J_full itself"
 
 _LAYOUT_CACHE = 256  # contact sets (dimension, links, models) whose layout is kept
 
@@ -43,24 +40,27 @@ class ContactLayout:
     :attr:`ContactJacobians.layouts`).
 
     Attributes:
-        mask: 3 nc x nv, 1.0 where a joint moves the link of the contact of that row (each
-            contact's support mask, repeated for its three point-velocity rows).
-        points: Every contact is a point contact with friction.
+        mask: n x nv, 1.0 where a joint moves the link of that contact (its support).
+        codes: The contacts' model codes (:data:`~prehensile.model.grasp_matrix.MODEL_CODES`).
+        joints: The joint each contact's link hangs from (its frame's parent joint).
         m: Number of force components (rows of J).
+        dim: Dimension of the contact points (3, or 2 in the plane).
     """
 
     mask: NDArray[np.float64]
-    points: bool
+    codes: NDArray[np.int64]
+    joints: tuple[int, ...]
     m: int
+    dim: int
 
 
-#: A contact set prepared for :meth:`ContactJacobians.assemble`: its layout, its points
-#: stacked with a trailing 1, their number and their dimension (2 or 3).
-Prepared = tuple[ContactLayout, NDArray[np.float64], int, int]
+#: A contact set prepared for the kernels: its layout, and its points and normals (n x 2k,
+#: :attr:`~prehensile.Contact.point_normal`).
+Prepared = tuple[ContactLayout, NDArray[np.float64]]
 
 
 class ContactJacobians:
-    """J (w.r.t. the actuated DoF) and G of contact sets on one Pinocchio model.
+    """J (w.r.t. the actuated DoF), G, K and E of contact sets on one Pinocchio model.
 
     Args:
         model: The Pinocchio model.
@@ -71,6 +71,7 @@ class ContactJacobians:
 
     Attributes:
         layouts: The layouts of the contact sets seen, by (dimension, (link, model) ...).
+        S: The coupling as the kernels take it (a 0 x 0 array when it is the identity).
     """
 
     def __init__(
@@ -83,125 +84,92 @@ class ContactJacobians:
     ) -> None:
         self.model = model
         self.data = data
-        self.coupling = coupling
-        self.identity = identity
+        # a writeable copy: read-only arrays would compile second kernels
+        self.S = _NO_COUPLING if identity else np.array(coupling, dtype=np.float64, order="C")
+        self.nq = int(coupling.shape[1])
+        self.single = model.nv == 1
         self.frame_id = frame_id
         self.support = _support_masks(model)
         self.layouts: dict[tuple[Any, ...], ContactLayout] = {}
 
     def prepare(self, contacts: tuple[Contact, ...]) -> Prepared:
-        """The contact set's layout, points, number and dimension; links and dimensions checked.
+        """The contact set's layout, points and normals; links and dimensions checked.
 
         Raises:
             NameNotFoundError: for a contact whose link is not a link of the model.
             ContactError: for an empty or mixed (planar and 3-D) contact set.
         """
-        points = [c.position for c in contacts]
-        points.append(_ONE)
-        r1 = np.concatenate(points)  # the points stacked, and a 1 (homogeneous coordinates)
         nc = len(contacts)
-        size = r1.size - 1
-        dim = 3 if size == 3 * nc else 2 if size == 2 * nc else contact_dimension(contacts)
+        if not nc:
+            contact_dimension(contacts)  # ContactError: no contacts
+        pn = np.concatenate([c.point_normal for c in contacts])
+        size = pn.size
+        dim = 3 if size == 6 * nc else 2 if size == 4 * nc else contact_dimension(contacts)
         # the dimension is part of the key: it sets the number of force components
         key = (dim, *[(c.link, c.model) for c in contacts])
         layout = self.layouts.get(key)
         if layout is None:
             layout = self._layout(key, contacts)  # checks the links and the dimensions
-        return layout, r1, nc, dim
+        return layout, pn.reshape(nc, 2 * dim)
 
     def joint_jacobians(self, q_full: NDArray[np.float64]) -> NDArray[np.float64]:
         """Every joint's twist at q_full: Pinocchio's WORLD-frame ``data.J``, 6 x nv."""
         pin.computeJointJacobians(self.model, self.data, q_full)
-        Jw = self.data.J
-        if Jw.ndim != 2:
-            Jw = np.reshape(Jw, (6, self.model.nv))  # a one-joint model's data.J is a 6-vector
-        return np.asarray(Jw)
+        Jw: NDArray[np.float64] = self.data.J
+        if self.single:
+            Jw = np.reshape(Jw, (6, 1))  # a one-DoF model's data.J is a 6-vector
+        return Jw
 
-    def assemble(
+    def jacobian(self, prepared: Prepared, Jw: NDArray[np.float64]) -> NDArray[np.float64]:
+        """J (m x nq) of a prepared contact set from the joint twists Jw (one compiled call).
+
+        J_c = Jv − S(c) Jω of L's WORLD-frame Jacobian restricted to the joints that move
+        L (its support mask): the velocity of L's point at c, taken as the contact model
+        asks (:func:`prehensile.numerics.grasp_kernel.contact_rows`); then J_full S.
+        """
+        layout, pn = prepared
+        J: NDArray[np.float64] = _kernels().contact_rows(Jw, pn, layout.codes, layout.mask, self.S)
+        return J
+
+    def grasp(
         self,
-        contacts: tuple[Contact, ...],
         prepared: Prepared,
         Jw: NDArray[np.float64],
-        object_origin: ArrayLike | None,
-        with_G: bool,
-    ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
-        """J w.r.t. the actuated DoF, G (Eq. 7, if with_G, else empty) and the origin.
+        origin: NDArray[np.float64],
+        springs: NDArray[np.float64],
+        C: NDArray[np.float64],
+        tol: NDArray[np.float64],
+        bounds: tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]],
+    ) -> tuple[Any, ...]:
+        """J, G (about ``origin``), K, N(G), E, rank G and the kernel's flags, in one call.
 
-        Args:
-            contacts: The contacts, as given to :meth:`prepare`.
-            prepared: What :meth:`prepare` returned for them.
-            Jw: The WORLD-frame joint Jacobians at q (:meth:`joint_jacobians`).
-            object_origin: Point wrenches are taken about; the world origin if None.
-            with_G: Whether to compute G.
+        See :func:`prehensile.numerics.grasp_kernel.hand_grasp` (``springs``, ``C``,
+        ``tol`` and ``bounds`` = (z, lo, hi) as it takes them). With flags, the arrays are
+        not written.
         """
-        layout, r1, nc, dim = prepared
-        # data.J is the WORLD-frame Jacobian of every joint at once: column k is joint k's twist
-        # taken at the world origin. That of a link is the same columns, restricted to the
-        # joints that move it (its frame's support mask), the WORLD-frame Jacobian [Jv; Jω]
-        # getFrameJacobian would return. Jv is the velocity of the link's point passing through
-        # the world origin, so that of its point at c is Jv + ω × c = (Jv − S(c) Jω) q̇
-        # (J_c = Jv − S(c − o_L) Jω in LOCAL_WORLD_ALIGNED). For all contacts at once that is
-        # G0ᵀ Jw with G0 the grasp matrix of point contacts about the world origin (rows
-        # [I, −S(c_i)] of G0ᵀ, S(c)ᵀ = −S(c)), masked: compiled in 3-D, one product in the plane.
-        Jc = np.empty((3 * nc, Jw.shape[1]))  # the point velocity rows of every contact
-        if dim == 3:
-            G0 = np.empty((6, 3 * nc))
-            _kernels().point_contacts(Jw, r1, layout.mask, Jc, G0)
-        else:  # planar contacts lie in the z = 0 plane
-            G0 = point_grasp_matrix(r1[:-1].reshape(nc, 2))
-            np.dot(G0.T, Jw, out=Jc)
-            Jc *= layout.mask
-        G = _EMPTY
-        if layout.points and dim == 3:
-            J = Jc
-            if object_origin is None:
-                origin = np.zeros(3)
-                G = G0
-            else:
-                origin = as_origin(object_origin, 3)
-                if with_G:
-                    G = point_grasp_matrix(r1[:-1].reshape(nc, 3), origin)
-        else:
-            origin = as_origin(object_origin, dim)
-            if with_G:
-                G = grasp_matrix(contacts, origin)
-            J = self._rows(contacts, Jc, Jw, layout, dim)
-        if not self.identity:
-            J = J @ self.coupling
-        return J, G, origin
-
-    def _rows(
-        self,
-        contacts: tuple[Contact, ...],
-        Jc: NDArray[np.float64],
-        Jw: NDArray[np.float64],
-        layout: ContactLayout,
-        dim: int,
-    ) -> NDArray[np.float64]:
-        """J's rows of a contact set that is not all 3-D point contacts with friction."""
-        J = np.empty((layout.m, Jc.shape[1]))
-        row = 0
-        for i, c in enumerate(contacts):
-            rows = Jc[3 * i : 3 * i + dim]
-            if c.model == "frictionless":
-                J[row] = c.normal @ rows
-            else:
-                J[row : row + dim] = rows
-                if c.model == "soft_finger":
-                    J[row + 3] = (c.normal @ Jw[3:]) * layout.mask[3 * i]
-            row += c.n_components
-        return J
+        layout, pn = prepared
+        m = layout.m
+        J = np.empty((m, self.nq))
+        G = np.empty((6 if layout.dim == 3 else 3, m))
+        K = np.empty((m, m))
+        N = np.empty(m * m)
+        E = np.empty(m * m)
+        rank_G, h0, h, same, flags = _kernels().hand_grasp(
+            Jw, pn, layout.codes, layout.mask, self.S, origin, springs, C, tol, *bounds,
+            J, G, K, N, E,
+        )  # fmt: skip
+        basis = N[: m * h0].reshape(m, h0)
+        return J, G, K, basis, basis if same else E[: m * h].reshape(m, h), rank_G, flags
 
     def _layout(self, key: tuple[Any, ...], contacts: tuple[Contact, ...]) -> ContactLayout:
         """The contact set's :class:`ContactLayout`, made and kept (links checked here)."""
         contact_dimension(contacts)  # ContactError for an empty or a mixed set
         fids = [self.frame_id(c.link) for c in contacts]  # NameNotFoundError for the culprit
-        mask = np.repeat(self.support[fids], 3, axis=0)
-        mask.setflags(write=False)
+        mask = np.ascontiguousarray(self.support[fids])
+        codes = np.array([MODEL_CODES[c.model] for c in contacts], dtype=np.int64)
+        joints = tuple(int(self.model.frames[f].parentJoint) for f in fids)
         layout = ContactLayout(
-            mask,
-            all(c.model == "point_with_friction" for c in contacts),
-            sum(c.n_components for c in contacts),
+            mask, codes, joints, sum(c.n_components for c in contacts), int(key[0])
         )
         if len(self.layouts) >= _LAYOUT_CACHE:
             self.layouts.clear()
@@ -211,9 +179,9 @@ class ContactJacobians:
 @functools.cache
 def _kernels() -> Any:
     """The compiled kernels, imported on first use (numba's import is not free)."""
-    from ..numerics import internal_kernel
+    from ..numerics import grasp_kernel
 
-    return internal_kernel
+    return grasp_kernel
 
 
 def _support_masks(model: pin.Model) -> NDArray[np.float64]:

@@ -25,7 +25,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from functools import cached_property
-from typing import Literal, cast, get_args
+from typing import TYPE_CHECKING, Literal, cast, get_args
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -79,7 +79,13 @@ class Contact:
         patch: Name of the contact patch this contact is a vertex of (None for a contact
             of its own): the vertices of one flat contact region, each a point contact at a
             corner of its polygon, share it (see :class:`ContactPatch`).
+        point_normal: ``position`` then ``normal`` in one read-only array (2k entries),
+            as the compiled kernels read a contact set: the two attributes are its halves.
+            Not a dataclass field (it is derived from them).
     """
+
+    if TYPE_CHECKING:  # set by __init__, not a field: no entry in fields() or to_dict
+        point_normal: NDArray[np.float64]
 
     position: NDArray[np.float64]
     normal: NDArray[np.float64]
@@ -146,10 +152,12 @@ class Contact:
                     f"{label}: a soft finger needs friction > 0 and torsional_friction > 0 "
                     f"(got μ = {mu}, μ_t = {mu_t}); use point_with_friction otherwise"
                 )
-        pos.setflags(write=False)
-        nrm.setflags(write=False)
-        object.__setattr__(self, "position", pos)
-        object.__setattr__(self, "normal", nrm)
+        # position and normal are the two halves of one read-only array (point_normal)
+        both = np.concatenate([pos, nrm])
+        both.setflags(write=False)
+        object.__setattr__(self, "point_normal", both)
+        object.__setattr__(self, "position", both[: pos.size])
+        object.__setattr__(self, "normal", both[pos.size :])
         object.__setattr__(self, "friction", mu)
         object.__setattr__(self, "model", cast(ContactModel, model))
         object.__setattr__(self, "link", link)

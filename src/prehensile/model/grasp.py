@@ -18,30 +18,23 @@ from ..numerics.linalg import (
     normalised_wrenches,
     nullspace,
     range_basis,
-    spd_inverse,
 )
 from ..numerics.validation import as_matrix, as_scalar
 from .contact import Contact, checked_contacts
-from .grasp_matrix import as_origin, checked_grasp_matrix, contact_dimension
+from .grasp_matrix import as_origin, checked_grasp_matrix, contact_arrays, contact_dimension
 from .internal_forces import (
+    NO_CODES,
+    NO_NORMALS,
     InternalForces,
-    checked_internal_forces,
     stiffness_and_internal_forces,
 )
-from .stiffness import (
-    DEFAULT_STIFFNESS,
-    Stiffness,
-    isotropic_coefficients,
-    stiffness_and_compliance,
-)
+from .stiffness import DEFAULT_STIFFNESS, Stiffness, compliance_model, singular_compliance
 
 __all__ = ["DEFAULT_STIFFNESS", "E_IN_NULLSPACE_TOL", "Grasp"]
 #: A given E is accepted when max |Gn E| (orthonormalised E, Gn = G normalised: origin- and
 #: unit-free, :func:`~prehensile.numerics.linalg.normalised_wrenches`) is below this times
 #: max |Gn|.
 E_IN_NULLSPACE_TOL = 1e-7
-#: (a, b) of the default stiffness's compliance C = a J Jᵀ + b I (it is immutable).
-_DEFAULT_ISOTROPIC = isotropic_coefficients(None)
 
 
 @dataclass(frozen=True, eq=False)
@@ -158,8 +151,9 @@ class Grasp:
 
         The one way into the model for code that builds G and J itself, such as
         :meth:`prehensile.Hand.grasp`, whatever the contact models, origin or coupling:
-        :meth:`from_matrices` checks its inputs and then calls this. The default isotropic
-        stiffness takes one compiled call for C = a J Jᵀ + b I, K = C⁻¹, N(G) and E.
+        :meth:`from_matrices` checks its inputs and then calls this. One compiled call
+        forms the compliance C = Ks⁻¹ + J Kq⁻¹ Jᵀ of a stiffness model (or takes a given
+        K's), K = C⁻¹, N(G) and E.
 
         Args:
             contacts: The contacts, in the order of G's column blocks.
@@ -181,11 +175,7 @@ class Grasp:
         try:
             return cls._from_checked(contacts, G, J, K, origin, rank_rtol, hand, q, obj)
         except np.linalg.LinAlgError as exc:
-            raise InvalidInputError(
-                "the grasp compliance K⁻¹ = Ks⁻¹ + J Kq⁻¹ Jᵀ is singular in floating point "
-                f"({exc}): J Kq⁻¹ Jᵀ outweighs the contact compliance by more than 1/eps; "
-                "rescale J (lengths) or the stiffnesses"
-            ) from exc
+            raise singular_compliance(exc) from exc
 
     @classmethod
     def _from_checked(
@@ -200,25 +190,19 @@ class Grasp:
         q: NDArray[np.float64] | None,
         obj: Any,
     ) -> Grasp:
-        iso = _DEFAULT_ISOTROPIC if K is None else isotropic_coefficients(K)
-        if iso is not None and J is not None:
-            # the default model: C = a J Jᵀ + b I, K = C⁻¹ and E in one compiled call
-            K_iso, internal = stiffness_and_internal_forces(G, J, None, rank_rtol, iso)
-            return cls._new(contacts, G, J, K_iso, internal, origin, hand, q, obj)
-        K_arr, C = stiffness_and_compliance(K, contacts, J, G.shape[1])
-        if J is None:
-            internal = checked_internal_forces(G, None, None, rank_rtol)
-            if K_arr is None:
-                K_arr = spd_inverse(C)
-        elif K_arr is None:
-            # The compiled kernel: K = C⁻¹ and E together (the SVD where it abstains).
-            K_arr, internal = stiffness_and_internal_forces(G, J, C, rank_rtol)
+        m = G.shape[1]
+        springs, C, K_given = compliance_model(K, contacts, 0 if J is None else J.shape[1], m)
+        if C.size or springs[0] == springs[1] == springs[2]:
+            normals, codes = NO_NORMALS, NO_CODES  # an isotropic model reads no normals
         else:
-            internal = checked_internal_forces(G, J, C, rank_rtol)
-        return cls._new(contacts, G, J, K_arr, internal, origin, hand, q, obj)
+            normals, codes = contact_arrays(contacts)
+        K_out, internal = stiffness_and_internal_forces(G, J, springs, C, normals, codes, rank_rtol)
+        return cls.from_parts(
+            contacts, G, J, K_out if K_given is None else K_given, internal, origin, hand, q, obj
+        )
 
     @classmethod
-    def _new(
+    def from_parts(
         cls,
         contacts: tuple[Contact, ...],
         G: NDArray[np.float64],
@@ -230,10 +214,12 @@ class Grasp:
         q: NDArray[np.float64] | None = None,
         obj: Any = None,
     ) -> Grasp:
-        """The Grasp of these fields, as the dataclass's ``__init__`` would make it.
+        """The Grasp of these fields, computed and checked by the caller (no validation).
 
-        Without its frozen per-field ``object.__setattr__`` (~0.3 µs a field, a tenth of
-        :meth:`prehensile.Hand.grasp`); a test checks that every field is set, equal.
+        As the dataclass's ``__init__`` would make it, without its frozen per-field
+        ``object.__setattr__`` (~0.3 µs a field); a test checks that every field is set,
+        equal. For code that computes K and the internal forces itself, such as
+        :meth:`prehensile.Hand.grasp` (one compiled call for J, G, K and E).
         """
         self = object.__new__(cls)
         self.__dict__.update(

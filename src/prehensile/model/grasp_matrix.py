@@ -58,39 +58,26 @@ def checked_grasp_matrix(
         The d x m grasp matrix of Eq. (7).
     """
     # One compiled pass for every contact model (the blocks of Contact.wrench_basis).
-    r = np.array([c.position for c in contacts])
-    nrm = np.array([c.normal for c in contacts])
-    codes = np.array([_MODEL_CODES[c.model] for c in contacts], dtype=np.int64)
-    G: NDArray[np.float64] = internal_kernel_module().grasp_matrix(r, nrm, codes, o)
+    pn, codes = contact_arrays(contacts)
+    k = pn.shape[1] // 2
+    G: NDArray[np.float64] = internal_kernel_module().grasp_matrix(pn[:, :k], pn[:, k:], codes, o)
     return G
 
 
-#: The compiled grasp matrix's code of each contact model.
-_MODEL_CODES = {"point_with_friction": 0, "frictionless": 1, "soft_finger": 2}
+#: The compiled kernels' code of each contact model
+#: (:data:`prehensile.numerics.internal_kernel.POINT`, ...).
+MODEL_CODES = {"point_with_friction": 0, "frictionless": 1, "soft_finger": 2}
 
 
-_ORIGINS = {k: np.zeros(k) for k in (2, 3)}  # the world origin, read only by the kernel
+def contact_arrays(contacts: Sequence[Contact]) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
+    """The contacts' points and normals (n x 2k) and model codes, as the kernels take them.
 
-
-def point_grasp_matrix(
-    r: NDArray[np.float64], origin: NDArray[np.float64] | None = None
-) -> NDArray[np.float64]:
-    """G of Eq. (7) for point contacts with friction at r, moments about ``origin``.
-
-    The common case, [I ... I; S(r_1 − o) ... S(r_n − o)], in one compiled pass
-    (:func:`prehensile.numerics.internal_kernel.point_grasp_matrix`).
-
-    Args:
-        r: n x 3 float contact points, or n x 2 points of the z = 0 plane.
-        origin: The reference point of the moments (r's width); the world origin if None.
-
-    Returns:
-        6 x 3n grasp matrix.
+    Each row is a :attr:`Contact.point_normal`; the codes are :data:`MODEL_CODES`'s. The
+    contacts must share one dimension k (:func:`contact_dimension`).
     """
-    G = np.empty((6, 3 * r.shape[0]))
-    o = _ORIGINS[r.shape[1]] if origin is None else origin
-    internal_kernel_module().point_grasp_matrix(r, o, G)
-    return G
+    pn = np.concatenate([c.point_normal for c in contacts]).reshape(len(contacts), -1)
+    codes = np.array([MODEL_CODES[c.model] for c in contacts], dtype=np.int64)
+    return pn, codes
 
 
 def constraint_matrix(

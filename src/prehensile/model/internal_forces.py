@@ -5,8 +5,8 @@ those, only the ones in F_hc = N(G) ∩ (R(KJ) + R(KGᵀ)) (Eq. 10) can be comma
 joints; the rest of N(G) is passive (preload or wedging only). A hand is *kinematically
 defective* when h = dim F_hc < h0 = dim N(G). The stiffness K is
 :mod:`prehensile.model.stiffness`'s; the compiled kernel
-(:mod:`prehensile.numerics.internal_kernel`) forms K and E for the usual grasp, and what it
-does not certify is finished here by the SVD.
+(:mod:`prehensile.numerics.grasp_kernel`) forms K, N(G) and E in one call, under
+certificates for the usual grasp and by the SVD where they do not hold.
 
 Every rank and null space of G is decided on G normalised
 (:func:`~prehensile.numerics.linalg.normalised_wrenches`: moments about the grasp's central
@@ -24,24 +24,14 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..errors import InvalidInputError
 from ..numerics.linalg import (
-    CENTRE_RIDGE,
-    FULL_RANK_SCREEN,
-    LENGTH_FLOOR,
-    MOMENT_FLOOR,
     RANK_RTOL,
-    TINY,
-    canonical_signs,
-    internal_kernel_module,
-    norm_fro,
-    normalised_wrenches,
+    grasp_kernel_module,
+    kernel_tolerances,
     range_basis,
     rank,
-    spd_solve,
-    svd_nullspace,
-    svd_u,
 )
 from ..numerics.validation import MAX_MATRIX_ENTRY, as_floats, as_matrix, require_bounded
-from .stiffness import stiffness_and_compliance
+from .stiffness import identity_compliance, stiffness_and_compliance
 
 __all__ = [
     "InternalForces",
@@ -50,8 +40,6 @@ __all__ = [
     "passive_internal_forces",
     "stiffness_and_internal_forces",
 ]
-
-_EMPTY = np.zeros((0, 0))  # "no compliance": the kernel skips K (nothing is written to it)
 
 
 class InternalForces:
@@ -167,7 +155,8 @@ def checked_internal_forces(
 ) -> InternalForces:
     """:func:`controllable_internal_forces` on inputs already checked (no validation).
 
-    One compiled call (G normalised, N(G) and E certified), the SVD where it abstains.
+    One compiled call (:func:`prehensile.numerics.grasp_kernel.internal_forces`: G
+    normalised, N(G) and E under certificates, the SVD where they do not hold).
 
     Args:
         G: d x m float grasp matrix, finite.
@@ -178,114 +167,63 @@ def checked_internal_forces(
     Returns:
         The same :class:`InternalForces` as :func:`controllable_internal_forces`.
     """
-    d, m = G.shape
-    N = np.empty((m, m - d if m > d else 0))
-    flags = internal_kernel_module().run(
-        G, np.empty((m, 0)) if J is None else J, _EMPTY, rank_rtol, FULL_RANK_SCREEN, TINY,
-        CENTRE_RIDGE, MOMENT_FLOOR, LENGTH_FLOOR, _EMPTY, N,
-    )  # fmt: skip
-    if J is None:
-        # every internal force is controllable: E = N(G) (unsigned, the basis as it comes)
-        if flags & 2:
-            return InternalForces(N, N, d, None, rank_rtol)
-        basis, rank_G = svd_nullspace(normalised_wrenches(G)[0], rank_rtol)
-        return InternalForces(basis, basis, rank_G, None, rank_rtol)
-    if flags & 4:
-        return InternalForces(N, N, d, J, rank_rtol)
-    return _from_kernel(G, J, C, None, N, flags, rank_rtol, None)[1]
+    if C is None:
+        springs, C_given = identity_compliance()
+    else:
+        springs, C_given = _NO_SPRINGS, np.ascontiguousarray(C, dtype=np.float64)
+    return stiffness_and_internal_forces(G, J, springs, C_given, NO_NORMALS, NO_CODES, rank_rtol)[1]
 
 
 def stiffness_and_internal_forces(
     G: NDArray[np.float64],
-    J: NDArray[np.float64],
-    C: NDArray[np.float64] | None,
+    J: NDArray[np.float64] | None,
+    springs: NDArray[np.float64],
+    C: NDArray[np.float64],
+    normals: NDArray[np.float64],
+    codes: NDArray[np.int64],
     rank_rtol: float = RANK_RTOL,
-    isotropic: tuple[float, float] | None = None,
 ) -> tuple[NDArray[np.float64], InternalForces]:
-    """K = C⁻¹ and :func:`checked_internal_forces` of (G, J, C), from one call of the kernel.
+    """K = C⁻¹ and the internal forces of (G, J, C), from one call of the compiled kernel.
 
     The kernel normalises G, certifies rank G = d and rank NᵀJ = h0 (the usual grasp:
-    E = N(G)) and inverts C; whatever it does not certify is decided by the SVD
-    (:func:`_from_kernel`), so the ranks are always the SVD's on G normalised.
+    E = N(G)), inverts C, and decides by the SVD whatever it does not certify, so the ranks
+    are always the SVD's on G normalised.
 
     Args:
-        G: d x m float grasp matrix, finite.
-        J: m x q float hand Jacobian, finite.
-        C: m x m symmetric positive-definite compliance, or None with ``isotropic``.
+        G: d x m float grasp matrix, finite, C-contiguous.
+        J: m x q float hand Jacobian, finite, or None (a non-defective hand: E = N(G)).
+        springs: A stiffness model's :attr:`~prehensile.Stiffness.springs` (or
+            :func:`~prehensile.model.stiffness.identity_compliance`'s), used when C is empty.
+        C: m x m compliance, or a 0 x 0 array for the model's.
+        normals: n x 2k contact points and normals
+            (:func:`~prehensile.model.grasp_matrix.contact_arrays`), read by an anisotropic
+            model only.
+        codes: n contact model codes (:data:`~prehensile.model.grasp_matrix.MODEL_CODES`), likewise.
         rank_rtol: Relative singular-value threshold for ranks and bases.
-        isotropic: (a, b) of an isotropic model's C = a J Jᵀ + b I
-            (:meth:`Stiffness.isotropic_coefficients`), formed by the kernel itself.
 
     Returns:
         K (m x m) and the :class:`InternalForces`.
     """
-    d, m = G.shape
-    K = np.empty((m, m))
-    N = np.empty((m, m - d if m > d else 0))
-    if isotropic is not None:
-        flags = internal_kernel_module().run_isotropic(
-            G, J, isotropic[0], isotropic[1], rank_rtol, FULL_RANK_SCREEN, TINY,
-            CENTRE_RIDGE, MOMENT_FLOOR, LENGTH_FLOOR, K, N,
-        )  # fmt: skip
-    else:
-        assert C is not None
-        flags = internal_kernel_module().run(
-            G, J, C, rank_rtol, FULL_RANK_SCREEN, TINY,
-            CENTRE_RIDGE, MOMENT_FLOOR, LENGTH_FLOOR, K, N,
-        )  # fmt: skip
-    if flags == 7:  # the usual grasp: K = C⁻¹, E = N(G), all certified
-        return K, InternalForces(N, N, d, J, rank_rtol)
-    K_out, internal = _from_kernel(G, J, C, K, N, flags, rank_rtol, isotropic)
-    assert K_out is not None
-    return K_out, internal
+    has_J = J is not None
+    if not G.flags.c_contiguous:
+        G = np.ascontiguousarray(G)
+    Jk = _no_joints(G.shape[1]) if J is None else J
+    if not Jk.flags.c_contiguous:
+        Jk = np.ascontiguousarray(Jk)
+    K, N, E, rank_G = grasp_kernel_module().internal_forces(
+        G, Jk, normals, codes, springs, C, has_J, kernel_tolerances(rank_rtol)
+    )
+    return K, InternalForces(E, N, rank_G, J, rank_rtol)
 
 
-def _from_kernel(
-    G: NDArray[np.float64],
-    J: NDArray[np.float64],
-    C: NDArray[np.float64] | None,
-    K: NDArray[np.float64] | None,
-    N: NDArray[np.float64],
-    flags: int,
-    rank_rtol: float,
-    isotropic: tuple[float, float] | None,
-) -> tuple[NDArray[np.float64] | None, InternalForces]:
-    """K and the internal forces from the kernel's outputs and flags (k_ok + 2 g_ok + 4 e_ok).
+def _no_joints(m: int) -> NDArray[np.float64]:
+    return np.empty((m, 0))
 
-    What the kernel certified is used as it is; the rest is decided here: K by a general
-    inverse when C had no Cholesky factor, N(G) by the SVD of G normalised when it was not
-    certified, E by the SVD of NᵀJ and the Eq. (10) solve when NᵀJ was not. K None (not
-    wanted) stays None. An ``isotropic`` compliance (the kernel's scratch) is formed again
-    where it is needed.
-    """
-    d, m = G.shape
-    if isotropic is not None:
-        C = np.empty((m, m))
-        internal_kernel_module().isotropic_compliance(J, isotropic[0], isotropic[1], C)
-    if K is not None and not flags & 1:
-        assert C is not None
-        K = np.asarray(np.linalg.inv(C), dtype=np.float64)  # not positive definite
-    if flags & 4:
-        # E = N(G), signed: one array for both bases, as for a hand without J.
-        return K, InternalForces(N, N, d, J, rank_rtol)
-    if flags & 2:
-        rank_G = d
-    else:
-        N, rank_G = svd_nullspace(normalised_wrenches(G)[0], rank_rtol)
-    E = np.zeros((m, 0))
-    if N.shape[1] and J.shape[1]:
-        # Internal-force directions the joints reach, ranked against J's own size.
-        U, s = svd_u(N.T.dot(J))
-        h = int(np.count_nonzero(s > rank_rtol * max(norm_fro(J), TINY)))
-        if h == N.shape[1]:
-            E = N  # every internal force is controllable: F_hc = N(G), whatever K is
-        elif h:
-            # F_hc = N (NᵀCN)⁻¹ R(NᵀJ) (Eq. 10), then an orthonormal basis of it.
-            NtCN = N.T @ (N if C is None else C @ N)
-            X = spd_solve(NtCN, U[:, :h])
-            Q, _ = np.linalg.qr(X)
-            E = N @ Q
-    return K, InternalForces(canonical_signs(E), N, rank_G, J, rank_rtol)
+
+#: Placeholders for the kernel's arguments a given C or an isotropic model does not read.
+_NO_SPRINGS = np.ones(4)
+NO_NORMALS = np.zeros((0, 6))
+NO_CODES = np.zeros(0, dtype=np.int64)
 
 
 def passive_internal_forces(

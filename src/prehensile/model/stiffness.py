@@ -9,6 +9,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -92,17 +93,16 @@ class Stiffness:
         """The grasp stiffness K = (Ks⁻¹ + J Kq⁻¹ Jᵀ)⁻¹ (m x m, symmetric positive definite)."""
         return spd_inverse(self.compliance(contacts, J))
 
-    def isotropic_coefficients(self) -> tuple[float, float] | None:
-        """(a, b) with C = a J Jᵀ + b I when the model is isotropic, else None.
+    @cached_property
+    def springs(self) -> NDArray[np.float64]:
+        """The model as the compiled kernel takes it: compliances, joints last.
 
-        Isotropic: one contact stiffness for every direction (normal = tangential =
-        torsional) and one scalar joint stiffness (a = 1/joint, b = 1/normal).
+        (1/normal, 1/tangential, 1/torsional, 1/joint ...): one joint value, or one per
+        actuated DoF; 0 for a rigid joint (``joint=inf``). Computed once per model.
         """
-        if not isinstance(self.joint, (int, float)):
-            return None
-        if not self.normal == self.tangential == self.torsional:
-            return None
-        return 1.0 / self.joint, 1.0 / self.normal
+        joint = np.asarray(self.joint, dtype=float).reshape(-1)
+        values = [1.0 / self.normal, 1.0 / self.tangential, 1.0 / self.torsional]
+        return np.concatenate([np.array(values), 1.0 / joint])
 
     def compliance(
         self, contacts: Sequence[Contact], J: NDArray[np.float64] | None
@@ -130,13 +130,56 @@ class Stiffness:
 DEFAULT_STIFFNESS = Stiffness()
 
 
-def isotropic_coefficients(K: ArrayLike | Stiffness | None) -> tuple[float, float] | None:
-    """(a, b) of C = a J Jᵀ + b I when K is an isotropic model (the default if None), else None.
+#: The springs of "no joint springs, identity contacts": C = I (:func:`compliance_model`).
+_IDENTITY_SPRINGS = np.array([1.0, 1.0, 1.0, 0.0])
+_NO_MATRIX = np.zeros((0, 0))
 
-    A stiffness matrix (not a :class:`Stiffness`) is never read as isotropic.
+
+def compliance_model(
+    K: ArrayLike | Stiffness | None, contacts: Sequence[Contact], q: int, m: int
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64] | None]:
+    """A stiffness as the compiled grasp kernel takes it: (springs, C, K).
+
+    A :class:`Stiffness` model (the default if None) gives its :attr:`Stiffness.springs`
+    (the kernel forms C = Ks⁻¹ + J Kq⁻¹ Jᵀ and K = C⁻¹), an empty C and K None; a matrix K
+    is checked (:func:`stiffness_and_compliance`) and gives C = K⁻¹ and K itself.
+
+    Args:
+        K: m x m stiffness matrix, a :class:`Stiffness`, or None.
+        contacts: The contacts (for the messages of a matrix K).
+        q: Number of actuated DoF (columns of J; a model's per-joint springs must match).
+        m: Number of force components.
+
+    Raises:
+        InvalidInputError: for a model with per-joint springs of the wrong count, or a
+            matrix K that is not m x m, finite, symmetric and positive definite.
     """
     model = DEFAULT_STIFFNESS if K is None else K
-    return model.isotropic_coefficients() if isinstance(model, Stiffness) else None
+    if isinstance(model, Stiffness):
+        springs = model.springs
+        if springs.size != 4 and springs.size != 3 + q and q:
+            raise InvalidInputError(
+                f"Stiffness.joint has {springs.size - 3} values for a hand with {q} "
+                "actuated DoF: give one value, or one per DoF"
+            )
+        return springs, _NO_MATRIX, None
+    K_arr, C = stiffness_and_compliance(model, contacts, None, m)
+    assert K_arr is not None
+    return _IDENTITY_SPRINGS, np.ascontiguousarray(C), K_arr
+
+
+def singular_compliance(exc: Exception) -> InvalidInputError:
+    """The error for a compliance K⁻¹ that is singular in floating point (no K exists)."""
+    return InvalidInputError(
+        "the grasp compliance K⁻¹ = Ks⁻¹ + J Kq⁻¹ Jᵀ is singular in floating point "
+        f"({exc}): J Kq⁻¹ Jᵀ outweighs the contact compliance by more than 1/eps; "
+        "rescale J (lengths) or the stiffnesses"
+    )
+
+
+def identity_compliance() -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """(springs, C) of the compliance C = I: no joint springs, unit contact compliance."""
+    return _IDENTITY_SPRINGS, _NO_MATRIX
 
 
 def stiffness_and_compliance(

@@ -14,15 +14,14 @@ SVD path of :mod:`prehensile.model.internal_forces`, so every rank decision stay
 * N(G): the last m − d columns of Q in a Householder QR Gᵀ = Q R, Q = H_1 ⋯ H_d.
 * E: N with each column signed so that its largest-magnitude entry is positive.
 
-Entry points: :func:`run` (G normalised, then K, N, E from G, J and C: one call for all of
-Eq. 10), :func:`run_isotropic` (C = a J Jᵀ + b I formed inside, :func:`isotropic_compliance`)
-and :func:`point_contacts` (J and G of 3-D point contacts from Pinocchio's joint twists), each
-writing into arrays the caller allocates and checking their shapes first; :func:`nullspace`
-and :func:`full_row_rank` on their own; :func:`grasp_matrix` (G of any contact models) and
-:func:`point_grasp_matrix` (of point contacts given as stacked points), about any origin;
-:func:`normalise_wrenches`, the origin- and unit-free frame in which every rank of a wrench
-matrix is decided (:func:`prehensile.numerics.linalg.normalised_wrenches`); :func:`within`, a
-bounds check of a configuration in one pass.
+Entry points: :func:`run` (G normalised, then K, N, E from G, J and C: one call for the
+certified part of Eq. 10, writing into arrays the caller allocates and checking their
+shapes first; :mod:`prehensile.numerics.grasp_kernel` completes it where a certificate does
+not hold); :func:`nullspace` and :func:`full_row_rank` on their own; :func:`grasp_matrix`
+(G of any contact models, about any origin); :func:`normalise_wrenches`, the origin- and
+unit-free frame in which every rank of a wrench matrix is decided
+(:func:`prehensile.numerics.linalg.normalised_wrenches`); :func:`within`, a bounds check of
+a configuration in one pass.
 
 Tolerances arrive as arguments so that their names and defaults stay in
 :mod:`prehensile.numerics.linalg`.
@@ -291,48 +290,6 @@ def run(
 
 
 @njit(cache=True)
-def isotropic_compliance(J: F, a: float, b: float, C: F) -> None:
-    """C = a J Jᵀ + b I (m x m, exactly symmetric), the compliance of an isotropic model."""
-    m, q = J.shape
-    if C.shape != (m, m):
-        raise ValueError("isotropic_compliance: C must be m x m (m = rows of J)")
-    for i in range(m):
-        for j in range(i + 1):
-            acc = 0.0
-            for c in range(q):
-                acc += J[i, c] * J[j, c]
-            C[i, j] = a * acc
-            C[j, i] = a * acc
-        C[i, i] += b
-
-
-@njit(cache=True)
-def run_isotropic(
-    G: F,
-    J: F,
-    a: float,
-    b: float,
-    rtol: float,
-    screen: float,
-    tiny: float,
-    ridge: float,
-    floor: float,
-    length: float,
-    K: F,
-    N: F,
-) -> int:
-    """:func:`run` for an isotropic stiffness model, its compliance C = a J Jᵀ + b I formed here.
-
-    C is scratch (:func:`isotropic_compliance` forms it again for a caller's fallback);
-    writes K (m x m) and N, and returns :func:`run`'s flags.
-    """
-    m = J.shape[0]
-    C = np.empty((m, m))
-    isotropic_compliance(J, a, b, C)
-    return run(G, J, C, rtol, screen, tiny, ridge, floor, length, K, N)
-
-
-@njit(cache=True)
 def within(z: F, lo: F, hi: F) -> bool:
     """True iff lo[i] ≤ z[i] ≤ hi[i] for every i (NaN is outside); shapes must agree."""
     n = z.shape[0]
@@ -342,42 +299,6 @@ def within(z: F, lo: F, hi: F) -> bool:
         if not (lo[i] <= z[i] <= hi[i]):
             return False
     return True
-
-
-@njit(cache=True)
-def point_contacts(Jw: F, r1: F, mask: F, J: F, G: F) -> None:
-    """J and G (Eq. 7, about the origin) of n point contacts from a twist Jacobian.
-
-    Jw = [Jv; Jω] (6 x nv) is the WORLD-frame Jacobian of every joint, r1 the contact points
-    stacked with a trailing 1, mask (3 n x nv) 1.0 where a joint moves the contact's link.
-    The velocity of the point c of a link is Jv + ω × c, so J's rows of contact i are
-    (Jv − S(c_i) Jω) masked, and G's column block i is [I; S(c_i)].
-
-    Args:
-        Jw: 6 x nv joint twists taken at the world origin.
-        r1: The n points (3 n entries), then 1.
-        mask: 3 n x nv support mask.
-        J: 3 n x nv output.
-        G: 6 x 3 n output.
-    """
-    nv = Jw.shape[1]
-    n = (r1.shape[0] - 1) // 3
-    if r1.shape[0] != 3 * n + 1 or Jw.shape[0] != 6 or mask.shape != (3 * n, nv):
-        raise ValueError(
-            "point_contacts: r1 must hold 3 n + 1 numbers, Jw be 6 x nv, mask 3 n x nv"
-        )
-    if J.shape != (3 * n, nv) or G.shape != (6, 3 * n):
-        raise ValueError("point_contacts: J must be 3 n x nv and G 6 x 3 n")
-    G[:, :] = 0.0
-    for i in range(n):
-        x, y, z = r1[3 * i], r1[3 * i + 1], r1[3 * i + 2]
-        row = 3 * i
-        for k in range(nv):
-            wx, wy, wz = Jw[3, k], Jw[4, k], Jw[5, k]
-            J[row, k] = (Jw[0, k] + z * wy - y * wz) * mask[row, k]
-            J[row + 1, k] = (Jw[1, k] - z * wx + x * wz) * mask[row + 1, k]
-            J[row + 2, k] = (Jw[2, k] + y * wx - x * wy) * mask[row + 2, k]
-        _point_block(G, row, x, y, z)
 
 
 @njit(cache=True)
@@ -392,24 +313,6 @@ def _point_block(G: F, row: int, x: float, y: float, z: float) -> None:
     G[4, row + 2] = -x
     G[5, row] = -y
     G[5, row + 1] = x
-
-
-@njit(cache=True)
-def point_grasp_matrix(r: F, o: F, G: F) -> None:
-    """G of Eq. (7) (6 x 3 n) of n point contacts with friction at r, moments about o.
-
-    Args:
-        r: n x 3 points, or n x 2 points of the z = 0 plane.
-        o: The reference point, as many coordinates as r has columns.
-        G: 6 x 3 n output, [I ... I; S(r_1 − o) ... S(r_n − o)].
-    """
-    n, k = r.shape
-    if (k != 3 and k != 2) or o.shape[0] != k or G.shape != (6, 3 * n):
-        raise ValueError("point_grasp_matrix: r must be n x 3 (or n x 2), o of r's width, G 6 x 3n")
-    G[:, :] = 0.0
-    for i in range(n):
-        z = r[i, 2] - o[2] if k == 3 else 0.0
-        _point_block(G, 3 * i, r[i, 0] - o[0], r[i, 1] - o[1], z)
 
 
 #: Contact model codes of :func:`grasp_matrix` (a point contact with friction, frictionless,

@@ -30,6 +30,8 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.linalg import lapack
 
+from .validation import MAX_COORDINATE
+
 #: Singular values below ``RANK_RTOL`` times the largest one count as zero.
 RANK_RTOL = 1e-9
 #: Full row rank (of G, of NᵀJ) is taken without an SVD when σ_min² ≥ this times the squared
@@ -71,6 +73,28 @@ def internal_kernel_module() -> Any:
     from . import internal_kernel
 
     return internal_kernel
+
+
+@functools.lru_cache(maxsize=1)
+def grasp_kernel_module() -> Any:
+    """The compiled kernel :mod:`prehensile.numerics.grasp_kernel`, imported on first use."""
+    from . import grasp_kernel
+
+    return grasp_kernel
+
+
+@functools.lru_cache(maxsize=16)
+def kernel_tolerances(rtol: float = RANK_RTOL) -> NDArray[np.float64]:
+    """The tolerances :mod:`prehensile.numerics.grasp_kernel` takes, in its order.
+
+    ``rtol`` (:data:`RANK_RTOL` by default), :data:`FULL_RANK_SCREEN`, :data:`TINY`,
+    :data:`CENTRE_RIDGE`, :data:`MOMENT_FLOOR`, :data:`LENGTH_FLOOR` and
+    :data:`~prehensile.numerics.validation.MAX_COORDINATE`; one shared array per ``rtol``
+    (writeable, as the kernel takes it: never write to it).
+    """
+    return np.array(
+        [rtol, FULL_RANK_SCREEN, TINY, CENTRE_RIDGE, MOMENT_FLOOR, LENGTH_FLOOR, MAX_COORDINATE]
+    )
 
 
 @functools.lru_cache(maxsize=_SIZES_KEPT)
