@@ -41,6 +41,7 @@ from .hands.loading import load_hand
 from .hands.objects import Box, Capsule, ConvexHull, Cylinder, GraspObject, Mesh, Sphere
 from .model.contact import CONTACT_MODELS, Contact, ContactModel, ContactPatch
 from .model.grasp import Grasp
+from .model.grasp_batch import GraspBatch
 from .model.grasp_matrix import constraint_matrix, grasp_matrix
 from .model.internal_forces import InternalForces, controllable_internal_forces
 from .model.stiffness import Stiffness
@@ -100,6 +101,7 @@ __all__ = [
     "FormClosureResult",
     "FreeMotionCone",
     "Grasp",
+    "GraspBatch",
     "GraspObject",
     "GraspReport",
     "GraspStiffness",

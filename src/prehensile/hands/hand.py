@@ -30,15 +30,17 @@ from numpy.typing import ArrayLike, NDArray
 from ..errors import ConfigurationError, InvalidInputError, NameNotFoundError
 from ..model.contact import Contact, checked_contacts
 from ..model.grasp import Grasp
+from ..model.grasp_batch import GraspBatch
 from ..model.grasp_matrix import as_origin
 from ..model.internal_forces import InternalForces
 from ..model.stiffness import Stiffness, compliance_model, singular_compliance
 from ..numerics.linalg import RANK_RTOL, internal_kernel_module, kernel_tolerances
 from ..numerics.validation import as_floats
+from .carried import CarriedContacts
 from .closing import CloseResult, close_hand
 from .contact_detection import ContactReport, find_contacts
 from .coupling import LIMIT_TOL, derived_limits
-from .jacobian import ContactJacobians, Prepared
+from .jacobian import ContactJacobians
 
 
 class Hand:
@@ -70,6 +72,8 @@ class Hand:
             URDF's ``<limit effort>``; inf where that joint has none, or 0, or the DoF has
             no such joint (a synergy).
         missing_effort_limits: Names of the DoF whose effort limit is inf.
+        jacobians: The :class:`~prehensile.hands.jacobian.ContactJacobians` of the model
+            (J, G, K and E of contact sets, one call each; the layouts of those seen).
     """
 
     def __init__(
@@ -137,10 +141,9 @@ class Hand:
         )
         self._q0 = pin.neutral(model)
         self._neutral = self._find_neutral()
-        self._jacobians = ContactJacobians(
+        self.jacobians = ContactJacobians(
             model, self.data, self.coupling, self._identity, self.frame_id
         )
-        # The layouts of the contact sets seen (kept by the Jacobian assembly).
 
     # ----------------------------------------------------------------- configuration
     @property
@@ -324,9 +327,9 @@ class Hand:
             ContactError: for an empty or mixed (planar and 3-D) contact set, or contacts
                 that are not a sequence of :class:`~prehensile.Contact`.
         """
-        prepared = self._prepared(_contact_tuple(contacts))
+        prepared = self.jacobians.prepare(_contact_tuple(contacts))
         z = self.check_configuration(q, check_limits)
-        return self._jacobians.jacobian(prepared, self._jacobians.joint_jacobians(self._q_full(z)))
+        return self.jacobians.jacobian(prepared, self.jacobians.joint_jacobians(self._q_full(z)))
 
     def grasp(
         self,
@@ -364,7 +367,7 @@ class Hand:
                 ``MAX_COORDINATE``, or a bad ``stiffness``.
         """
         cs = _contact_tuple(contacts)
-        prepared = self._prepared(cs)
+        prepared = self.jacobians.prepare(cs)
         layout = prepared[0]
         # q's bounds are checked by the kernel; q only needs its shape before Pinocchio,
         # and its values before a coupling's arithmetic (joints driven by several DoF are
@@ -372,12 +375,12 @@ class Hand:
         z = self._vector(q)
         if not self._identity:
             z = self.check_configuration(z, check_limits)
-        Jw = self._jacobians.joint_jacobians(self._q_full(z))
+        Jw = self.jacobians.joint_jacobians(self._q_full(z))
         springs, C, K_given = compliance_model(stiffness, cs, self.nq, layout.m)
         origin = _origin(object_origin, layout.dim)
         bounds = (z, *(self._bounds if check_limits else self._finite))
         try:
-            J, G, K, N, E, rank_G, flags = self._jacobians.grasp(
+            J, G, K, N, E, rank_G, flags = self.jacobians.grasp(
                 prepared, Jw, origin, springs, C, kernel_tolerances(), bounds
             )
         except np.linalg.LinAlgError as exc:
@@ -392,17 +395,51 @@ class Hand:
             cs, G, J, K if K_given is None else K_given, internal, origin, self, z, obj
         )
 
-    def _prepared(self, contacts: tuple[Contact, ...]) -> Prepared:
-        """The prepared contact set; an item that is not a Contact is named.
+    def grasp_batch(
+        self,
+        Q: ArrayLike,
+        contacts: CarriedContacts | Sequence[Contact],
+        object_origin: ArrayLike | None = None,
+        stiffness: ArrayLike | Stiffness | None = None,
+        check_limits: bool = True,
+    ) -> GraspBatch:
+        """The grasps of one contact set at B configurations (rows of Q), in one pass.
 
-        Not an AttributeError: the type of each contact is checked only when reading it
-        fails, so the valid path pays nothing for the check.
+        Same as :func:`~prehensile.hands.batch.grasp_batch` ``(self, Q, contacts, ...)``: row b is
+        :meth:`grasp` at ``Q[b]``, the contacts carried with their links; the result feeds
+        :func:`~prehensile.force_closure_batch`.
         """
-        try:
-            return self._jacobians.prepare(contacts)
-        except AttributeError:
-            checked_contacts(contacts)  # raises ContactError naming the item that is not a Contact
-            raise
+        from .batch import grasp_batch
+
+        return grasp_batch(self, Q, contacts, object_origin, stiffness, check_limits)
+
+    def check_configurations(self, Q: ArrayLike, check_limits: bool = True) -> NDArray[np.float64]:
+        """Q as a new read-only (B, nq) float array, each row checked.
+
+        Raises:
+            ConfigurationError: for a Q that is not (B, nq) with B ≥ 1, or naming the first
+                row :meth:`check_configuration` refuses.
+        """
+        Z = as_floats(Q, "Q", "an array of configurations", error=ConfigurationError)
+        if Z.ndim != 2 or Z.shape[1] != self.nq or not len(Z):
+            raise ConfigurationError(
+                f'Q has shape {Z.shape}; hand "{self.name}" takes (B, {self.nq}), B ≥ 1: '
+                "one configuration a row"
+            )
+        lo, hi = self._bounds if check_limits else self._finite
+        ok = ((Z >= lo) & (Z <= hi)).all(axis=1)
+        if check_limits and self._mixed:
+            rows = self._mixed_rows
+            v = Z @ self.coupling[rows].T + self.offset[rows]
+            lo_f, hi_f = self._full_lower[rows] - LIMIT_TOL, self._full_upper[rows] + LIMIT_TOL
+            ok &= ((v >= lo_f) & (v <= hi_f)).all(axis=1)
+        for b in np.flatnonzero(~ok):
+            try:
+                self.check_configuration(Z[b], check_limits)
+            except ConfigurationError as exc:
+                raise ConfigurationError(f"Q[{b}]: {exc}") from None
+        Z.setflags(write=False)
+        return Z
 
     # ----------------------------------------------------------------- geometry
     @cached_property
@@ -454,7 +491,7 @@ def _contact_tuple(contacts: object) -> tuple[Contact, ...]:
     """A list or tuple as a tuple, anything else through :func:`checked_contacts`.
 
     The items of a list or tuple are checked where they are read
-    (:meth:`Hand._prepared`).
+    (:meth:`ContactJacobians.prepare`).
     """
     if type(contacts) is tuple or type(contacts) is list:
         return tuple(contacts)

@@ -24,7 +24,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
-from ..model.contact import Contact
+from ..model.contact import Contact, checked_contacts
 from ..model.grasp_matrix import MODEL_CODES, contact_dimension
 
 _NO_COUPLING = np.zeros((0, 0))  # the kernel's "J_full itself"
@@ -42,6 +42,7 @@ class ContactLayout:
     Attributes:
         mask: n x nv, 1.0 where a joint moves the link of that contact (its support).
         codes: The contacts' model codes (:data:`~prehensile.model.grasp_matrix.MODEL_CODES`).
+        frames: Each contact's link frame (its Pinocchio frame index).
         joints: The joint each contact's link hangs from (its frame's parent joint).
         m: Number of force components (rows of J).
         dim: Dimension of the contact points (3, or 2 in the plane).
@@ -49,6 +50,7 @@ class ContactLayout:
 
     mask: NDArray[np.float64]
     codes: NDArray[np.int64]
+    frames: tuple[int, ...]
     joints: tuple[int, ...]
     m: int
     dim: int
@@ -95,10 +97,21 @@ class ContactJacobians:
     def prepare(self, contacts: tuple[Contact, ...]) -> Prepared:
         """The contact set's layout, points and normals; links and dimensions checked.
 
+        An item that is not a Contact is named, not an AttributeError: the type of each
+        contact is checked only when reading it fails, so the valid path pays nothing.
+
         Raises:
             NameNotFoundError: for a contact whose link is not a link of the model.
-            ContactError: for an empty or mixed (planar and 3-D) contact set.
+            ContactError: for an empty or mixed (planar and 3-D) contact set, or an item
+                that is not a :class:`~prehensile.Contact`.
         """
+        try:
+            return self._prepare(contacts)
+        except AttributeError:
+            checked_contacts(contacts)  # raises ContactError naming the item that is not a Contact
+            raise
+
+    def _prepare(self, contacts: tuple[Contact, ...]) -> Prepared:
         nc = len(contacts)
         if not nc:
             contact_dimension(contacts)  # ContactError: no contacts
@@ -161,6 +174,73 @@ class ContactJacobians:
         basis = N[: m * h0].reshape(m, h0)
         return J, G, K, basis, basis if same else E[: m * h].reshape(m, h), rank_G, flags
 
+    def grasp_batch(
+        self,
+        prepared: Prepared,
+        Q_full: NDArray[np.float64],
+        local: NDArray[np.float64] | None,
+        origin: NDArray[np.float64],
+        springs: NDArray[np.float64],
+        C: NDArray[np.float64],
+        tol: NDArray[np.float64],
+    ) -> tuple[NDArray[Any], ...]:
+        """:meth:`grasp` at every row of Q_full, contacts carried with their links.
+
+        Pinocchio's kinematics row by row (``computeJointJacobians``: the joint twists and
+        the joints' placements), everything else in one compiled call
+        (:func:`prehensile.numerics.grasp_kernel.hand_grasp_batch`).
+
+        Args:
+            prepared: The contacts (at some configuration) and their layout.
+            Q_full: (B, model.nq) Pinocchio configurations.
+            local: n x 6, each contact's point and normal in its link's frame, NaN for a
+                contact that is not carried (it keeps its prepared point and normal); None
+                when none is carried.
+            origin: The checked reference point of the moments.
+            springs: The stiffness model
+                (:func:`~prehensile.numerics.grasp_kernel.internal_forces`).
+            C: A given compliance, or 0 x 0.
+            tol: The kernel's tolerances.
+
+        Returns:
+            The (B, n, 2k) points and normals, J, G, K, N, E (N and E (B, m, m), zero
+            padded) and the (B, 3) ranks of G, h0 and h.
+        """
+        layout, pn0 = prepared
+        model, data = self.model, self.data
+        B, n, m = Q_full.shape[0], len(layout.joints), layout.m
+        rows = [] if local is None else [i for i in range(n) if not np.isnan(local[i, 0])]
+        carrying = sorted({layout.joints[i] for i in rows})
+        index = np.full(n, -1, dtype=np.int64)
+        in_joint = np.zeros((n, 6))
+        for i in rows:
+            assert local is not None
+            index[i] = carrying.index(layout.joints[i])
+            # the contact in its joint's frame: the link frame's placement in the joint
+            M = model.frames[layout.frames[i]].placement
+            in_joint[i, :3] = M.rotation @ local[i, :3] + M.translation
+            in_joint[i, 3:] = M.rotation @ local[i, 3:]
+        Jw = np.empty((B, 6, model.nv))
+        T = np.empty((B, len(carrying), 4, 4))
+        oMi, joint_jacobians = data.oMi, pin.computeJointJacobians
+        twists = Jw[:, :, 0] if self.single else Jw  # a one-DoF model's data.J is a 6-vector
+        pairs = list(enumerate(carrying))
+        for z, twist, placements in zip(Q_full, twists, T, strict=True):
+            joint_jacobians(model, data, z)  # data.J and the joints' placements data.oMi
+            twist[:] = data.J
+            for k, j in pairs:
+                placements[k] = oMi[j].homogeneous
+        pn = np.array(np.broadcast_to(pn0, (B, *pn0.shape)))
+        J = np.empty((B, m, self.nq))
+        G = np.empty((B, 6 if layout.dim == 3 else 3, m))
+        K, N, E = np.empty((B, m, m)), np.empty((B, m, m)), np.empty((B, m, m))
+        counts = np.empty((B, 3), dtype=np.int64)
+        _kernels().hand_grasp_batch(
+            Jw, T, index if rows else index[:0], in_joint, pn, layout.codes, layout.mask,
+            self.S, origin, springs, C, tol, J, G, K, N, E, counts,
+        )  # fmt: skip
+        return pn, J, G, K, N, E, counts
+
     def _layout(self, key: tuple[Any, ...], contacts: tuple[Contact, ...]) -> ContactLayout:
         """The contact set's :class:`ContactLayout`, made and kept (links checked here)."""
         contact_dimension(contacts)  # ContactError for an empty or a mixed set
@@ -169,7 +249,7 @@ class ContactJacobians:
         codes = np.array([MODEL_CODES[c.model] for c in contacts], dtype=np.int64)
         joints = tuple(int(self.model.frames[f].parentJoint) for f in fids)
         layout = ContactLayout(
-            mask, codes, joints, sum(c.n_components for c in contacts), int(key[0])
+            mask, codes, tuple(fids), joints, sum(c.n_components for c in contacts), int(key[0])
         )
         if len(self.layouts) >= _LAYOUT_CACHE:
             self.layouts.clear()

@@ -437,6 +437,7 @@ def hand_grasp_batch(
     S: F,
     origin: F,
     springs: F,
+    C_given: F,
     tol: F,
     J: F,
     G: F,
@@ -459,6 +460,7 @@ def hand_grasp_batch(
         S: nv x nq coupling, or 0 x 0.
         origin: The reference point of the moments, checked by the caller.
         springs: The stiffness model (:func:`internal_forces`).
+        C_given: A compliance for every row, or 0 x 0 (:func:`internal_forces`).
         tol: The tolerances.
         J: (B, m, nq) output.
         G: (B, d, m) output.
@@ -470,13 +472,24 @@ def hand_grasp_batch(
     B = Jw.shape[0]
     k = pn.shape[2] // 2
     m = J.shape[1]
+    if J.shape[0] != B or pn.shape[0] != B or G.shape[0] != B or K.shape != (B, m, m):
+        raise ValueError("hand_grasp_batch: Jw, pn, J, G and K must have B rows, K m x m")
+    if N.shape != (B, m, m) or E.shape != (B, m, m) or counts.shape != (B, 3):
+        raise ValueError("hand_grasp_batch: N and E must be (B, m, m), counts (B, 3)")
+    if joints.shape[0] and (T.shape[0] != B or joints.shape[0] != pn.shape[1]):
+        raise ValueError("hand_grasp_batch: T must have B rows, joints one entry a contact")
+    if C_given.shape[0] and C_given.shape != (m, m):
+        raise ValueError("hand_grasp_batch: C must be m x m")
     C = np.empty((m, m))
     for b in range(B):
         if joints.shape[0]:
             carried_points(T[b], joints, local, pn[b])
         _rows(Jw[b], pn[b], codes, mask, S, J[b])
         G[b] = grasp_matrix(pn[b, :, :k], pn[b, :, k:], codes, origin)
-        _compliance(J[b], pn[b], codes, springs, C)
+        if C_given.shape[0]:
+            C[:, :] = C_given
+        else:
+            _compliance(J[b], pn[b], codes, springs, C)
         Nb, Eb, rank_G, _ = _eq10(G[b], J[b], C, K[b], True, tol)
         h0, h = Nb.shape[1], Eb.shape[1]
         N[b, :, :h0] = Nb

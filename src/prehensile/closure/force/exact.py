@@ -19,6 +19,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ...errors import InvalidInputError
 from ...model.grasp import Grasp
+from ...model.grasp_batch import GraspBatch
 from ...numerics.validation import (
     MAX_COUNT,
     MAX_FORCE,
@@ -120,7 +121,7 @@ def force_closure(
 
 
 def force_closure_batch(
-    grasps: Sequence[Grasp] | ForceClosureProblem,
+    grasps: Sequence[Grasp] | GraspBatch | ForceClosureProblem,
     *,
     y0: ArrayLike | None = None,
     f_min: float | ArrayLike | None = None,
@@ -139,8 +140,10 @@ def force_closure_batch(
     :class:`ForceClosureProblem` with :meth:`~ForceClosureProblem.from_arrays`.
 
     Args:
-        grasps: Grasps with the same contact layout, or a :class:`ForceClosureProblem`
-            (:meth:`ForceClosureProblem.from_arrays` for plain arrays).
+        grasps: Grasps with the same contact layout, a :class:`~prehensile.GraspBatch`
+            (:meth:`prehensile.Hand.grasp_batch`: one hand at many configurations), or a
+            :class:`ForceClosureProblem` (:meth:`ForceClosureProblem.from_arrays` for plain
+            arrays).
         y0: (B, h) warm starts (for example a previous result's ``y``), or None.
         f_min: Minimum normal force, scalar, per contact (n,) or per grasp (B, n).
         kappa: κ of Eq. (15).
@@ -159,6 +162,8 @@ def force_closure_batch(
     """
     if isinstance(grasps, ForceClosureProblem):
         problem = grasps
+    elif isinstance(grasps, GraspBatch):
+        problem = ForceClosureProblem.from_grasp_batch(grasps)
     else:
         if isinstance(grasps, (str, bytes, Grasp)) or grasps is None:
             raise InvalidInputError(

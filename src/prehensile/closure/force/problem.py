@@ -21,6 +21,7 @@ from numpy.typing import ArrayLike, NDArray
 from ...errors import InvalidInputError
 from ...model.contact import CONTACT_MODELS, Contact, cone_cosine
 from ...model.grasp import Grasp
+from ...model.grasp_batch import GraspBatch
 from ...numerics.linalg import wrench_rank
 from ..barrier import ConeArrays
 from .layout import component_count, layout
@@ -169,6 +170,25 @@ class ForceClosureProblem:
         full = np.array([g.internal.rank_G == d for g in grasps])
         labels = tuple(_label(c, i) for i, c in enumerate(first.contacts))
         return cls._build(E, G, full, normals, friction, torsion, models, labels)
+
+    @classmethod
+    def from_grasp_batch(cls, batch: GraspBatch) -> ForceClosureProblem:
+        """The problem of a :class:`~prehensile.GraspBatch` (its E, G, normals and ranks).
+
+        Its arrays are the checked output of :meth:`prehensile.Hand.grasp_batch`: nothing
+        is recomputed (rank G is the batch's own, decided on G normalised).
+        """
+        cs = batch.contacts
+        B, n = len(batch), len(cs)
+        k = batch.dim
+        models = tuple(c.model for c in cs)
+        friction = np.broadcast_to(np.array([c.friction for c in cs], dtype=float), (B, n))
+        torsion = np.broadcast_to(np.array([c.torsional_friction for c in cs], dtype=float), (B, n))
+        labels = tuple(_label(c, i) for i, c in enumerate(cs))
+        normals = np.ascontiguousarray(batch.points_normals[:, :, k:])
+        return cls._build(
+            batch.E, batch.G, batch.full_rank, normals, friction, torsion, models, labels
+        )
 
     @classmethod
     def from_arrays(
