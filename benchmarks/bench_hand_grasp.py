@@ -14,9 +14,11 @@ Side by side in one run, interleaved so that machine load hits all of them alike
   with soft fingers.
 
 Prints medians (µs) and the ratios to the floor. ``--steps`` adds the cost of each step of
-``hand.grasp`` on its own (private functions, called on the inputs ``hand.grasp`` gives them),
-interleaved with the floor the same way. Run:
-``python benchmarks/bench_hand_grasp.py [--repeats N] [--steps] [--no-shapes]``.
+``hand.grasp`` on its own (internal functions, called on the inputs ``hand.grasp`` gives
+them), interleaved with the floor the same way. Then the bulk row (:func:`bulk`): the
+configurations per second from q to the exact force-closure verdict of 10,000 Allegro
+configurations, contacts carried with their links, against the one-at-a-time path. Run:
+``python benchmarks/bench_hand_grasp.py [--repeats N] [--steps] [--no-shapes] [--bulk B]``.
 
 Only public API outside ``--steps``: the same script times an older checkout.
 """
@@ -128,44 +130,106 @@ def _steps(
 ) -> dict[str, Callable[[], object]]:
     """The steps of ``hand.grasp`` one by one, on the arguments it passes them.
 
-    Through public entry points: the hand's J (with its checks), the model's
-    ``Grasp.from_checked`` on that J and G, the compiled Eq. (10) kernel alone (G normalised,
-    K, N(G) and E in one call), N(G), and the Grasp constructor.
+    Reading the contacts (``ContactJacobians.prepare``: points, normals and the layout),
+    Pinocchio's ``computeJointJacobians``, the stiffness model, the one compiled call for J,
+    G, K and E (``grasp_kernel.hand_grasp``, with and without its wrapper) and the Grasp.
     """
-    from prehensile.model.stiffness import DEFAULT_STIFFNESS
-    from prehensile.numerics import internal_kernel, linalg
+    from prehensile.model.internal_forces import InternalForces
+    from prehensile.model.stiffness import compliance_model
+    from prehensile.numerics import grasp_kernel
+    from prehensile.numerics.linalg import RANK_RTOL, kernel_tolerances
 
     cs = tuple(contacts)
-    rtol = linalg.RANK_RTOL
-    J = hand.contact_jacobian(q, cs)
-    G = ph.grasp_matrix(cs)
-    origin = np.zeros(3)
-    m = J.shape[0]
-    K_out, N = np.empty((m, m)), np.empty((m, m - 6))
-    iso = DEFAULT_STIFFNESS.isotropic_coefficients()
-    assert iso is not None
+    jacobians = hand.jacobians
+    layout, pn = prepared = jacobians.prepare(cs)
+    z = hand.check_configuration(q)
+    Jw = jacobians.joint_jacobians(hand.q_full(z))
+    springs, C, _ = compliance_model(None, cs, hand.nq, layout.m)
+    tol, origin = kernel_tolerances(), np.zeros(3)
+    lo, hi = hand.lower - 1e-9, hand.upper + 1e-9
+    m = layout.m
+    out = [np.empty((m, hand.nq)), np.empty((6, m)), np.empty((m, m)), np.empty(m * m)]
+    out.append(np.empty(m * m))
     grasp = hand.grasp(q, cs)
-    K, internal = grasp.K, grasp.internal
+    G, J, K, internal = grasp.G, grasp.J, grasp.K, grasp.internal
     model, data = hand.model, hand.data
-    z = hand.q_full(q)
-    tolerances = (
-        rtol,
-        linalg.FULL_RANK_SCREEN,
-        linalg.TINY,
-        linalg.CENTRE_RIDGE,
-        linalg.MOMENT_FLOOR,
-        linalg.LENGTH_FLOOR,
-    )
     return {
-        " J (contact_jacobian)": lambda: hand.contact_jacobian(q, cs),
-        "  check_configuration": lambda: hand.check_configuration(q),
-        "  computeJointJacobians": lambda: pin.computeJointJacobians(model, data, z),
-        " K, E (Grasp.from_checked)": lambda: ph.Grasp.from_checked(cs, G, J, None, origin, rtol),
-        "  compiled kernel alone": lambda: internal_kernel.run_isotropic(
-            G, J, *iso, *tolerances, K_out, N
+        " contacts (prepare)": lambda: jacobians.prepare(cs),
+        " check_configuration": lambda: hand.check_configuration(q),
+        " computeJointJacobians": lambda: pin.computeJointJacobians(model, data, z),
+        " stiffness model": lambda: compliance_model(None, cs, hand.nq, m),
+        " J, G, K, E (wrapper)": lambda: jacobians.grasp(
+            prepared, Jw, origin, springs, C, tol, (z, lo, hi)
         ),
-        "  N(G) (linalg.nullspace)": lambda: linalg.nullspace(G, rtol),
-        " Grasp(...)": lambda: ph.Grasp(cs, G, J, K, internal, origin, hand, z),
+        "  compiled kernel alone": lambda: grasp_kernel.hand_grasp(
+            Jw,
+            pn,
+            layout.codes,
+            layout.mask,
+            jacobians.S,
+            origin,
+            springs,
+            C,
+            tol,
+            z,
+            lo,
+            hi,
+            *out,
+        ),
+        " InternalForces + Grasp": lambda: ph.Grasp.from_parts(
+            cs,
+            G,
+            J,
+            K,
+            InternalForces(internal.E, internal.nullspace, 6, J, RANK_RTOL),
+            origin,
+            hand,
+            z,
+        ),
+    }
+
+
+def bulk(count: int = 10000, check: int = 200, seed: int = 0) -> dict[str, float]:
+    """Configurations per second from q to the exact force-closure verdict, Allegro hand.
+
+    Four fingertip contacts carried with their links (``carry_contacts`` at the neutral q),
+    ``count`` configurations around it (±15 % of each joint's range, inside the limits):
+    ``force_closure_batch(hand.grasp_batch(Q, carried, object_origin=centre))`` against the
+    one-at-a-time path ``force_closure(hand.grasp(q, carried.at(q), ...))`` on the first
+    ``check`` rows, whose verdicts must be equal (``AssertionError`` otherwise).
+
+    Returns:
+        Configurations per second of each path (``bulk``, ``one at a time``), the seconds of
+        the bulk path's two steps, and how many of the rows are force closure.
+    """
+    hand = ph.load_hand("allegro_right")
+    q = hand.neutral()
+    tips = {t: hand.link_placement(q, t)[:3, 3] for t in hand.fingertips}
+    centre = np.mean(list(tips.values()), axis=0)
+    contacts = [ph.Contact(p, centre - p, friction=0.5, link=t) for t, p in tips.items()]
+    carried = ph.carry_contacts(hand, q, contacts)
+    rng = np.random.default_rng(seed)
+    width = hand.upper - hand.lower
+    Q = np.clip(q + 0.15 * rng.uniform(-1, 1, (count, hand.nq)) * width, hand.lower, hand.upper)
+    ph.force_closure_batch(hand.grasp_batch(Q[:10], carried, object_origin=centre))  # warm up
+    clock = time.perf_counter
+    t0 = clock()
+    batch = hand.grasp_batch(Q, carried, object_origin=centre)
+    t1 = clock()
+    verdicts = ph.force_closure_batch(batch).is_force_closure
+    t2 = clock()
+    single = [
+        ph.force_closure(hand.grasp(z, carried.at(z), object_origin=centre)).is_force_closure
+        for z in Q[:check]
+    ]
+    t3 = clock()
+    assert list(verdicts[:check]) == single, "bulk verdicts differ from one at a time"
+    return {
+        "bulk": count / (t2 - t0),
+        "one at a time": check / (t3 - t2),
+        "grasp_batch": t1 - t0,
+        "force_closure_batch": t2 - t1,
+        "force closure rows": float(np.count_nonzero(verdicts)),
     }
 
 
@@ -174,6 +238,8 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=20000)
     parser.add_argument("--steps", action="store_true", help="time each step of hand.grasp")
     parser.add_argument("--no-shapes", action="store_true", help="the Allegro rows only")
+    parser.add_argument("--bulk", type=int, default=10000, help="configurations of the bulk row")
+    parser.add_argument("--no-bulk", action="store_true", help="skip the bulk row")
     args = parser.parse_args()
     medians = measure(args.repeats, args.steps, not args.no_shapes)
     base = medians["pinocchio floor"]
@@ -181,6 +247,14 @@ def main() -> None:
     print(f"{'':28s} {'median µs':>10s} {'x floor':>8s}")
     for name, med in medians.items():
         print(f"{name:28s} {med * 1e6:10.2f} {med / base:8.2f}")
+    if not args.no_bulk:
+        rates = bulk(args.bulk)
+        print(
+            f"\nbulk, {args.bulk} configurations, 4 carried contacts, q to exact verdict: "
+            f"{rates['bulk']:,.0f} configurations/s (grasp_batch {rates['grasp_batch']:.3f} s, "
+            f"force_closure_batch {rates['force_closure_batch']:.3f} s); one at a time "
+            f"{rates['one at a time']:,.0f}/s; {rates['bulk'] / rates['one at a time']:.1f}x"
+        )
 
 
 if __name__ == "__main__":

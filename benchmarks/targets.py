@@ -13,6 +13,9 @@ Targets (issue "Benchmarks against the tools users would pick instead"):
   path >= 50x per grasp;
 * ``hand.grasp`` for the Allegro hand with 4 contacts within 5x of the bare Pinocchio
   floor (computeJointJacobians + getFrameJacobian, contact frames added to the model once);
+  every call shape of ``bench_hand_grasp.py`` (origin given, soft fingers, frictionless, a
+  user stiffness, a coupled and a planar hand) within 3x of its fingertip-frame floor; 10,000
+  configurations from q to the exact force-closure verdict at >= 40,000 per second;
 * the full ``analyse`` of an Allegro grasp, quality index and classic metrics included: <= 2 ms;
 * Example 6's 121-configuration sweep through the URDF in under 1 s;
 * the optimal grip on the exact cones >= 5x faster than Clarabel on the same SOCP, >= 20x
@@ -229,17 +232,34 @@ def hand_rows(quick: bool = False) -> list[Row]:
     for name, seconds in medians.items():
         if name == "pinocchio floor":
             continue
-        rows.append(
-            Row(
-                "hand.grasp",
-                name,
-                seconds,
-                "Allegro floor (fingertip frames)",
-                base,
-                note="bench_hand_grasp.py",
-                relation="floor",
-            )
+        row = Row(
+            "hand.grasp",
+            name,
+            seconds,
+            "Allegro floor (fingertip frames)",
+            base,
+            note="bench_hand_grasp.py",
+            relation="floor",
         )
+        if name.startswith("hand.grasp"):  # every call shape of hand.grasp: <= 3x the floor
+            row.target = "<= 3x floor"
+            row.met = bool(row.overhead <= 3)
+        rows.append(row)
+    count = 200 if quick else 10000
+    rates = bench_hand_grasp.bulk(count, check=20 if quick else 200)
+    bulk = Row(
+        "hand.grasp",
+        f"bulk: {count} Allegro configurations, 4 carried contacts, q to exact verdict",
+        1.0 / rates["bulk"],
+        "one at a time",
+        1.0 / rates["one at a time"],
+        inputs=count,
+        compared=20 if quick else 200,
+        note=f"{rates['bulk']:,.0f} configurations/s; grasp_batch + force_closure_batch",
+    )
+    bulk.target = ">= 40,000 configurations/s"
+    bulk.met = bool(rates["bulk"] >= 40000)
+    rows.append(bulk)
     return rows
 
 

@@ -378,10 +378,10 @@ class Hand:
         Jw = self.jacobians.joint_jacobians(self._q_full(z))
         springs, C, K_given = compliance_model(stiffness, cs, self.nq, layout.m)
         origin = _origin(object_origin, layout.dim)
-        bounds = (z, *(self._bounds if check_limits else self._finite))
+        lo, hi = self._bounds if check_limits else self._finite
         try:
             J, G, K, N, E, rank_G, flags = self.jacobians.grasp(
-                prepared, Jw, origin, springs, C, kernel_tolerances(), bounds
+                prepared, Jw, origin, springs, C, _TOLERANCES, (z, lo, hi)
             )
         except np.linalg.LinAlgError as exc:
             raise singular_compliance(exc) from exc
@@ -498,11 +498,11 @@ def _contact_tuple(contacts: object) -> tuple[Contact, ...]:
     return checked_contacts(contacts)
 
 
-def _origin(origin: ArrayLike | None, k: int) -> NDArray[np.float64]:
-    """The reference point as a new float k-vector (the kernel checks that it is finite).
+_TOLERANCES = kernel_tolerances()  # the compiled kernel's, at the default rank threshold
 
-    Anything but None or a float array of k entries goes through :func:`as_origin`.
-    """
+
+def _origin(origin: ArrayLike | None, k: int) -> NDArray[np.float64]:
+    """The reference point as a new float k-vector (checked by the kernel, or as_origin)."""
     if origin is None:
         return np.zeros(k)
     if type(origin) is np.ndarray and origin.dtype == np.float64 and origin.shape == (k,):

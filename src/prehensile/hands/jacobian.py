@@ -165,14 +165,14 @@ class ContactJacobians:
         J = np.empty((m, self.nq))
         G = np.empty((6 if layout.dim == 3 else 3, m))
         K = np.empty((m, m))
-        N = np.empty(m * m)
-        E = np.empty(m * m)
+        NE = np.empty(2 * m * m)
         rank_G, h0, h, same, flags = _kernels().hand_grasp(
             Jw, pn, layout.codes, layout.mask, self.S, origin, springs, C, tol, *bounds,
-            J, G, K, N, E,
+            J, G, K, NE,
         )  # fmt: skip
-        basis = N[: m * h0].reshape(m, h0)
-        return J, G, K, basis, basis if same else E[: m * h].reshape(m, h), rank_G, flags
+        N = NE[: m * h0].reshape(m, h0)
+        E = N if same else NE[m * h0 : m * (h0 + h)].reshape(m, h)
+        return J, G, K, N, E, rank_G, flags
 
     def grasp_batch(
         self,
@@ -220,16 +220,14 @@ class ContactJacobians:
             M = model.frames[layout.frames[i]].placement
             in_joint[i, :3] = M.rotation @ local[i, :3] + M.translation
             in_joint[i, 3:] = M.rotation @ local[i, 3:]
-        Jw = np.empty((B, 6, model.nv))
-        T = np.empty((B, len(carrying), 4, 4))
         oMi, joint_jacobians = data.oMi, pin.computeJointJacobians
-        twists = Jw[:, :, 0] if self.single else Jw  # a one-DoF model's data.J is a 6-vector
-        pairs = list(enumerate(carrying))
-        for z, twist, placements in zip(Q_full, twists, T, strict=True):
+        twists, placements = [], []  # lists, stacked once: cheaper than B small copies
+        for z in Q_full:
             joint_jacobians(model, data, z)  # data.J and the joints' placements data.oMi
-            twist[:] = data.J
-            for k, j in pairs:
-                placements[k] = oMi[j].homogeneous
+            twists.append(data.J.copy())
+            placements.extend([oMi[j].homogeneous for j in carrying])
+        Jw = np.array(twists).reshape(B, 6, model.nv)  # a one-DoF model's data.J is a 6-vector
+        T = np.array(placements).reshape(B, len(carrying), 4, 4)
         pn = np.array(np.broadcast_to(pn0, (B, *pn0.shape)))
         J = np.empty((B, m, self.nq))
         G = np.empty((B, 6 if layout.dim == 3 else 3, m))

@@ -192,7 +192,7 @@ class Grasp:
     ) -> Grasp:
         m = G.shape[1]
         springs, C, K_given = compliance_model(K, contacts, 0 if J is None else J.shape[1], m)
-        if C.size or springs[0] == springs[1] == springs[2]:
+        if K is None or C.size or K.isotropic:  # type: ignore[union-attr]
             normals, codes = NO_NORMALS, NO_CODES  # an isotropic model reads no normals
         else:
             normals, codes = contact_arrays(contacts)

@@ -58,9 +58,10 @@ def checked_grasp_matrix(
         The d x m grasp matrix of Eq. (7).
     """
     # One compiled pass for every contact model (the blocks of Contact.wrench_basis).
-    pn, codes = contact_arrays(contacts)
-    k = pn.shape[1] // 2
-    G: NDArray[np.float64] = internal_kernel_module().grasp_matrix(pn[:, :k], pn[:, k:], codes, o)
+    r = np.array([c.position for c in contacts])
+    nrm = np.array([c.normal for c in contacts])
+    codes = np.array([MODEL_CODES[c.model] for c in contacts], dtype=np.int64)
+    G: NDArray[np.float64] = internal_kernel_module().grasp_matrix(r, nrm, codes, o)
     return G
 
 

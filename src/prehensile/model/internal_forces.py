@@ -190,7 +190,7 @@ def stiffness_and_internal_forces(
     are always the SVD's on G normalised.
 
     Args:
-        G: d x m float grasp matrix, finite, C-contiguous.
+        G: d x m float grasp matrix, finite.
         J: m x q float hand Jacobian, finite, or None (a non-defective hand: E = N(G)).
         springs: A stiffness model's :attr:`~prehensile.Stiffness.springs` (or
             :func:`~prehensile.model.stiffness.identity_compliance`'s), used when C is empty.
@@ -204,15 +204,16 @@ def stiffness_and_internal_forces(
     Returns:
         K (m x m) and the :class:`InternalForces`.
     """
-    has_J = J is not None
-    if not G.flags.c_contiguous:
-        G = np.ascontiguousarray(G)
-    Jk = _no_joints(G.shape[1]) if J is None else J
-    if not Jk.flags.c_contiguous:
-        Jk = np.ascontiguousarray(Jk)
-    K, N, E, rank_G = grasp_kernel_module().internal_forces(
-        G, Jk, normals, codes, springs, C, has_J, kernel_tolerances(rank_rtol)
-    )
+    m = G.shape[1]
+    K = np.empty((m, m))
+    NE = np.empty(2 * m * m)
+    tol = _TOLERANCES if rank_rtol == RANK_RTOL else kernel_tolerances(rank_rtol)
+    rank_G, h0, h, same = grasp_kernel_module().internal_forces(
+        G, _no_joints(m) if J is None else J, normals, codes, springs, C, J is not None, tol,
+        K, NE,
+    )  # fmt: skip
+    N = NE[: m * h0].reshape(m, h0)
+    E = N if same else NE[m * h0 : m * (h0 + h)].reshape(m, h)
     return K, InternalForces(E, N, rank_G, J, rank_rtol)
 
 
@@ -220,6 +221,8 @@ def _no_joints(m: int) -> NDArray[np.float64]:
     return np.empty((m, 0))
 
 
+#: The kernel's tolerances at the default rank threshold.
+_TOLERANCES = kernel_tolerances()
 #: Placeholders for the kernel's arguments a given C or an isotropic model does not read.
 _NO_SPRINGS = np.ones(4)
 NO_NORMALS = np.zeros((0, 6))

@@ -94,6 +94,11 @@ class Stiffness:
         return spd_inverse(self.compliance(contacts, J))
 
     @cached_property
+    def isotropic(self) -> bool:
+        """One contact stiffness for every direction: Ks⁻¹ = I / k reads no normal."""
+        return bool(self.normal == self.tangential == self.torsional)
+
+    @cached_property
     def springs(self) -> NDArray[np.float64]:
         """The model as the compiled kernel takes it: compliances, joints last.
 
@@ -133,6 +138,7 @@ DEFAULT_STIFFNESS = Stiffness()
 #: The springs of "no joint springs, identity contacts": C = I (:func:`compliance_model`).
 _IDENTITY_SPRINGS = np.array([1.0, 1.0, 1.0, 0.0])
 _NO_MATRIX = np.zeros((0, 0))
+_DEFAULT_SPRINGS = DEFAULT_STIFFNESS.springs
 
 
 def compliance_model(
@@ -154,7 +160,9 @@ def compliance_model(
         InvalidInputError: for a model with per-joint springs of the wrong count, or a
             matrix K that is not m x m, finite, symmetric and positive definite.
     """
-    model = DEFAULT_STIFFNESS if K is None else K
+    if K is None:
+        return _DEFAULT_SPRINGS, _NO_MATRIX, None
+    model = K
     if isinstance(model, Stiffness):
         springs = model.springs
         if springs.size != 4 and springs.size != 3 + q and q:

@@ -162,16 +162,20 @@ def _compliance(J: F, pn: F, codes: I64, springs: F, C: F) -> None:
                 row += 4
             else:
                 row += k
+    # J Kq⁻¹ Jᵀ by dot products of J's rows (contiguous), the lower triangle then mirrored
     per_joint = springs.shape[0] > 4
-    for j in range(q):
-        a = springs[3 + j] if per_joint else springs[3]
-        if a == 0.0:
-            continue  # a rigid joint
-        for r in range(m):
-            f = a * J[r, j]
-            if f != 0.0:
-                for s in range(r + 1):
-                    C[r, s] += f * J[s, j]
+    a = springs[3]
+    for r in range(m):
+        for s in range(r + 1):
+            acc = 0.0
+            if per_joint:
+                for j in range(q):
+                    acc += J[r, j] * springs[3 + j] * J[s, j]
+            else:
+                for j in range(q):
+                    acc += J[r, j] * J[s, j]
+                acc *= a
+            C[r, s] += acc
     for r in range(m):
         for s in range(r):
             C[s, r] = C[r, s]
@@ -261,10 +265,42 @@ def _eq10(G: F, J: F, C: F, K: F, has_J: bool, tol: F) -> tuple[F, F, int, bool]
 
 
 @njit(cache=True)
+def _flat(A: F, out: F, start: int) -> None:
+    """A's entries, row by row, into the 1-D ``out`` from ``start`` on."""
+    rows, cols = A.shape
+    for i in range(rows):
+        for j in range(cols):
+            out[start + i * cols + j] = A[i, j]
+
+
+@njit(cache=True)
+def _internal_forces(
+    G: F, J: F, pn: F, codes: I64, springs: F, C_given: F, has_J: bool, tol: F, K: F, NE: F
+) -> tuple[int, int, int, bool]:
+    """:func:`internal_forces` on outputs of checked shapes."""
+    m = G.shape[1]
+    if C_given.shape[0]:
+        C = C_given
+    else:
+        # the model's C; without J only its contact part Ks⁻¹
+        C = np.empty((m, m))
+        _compliance(J if has_J else np.empty((m, 0)), pn, codes, springs, C)
+    N, E, rank_G, same = _eq10(G, J, C, K, has_J, tol)
+    h0 = N.shape[1]
+    _flat(N, NE, 0)
+    if not same:
+        _flat(E, NE, m * h0)
+    return rank_G, h0, E.shape[1], same
+
+
+@njit(cache=True)
 def internal_forces(
-    G: F, J: F, pn: F, codes: I64, springs: F, C_given: F, has_J: bool, tol: F
-) -> tuple[F, F, F, int]:
+    G: F, J: F, pn: F, codes: I64, springs: F, C_given: F, has_J: bool, tol: F, K: F, NE: F
+) -> tuple[int, int, int, bool]:
     """K, N(G), E of Eq. (10) and rank G from a checked G and J, in one call.
+
+    Into arrays the caller allocates (their shapes are checked): a call costs the arithmetic
+    and no array the caller has to receive.
 
     Args:
         G: d x m grasp matrix, finite.
@@ -278,34 +314,21 @@ def internal_forces(
         C_given: m x m compliance K⁻¹ of a given stiffness, or 0 x 0 (then the model's).
         has_J: False for a hand without a Jacobian: E = N(G), K = Ks (no joint springs).
         tol: The tolerances (:data:`TOL_RTOL`, ...).
+        K: m x m output, K = C⁻¹.
+        NE: 2 m² output: N(G) (m x h0, orthonormal) row by row, then E (m x h, orthonormal,
+            signed) unless E is N(G).
 
     Returns:
-        K (m x m), N(G) (m x h0, orthonormal), E (m x h,
-        orthonormal, signed), rank G.
+        rank G, h0, h, and whether E is N(G) (then not written after it).
     """
     m = G.shape[1]
     if has_J and J.shape[0] != m:
         raise ValueError("internal_forces: J must have m rows (m: G's columns)")
-    if C_given.shape[0]:
-        if C_given.shape != (m, m):
-            raise ValueError("internal_forces: C must be m x m")
-        C = C_given
-    else:
-        # the model's C; without J only its contact part Ks⁻¹
-        C = np.empty((m, m))
-        _compliance(J if has_J else np.empty((m, 0)), pn, codes, springs, C)
-    K = np.empty((m, m))
-    N, E, rank_G, _ = _eq10(G, J, C, K, has_J, tol)
-    return K, N, E, rank_G
-
-
-@njit(cache=True)
-def _flat(A: F, out: F) -> None:
-    """A's entries, row by row, into the start of the 1-D ``out``."""
-    rows, cols = A.shape
-    for i in range(rows):
-        for j in range(cols):
-            out[i * cols + j] = A[i, j]
+    if C_given.shape[0] and C_given.shape != (m, m):
+        raise ValueError("internal_forces: C must be m x m")
+    if K.shape != (m, m) or NE.shape[0] != 2 * m * m:
+        raise ValueError("internal_forces: K must be m x m, NE have 2 m² entries")
+    return _internal_forces(G, J, pn, codes, springs, C_given, has_J, tol, K, NE)
 
 
 @njit(cache=True)
@@ -325,8 +348,7 @@ def hand_grasp(
     J: F,
     G: F,
     K: F,
-    N: F,
-    E: F,
+    NE: F,
 ) -> tuple[int, int, int, bool, int]:
     """J, G (Eq. 7, moments about ``origin``), K, N(G), E (Eq. 10) of a hand's contact set.
 
@@ -352,12 +374,10 @@ def hand_grasp(
         J: m x nq output.
         G: d x m output.
         K: m x m output.
-        N: m² output: N(G), m x h0 row by row, in its first m h0 entries.
-        E: m² output: E, m x h row by row, in its first m h entries; not written when E
-            is N(G) as written into N.
+        NE: 2 m² output: N(G) (m x h0) row by row, then E (m x h) unless E is N(G).
 
     Returns:
-        rank G, h0, h, whether E is N (then read from N) and the flags (0,
+        rank G, h0, h, whether E is N(G) (then not written after it) and the flags (0,
         :data:`BAD_ORIGIN` or :data:`BAD_CONFIGURATION`).
     """
     n, k2 = pn.shape
@@ -366,10 +386,8 @@ def hand_grasp(
     d = 6 if k == 3 else 3
     if origin.shape[0] != k or lo.shape != z.shape or hi.shape != z.shape:
         raise ValueError("hand_grasp: origin must have the points' width, lo and hi z's")
-    if J.shape[0] != m or G.shape != (d, m) or K.shape != (m, m) or N.size != m * m:
-        raise ValueError("hand_grasp: J must be m x nq, G d x m, K m x m, N and E m² entries")
-    if E.size != m * m:
-        raise ValueError("hand_grasp: E must have m² entries")
+    if J.shape[0] != m or G.shape != (d, m) or K.shape != (m, m) or NE.shape[0] != 2 * m * m:
+        raise ValueError("hand_grasp: J must be m x nq, G d x m, K m x m, NE 2 m² entries")
     flags = 0
     for v in origin:
         if not abs(v) <= tol[TOL_COORDINATE]:
@@ -385,20 +403,12 @@ def hand_grasp(
         raise ValueError("hand_grasp: S must be nv x nq (or 0 x 0), J m x nq")
     if Jw.shape[0] != 6 or codes.shape[0] != n or mask.shape != (n, Jw.shape[1]):
         raise ValueError("hand_grasp: Jw must be 6 x nv, codes n, mask n x nv")
+    if C_given.shape[0] and C_given.shape != (m, m):
+        raise ValueError("hand_grasp: C must be m x m")
     _rows(Jw, pn, codes, mask, S, J)
     G[:, :] = grasp_matrix(pn[:, :k], pn[:, k:], codes, origin)
-    if C_given.shape[0]:
-        if C_given.shape != (m, m):
-            raise ValueError("hand_grasp: C must be m x m")
-        C = C_given
-    else:
-        C = np.empty((m, m))
-        _compliance(J, pn, codes, springs, C)
-    Nb, Eb, rank_G, same = _eq10(G, J, C, K, True, tol)
-    _flat(Nb, N)
-    if not same:
-        _flat(Eb, E)
-    return rank_G, Nb.shape[1], Eb.shape[1], same, 0
+    rank_G, h0, h, same = _internal_forces(G, J, pn, codes, springs, C_given, True, tol, K, NE)
+    return rank_G, h0, h, same, 0
 
 
 @njit(cache=True)
