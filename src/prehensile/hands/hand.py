@@ -216,7 +216,10 @@ class Hand:
         Raises:
             ConfigurationError: naming the entry, its joint, its value and its limits.
         """
-        z = self._vector(q)
+        return self._checked(self._vector(q), check_limits)
+
+    def _checked(self, z: NDArray[np.float64], check_limits: bool) -> NDArray[np.float64]:
+        """:meth:`check_configuration` of a float vector of length nq (:meth:`_vector`'s)."""
         # One compiled pass for the common case: NaN and ±inf fail these bounds, as do values
         # outside the (tolerance-widened) limits; the slow path below says which.
         lo, hi = self._bounds if check_limits else self._finite
@@ -374,7 +377,7 @@ class Hand:
         # checked on q_full)
         z = self._vector(q)
         if not self._identity:
-            z = self.check_configuration(z, check_limits)
+            self._checked(z, check_limits)
         Jw = self.jacobians.joint_jacobians(self._q_full(z))
         springs, C, K_given = compliance_model(stiffness, cs, self.nq, layout.m)
         origin = _origin(object_origin, layout.dim)
