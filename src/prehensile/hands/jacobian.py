@@ -225,7 +225,9 @@ class ContactJacobians:
         for z in Q_full:
             joint_jacobians(model, data, z)  # data.J and the joints' placements data.oMi
             twists.append(data.J.copy())
-            placements.extend([oMi[j].homogeneous for j in carrying])
+            if carrying:
+                joints = oMi.tolist()  # one call for every placement: cheaper than indexing
+                placements.extend([joints[j].homogeneous for j in carrying])
         Jw = np.array(twists).reshape(B, 6, model.nv)  # a one-DoF model's data.J is a 6-vector
         T = np.array(placements).reshape(B, len(carrying), 4, 4)
         pn = np.array(np.broadcast_to(pn0, (B, *pn0.shape)))
