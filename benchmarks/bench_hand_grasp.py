@@ -148,8 +148,7 @@ def _steps(
     tol, origin = kernel_tolerances(), np.zeros(3)
     lo, hi = hand.lower - 1e-9, hand.upper + 1e-9
     m = layout.m
-    out = [np.empty((m, hand.nq)), np.empty((6, m)), np.empty((m, m)), np.empty(m * m)]
-    out.append(np.empty(m * m))
+    out = [np.empty((m, hand.nq)), np.empty((6, m)), np.empty((m, m)), np.empty(2 * m * m)]
     grasp = hand.grasp(q, cs)
     G, J, K, internal = grasp.G, grasp.J, grasp.K, grasp.internal
     model, data = hand.model, hand.data
