@@ -49,6 +49,7 @@ from .hands.refine_pose import PoseDof
 from .hands.refine_result import RefineIterate, RefineResult
 from .model.contact import CONTACT_MODELS, Contact, ContactModel, ContactPatch
 from .model.grasp import Grasp
+from .model.grasp_batch import GraspBatch
 from .model.grasp_matrix import constraint_matrix, grasp_matrix
 from .model.grasp_motion import GraspMotion
 from .model.internal_forces import InternalForces, controllable_internal_forces
@@ -117,6 +118,7 @@ __all__ = [
     "FormClosureResult",
     "FreeMotionCone",
     "Grasp",
+    "GraspBatch",
     "GraspMotion",
     "GraspObject",
     "GraspReport",

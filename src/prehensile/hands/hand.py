@@ -27,16 +27,20 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
-from ..errors import ConfigurationError, NameNotFoundError
+from ..errors import ConfigurationError, InvalidInputError, NameNotFoundError
 from ..model.contact import Contact, checked_contacts
 from ..model.grasp import Grasp
-from ..model.stiffness import Stiffness
-from ..numerics.linalg import RANK_RTOL, internal_kernel_module
+from ..model.grasp_batch import GraspBatch
+from ..model.grasp_matrix import as_origin
+from ..model.internal_forces import InternalForces
+from ..model.stiffness import Stiffness, compliance_model, singular_compliance
+from ..numerics.linalg import RANK_RTOL, internal_kernel_module, kernel_tolerances
 from ..numerics.validation import as_floats
+from .carried import CarriedContacts
 from .closing import CloseResult, close_hand
 from .contact_detection import ContactReport, find_contacts
 from .coupling import LIMIT_TOL, derived_limits
-from .jacobian import ContactJacobians, Prepared
+from .jacobian import ContactJacobians
 
 
 class Hand:
@@ -68,6 +72,8 @@ class Hand:
             URDF's ``<limit effort>``; inf where that joint has none, or 0, or the DoF has
             no such joint (a synergy).
         missing_effort_limits: Names of the DoF whose effort limit is inf.
+        jacobians: The :class:`~prehensile.hands.jacobian.ContactJacobians` of the model
+            (J, G, K and E of contact sets, one call each; the layouts of those seen).
     """
 
     def __init__(
@@ -135,10 +141,9 @@ class Hand:
         )
         self._q0 = pin.neutral(model)
         self._neutral = self._find_neutral()
-        self._jacobians = ContactJacobians(
+        self.jacobians = ContactJacobians(
             model, self.data, self.coupling, self._identity, self.frame_id
         )
-        # The layouts of the contact sets seen (kept by the Jacobian assembly).
 
     # ----------------------------------------------------------------- configuration
     @property
@@ -211,15 +216,10 @@ class Hand:
         Raises:
             ConfigurationError: naming the entry, its joint, its value and its limits.
         """
-        if type(q) is np.ndarray and q.dtype.kind in "fiu":  # the planners' case, inline
-            z = np.array(q, dtype=float)
-        else:
-            z = as_floats(q, "q", "a vector", error=ConfigurationError)  # real numbers only
-        if z.shape != self._shape:
-            raise ConfigurationError(
-                f'q has shape {z.shape}; hand "{self.name}" has {self.nq} actuated DoF: '
-                f"{', '.join(self.joint_names)}"
-            )
+        return self._checked(self._vector(q), check_limits)
+
+    def _checked(self, z: NDArray[np.float64], check_limits: bool) -> NDArray[np.float64]:
+        """:meth:`check_configuration` of a float vector of length nq (:meth:`_vector`'s)."""
         # One compiled pass for the common case: NaN and ±inf fail these bounds, as do values
         # outside the (tolerance-widened) limits; the slow path below says which.
         lo, hi = self._bounds if check_limits else self._finite
@@ -234,6 +234,19 @@ class Hand:
                 raise ConfigurationError(
                     f'hand "{self.name}": {problem}; pass check_limits=False to analyse it anyway'
                 )
+        return z
+
+    def _vector(self, q: ArrayLike) -> NDArray[np.float64]:
+        """The configuration as a new float vector of length nq (values not checked)."""
+        if type(q) is np.ndarray and q.dtype.kind in "fiu":  # the planners' case, inline
+            z = np.array(q, dtype=float)
+        else:
+            z = as_floats(q, "q", "a vector", error=ConfigurationError)  # real numbers only
+        if z.shape != self._shape:
+            raise ConfigurationError(
+                f'q has shape {z.shape}; hand "{self.name}" has {self.nq} actuated DoF: '
+                f"{', '.join(self.joint_names)}"
+            )
         return z
 
     def q_full(self, q: ArrayLike) -> NDArray[np.float64]:
@@ -317,7 +330,9 @@ class Hand:
             ContactError: for an empty or mixed (planar and 3-D) contact set, or contacts
                 that are not a sequence of :class:`~prehensile.Contact`.
         """
-        return self._checked_matrices(q, contacts, check_limits, None, False)[0]
+        prepared = self.jacobians.prepare(_contact_tuple(contacts))
+        z = self.check_configuration(q, check_limits)
+        return self.jacobians.jacobian(prepared, self.jacobians.joint_jacobians(self._q_full(z)))
 
     def grasp(
         self,
@@ -329,6 +344,10 @@ class Hand:
         obj: Any = None,
     ) -> Grasp:
         """The grasp of these contacts by the hand at configuration q.
+
+        One route for every call: Pinocchio's joint twists at q, then one compiled call
+        (:mod:`prehensile.numerics.grasp_kernel`) for J, G, K and E whatever the contact
+        models, the origin, the coupling or the stiffness.
 
         Args:
             q: Actuated configuration (``joint_names`` order).
@@ -350,58 +369,80 @@ class Hand:
             InvalidInputError: for an ``object_origin`` that is not a finite point within
                 ``MAX_COORDINATE``, or a bad ``stiffness``.
         """
-        contacts = _contact_tuple(contacts)
-        J, G, z, origin = self._checked_matrices(q, contacts, check_limits, object_origin, True)
+        cs = _contact_tuple(contacts)
+        prepared = self.jacobians.prepare(cs)
+        layout = prepared[0]
+        # q's bounds are checked by the kernel; q only needs its shape before Pinocchio,
+        # and its values before a coupling's arithmetic (joints driven by several DoF are
+        # checked on q_full)
+        z = self._vector(q)
+        if not self._identity:
+            self._checked(z, check_limits)
+        Jw = self.jacobians.joint_jacobians(self._q_full(z))
+        springs, C, K_given = compliance_model(stiffness, cs, self.nq, layout.m)
+        origin = _origin(object_origin, layout.dim)
+        lo, hi = self._bounds if check_limits else self._finite
+        try:
+            J, G, K, N, E, rank_G, flags = self.jacobians.grasp(
+                prepared, Jw, origin, springs, C, _TOLERANCES, (z, lo, hi)
+            )
+        except np.linalg.LinAlgError as exc:
+            raise singular_compliance(exc) from exc
+        if flags:
+            self.check_configuration(z, check_limits)  # raises, naming the entry
+            as_origin(object_origin, layout.dim)  # raises, naming the bad coordinate
+            raise InvalidInputError(f"hand_grasp: bad input (flags {flags})")
         z.setflags(write=False)
-        # G and J are d x m and m x nq and finite here (a checked q, checked contacts).
-        return Grasp.from_checked(
-            contacts, G, J, stiffness, origin, RANK_RTOL, hand=self, q=z, obj=obj
+        internal = InternalForces(E, N, rank_G, J, RANK_RTOL)
+        return Grasp.from_parts(
+            cs, G, J, K if K_given is None else K_given, internal, origin, self, z, obj
         )
 
-    def _kinematics(
-        self, q: ArrayLike, contacts: tuple[Contact, ...], check_limits: bool
-    ) -> tuple[Prepared, NDArray[np.float64], NDArray[np.float64]]:
-        """What J and G of a contact set need at q, checked.
-
-        Returns the prepared contact set (links and dimensions checked first), the checked q,
-        and the joint twists at q (Pinocchio's WORLD-frame ``data.J``, 6 x nv).
-        """
-        prepared = self._jacobians.prepare(contacts)
-        z = self.check_configuration(q, check_limits)
-        return prepared, z, self._jacobians.joint_jacobians(self._q_full(z))
-
-    def _checked_matrices(
+    def grasp_batch(
         self,
-        q: ArrayLike,
-        contacts: Sequence[Contact],
-        check_limits: bool,
-        object_origin: ArrayLike | None,
-        with_G: bool,
-    ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
-        """:meth:`_matrices`; an item that is not a Contact is named, not an AttributeError.
+        Q: ArrayLike,
+        contacts: CarriedContacts | Sequence[Contact],
+        object_origin: ArrayLike | None = None,
+        stiffness: ArrayLike | Stiffness | None = None,
+        check_limits: bool = True,
+    ) -> GraspBatch:
+        """The grasps of one contact set at B configurations (rows of Q), in one pass.
 
-        The type of each contact is checked only when the kinematics fail to read it, so the
-        valid path pays nothing for the check.
+        Same as :func:`~prehensile.hands.batch.grasp_batch` ``(self, Q, contacts, ...)``: row b is
+        :meth:`grasp` at ``Q[b]``, the contacts carried with their links; the result feeds
+        :func:`~prehensile.force_closure_batch`.
         """
-        cs = _contact_tuple(contacts)
-        try:
-            return self._matrices(q, cs, check_limits, object_origin, with_G)
-        except AttributeError:
-            checked_contacts(cs)  # raises ContactError naming the item that is not a Contact
-            raise
+        from .batch import grasp_batch
 
-    def _matrices(
-        self,
-        q: ArrayLike,
-        contacts: tuple[Contact, ...],
-        check_limits: bool,
-        object_origin: ArrayLike | None,
-        with_G: bool,
-    ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
-        """J w.r.t. the actuated DoF, G (Eq. 7, if with_G), the checked q and the origin."""
-        prepared, z, Jw = self._kinematics(q, contacts, check_limits)
-        J, G, origin = self._jacobians.assemble(contacts, prepared, Jw, object_origin, with_G)
-        return J, G, z, origin
+        return grasp_batch(self, Q, contacts, object_origin, stiffness, check_limits)
+
+    def check_configurations(self, Q: ArrayLike, check_limits: bool = True) -> NDArray[np.float64]:
+        """Q as a new read-only (B, nq) float array, each row checked.
+
+        Raises:
+            ConfigurationError: for a Q that is not (B, nq) with B ≥ 1, or naming the first
+                row :meth:`check_configuration` refuses.
+        """
+        Z = as_floats(Q, "Q", "an array of configurations", error=ConfigurationError)
+        if Z.ndim != 2 or Z.shape[1] != self.nq or not len(Z):
+            raise ConfigurationError(
+                f'Q has shape {Z.shape}; hand "{self.name}" takes (B, {self.nq}), B ≥ 1: '
+                "one configuration a row"
+            )
+        lo, hi = self._bounds if check_limits else self._finite
+        ok = ((Z >= lo) & (Z <= hi)).all(axis=1)
+        if check_limits and self._mixed:
+            rows = self._mixed_rows
+            v = Z @ self.coupling[rows].T + self.offset[rows]
+            lo_f, hi_f = self._full_lower[rows] - LIMIT_TOL, self._full_upper[rows] + LIMIT_TOL
+            ok &= ((v >= lo_f) & (v <= hi_f)).all(axis=1)
+        for b in np.flatnonzero(~ok):
+            try:
+                self.check_configuration(Z[b], check_limits)
+            except ConfigurationError as exc:
+                raise ConfigurationError(f"Q[{b}]: {exc}") from None
+        Z.setflags(write=False)
+        return Z
 
     # ----------------------------------------------------------------- geometry
     @cached_property
@@ -452,11 +493,24 @@ class Hand:
 def _contact_tuple(contacts: object) -> tuple[Contact, ...]:
     """A list or tuple as a tuple, anything else through :func:`checked_contacts`.
 
-    The items of a list or tuple are checked where they are read (:meth:`Hand._checked_matrices`).
+    The items of a list or tuple are checked where they are read
+    (:meth:`ContactJacobians.prepare`).
     """
     if type(contacts) is tuple or type(contacts) is list:
         return tuple(contacts)
     return checked_contacts(contacts)
+
+
+_TOLERANCES = kernel_tolerances()  # the compiled kernel's, at the default rank threshold
+
+
+def _origin(origin: ArrayLike | None, k: int) -> NDArray[np.float64]:
+    """The reference point as a new float k-vector (checked by the kernel, or as_origin)."""
+    if origin is None:
+        return np.zeros(k)
+    if type(origin) is np.ndarray and origin.dtype == np.float64 and origin.shape == (k,):
+        return origin.copy()
+    return as_origin(origin, k)
 
 
 def _frozen(a: ArrayLike) -> NDArray[np.float64]:

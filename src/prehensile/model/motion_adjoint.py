@@ -28,7 +28,6 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..errors import InvalidInputError
-from ..numerics.linalg import internal_kernel_module
 from ..numerics.validation import as_matrix, summary
 from .contact import Contact
 from .grasp import Grasp
@@ -91,12 +90,7 @@ def checked_compliance(
     model: Stiffness | None
     if stiffness is None or isinstance(stiffness, Stiffness):
         model = DEFAULT_STIFFNESS if stiffness is None else stiffness
-        iso = model.isotropic_coefficients()
-        if iso is None:
-            C = model.compliance(grasp.contacts, J)
-        else:  # C = a J Jᵀ + b I, formed by the compiled kernel (as Hand.grasp forms it)
-            C = np.empty((grasp.m, grasp.m))
-            internal_kernel_module().isotropic_compliance(J, iso[0], iso[1], C)
+        C = model.compliance(grasp.contacts, J)
     else:
         model = None
         K = as_matrix(stiffness, "stiffness", (grasp.m, grasp.m), context="the grasp's m")

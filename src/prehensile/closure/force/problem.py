@@ -25,6 +25,7 @@ from numpy.typing import ArrayLike, NDArray
 from ...errors import InvalidInputError
 from ...model.contact import CONTACT_MODELS
 from ...model.grasp import Grasp
+from ...model.grasp_batch import GraspBatch
 from ...numerics.linalg import wrench_rank
 from ..barrier import ConeArrays
 from .layout import Layout, component_count, layout
@@ -116,6 +117,26 @@ class ForceClosureProblem:
             full = np.array([g.internal.rank_G == g.G.shape[0] for g in grasps])
         labels = tuple([c.name or c.link or f"contact {i}" for i, c in enumerate(contacts)])
         return cls._new(E, G, full, models, labels, lay, dim, normals, coefficients)
+
+    @classmethod
+    def from_grasp_batch(cls, batch: GraspBatch) -> ForceClosureProblem:
+        """The problem of a :class:`~prehensile.GraspBatch` (its E, G, normals and ranks).
+
+        Its arrays are the checked output of :meth:`prehensile.Hand.grasp_batch`: nothing
+        is recomputed (rank G is the batch's own, decided on G normalised).
+        """
+        cs = batch.contacts
+        B, n = len(batch), len(cs)
+        k = batch.dim
+        models = tuple(c.model for c in cs)
+        per_contact = np.array([[c.friction for c in cs], [c.torsional_friction for c in cs]])
+        coefficients = np.ascontiguousarray(np.broadcast_to(per_contact[:, None, :], (2, B, n)))
+        labels = tuple([c.name or c.link or f"contact {i}" for i, c in enumerate(cs)])
+        normals = np.ascontiguousarray(batch.points_normals[:, :, k:])
+        full = np.asarray(batch.full_rank, dtype=bool)
+        return cls._new(
+            batch.E, batch.G, full, models, labels, layout(models, k), k, normals, coefficients
+        )
 
     @classmethod
     def from_arrays(
