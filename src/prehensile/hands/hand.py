@@ -135,7 +135,8 @@ class Hand:
         # The fast paths: all joints with nq = nv (no continuous joint), S = I, offset = 0.
         self._linear = model.nq == model.nv
         self._identity = (
-            coupling.shape[0] == coupling.shape[1]
+            self._linear
+            and coupling.shape[0] == coupling.shape[1]
             and bool(np.array_equal(coupling, np.eye(coupling.shape[0])))
             and not offset.any()
         )
