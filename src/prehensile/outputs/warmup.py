@@ -27,6 +27,7 @@ from ..closure.force.planar import planar_force_closure
 from ..closure.form_closure import form_closure, partial_form_closure
 from ..closure.free_motion_cone import free_motion_cone
 from ..errors import InvalidInputError
+from ..hands.carried import carry_contacts
 from ..hands.grasp_derivatives import grasp_motion
 from ..hands.loading import load_hand
 from ..model.contact import Contact
@@ -81,6 +82,10 @@ def _hands_family() -> None:
     g = _star_grasp(star, 50.0, "point_with_friction", stiffness=Stiffness(normal=2.0, joint=3.0))
     force_closure(g)
     grasp_motion(g)
+    for model in _MODELS:  # configurations in bulk, contacts carried with their links
+        q = np.array([0.8 - 1 / (2 * np.sqrt(3))])
+        carried = carry_contacts(star, q, _star_grasp(star, 60.0, model).contacts)
+        force_closure_batch(star.grasp_batch(q + np.array([[0.0], [0.01]]), carried))
     jaw = load_hand("parallel_jaw")
     for model in _MODELS:
         contacts = [
