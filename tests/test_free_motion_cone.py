@@ -6,8 +6,11 @@ default) and the paper's enumeration of intersections.
 """
 
 import itertools
+import json
 import math
+import sys
 from fractions import Fraction
+from pathlib import Path
 
 import cdd
 import numpy as np
@@ -17,6 +20,7 @@ from problems import random_rigid_motion as rigid
 from scipy.optimize import linprog
 
 import prehensile as ph
+from prehensile.numerics.linalg import RANK_RTOL, normalised_wrenches
 
 # ------------------------------------------------------------------ independent oracles
 
@@ -463,3 +467,156 @@ def test_nan_is_refused():
     A[1, 1] = np.inf
     with pytest.raises(ph.InvalidInputError, match="not finite"):
         ph.free_motion_cone(A)
+
+
+# ------------------------------------------------------------------ near-opposite normals
+
+#: Half the length of the near-opposite pair (m): contacts at x = ∓PAIR_HALF_LENGTH.
+PAIR_HALF_LENGTH = 0.05
+#: δ, the angle between n₁ and −n₂: exactly opposite, below the rank tolerance, in the band
+#: where the two rays of the wedge are closer than the check's activity tolerance (3e-9) or
+#: than 64 eps in 1 − cos (3e-8, 1e-7), and plainly generic.
+NEAR_OPPOSITE = (0.0, 1e-14, 1e-11, 1e-9, 3e-9, 3e-8, 1e-7, 1e-5, 1e-3)
+#: The closed-form rays are met to this (the computed ones are exact to ~1e-16, and the two
+#: rays of the thinnest wedge here are 3e-9 apart).
+PAIR_RAY_ATOL = 1e-12
+#: cdd's floating-point arithmetic (zero tolerance ~1e-7 on its own scaling) resolves a wedge
+#: whose singular-value ratio is at least this; between RANK_RTOL and it, it may see none.
+CDD_RESOLVES = 1e-5
+
+
+def near_opposite_pair(delta: float) -> np.ndarray:
+    """GN of two contacts on the x axis, normals opposite but for the angle δ (each tilted δ/2).
+
+    n₁ = (c, s, 0) at (−ρ, 0, 0) and n₂ = (−c, s, 0) at (ρ, 0, 0), c = cos δ/2, s = sin δ/2.
+    """
+    c, s = math.cos(delta / 2), math.sin(delta / 2)
+    points = np.array([[-PAIR_HALF_LENGTH, 0.0, 0.0], [PAIR_HALF_LENGTH, 0.0, 0.0]])
+    return gn_matrix(points, np.array([[c, s, 0.0], [-c, s, 0.0]]))
+
+
+def pair_is_generic(delta: float) -> bool:
+    """The decided rank of the pair is 2, by the closed form of its normalised singular values.
+
+    The two lines of action meet at (0, ρ tan(δ/2), 0), where both moments vanish: A
+    normalised (moments about that point, force rows of unit Frobenius norm) is [n₁ n₂]/√2
+    over zero moment rows, with singular values cos(δ/2) and sin(δ/2). Rank 2 iff
+    tan(δ/2) > RANK_RTOL.
+    """
+    return math.tan(delta / 2) > RANK_RTOL
+
+
+def pair_closed_form(delta: float) -> tuple[np.ndarray, np.ndarray]:
+    """Lineality basis and rays of {u : a₁ᵀu ≥ 0, a₂ᵀu ≥ 0} for the pair, derived by hand.
+
+    a₁ = N g + s e₂ and a₂ = −N g + s e₂ with g = (c e₁ − ρ s e₆)/N, N = √(c² + ρ²s²): the
+    lineality is span(g, e₂)^⊥ and, in the plane (α g + β e₂), β ≥ (N/s)|α|, whose edges are
+    (∓s, N), orthogonal to a₁ and to a₂. For δ = 0 (a₂ = −a₁ = −e₁) the cone is the subspace
+    e₁ᵀu = 0: lineality e₁^⊥ and no ray.
+    """
+    e = np.eye(6)
+    if delta == 0.0:
+        return e[:, 1:], np.zeros((6, 0))
+    c, s, rho = math.cos(delta / 2), math.sin(delta / 2), PAIR_HALF_LENGTH
+    N = math.hypot(c, rho * s)
+    g = (c * e[0] - rho * s * e[5]) / N
+    lineality = np.linalg.svd(np.column_stack([g, e[1]]))[0][:, 2:]
+    rays = np.column_stack([(sign * s * g + N * e[1]) / math.hypot(s, N) for sign in (-1, 1)])
+    return lineality, rays
+
+
+def projector(L: np.ndarray) -> np.ndarray:
+    return L @ np.linalg.pinv(L) if L.shape[1] else np.zeros((L.shape[0],) * 2)
+
+
+@pytest.mark.parametrize("method", METHODS)
+@pytest.mark.parametrize("delta", NEAR_OPPOSITE)
+def test_near_opposite_normals_decide_one_rank(delta, method):
+    A = near_opposite_pair(delta)
+    cone = ph.free_motion_cone(A, method=method)
+    check = cone.check()
+    assert check, check.message
+    generic = pair_is_generic(delta)
+    assert cone.rank == (2 if generic else 1)
+    assert cone.is_accessible and not ph.form_closure(A).is_form_closure
+    if generic:
+        lineality, rays = pair_closed_form(delta)
+        assert cone.h == 4 and cone.rays.shape[1] == 2 and cone.is_strongly_accessible
+        assert np.abs(projector(cone.lineality) - projector(lineality)).max() <= 1e-12
+        gap = np.abs(cone.rays[:, :, None] - rays[:, None, :]).max(axis=0)
+        assert gap.min(axis=0).max() <= PAIR_RAY_ATOL and gap.min(axis=1).max() <= PAIR_RAY_ATOL
+        assert cone.dimension == 6
+    else:
+        # the exactly degenerate cone (δ = 0), up to the tolerance: the subspace e₁ᵀu = 0,
+        # tilted by at most the decided-zero singular value's angle, sin(δ/2)
+        lineality, _ = pair_closed_form(0.0)
+        assert cone.h == 5 and cone.rays.shape[1] == 0 and not cone.is_strongly_accessible
+        bound = math.sin(delta / 2) + 1e-15
+        assert np.abs(projector(cone.lineality) - projector(lineality)).max() <= bound
+        assert cone.dimension == 5
+    if not generic or math.tan(delta / 2) >= CDD_RESOLVES:
+        assert_matches_cdd(A, cone)
+
+
+@pytest.mark.parametrize("delta", NEAR_OPPOSITE[1:])
+def test_the_check_decides_the_rank_the_construction_decides(delta):
+    # the cone on the other side of the decision fails: below the tolerance the exact wedge
+    # of A (4 + 2 rays), above it the degenerate subspace e₁ᵀu = 0 (5 + none)
+    A = near_opposite_pair(delta)
+    generic = pair_is_generic(delta)
+    lineality, rays = pair_closed_form(0.0 if generic else delta)
+    other = ph.FreeMotionCone(lineality, rays, True, not generic, 1 if generic else 2, 0, A)
+    check = other.check()
+    assert not check and "d − rank A" in check.message
+
+
+@pytest.mark.parametrize("method", METHODS)
+@pytest.mark.parametrize("delta", NEAR_OPPOSITE)
+def test_near_opposite_pair_in_a_form_closed_grasp_has_the_trivial_cone(delta, method):
+    # Example 1's cube is form closure (Proposition 2): adding the pair keeps it so
+    A = np.hstack([gn_matrix(*example1_cube()), near_opposite_pair(delta)])
+    assert ph.form_closure(A).is_form_closure
+    cone = ph.free_motion_cone(A, method=method)
+    assert cone.h == 0 and cone.rays.shape[1] == 0 and not cone.is_accessible
+    assert cone.check()
+
+
+@pytest.fixture(scope="module")
+def parallel_jaw_rows(tmp_path_factory) -> list[dict]:
+    """examples/make_grasp_dataset.py's parallel-jaw lines: boxes, spheres and cylinders."""
+    examples = str(Path(__file__).parents[1] / "examples")
+    sys.path.insert(0, examples)
+    try:
+        import make_grasp_dataset
+    finally:
+        sys.path.remove(examples)
+    path = tmp_path_factory.mktemp("jaw") / "grasps.jsonl"
+    args = [str(path), "--count", "150", "--frictions", "1", "--hands", "parallel_jaw"]
+    assert make_grasp_dataset.main(args) == 0
+    return [json.loads(line) for line in path.read_text().splitlines()]
+
+
+def test_parallel_jaw_dataset_cones_pass_their_checks(parallel_jaw_rows):
+    thin = generic = 0
+    for row in parallel_jaw_rows:
+        points = np.array([c["position"] for c in row["contacts"]])
+        normals = np.array([c["normal"] for c in row["contacts"]])
+        A = gn_matrix(points, normals)
+        # the rank the decision must take: numpy's singular values of A normalised
+        sv = np.linalg.svd(normalised_wrenches(A)[0], compute_uv=False)
+        ratios = sv / sv[0]
+        expected_rank = int(np.sum(ratios > RANK_RTOL))
+        cones = [ph.free_motion_cone(A, method=method) for method in METHODS]
+        for cone in cones:
+            check = cone.check()
+            assert check, (row["name"], cone.method, check.message)
+            assert cone.rank == expected_rank, row["name"]
+            assert cone.is_accessible == (not ph.form_closure(A).is_form_closure)
+        assert cones[0].h == cones[1].h and same_rays(cones[0].rays, cones[1].rays)
+        if np.all((ratios <= RANK_RTOL) | (ratios >= CDD_RESOLVES)):
+            assert_matches_cdd(A, cones[0])
+            generic += 1
+        else:
+            thin += 1
+    # the dataset has both: pairs decided with a margin, and wedges thinner than cdd resolves
+    assert thin >= 5 and generic >= 50, (thin, generic)

@@ -10,6 +10,16 @@ grasp's central point, force and moment rows of unit size), so that the classifi
 number of rays and the lineality dimension do not depend on the choice of origin or of the
 length unit: Aᵀu ≥ 0 iff Anᵀu' ≥ 0 with u = Wᵀu', so rays map to rays and N(Anᵀ) to N(Aᵀ).
 The lineality and the rays are returned, and checked, in the user's frame.
+
+The rank of An is decided once, by one compiled function
+(:func:`~prehensile.numerics.motion_kernel.frame`: singular values of An above
+rank_rtol · σ_max), every other rank (an active set's, for extremality and for merging two
+rays) counts the singular values of the constraints in W⊥ coordinates above that same
+threshold, and the rays' rank (S.A.D.) is one function too. The construction (both
+methods) and :meth:`FreeMotionCone.check` call them alike, so a cone and its check cannot
+disagree on a rank: near-opposite normals (two columns a₁ ≈ −a₂) give either the subspace
+a₁ᵀu = 0 (rank 1) or a thin wedge with its two rays (rank 2), never one ray of a rank-2
+cone.
 """
 
 from __future__ import annotations
@@ -28,10 +38,9 @@ from ..model.grasp import Grasp
 from ..numerics.jsonable import result_dict
 from ..numerics.linalg import (
     RANK_RTOL,
+    TINY,
     canonical_signs,
-    norm2,
     normalised_wrenches,
-    rank,
     sorted_unit_columns,
     svd,
 )
@@ -75,6 +84,10 @@ class FreeMotionCone:
             and ``rays`` are the images u = Tᵀu'; :meth:`check` verifies them on An and the
             images from them. None for a cone built by hand (then the check maps ``rays``
             and ``lineality`` themselves).
+        method: How the rays were found (``"double_description"`` or ``"enumeration"``).
+        tol: The activity tolerance the cone was built with (:data:`CONE_TOL`).
+        rank_rtol: The rank tolerance the cone was built with (:data:`RANK_RTOL`);
+            :meth:`check` decides its ranks with it.
     """
 
     lineality: NDArray[np.float64]
@@ -88,6 +101,8 @@ class FreeMotionCone:
         default=None, repr=False
     )
     method: str = "double_description"
+    tol: float = CONE_TOL
+    rank_rtol: float = RANK_RTOL
 
     @property
     def d(self) -> int:
@@ -114,10 +129,10 @@ class FreeMotionCone:
         """Dimension of span CB(U_f) (d exactly when S.A.D., Proposition 6).
 
         Decided on A normalised, like the classification: h plus the rank of the rays
-        mapped there (u' = W⁻ᵀu), their lineality part removed.
+        mapped there (u' = W⁻ᵀu), their lineality part removed (``_ray_rank``, the
+        decision of :attr:`is_strongly_accessible`).
         """
-        rays = self._generators()[2]
-        return self.h + (rank(rays, RANK_RTOL) if rays.size else 0)
+        return self.h + _ray_rank(self._generators()[2], self.d - self.h, self.rank_rtol)
 
     def _generators(
         self,
@@ -143,14 +158,17 @@ class FreeMotionCone:
             return "strongly_accessible"
         return "accessible" if self.is_accessible else "not_accessible"
 
-    def check(self, tol: float = CERTIFICATE_TOL, rank_rtol: float = RANK_RTOL) -> CertificateCheck:
+    def check(
+        self, tol: float = CERTIFICATE_TOL, rank_rtol: float | None = None
+    ) -> CertificateCheck:
         """Verify the cone from ``A`` alone: every generator free, every ray extreme.
 
         Checks that ``lineality`` is an orthonormal basis of N(Aᵀ) (its dimension d − rank A
         and ‖Aᵀ W‖ small), that each ray is a unit vector orthogonal to it with Aᵀr ≥ 0,
-        that the active constraints of each ray have rank rank(A) − 1 (an extreme ray), that
-        no two rays coincide (nearly parallel ones must have active sets of rank rank(A)
-        together: distinct extreme rays), and that the A.D. / S.A.D. flags follow from them.
+        that the active constraints of each ray have rank at least rank(A) − 1 (an extreme
+        ray: r − 1 independent constraints vanish on it), that no two rays coincide (nearly
+        parallel ones must have active sets of rank rank(A) together: distinct extreme
+        rays), and that the A.D. / S.A.D. flags follow from them.
 
         Orthonormality, unit length and orthogonality are properties of the returned
         vectors, checked as given; ranks, residuals, slacks, active sets and coincidence on
@@ -160,9 +178,17 @@ class FreeMotionCone:
         (their lineality part removed and made unit there). A ray 10⁸ grasp sizes from the
         origin holds its axis to ~1e-8 sizes only: mapped back it is checked to that.
 
+        The ranks are those of the construction: the rank of An by the same call
+        (``_decide``, with the cone's ``rank_rtol`` unless another is given), an active
+        set's rank counted in the same W⊥ coordinates against the same threshold, and the
+        rays' rank by ``_ray_rank``. A constraint counts as active within the larger of
+        ``tol`` and the cone's own ``tol``: a superset of the construction's active sets, on
+        which the rank can only grow, so a cone built by :func:`free_motion_cone` passes.
+
         Args:
             tol: Relative tolerance, see :data:`CERTIFICATE_TOL`.
-            rank_rtol: Relative singular-value threshold for ranks.
+            rank_rtol: Relative singular-value threshold for ranks; the cone's own
+                (:attr:`rank_rtol`) if None.
 
         Returns:
             A ``"cone"`` check, valid when all of the above hold; its values are
@@ -171,6 +197,7 @@ class FreeMotionCone:
         """
         A, W, R = self.A, self.lineality, self.rays
         d = self.d
+        rtol = self.rank_rtol if rank_rtol is None else rank_rtol
         values = {"lineality_residual": math.nan, "min_ray_slack": math.nan}
 
         def failed(message: str) -> CertificateCheck:
@@ -185,8 +212,9 @@ class FreeMotionCone:
         An, Wn, Rn = self._generators()
         if Wn.shape != W.shape or Rn.shape != R.shape:
             return failed("the normalised generators do not match lineality and rays")
-        scale = max(norm2(An), np.finfo(float).tiny)
-        r = rank(An, rank_rtol)
+        frame = _decide(An, rtol)
+        scale = max(frame.scale, TINY)
+        r = frame.r
         if W.shape != (d, d - r):
             return failed(f"the lineality basis is not d x (d − rank A) = {d} x {d - r}")
         if W.size and not np.allclose(W.T @ W, np.eye(W.shape[1]), atol=tol):
@@ -206,17 +234,18 @@ class FreeMotionCone:
             values["min_ray_slack"] = float(S.min()) / scale
             if S.min() < -tol * scale:
                 return failed("a ray violates a contact constraint (Aᵀr < 0)")
-            col = np.maximum(np.linalg.norm(An, axis=0), np.finfo(float).tiny)
-            active = np.abs(S) <= tol * col[:, None]
+            # active sets in W⊥ coordinates, as the construction has them: |bᵢᵀw| ≤ tol‖bᵢ‖
+            Sw = frame.B.T @ (frame.U[:, :r].T @ Rn)
+            active = np.abs(Sw) <= max(tol, self.tol) * frame.norms[:, None]
             for j in range(R.shape[1]):
-                if rank(An[:, active[:, j]], rank_rtol) != r - 1:
+                if frame.rank(active[:, j]) < r - 1:
                     return failed(
                         f"ray {j} is not extreme: its active constraints lack rank {r - 1}"
                     )
-            if _coincident(An, Rn, active, r, tol, rank_rtol):
+            if _coincident(frame, Rn, active, tol):
                 return failed("two rays coincide")
         accessible = W.shape[1] > 0 or R.shape[1] > 0
-        strongly = W.shape[1] + (rank(Rn, rank_rtol) if Rn.size else 0) == d
+        strongly = W.shape[1] + _ray_rank(Rn, r, rtol) == d
         if accessible != self.is_accessible or strongly != self.is_strongly_accessible:
             return failed("the accessibility flags do not follow from the generators (Prop. 6)")
         return CertificateCheck(
@@ -282,7 +311,8 @@ def free_motion_cone(
         A_or_grasp: The d x n constraint matrix, or a :class:`~prehensile.Grasp`.
         method: ``"double_description"`` or ``"enumeration"`` (see above).
         tol: ``|aᵢᵀw| ≤ tol‖aᵢ‖`` (w unit) counts as active, see :data:`CONE_TOL`.
-        rank_rtol: Singular values below rank_rtol·σ_max count as zero.
+        rank_rtol: Singular values at or below rank_rtol·σ_max(An) count as zero, for the rank
+            of A and of every active set (recorded: the cone's check decides with it).
         max_intersections: Largest C(n, d − h − 1) the enumeration accepts.
 
     Returns:
@@ -297,38 +327,87 @@ def free_motion_cone(
     A = as_constraint_matrix(A_or_grasp)
     d, n = A.shape
     if n == 0 or not A.any():
-        return FreeMotionCone(np.eye(d), np.zeros((d, 0)), True, True, 0, 0, A, None, method)
+        free = (np.eye(d), np.zeros((d, 0)), True, True, 0, 0, A, None, method, tol, rank_rtol)
+        return FreeMotionCone(*free)
     # decided on An = Wn A / c: Aᵀu ≥ 0 iff Anᵀu' ≥ 0 with u = Wnᵀu'
     An, Wn = normalised_wrenches(A)
-    if method == "double_description":
-        kernel = _kernel()
-        r, lineality_n, rays_n, count, spans, ok = kernel.cone(An, tol, rank_rtol)
-        if ok:
-            h = d - r
-            if h:
-                # the lineality basis of LAPACK's SVD, as the enumeration has it: any basis
-                # of N(Anᵀ) is exact to rounding there, but mapped to a frame far from the
-                # normalised one (u = Wnᵀu', Wn ill-conditioned) the rounding of some grows
-                lineality_n = svd(An)[0][:, r:]
-                lineality, rays = _user_frame(Wn, lineality_n, rays_n)
-            else:
-                lineality, rays = np.zeros((d, 0)), kernel.user_rays(Wn, rays_n)
-            accessible = h > 0 or rays_n.shape[1] > 0
-            cone = (lineality_n, rays_n)
-            return FreeMotionCone(lineality, rays, accessible, spans, r, count, A, cone, method)
-    Uf, s, _ = np.linalg.svd(An)
-    r = int(np.sum(s > rank_rtol * s[0]))
-    Q = Uf[:, :r]  # orthonormal basis of W⊥ = R(An)
-    B = Q.T @ An  # the constraints in W⊥ coordinates: aᵢᵀu' = bᵢᵀ(Qᵀu')
-    rays_w, count = enumerated_rays(B, tol, rank_rtol, max_intersections)
-    rays_n = Q @ rays_w.T  # unit rays of An, orthogonal to N(Anᵀ)
+    ok = False
+    if method == "double_description":  # the rank decision, the rays and their rank: one call
+        r, rays_n, count, rays_rank, ok = _kernel().cone(An, tol, rank_rtol)
+    if not ok:
+        # Algorithm 1 as printed (or where the double description cannot start: no r
+        # constraints independent to the rank threshold), after the same rank decision
+        frame = _decide(An, rank_rtol)
+        r = frame.r
+        rays_w, count = enumerated_rays(frame.B, tol, frame.threshold, max_intersections)
+        rays_n = np.ascontiguousarray(frame.U[:, :r] @ rays_w.T)  # unit rays of An, ⊥ N(Anᵀ)
+        rays_rank = _ray_rank(rays_n, r, rank_rtol)
     h = d - r
+    if h:
+        # the lineality basis of LAPACK's SVD: any basis of N(Anᵀ) is exact to rounding
+        # there, but mapped to a frame far from the normalised one (u = Wnᵀu', Wn
+        # ill-conditioned) the rounding of some grows
+        lineality_n = np.ascontiguousarray(svd(An)[0][:, r:])
+        lineality, rays = _user_frame(Wn, lineality_n, rays_n)
+    else:
+        lineality_n = np.zeros((d, 0))
+        lineality, rays = lineality_n, _kernel().user_rays(Wn, rays_n)
     accessible = h > 0 or rays_n.shape[1] > 0
-    strongly = h + (rank(rays_n, rank_rtol) if rays_n.size else 0) == d
-    lineality_n = Uf[:, r:].copy()
-    lineality, rays = _user_frame(Wn, lineality_n, rays_n)
-    normalised = (lineality_n, rays_n)
-    return FreeMotionCone(lineality, rays, accessible, strongly, r, count, A, normalised, method)
+    strongly = h + rays_rank == d
+    cone = (lineality_n, rays_n)
+    return FreeMotionCone(
+        lineality, rays, accessible, strongly, r, count, A, cone, method, tol, rank_rtol
+    )
+
+
+@dataclass(frozen=True, eq=False)
+class _Frame:
+    """The one rank decision of a cone: the rank r of An, W⊥ and the constraints there.
+
+    Attributes:
+        U: An's left singular vectors (d x d): W⊥ = R(An) is spanned by the first r.
+        r: The rank of An.
+        B: The constraints in W⊥ coordinates, U[:, :r]ᵀAn (r x n).
+        norms: ‖bᵢ‖, the scale of "constraint i is active".
+        scale: σ_max(An).
+        threshold: rank_rtol · σ_max(An): every rank of the cone counts singular values
+            above it.
+    """
+
+    U: NDArray[np.float64]
+    r: int
+    B: NDArray[np.float64]
+    norms: NDArray[np.float64]
+    scale: float
+    threshold: float
+
+    def rank(self, columns: NDArray[np.bool_]) -> int:
+        """The rank of the constraints in ``columns`` (a mask), against :attr:`threshold`."""
+        return int(_kernel().face_rank(self.B, columns, self.threshold))
+
+
+def _decide(An: NDArray[np.float64], rank_rtol: float) -> _Frame:
+    """The rank of An and what follows from it, for the construction and the check alike.
+
+    The compiled :func:`~prehensile.numerics.motion_kernel.frame`: singular values of An
+    by one-sided Jacobi rotations, the rank the number above rank_rtol · σ_max.
+    Deterministic: the same An gives the same decision, bit for bit, wherever it is taken.
+    """
+    U, sv, r, B, norms, threshold = _kernel().frame(An, rank_rtol)
+    return _Frame(U, int(r), B, norms, float(sv[0]), float(threshold))
+
+
+def _ray_rank(rays: NDArray[np.float64], r: int, rank_rtol: float) -> int:
+    """The rank of the rays (unit columns, An's frame, in an r-dimensional W⊥).
+
+    Singular values above rank_rtol · σ_max (the compiled
+    :func:`~prehensile.numerics.dense_kernel.unit_rows_rank`).
+    With h it decides S.A.D. (Proposition 6: the cone has interior points iff h plus this
+    is d), for the construction, :attr:`FreeMotionCone.dimension` and the check alike.
+    """
+    if not rays.size:
+        return 0
+    return int(_kernel().unit_rows_rank(np.ascontiguousarray(rays.T), r, rank_rtol))
 
 
 @lru_cache(maxsize=1)
@@ -394,24 +473,19 @@ def _images_of_normalised(
 
 
 def _coincident(
-    An: NDArray[np.float64],
-    rays: NDArray[np.float64],
-    active: NDArray[np.bool_],
-    r: int,
-    tol: float,
-    rank_rtol: float,
+    frame: _Frame, rays: NDArray[np.float64], active: NDArray[np.bool_], tol: float
 ) -> bool:
     """Whether two of the extreme rays (unit columns of An's frame) are one ray.
 
     An extreme ray is fixed by its active constraints (rank r − 1), so two of them are one
-    exactly when their active sets together still have rank r − 1: decided so for every
-    pair within tol of parallel. (Far origins leave distinct rays that close: the moment
-    rows are scaled down there, see :data:`~prehensile.numerics.linalg.MOMENT_FLOOR`.)
+    exactly when their active sets together still have rank r − 1 (``_Frame.rank``):
+    decided so for every pair within tol of parallel. (Thin wedges, and far origins, whose
+    moment rows are scaled down, see :data:`~prehensile.numerics.linalg.MOMENT_FLOOR`,
+    leave distinct rays that close.)
     """
     gram = rays.T @ rays - np.eye(rays.shape[1])
     for i, j in np.argwhere(np.triu(gram >= 1.0 - tol, 1)):
-        union = active[:, i] | active[:, j]
-        if rank(An[:, union], rank_rtol) < r:
+        if frame.rank(active[:, i] | active[:, j]) < frame.r:
             return True
     return False
 

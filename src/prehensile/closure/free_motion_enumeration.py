@@ -19,26 +19,25 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import InvalidInputError
-from ..numerics.linalg import norm2, rank
+from ..numerics.linalg import svd
 
 #: Algorithm 1 refuses to enumerate more than this many (d−h−1)-subsets of contacts.
 MAX_INTERSECTIONS = 5_000_000
 
-# two unit rays this close to parallel are one ray whatever their active sets
-_ROUND_OFF = 64 * float(np.finfo(float).eps)
 # subsets per vectorised batch in Algorithm 1 (bounds memory to a few tens of MB)
 _CHUNK = 16_384
 
 
 def enumerated_rays(
-    B: NDArray[np.float64], tol: float, rank_rtol: float, max_intersections: int
+    B: NDArray[np.float64], tol: float, threshold: float, max_intersections: int
 ) -> tuple[NDArray[np.float64], int]:
     """The unit extreme rays (rows) of {w : Bᵀw ≥ 0} and the number of intersections formed.
 
     Args:
-        B: The constraints in W⊥ coordinates (r x n, full row rank r ≥ 1).
+        B: The constraints in W⊥ coordinates (r x n, full row rank r ≥ 1 to ``threshold``).
         tol: ``|bᵢᵀw| ≤ tol‖bᵢ‖`` (w unit) counts as active.
-        rank_rtol: Singular values below rank_rtol · ‖B‖ count as zero.
+        threshold: Singular values at or below it count as zero: rank_rtol · σ_max(An),
+            the threshold the rank of An was decided with (the caller's, once).
         max_intersections: Largest C(n, r − 1) accepted.
 
     Raises:
@@ -48,15 +47,15 @@ def enumerated_rays(
     k = r - 1  # constraints per intersection: d − h − 1
     if k == 0:
         # limit case h = d − 1: the candidates are the constraints themselves
-        return _minimal(B, _sign_test(B, B.T.copy(), tol), tol, rank_rtol), n
+        return _minimal(B, _sign_test(B, B.T.copy(), tol), tol, threshold), n
     count = math.comb(n, k)
     if count > max_intersections:
         raise InvalidInputError(
             f"Algorithm 1 would form C({n}, {k}) = {count} intersections, more than "
             f"max_intersections = {max_intersections}; raise the limit or use fewer contacts"
         )
-    candidates = np.vstack([_sign_test(B, w, tol) for w in _intersections(B, k, rank_rtol)])
-    return _minimal(B, candidates, tol, rank_rtol), count
+    candidates = np.vstack([_sign_test(B, w, tol) for w in _intersections(B, k, threshold)])
+    return _minimal(B, candidates, tol, threshold), count
 
 
 def _subsets(n: int, k: int) -> Iterator[NDArray[np.intp]]:
@@ -72,7 +71,7 @@ def _subsets(n: int, k: int) -> Iterator[NDArray[np.intp]]:
 
 
 def _intersections(
-    B: NDArray[np.float64], k: int, rank_rtol: float
+    B: NDArray[np.float64], k: int, threshold: float
 ) -> Iterator[NDArray[np.float64]]:
     """Unit vectors spanning ∩ W_i over every k-subset of constraints (k = r − 1, in R^r).
 
@@ -82,8 +81,8 @@ def _intersections(
     (possibly dependent: σ_min ≤ min|R_ii|) are redone by SVD, which gives the rank and the
     whole intersection, all of whose basis vectors the paper keeps.
     """
-    scale = norm2(B)
-    flag = np.sqrt(rank_rtol) * scale  # generous: QR without pivoting only bounds σ_min
+    scale = float(np.linalg.norm(B, 2))
+    flag = np.sqrt(threshold * scale)  # generous: QR without pivoting only bounds σ_min
     for idx in _subsets(B.shape[1], k):
         Mt = np.transpose(B[:, idx], (1, 0, 2))  # (s, r, k): the subset's constraints
         q, rr = np.linalg.qr(Mt, mode="complete")
@@ -93,7 +92,7 @@ def _intersections(
         if np.any(suspect):
             M = np.transpose(Mt[suspect], (0, 2, 1))  # (s', k, r)
             _, sv, vt = np.linalg.svd(M, full_matrices=True)
-            rank = np.sum(sv > rank_rtol * scale, axis=1)
+            rank = np.sum(sv > threshold, axis=1)
             # rows rank..r−1 of Vᵀ span the intersection
             keep = np.arange(vt.shape[1])[None, :] >= rank[:, None]
             yield vt[keep]
@@ -111,13 +110,14 @@ def _sign_test(B: NDArray[np.float64], W: NDArray[np.float64], tol: float) -> ND
 
 
 def _minimal(
-    B: NDArray[np.float64], W: NDArray[np.float64], tol: float, rank_rtol: float
+    B: NDArray[np.float64], W: NDArray[np.float64], tol: float, threshold: float
 ) -> NDArray[np.float64]:
     """The extreme rays among the free unit rows W (the vertices of their convex hull).
 
     In the pointed cone {w : Bᵀw ≥ 0} (B of full row rank r), w is extreme iff the
-    constraints active at w have rank r − 1; an extreme ray is fixed by its active set, so
-    one candidate per active set is enough.
+    constraints active at w have rank r − 1 (at least r − 1 to the threshold: an active
+    set of rank r is a wedge thinner than tol, as the double description keeps it); an
+    extreme ray is fixed by its active set, so one candidate per active set is enough.
     """
     r = B.shape[0]
     if W.shape[0] == 0:
@@ -132,12 +132,12 @@ def _minimal(
     else:
         M = B.T[None, :, :] * active[:, :, None]  # (N, n, r): only the active constraints
         sv = np.linalg.svd(M, compute_uv=False)
-        extreme = np.sum(sv > rank_rtol * norm2(B), axis=1) == r - 1
+        extreme = np.sum(sv > threshold, axis=1) >= r - 1
     W, active = W[extreme], active[extreme]
-    # merge numerically equal rays whose active sets differ by a borderline constraint: equal
-    # to round-off, or within tol of parallel with active sets that fix one ray together
-    # (rank r − 1). Distinct rays come that close where moment rows are scaled down (origins
-    # beyond 1/MOMENT_FLOOR grasp sizes).
+    # merge numerically equal rays whose active sets differ by a borderline constraint: within
+    # tol of parallel with active sets that fix one ray together (rank r − 1), the rank
+    # decision alone. Distinct rays come that close in thin wedges (An of rank r by a small
+    # margin) and where moment rows are scaled down (origins beyond 1/MOMENT_FLOOR sizes).
     gram = W @ W.T
     unique = np.ones(W.shape[0], dtype=bool)
     for i in range(W.shape[0]):
@@ -145,6 +145,11 @@ def _minimal(
             continue
         for j in np.flatnonzero(gram[i, i + 1 :] > 1.0 - tol) + i + 1:
             union = active[i] | active[j]
-            if gram[i, j] > 1.0 - _ROUND_OFF or rank(B[:, union], rank_rtol) < r:
+            if _rank(B[:, union], threshold) < r:
                 unique[j] = False
     return W[unique]
+
+
+def _rank(M: NDArray[np.float64], threshold: float) -> int:
+    """The number of singular values of M above ``threshold`` (an absolute one)."""
+    return int(np.count_nonzero(svd(M, False)[1] > threshold)) if M.size else 0

@@ -8,7 +8,10 @@ costs more than the arithmetic at these sizes) and every result's accuracy state
 * :func:`null_vector` — the unit normal of d − 1 vectors in R^d by Householder QR, with a
   certified lower bound on their smallest singular value;
 * :func:`inverse`, :func:`det` — Gauss–Jordan and Gaussian elimination with partial
-  pivoting.
+  pivoting;
+* :func:`rank`, :func:`unit_rows_rank` — ranks by those singular values, the latter first
+  by a certificate (greedy Gram–Schmidt) that needs none;
+* :func:`product` — the product of two small matrices, by loops.
 """
 
 from __future__ import annotations
@@ -249,3 +252,93 @@ def det(M: F) -> float:
             for c in range(j, d):
                 M[i, c] -= f * M[j, c]
     return det
+
+
+@njit(cache=True)
+def product(P: F, M: F) -> F:
+    """P M for small matrices, by loops (no BLAS call to set up)."""
+    rows, inner = P.shape
+    cols = M.shape[1]
+    out = np.zeros((rows, cols))
+    for i in range(rows):
+        for t in range(inner):
+            p = P[i, t]
+            for j in range(cols):
+                out[i, j] += p * M[t, j]
+    return out
+
+
+@njit(cache=True)
+def unit_rows_rank(R: F, r: int, rtol: float) -> int:
+    """The rank of the unit rows of R (k x m, in a subspace of dimension r ≤ m).
+
+    Singular values above rtol · σ_1 count (of the free-motion cone's rays: whether the
+    cone has interior points, Proposition 6). Greedy (modified)
+    Gram–Schmidt picks r rows of largest residual; if their r x r triangular factor T has
+    1/‖T⁻¹‖_F (≤ σ_r, to the basis's loss of orthogonality, ~eps · cond ≤ 1e-7 where the
+    test passes) above rtol · √k (≥ σ_1 = ‖R‖₂, unit rows) the rank is certainly r;
+    otherwise the singular values (one-sided Jacobi) decide.
+    """
+    k, m = R.shape
+    if k == 0:
+        return 0
+    if k < r:
+        return rank(R, rtol)
+    resid = R.copy()
+    T = np.zeros((r, r))  # T[a, :a + 1]: row a's coefficients on the orthonormal rows
+    basis = np.empty((r, m))
+    for a in range(r):
+        best = -1
+        top = 0.0
+        for j in range(k):
+            acc = 0.0
+            for b in range(m):
+                acc += resid[j, b] * resid[j, b]
+            if acc > top:
+                top = acc
+                best = j
+        if best < 0:
+            break
+        norm = math.sqrt(top)
+        for b in range(m):
+            basis[a, b] = resid[best, b] / norm
+        # the row is Σ_t T[a, t] basis[t]: its projections, and its residual's norm (not
+        # its projection on basis[a], which rounding makes O(1) when the residual is)
+        for t in range(a):
+            acc = 0.0
+            for b in range(m):
+                acc += R[best, b] * basis[t, b]
+            T[a, t] = acc
+        T[a, a] = norm
+        for j in range(k):
+            acc = 0.0
+            for b in range(m):
+                acc += resid[j, b] * basis[a, b]
+            for b in range(m):
+                resid[j, b] -= acc * basis[a, b]
+    inv2 = 0.0  # ‖T⁻¹‖_F² by forward substitution (T lower triangular)
+    col = np.empty(r)
+    for c in range(r):
+        for i in range(r):
+            acc = 1.0 if i == c else 0.0
+            for t in range(i):
+                acc -= T[i, t] * col[t]
+            col[i] = acc / T[i, i] if T[i, i] != 0.0 else math.inf
+            inv2 += col[i] * col[i]
+    if math.isfinite(inv2) and 1.0 / math.sqrt(inv2) > rtol * math.sqrt(k):
+        return r
+    return rank(R, rtol)
+
+
+@njit(cache=True)
+def rank(R: F, rtol: float) -> int:
+    """The number of singular values of R (k x m) above rtol · σ_1 (:func:`right_svd`)."""
+    m = R.shape[1]
+    V = np.empty((m, m))
+    sv = np.empty(m)
+    right_svd(R, V, sv)
+    rank = 0
+    for a in range(m):
+        if sv[a] > rtol * sv[0]:
+            rank += 1
+    return rank

@@ -1,24 +1,28 @@
 """The free-motion cone {u : Aᵀu ≥ 0} by the double description method, compiled with numba.
 
-:func:`cone` takes A normalised (d x n) and returns the lineality space N(Aᵀ), the extreme
-rays of the pointed part (in the orthogonal complement W⊥ = R(A)) and whether they span it.
-The rays are built by the double description method (Motzkin et al., 1953; Fukuda and
-Prodon, *Double description method revisited*, 1996, the method of cddlib): starting from
-the r rays of the simplicial cone of r independent constraints, the constraints are added
-one at a time; each splits the current rays into those it keeps (aᵀw ≥ 0), those it
-makes active (aᵀw = 0) and those it cuts off, and every pair of a kept and a cut-off ray
-that are *adjacent* gives a new ray on the constraint's hyperplane, (aᵀp) q − (aᵀq) p.
-Adjacency is decided combinatorially and exactly: two extreme rays are adjacent iff no third
-ray is active at every constraint both are active at (the algebraic test needs their common
-active set to have rank r − 2, which the count of its constraints screens first).
+:func:`cone` takes A normalised (d x n), decides its rank r once (:func:`frame`: the
+orthogonal complement W⊥ = R(An) of the lineality N(Anᵀ), and the constraints in its
+coordinates), finds the extreme rays of the pointed part there (:func:`rays`) and decides
+their rank (:func:`~prehensile.numerics.dense_kernel.unit_rows_rank`: whether the cone has
+interior points); ``check()`` repeats the same calls. The rays are built by the double
+description method (Motzkin et al., 1953; Fukuda and Prodon, *Double description method
+revisited*, 1996, the method of cddlib): starting from the r rays of the simplicial cone of
+r independent constraints, the constraints are added one at a time; each splits the current
+rays into those it keeps (aᵀw ≥ 0), those it makes active (aᵀw = 0) and those it cuts off,
+and every pair of a kept and a cut-off ray that are *adjacent* gives a new ray on the
+constraint's hyperplane, (aᵀp) q − (aᵀq) p. Adjacency is decided combinatorially and
+exactly: two extreme rays are adjacent iff no third ray is active at every constraint both
+are active at (the algebraic test needs their common active set to have rank r − 2, which
+the count of its constraints screens first).
 
 Every decision that the rounding of floating point could flip is taken with the tolerances
 of :func:`prehensile.free_motion_cone`: a constraint is active at a unit ray w when
-``|aᵢᵀw| ≤ tol‖aᵢ‖``, ranks count singular values above ``rank_rtol · σ_max``. At the end each
-ray is checked and made exact to rounding: the constraints active at it must have rank
-r − 1 (an extreme ray), and the ray is replaced by the null vector of those constraints,
-from their singular value decomposition; two rays that are one (their active sets together
-still of rank r − 1) are merged. Singular values come from one-sided Jacobi rotations
+``|bᵢᵀw| ≤ tol‖bᵢ‖``, ranks count singular values above :func:`frame`'s ``threshold``
+(rank_rtol · σ_max(An), the threshold of the rank of An itself). At the end each ray is
+checked and made exact to rounding: the constraints active at it must have rank r − 1 (an
+extreme ray), and the ray is replaced by the null vector of those constraints, from their
+singular value decomposition; two rays that are one (their active sets together still of
+rank r − 1) are merged. Singular values come from one-sided Jacobi rotations
 (:func:`~prehensile.numerics.dense_kernel.jacobi_svd`), accurate for the small singular
 values the rank decisions read.
 """
@@ -32,7 +36,7 @@ from numba import njit
 from numpy.typing import NDArray
 
 from .compilation import announce_compilation
-from .dense_kernel import inverse, null_vector, right_svd
+from .dense_kernel import inverse, null_vector, product, right_svd, unit_rows_rank
 
 announce_compilation()
 
@@ -41,8 +45,6 @@ Ints = NDArray[np.int64]
 
 #: Bits of an active-set word (int64, the sign bit never used).
 BITS = 62
-#: Two unit rays this close to parallel (1 − cos) are one ray whatever their active sets.
-ROUND_OFF = 64 * 2.220446049250313e-16
 
 
 @njit(cache=True)
@@ -318,18 +320,15 @@ def user_rays(Wn: F, rays_n: F) -> F:
 
 
 @njit(cache=True)
-def cone(An: F, tol: float, rank_rtol: float) -> tuple[int, F, F, int, bool, bool]:
-    """Lineality, extreme rays and span of {u : Anᵀu ≥ 0} for A normalised (d x n).
+def frame(An: F, rank_rtol: float) -> tuple[F, F, int, F, F, float]:
+    """The one rank decision of the cone on A normalised (d x n, not all zero).
 
-    Args:
-        An: The constraint matrix, normalised (d x n, not all zero).
-        tol: ``|aᵢᵀw| ≤ tol‖aᵢ‖`` (w unit) counts as active.
-        rank_rtol: Singular values below rank_rtol · σ_max count as zero.
-
-    Returns:
-        (rank r of An, an orthonormal basis of N(Anᵀ) (d x (d − r)), the unit extreme rays
-        (d x k, orthogonal to it), the number of rays formed, whether they span R(An)
-        (the cone has interior points), whether the enumeration went through).
+    The left singular vectors U and singular values σ of An (the right ones of Anᵀ, by
+    one-sided Jacobi rotations); the rank r counts the σ above rank_rtol · σ_1. Returns
+    (U, σ, r, B = QᵀAn the constraints in coordinates of W⊥ = R(An) with Q = U[:, :r],
+    ‖bᵢ‖, the threshold rank_rtol · σ_1 every other rank of the cone is decided against).
+    Deterministic: the construction and ``check()`` call it on the same An and get the
+    same decision, bit for bit.
     """
     d, n = An.shape
     U = np.empty((d, d))
@@ -340,15 +339,83 @@ def cone(An: F, tol: float, rank_rtol: float) -> tuple[int, F, F, int, bool, boo
     for a in range(d):
         if sv[a] > threshold:
             r += 1
-    lineality = U[:, r:].copy()
-    Q = U[:, :r].copy()  # orthonormal basis of W⊥ = R(An)
-    B = _product(np.ascontiguousarray(Q.T), An)  # the constraints in W⊥ coordinates
+    B = product(np.ascontiguousarray(U[:, :r].T), An)
     norms = np.empty(n)
     for i in range(n):
         acc = 0.0
         for a in range(r):
             acc += B[a, i] * B[a, i]
         norms[i] = math.sqrt(acc)
+    return U, sv, r, B, norms, threshold
+
+
+@njit(cache=True)
+def face_rank(B: F, columns: NDArray[np.bool_], threshold: float) -> int:
+    """The rank of the constraints B[:, columns] (r x n, W⊥ coordinates) against threshold."""
+    r, n = B.shape
+    size = 0
+    for i in range(n):
+        if columns[i]:
+            size += 1
+    if size == 0:
+        return 0
+    X = np.empty((size, r))
+    row = 0
+    for i in range(n):
+        if columns[i]:
+            for a in range(r):
+                X[row, a] = B[a, i]
+            row += 1
+    V = np.empty((r, r))
+    sv = np.empty(r)
+    right_svd(X, V, sv)
+    rank = 0
+    for a in range(r):
+        if sv[a] > threshold:
+            rank += 1
+    return rank
+
+
+@njit(cache=True)
+def cone(An: F, tol: float, rank_rtol: float) -> tuple[int, F, int, int, bool]:
+    """The free-motion cone of A normalised (d x n, not all zero), in one call.
+
+    :func:`frame` decides the rank r of An, :func:`rays` finds the extreme rays in W⊥
+    coordinates, mapped back to An's frame (unit, orthogonal to N(Anᵀ)), and
+    :func:`~prehensile.numerics.dense_kernel.unit_rows_rank` decides their rank: the calls
+    ``FreeMotionCone.check()`` repeats.
+
+    Returns:
+        (the rank r of An, the rays (d x k), the number of rays formed, their rank, whether
+        the double description went through).
+    """
+    U, _, r, B, norms, threshold = frame(An, rank_rtol)
+    rays_w, formed, ok = rays(B, norms, tol, threshold)
+    rays_n = product(np.ascontiguousarray(U[:, :r]), np.ascontiguousarray(rays_w.T))
+    k = unit_rows_rank(np.ascontiguousarray(rays_n.T), r, rank_rtol) if rays_w.shape[0] else 0
+    return r, rays_n, formed, k, ok
+
+
+@njit(cache=True)
+def rays(B: F, norms: F, tol: float, threshold: float) -> tuple[F, int, bool]:
+    """The extreme rays of {w : Bᵀw ≥ 0}, B the constraints in coordinates of W⊥ = R(An).
+
+    The rank of An, its lineality N(Anᵀ) and B = QᵀAn (Q an orthonormal basis of W⊥) are
+    decided once, by :func:`frame` (which ``FreeMotionCone.check()`` calls too); every
+    rank here counts singular values above that decision's ``threshold`` =
+    rank_rtol · σ_max(An).
+
+    Args:
+        B: The constraints in W⊥ coordinates (r x n, r ≥ 1 the decided rank of An).
+        norms: ‖bᵢ‖.
+        tol: ``|bᵢᵀw| ≤ tol‖bᵢ‖`` (w unit) counts as active.
+        threshold: Singular values at or below it count as zero.
+
+    Returns:
+        (the unit extreme rays as rows (k x r), the number of rays formed, whether the
+        double description went through).
+    """
+    r, n = B.shape
     words = (n + BITS - 1) // BITS
     if r == 1:
         # the limit case h = d − 1: in one dimension the candidates are ±1 (the constraints)
@@ -358,17 +425,17 @@ def cone(An: F, tol: float, rank_rtol: float) -> tuple[int, F, F, int, bool, boo
             up = up and B[0, i] >= -tol * norms[i]
             down = down and B[0, i] <= tol * norms[i]
         k = 1 if (up or down) else 0
-        rays = np.empty((d, k))
-        for a in range(d):
-            if k:
-                rays[a, 0] = Q[a, 0] if up else -Q[a, 0]
-        return r, lineality, rays, n, k == 1, True
+        rays = np.empty((k, 1))
+        if k:
+            rays[0, 0] = 1.0 if up else -1.0
+        return rays, n, True
     W, act, formed, ok = _double_description(B, norms, tol, threshold)
     if not ok:
-        return r, lineality, np.zeros((d, 0)), formed, False, False
+        return np.zeros((0, r)), formed, False
     # each ray checked: free, extreme (active rank r − 1), made exact by its null vector
     N = W.shape[0]
     keep = np.zeros(N, np.bool_)
+    single = np.zeros(N, np.bool_)  # whether the ray's own active set has rank r − 1
     mask = np.empty(words, np.int64)
     w = np.empty(r)
     M = np.empty((r, r - 1))
@@ -383,10 +450,16 @@ def cone(An: F, tol: float, rank_rtol: float) -> tuple[int, F, F, int, bool, boo
             continue
         if _active(B, norms, w, tol, mask) < -tol:
             continue
+        grown = False
+        for wd in range(words):
+            grown = grown or mask[wd] != act[j, wd]
+        single[j] = not grown or _null_vector(B, mask, r, threshold, w.copy(), M, vs, col, q)
         W[j] = w
         act[j] = mask
         keep[j] = True
-    # two rays within tol of parallel are one when their active sets fix one ray together
+    # two rays within tol of parallel are one exactly when their active sets fix one ray
+    # together (rank r − 1): the rank decision alone, no test on the angle, so that two
+    # distinct rays of a thin wedge (An of rank r by a margin of rounding) stay two
     union = np.empty(words, np.int64)
     for i in range(N):
         if not keep[i]:
@@ -398,10 +471,17 @@ def cone(An: F, tol: float, rank_rtol: float) -> tuple[int, F, F, int, bool, boo
             for a in range(r):
                 dot += W[i, a] * W[j, a]
             if dot > 1.0 - tol:
+                in_i = True  # union = act[i]: its rank is known
+                in_j = True
                 for wd in range(words):
                     union[wd] = act[i, wd] | act[j, wd]
-                same = dot > 1.0 - ROUND_OFF
-                if same or _null_vector(B, union, r, threshold, w.copy(), M, vs, col, q):
+                    in_i = in_i and union[wd] == act[i, wd]
+                    in_j = in_j and union[wd] == act[j, wd]
+                if in_i or in_j:
+                    same = single[i] if in_i else single[j]
+                else:
+                    same = _null_vector(B, union, r, threshold, w.copy(), M, vs, col, q)
+                if same:
                     keep[j] = False
     k = 0
     for j in range(N):
@@ -413,81 +493,4 @@ def cone(An: F, tol: float, rank_rtol: float) -> tuple[int, F, F, int, bool, boo
         if keep[j]:
             rays_w[k] = W[j]
             k += 1
-    # interior points iff the rays span W⊥ (Proposition 6)
-    spans = False
-    if k >= r:
-        spans = _spans(rays_w, rank_rtol)
-    return r, lineality, _product(Q, np.ascontiguousarray(rays_w.T)), formed, spans, True
-
-
-@njit(cache=True)
-def _product(P: F, M: F) -> F:
-    """P M for small matrices, by loops (no BLAS call to set up)."""
-    rows, inner = P.shape
-    cols = M.shape[1]
-    out = np.zeros((rows, cols))
-    for i in range(rows):
-        for t in range(inner):
-            p = P[i, t]
-            for j in range(cols):
-                out[i, j] += p * M[t, j]
-    return out
-
-
-@njit(cache=True)
-def _spans(R: F, rank_rtol: float) -> bool:
-    """Whether the unit rows of R (k x r) have rank r: σ_r > rank_rtol · σ_1.
-
-    Greedy (modified) Gram–Schmidt picks r rows of largest residual; if their r x r
-    triangular factor T has 1/‖T⁻¹‖_F (≤ σ_r, to the basis's loss of orthogonality,
-    ~eps · cond ≤ 1e-7 where the test passes) above rank_rtol · √k (≥ σ_1 = ‖R‖₂, unit
-    rows) the answer is certainly yes; otherwise the singular values decide.
-    """
-    k, r = R.shape
-    resid = R.copy()
-    T = np.zeros((r, r))  # T[a, :a + 1]: row a's coefficients on the orthonormal rows
-    basis = np.empty((r, r))
-    for a in range(r):
-        best = -1
-        top = 0.0
-        for j in range(k):
-            acc = 0.0
-            for b in range(r):
-                acc += resid[j, b] * resid[j, b]
-            if acc > top:
-                top = acc
-                best = j
-        if best < 0:
-            break
-        norm = math.sqrt(top)
-        for b in range(r):
-            basis[a, b] = resid[best, b] / norm
-        # the row is Σ_t T[a, t] basis[t]: its projections, and its residual's norm (not
-        # its projection on basis[a], which rounding makes O(1) when the residual is)
-        for t in range(a):
-            acc = 0.0
-            for b in range(r):
-                acc += R[best, b] * basis[t, b]
-            T[a, t] = acc
-        T[a, a] = norm
-        for j in range(k):
-            acc = 0.0
-            for b in range(r):
-                acc += resid[j, b] * basis[a, b]
-            for b in range(r):
-                resid[j, b] -= acc * basis[a, b]
-    inv2 = 0.0  # ‖T⁻¹‖_F² by forward substitution (T lower triangular)
-    col = np.empty(r)
-    for c in range(r):
-        for i in range(r):
-            acc = 1.0 if i == c else 0.0
-            for t in range(i):
-                acc -= T[i, t] * col[t]
-            col[i] = acc / T[i, i] if T[i, i] != 0.0 else math.inf
-            inv2 += col[i] * col[i]
-    if math.isfinite(inv2) and 1.0 / math.sqrt(inv2) > rank_rtol * math.sqrt(k):
-        return True
-    V = np.empty((r, r))
-    sv = np.empty(r)
-    right_svd(R, V, sv)
-    return sv[r - 1] > rank_rtol * sv[0]
+    return rays_w, formed, True
