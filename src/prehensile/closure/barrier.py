@@ -23,11 +23,9 @@ The norm ‖u‖ has a kink at u = 0 where its Hessian (Eq. 19) divides by ‖u�
 by ‖u‖_ε = √(‖u‖² + ε²). That is convex, never smaller than ‖u‖ (so a point that satisfies
 the smoothed friction constraint satisfies the true one), and keeps the Hessian finite.
 
-Cost notes (3 contacts, measured): the per-call overhead of numpy dominates, so the kernels
-use one matmul for u and the normal forces together, a value-only barrier inside line
-searches, and for a single grasp LAPACK's ``dgels`` (QR least squares, ~10 µs) instead of
-``numpy.linalg.qr`` (~80 µs); for a batch, the normal equations with a batched LU solve
-(~1 µs per grasp) and QR only for the grasps where that fails.
+Cost notes (3 contacts, measured): the per-call overhead of numpy dominates, so
+:func:`evaluate` uses one matmul for u and the normal forces together, and
+:func:`barrier_value` is a value-only barrier for line searches.
 """
 
 from __future__ import annotations
@@ -37,7 +35,6 @@ from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.linalg import lapack
 
 FloatArray = NDArray[np.float64]
 
@@ -303,60 +300,3 @@ def _curvature_rows(M: FloatArray, uh: FloatArray, A: FloatArray, coef: FloatArr
     return root[:, :, None, None] * M - (root * beta)[:, :, None, None] * (
         uh[:, :, :, None] * A[:, :, None, :]
     )
-
-
-def newton_step(
-    d: Derivatives, regularisation: float
-) -> tuple[FloatArray, FloatArray, NDArray[np.bool_]]:
-    """The Newton direction −H⁻¹∇V (Eq. 22) and the decrement ∇Vᵀ H⁻¹ ∇V.
-
-    A Levenberg term ``regularisation`` · ‖R‖ I keeps the system invertible when V is
-    nearly flat in some direction (a hand that cannot load a contact) and limits steps
-    along directions of vanishing curvature. One grasp: least squares on [R; reg I] by
-    LAPACK's QR (``dgels``). A batch: the normal equations RᵀR + reg² I, LU-solved in one
-    batched call; grasps whose step comes out non-finite or not a descent direction are
-    redone by QR.
-
-    Returns:
-        Direction (B, h), decrement (B,), and a mask of grasps whose step is finite.
-    """
-    B, _, h = d.R.shape
-    scale = np.sqrt((d.R * d.R).sum(axis=(1, 2))) + np.finfo(float).tiny
-    reg = regularisation * scale
-    if B == 1:
-        one, dec, fine = _qr_step(d.R[0], d.r[0], float(reg[0]))
-        return one[None], np.array([dec]), np.array([fine])
-    step: FloatArray
-    Rt = d.R.transpose(0, 2, 1)
-    H = np.matmul(Rt, d.R)
-    H[:, np.arange(h), np.arange(h)] += (reg * reg)[:, None]
-    try:
-        step = np.asarray(-np.linalg.solve(H, d.grad[:, :, None])[:, :, 0], dtype=np.float64)
-        bad = ~np.all(np.isfinite(step), axis=1)
-    except np.linalg.LinAlgError:
-        step = np.zeros((B, h))
-        bad = np.ones(B, dtype=bool)
-    decrement: FloatArray = -(step * d.grad).sum(axis=1)
-    bad |= ~(decrement > 0) & np.any(d.grad != 0, axis=1)
-    ok: NDArray[np.bool_] = np.ones(B, dtype=bool)
-    for b in np.flatnonzero(bad):
-        step[b], decrement[b], ok[b] = _qr_step(d.R[b], d.r[b], float(reg[b]))
-    return step, decrement, ok
-
-
-def _qr_step(R: FloatArray, r: FloatArray, reg: float) -> tuple[FloatArray, float, bool]:
-    """−argmin ‖[R; reg I] s + [r; 0]‖ by LAPACK dgels, and the decrement ‖Qᵀr‖²."""
-    L, h = R.shape
-    A = np.empty((L + h, h), order="F")
-    A[:L] = R
-    A[L:] = reg * np.eye(h)
-    rhs = np.zeros(L + h)
-    rhs[:L] = r
-    if not (np.all(np.isfinite(A)) and np.all(np.isfinite(rhs))):
-        return np.zeros(h), 0.0, False
-    _, x, info = lapack.dgels(A, rhs, overwrite_a=True, overwrite_b=True)
-    if info != 0:
-        return np.zeros(h), 0.0, False
-    sol = x[:h]
-    decrement = float(r @ (R @ sol))
-    return -sol, decrement, bool(np.all(np.isfinite(sol)))
