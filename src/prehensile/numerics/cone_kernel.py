@@ -255,34 +255,9 @@ def cholesky_solve(M: F, rhs: F, x: F) -> bool:
     A pivot that is not positive gets a ridge of 1e-14 times the largest diagonal entry
     (rounding of a nearly singular M); False when even that fails.
     """
-    n = M.shape[0]
-    top = 0.0
-    for i in range(n):
-        top = max(top, abs(M[i, i]))
-    ridge = 1e-14 * top if top > 0.0 else 1e-300
-    for i in range(n):
-        for j in range(i + 1):
-            acc = M[i, j]
-            for c in range(j):
-                acc -= M[i, c] * M[j, c]
-            if i == j:
-                if not acc > 0.0:
-                    acc += ridge
-                    if not acc > 0.0:
-                        return False
-                M[i, i] = math.sqrt(acc)
-            else:
-                M[i, j] = acc / M[j, j]
-    for i in range(n):
-        acc = rhs[i]
-        for c in range(i):
-            acc -= M[i, c] * x[c]
-        x[i] = acc / M[i, i]
-    for i in range(n - 1, -1, -1):
-        acc = x[i]
-        for c in range(i + 1, n):
-            acc -= M[c, i] * x[c]
-        x[i] = acc / M[i, i]
+    if not cholesky_factor(M):
+        return False
+    cholesky_substitute(M, rhs, x)
     return True
 
 
@@ -308,6 +283,25 @@ def cholesky_factor(M: F) -> bool:
             else:
                 M[i, j] = acc / M[j, j]
     return True
+
+
+@njit(cache=True, error_model="numpy")
+def cholesky_substitute(L: F, rhs: F, x: F) -> None:
+    """Solve x = (L Lᵀ)⁻¹ rhs with the factor of :func:`cholesky_factor` (its lower triangle).
+
+    Forward then back substitution; ``rhs`` may be ``x`` itself (solved in place).
+    """
+    n = L.shape[0]
+    for i in range(n):
+        acc = rhs[i]
+        for c in range(i):
+            acc -= L[i, c] * x[c]
+        x[i] = acc / L[i, i]
+    for i in range(n - 1, -1, -1):
+        acc = x[i]
+        for c in range(i + 1, n):
+            acc -= L[c, i] * x[c]
+        x[i] = acc / L[i, i]
 
 
 @njit(cache=True, error_model="numpy")

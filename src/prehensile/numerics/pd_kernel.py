@@ -36,7 +36,16 @@ from numba import njit
 from numpy.typing import NDArray
 
 from .compilation import announce_compilation
-from .cone_kernel import cholesky_factor, dual_value, margin, max_step, norm_tail, objective, rows
+from .cone_kernel import (
+    cholesky_factor,
+    cholesky_substitute,
+    dual_value,
+    margin,
+    max_step,
+    norm_tail,
+    objective,
+    rows,
+)
 
 announce_compilation()
 
@@ -191,17 +200,7 @@ def _pd_direction(
         for r in range(R):
             acc += A[r, c] * t2[r]
         dx[c] = acc
-    # solve with the factor L (lower triangle of chol), in place
-    for i in range(n):
-        acc = dx[i]
-        for c in range(i):
-            acc -= chol[i, c] * dx[c]
-        dx[i] = acc / chol[i, i]
-    for i in range(n - 1, -1, -1):
-        acc = dx[i]
-        for c in range(i + 1, n):
-            acc -= chol[c, i] * dx[c]
-        dx[i] = acc / chol[i, i]
+    cholesky_substitute(chol, dx, dx)  # with the factor L (lower triangle of chol), in place
     for r in range(R):  # ds = A dx
         acc = 0.0
         for c in range(n):
