@@ -214,21 +214,7 @@ def grip_rows(
     else:
         for a in range(m):
             M[a, a] = 1.0
-    ME = np.zeros((m, h))
-    for a in range(m):
-        for c in range(m):
-            v = M[a, c]
-            if v != 0.0:
-                for e in range(h):
-                    ME[a, e] += v * E[c, e]
-    H = np.zeros((h, h))
-    for e in range(h):
-        for f in range(e + 1):
-            acc = 0.0
-            for a in range(m):
-                acc += E[a, e] * ME[a, f]
-            H[e, f] = acc
-            H[f, e] = acc
+    H = _congruence(M, E)[1]
     squeeze = np.zeros(h)
     for e in range(h):
         acc = 0.0
@@ -243,6 +229,28 @@ def grip_rows(
 
 
 @njit(cache=True, error_model="numpy")
+def _congruence(M: F, X: F) -> tuple[F, F]:
+    """(M X, Xᵀ M X) for M (m x m, zero entries skipped) and X (m x k), by loops."""
+    m, k = X.shape
+    MX = np.zeros((m, k))
+    for a in range(m):
+        for c in range(m):
+            v = M[a, c]
+            if v != 0.0:
+                for e in range(k):
+                    MX[a, e] += v * X[c, e]
+    S = np.empty((k, k))
+    for e in range(k):
+        for f in range(e + 1):
+            acc = 0.0
+            for a in range(m):
+                acc += X[a, e] * MX[a, f]
+            S[e, f] = acc
+            S[f, e] = acc
+    return MX, S
+
+
+@njit(cache=True, error_model="numpy")
 def particular_operator(Gn: F, W: F, c: float, K: F, P: F, D: F) -> bool:
     """P = −K Gnᵀ K_on⁻¹ W / c and D = Wᵀ K_on⁻¹ W / c², K_on = Gn K Gnᵀ (full row rank).
 
@@ -251,21 +259,7 @@ def particular_operator(Gn: F, W: F, c: float, K: F, P: F, D: F) -> bool:
     has no Cholesky factor (then P and D are not set).
     """
     d, m = Gn.shape
-    KG = np.zeros((m, d))
-    for a in range(m):
-        for b in range(m):
-            v = K[a, b]
-            if v != 0.0:
-                for e in range(d):
-                    KG[a, e] += v * Gn[e, b]
-    Kon = np.empty((d, d))
-    for e in range(d):
-        for f in range(e + 1):
-            acc = 0.0
-            for a in range(m):
-                acc += Gn[e, a] * KG[a, f]
-            Kon[e, f] = acc
-            Kon[f, e] = acc
+    KG, Kon = _congruence(K, Gn.T)
     if not cholesky_factor(Kon):
         return False
     IW = np.empty((d, d))
