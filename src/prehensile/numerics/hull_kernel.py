@@ -115,45 +115,40 @@ def _start(Y: F) -> tuple[Ints, bool]:
             best = i
     chosen[0] = best
     radius = math.sqrt(top)
+    res = np.empty(d)
     for s in range(1, d + 1):
         best = -1
         top = 0.0
         for i in range(N):
-            # the residual of Y[i] − Y[chosen[0]] after the basis of the chosen differences
-            r2 = 0.0
-            res = np.empty(d)
-            for a in range(d):
-                res[a] = Y[i, a] - Y[chosen[0], a]
-            for t in range(s - 1):
-                acc = 0.0
-                for a in range(d):
-                    acc += res[a] * basis[t, a]
-                for a in range(d):
-                    res[a] -= acc * basis[t, a]
-            for a in range(d):
-                r2 += res[a] * res[a]
+            r2 = _residual(Y, i, chosen[0], basis, s - 1, res)
             if r2 > top:
                 top = r2
                 best = i
         if best < 0 or math.sqrt(top) <= 1e-9 * radius:
             return chosen, False
         chosen[s] = best
-        norm = 0.0
-        res = np.empty(d)
-        for a in range(d):
-            res[a] = Y[best, a] - Y[chosen[0], a]
-        for t in range(s - 1):
-            acc = 0.0
-            for a in range(d):
-                acc += res[a] * basis[t, a]
-            for a in range(d):
-                res[a] -= acc * basis[t, a]
-        for a in range(d):
-            norm += res[a] * res[a]
-        norm = math.sqrt(norm)
+        norm = math.sqrt(_residual(Y, best, chosen[0], basis, s - 1, res))
         for a in range(d):
             basis[s - 1, a] = res[a] / norm
     return chosen, True
+
+
+@njit(cache=True)
+def _residual(Y: F, i: int, o: int, basis: F, count: int, res: F) -> float:
+    """The residual res ← Y[i] − Y[o] less its parts on basis[:count]; returns ‖res‖²."""
+    d = Y.shape[1]
+    for a in range(d):
+        res[a] = Y[i, a] - Y[o, a]
+    for t in range(count):
+        acc = 0.0
+        for a in range(d):
+            acc += res[a] * basis[t, a]
+        for a in range(d):
+            res[a] -= acc * basis[t, a]
+    r2 = 0.0
+    for a in range(d):
+        r2 += res[a] * res[a]
+    return r2
 
 
 @njit(cache=True)
