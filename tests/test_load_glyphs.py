@@ -10,16 +10,12 @@ does): the load's glyphs and the torque table change pixels where they should.
 
 from __future__ import annotations
 
-import os
-import shutil
-import signal
-import subprocess
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pytest
-from PIL import Image
+from browser import chromium, screenshot
 from test_snapshot import decode, geometry_of, objects_by_path, transforms_by_path, world_transform
 
 import prehensile as ph
@@ -34,11 +30,8 @@ G0 = 9.80665
 TAU_MAX = 50.0  # robots/parallel_jaw.urdf, <limit effort="50">
 #: The least-torque grip is optimal to its gap (1e-8 relative) and drawn in float64.
 RTOL = 1e-7
-#: Screenshot size (px), Chromium's run time for the page (virtual ms), its wall-time limit
-#: (s), and the channel difference (0-255) above which a pixel changed.
+#: Screenshot size (px), and the channel difference (0-255) above which a pixel changed.
 WIDTH, HEIGHT = 800, 600
-BUDGET_MS = 5000
-BROWSER_TIMEOUT = 180
 PIXEL_TOL = 24
 
 
@@ -136,36 +129,6 @@ def test_a_planar_grasp_under_its_weight():
 
 
 # ====================================================================== in a browser
-
-
-def chromium() -> str:
-    for name in ("chromium", "chromium-browser", "google-chrome", "google-chrome-stable"):
-        found = shutil.which(name)
-        if found:
-            return found
-    if os.environ.get("PREHENSILE_REQUIRE_BROWSER") == "1":
-        pytest.fail("PREHENSILE_REQUIRE_BROWSER=1 but no chromium is installed")
-    pytest.skip("chromium is not installed")
-
-
-def screenshot(exe: str, page: Path, size: tuple[int, int], profile: Path) -> np.ndarray:
-    """Chromium's screenshot of a page (as tests/test_snapshot.py takes it)."""
-    png = page.with_suffix(".png")
-    cmd = [exe, "--headless", "--no-sandbox", "--enable-unsafe-swiftshader", "--disable-gpu",
-           "--disable-background-networking", "--disable-component-update", "--no-first-run",
-           "--disable-sync", f"--user-data-dir={profile}", f"--window-size={size[0]},{size[1]}",
-           f"--virtual-time-budget={BUDGET_MS}", f"--screenshot={png}", page.as_uri()]  # fmt: skip
-    proc = subprocess.Popen(
-        cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, start_new_session=True
-    )
-    try:
-        _, err = proc.communicate(timeout=BROWSER_TIMEOUT)
-    except subprocess.TimeoutExpired:
-        os.killpg(proc.pid, signal.SIGKILL)
-        proc.communicate()
-        pytest.fail(f"chromium took more than {BROWSER_TIMEOUT} s on {page}")
-    assert png.is_file(), f"chromium wrote no screenshot:\n{err[-2000:]}"
-    return np.asarray(Image.open(png).convert("RGB"), dtype=np.int16)
 
 
 def test_the_browser_shows_the_load_the_grip_and_the_torque_bar(box, tmp_path):

@@ -12,11 +12,8 @@ from __future__ import annotations
 import base64
 import json
 import math
-import os
 import re
 import runpy
-import shutil
-import signal
 import subprocess
 import sys
 from pathlib import Path
@@ -27,7 +24,7 @@ import numpy as np
 import problems
 import pytest
 import umsgpack
-from PIL import Image
+from browser import chromium, screenshot
 
 import prehensile as ph
 from prehensile.closure.force import force_closure
@@ -44,11 +41,8 @@ from prehensile.outputs.snapshot import (
 )
 
 S3 = math.sqrt(3.0)
-#: Screenshot size (px) and how long Chromium may run the page (virtual ms).
+#: Screenshot size (px).
 WIDTH, HEIGHT = 800, 600
-BUDGET_MS = 5000
-#: Seconds after which a hung browser is killed and the test fails.
-BROWSER_TIMEOUT = 180
 #: A pixel "changed" when some channel differs by more than this (0-255).
 PIXEL_TOL = 24
 
@@ -418,47 +412,6 @@ def test_one_offline_file(build: Any, tmp_path: Path) -> None:
 # ====================================================================== in a browser
 
 
-def _chromium() -> str:
-    for name in ("chromium", "chromium-browser", "google-chrome", "google-chrome-stable"):
-        found = shutil.which(name)
-        if found:
-            return found
-    if os.environ.get("PREHENSILE_REQUIRE_BROWSER") == "1":
-        pytest.fail("PREHENSILE_REQUIRE_BROWSER=1 but no chromium is installed")
-    pytest.skip("chromium is not installed")
-
-
-def _screenshot(exe: str, page: Path, size: tuple[int, int], profile: Path) -> np.ndarray:
-    png = page.with_suffix(".png")
-    cmd = [
-        exe,
-        "--headless",
-        "--no-sandbox",  # required as root
-        "--enable-unsafe-swiftshader",  # software WebGL; without it the canvas stays blank
-        "--disable-gpu",
-        "--disable-background-networking",
-        "--disable-component-update",
-        "--no-first-run",
-        "--disable-sync",
-        f"--user-data-dir={profile}",
-        f"--window-size={size[0]},{size[1]}",
-        f"--virtual-time-budget={BUDGET_MS}",  # let the page's fetches and first frames run
-        f"--screenshot={png}",
-        page.as_uri(),
-    ]
-    proc = subprocess.Popen(
-        cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, start_new_session=True
-    )
-    try:
-        _, err = proc.communicate(timeout=BROWSER_TIMEOUT)
-    except subprocess.TimeoutExpired:
-        os.killpg(proc.pid, signal.SIGKILL)  # the browser and the helpers it started
-        proc.communicate()
-        pytest.fail(f"chromium took more than {BROWSER_TIMEOUT} s on {page}")
-    assert png.is_file(), f"chromium wrote no screenshot:\n{err[-2000:]}"
-    return np.asarray(Image.open(png).convert("RGB"), dtype=np.int16)
-
-
 @pytest.fixture(scope="module")
 def screens(tmp_path_factory: pytest.TempPathFactory) -> dict[str, np.ndarray]:
     """Screenshots (HEIGHT x WIDTH x 3) of four snapshots, taken in ONE browser run.
@@ -468,7 +421,7 @@ def screens(tmp_path_factory: pytest.TempPathFactory) -> dict[str, np.ndarray]:
     in an iframe of the window's size, a tile of a 2 x 2 grid: one Chromium start-up
     instead of four.
     """
-    exe = _chromium()
+    exe = chromium()
     folder = tmp_path_factory.mktemp("snapshots")
     allegro, panda = grasp_scene(allegro_grasp()), grasp_scene(panda_grasp())
     pages = {"allegro": allegro.write(folder / "allegro.html")}
@@ -488,7 +441,7 @@ def screens(tmp_path_factory: pytest.TempPathFactory) -> dict[str, np.ndarray]:
         f"iframe{{position:absolute;width:{WIDTH}px;height:{HEIGHT}px;border:0}}</style>"
         f"</head><body>{frames}</body></html>"
     )
-    image = _screenshot(exe, grid, (2 * WIDTH, 2 * HEIGHT), folder / "profile")
+    image = screenshot(exe, grid, (2 * WIDTH, 2 * HEIGHT), folder / "profile")
     assert image.shape == (2 * HEIGHT, 2 * WIDTH, 3)
     return {
         name: image[r * HEIGHT : (r + 1) * HEIGHT, c * WIDTH : (c + 1) * WIDTH]
@@ -703,7 +656,7 @@ def test_the_command_line_snapshots_a_grasp_outside_the_limits(cli: Any, tmp_pat
 
 def test_the_browser_shows_the_hand_and_the_limits_line(tmp_path: Path) -> None:
     """The out-of-limits line renders, in red, where the legend is; the hand is drawn."""
-    exe = _chromium()
+    exe = chromium()
     scene = grasp_scene(ph.analyse(star_past_its_limit()))
     pages = {"full": scene.html()}
     # The same page with the line's text made transparent (layout unchanged), and with the
@@ -728,7 +681,7 @@ def test_the_browser_shows_the_hand_and_the_limits_line(tmp_path: Path) -> None:
         f"iframe{{position:absolute;width:{WIDTH}px;height:{HEIGHT}px;border:0}}</style>"
         f"</head><body>{frames}</body></html>"
     )
-    image = _screenshot(exe, grid, (3 * WIDTH, HEIGHT), tmp_path / "profile")
+    image = screenshot(exe, grid, (3 * WIDTH, HEIGHT), tmp_path / "profile")
     full, no_line, empty = (image[:, k * WIDTH : (k + 1) * WIDTH] for k in range(3))
     line = _changed(full, no_line)
     assert line.any(), "the out-of-limits line is not drawn"
