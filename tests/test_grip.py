@@ -26,27 +26,14 @@ import json
 
 import numpy as np
 import pytest
+from jaw_grasp import F_MIN, GRAVITY, MASS, MU
 from problems import example6
 from scipy.optimize import nnls
 
 import prehensile as ph
 
-F_MIN = ph.GripSettings().min_normal_force
-MU = 0.5
-MASS = 0.3
-GRAVITY = 9.81
 #: The closed forms hold to the grip's optimality gap (gap_rtol = 1e-8) and rounding.
 RTOL = 1e-7
-
-
-@pytest.fixture(scope="module")
-def jaw() -> ph.Grasp:
-    hand = ph.load_hand("parallel_jaw")
-    contacts = [
-        ph.Contact([-0.04, 0, 0], [1, 0, 0], friction=MU, link="left_jaw"),
-        ph.Contact([0.04, 0, 0], [-1, 0, 0], friction=MU, link="right_jaw"),
-    ]
-    return hand.grasp([0.06], contacts)
 
 
 def jaw_gravity(a_deg: float) -> np.ndarray:

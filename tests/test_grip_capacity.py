@@ -12,27 +12,14 @@ import json
 
 import numpy as np
 import pytest
+from jaw_grasp import F_MIN, GRAVITY, MASS, MU
 from problems import example6
 
 import prehensile as ph
 
-F_MIN = ph.GripSettings().min_normal_force
-MU = 0.5
-MASS = 0.3
-GRAVITY = 9.81
 TAU_MAX = 50.0
 #: The capacity's bounds are closed to capacity_rtol = 1e-6 of the upper bound.
 RTOL = 2e-6
-
-
-@pytest.fixture(scope="module")
-def jaw() -> ph.Grasp:
-    hand = ph.load_hand("parallel_jaw")
-    contacts = [
-        ph.Contact([-0.04, 0, 0], [1, 0, 0], friction=MU, link="left_jaw"),
-        ph.Contact([0.04, 0, 0], [-1, 0, 0], friction=MU, link="right_jaw"),
-    ]
-    return hand.grasp([0.06], contacts)
 
 
 def test_parallel_jaw_capacity_over_gravity_directions(jaw):
