@@ -88,6 +88,21 @@ def _null_vector(
         if null_vector(D, q, vs, col, True) > threshold:
             _align(q, w)
             return True
+    V = np.empty((r, r))
+    if _face_svd(B, mask, size, threshold, V) != r - 1:
+        return False
+    q[:] = V[:, r - 1]
+    _align(q, w)
+    return True
+
+
+@njit(cache=True)
+def _face_svd(B: F, mask: Ints, size: int, threshold: float, V: F) -> int:
+    """The rank of the ``size`` constraints in ``mask`` against threshold.
+
+    V ← their right singular vectors (of X = B_Zᵀ, by :func:`right_svd`).
+    """
+    r, n = B.shape
     X = np.empty((size, r))
     row = 0
     for i in range(n):
@@ -95,18 +110,13 @@ def _null_vector(
             for a in range(r):
                 X[row, a] = B[a, i]
             row += 1
-    V = np.empty((r, r))
     sv = np.empty(r)
     right_svd(X, V, sv)
     rank = 0
     for a in range(r):
         if sv[a] > threshold:
             rank += 1
-    if rank != r - 1:
-        return False
-    q[:] = V[:, r - 1]
-    _align(q, w)
-    return True
+    return rank
 
 
 @njit(cache=True)
@@ -353,27 +363,13 @@ def frame(An: F, rank_rtol: float) -> tuple[F, F, int, F, F, float]:
 def face_rank(B: F, columns: NDArray[np.bool_], threshold: float) -> int:
     """The rank of the constraints B[:, columns] (r x n, W⊥ coordinates) against threshold."""
     r, n = B.shape
+    mask = np.zeros((n + BITS - 1) // BITS, np.int64)
     size = 0
     for i in range(n):
         if columns[i]:
+            mask[i // BITS] |= 1 << (i % BITS)
             size += 1
-    if size == 0:
-        return 0
-    X = np.empty((size, r))
-    row = 0
-    for i in range(n):
-        if columns[i]:
-            for a in range(r):
-                X[row, a] = B[a, i]
-            row += 1
-    V = np.empty((r, r))
-    sv = np.empty(r)
-    right_svd(X, V, sv)
-    rank = 0
-    for a in range(r):
-        if sv[a] > threshold:
-            rank += 1
-    return rank
+    return _face_svd(B, mask, size, threshold, np.empty((r, r))) if size else 0
 
 
 @njit(cache=True)
