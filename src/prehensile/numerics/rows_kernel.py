@@ -191,14 +191,7 @@ def grip_rows(
     for k in range(2 * L):
         starts[nb + k] = nc + k
         sizes[nb + k] = 1
-    Rn = nc + 2 * L
-    A = np.zeros((Rn, h))
-    for r in range(Rn):
-        for c in range(m):
-            v = R[r, c]
-            if v != 0.0:
-                for e in range(h):
-                    A[r, e] += v * E[c, e]
+    A = _sparse_product(R, E)
     M = np.zeros((m, m))
     weight = 0.0
     if torque:
@@ -229,16 +222,25 @@ def grip_rows(
 
 
 @njit(cache=True, error_model="numpy")
+def _sparse_product(P: F, X: F) -> F:
+    """P X by loops, the zero entries of P skipped (P p x m, X m x k)."""
+    p, m = P.shape
+    k = X.shape[1]
+    PX = np.zeros((p, k))
+    for a in range(p):
+        for c in range(m):
+            v = P[a, c]
+            if v != 0.0:
+                for e in range(k):
+                    PX[a, e] += v * X[c, e]
+    return PX
+
+
+@njit(cache=True, error_model="numpy")
 def _congruence(M: F, X: F) -> tuple[F, F]:
     """(M X, Xᵀ M X) for M (m x m, zero entries skipped) and X (m x k), by loops."""
     m, k = X.shape
-    MX = np.zeros((m, k))
-    for a in range(m):
-        for c in range(m):
-            v = M[a, c]
-            if v != 0.0:
-                for e in range(k):
-                    MX[a, e] += v * X[c, e]
+    MX = _sparse_product(M, X)
     S = np.empty((k, k))
     for e in range(k):
         for f in range(e + 1):
