@@ -10,6 +10,7 @@ import os
 import shutil
 import signal
 import subprocess
+from collections.abc import Mapping
 from pathlib import Path
 
 import numpy as np
@@ -63,3 +64,44 @@ def screenshot(exe: str, page: Path, size: tuple[int, int], profile: Path) -> np
         pytest.fail(f"chromium took more than {BROWSER_TIMEOUT} s on {page}")
     assert png.is_file(), f"chromium wrote no screenshot:\n{err[-2000:]}"
     return np.asarray(Image.open(png).convert("RGB"), dtype=np.int16)
+
+
+def screenshot_grid(
+    exe: str,
+    pages: Mapping[str, str | Path],
+    folder: Path,
+    size: tuple[int, int],
+    columns: int,
+) -> dict[str, np.ndarray]:
+    """Screenshots of several pages in ONE browser run: tiles of a grid, by page name.
+
+    Each page (its HTML, written to ``folder/<name>.html``, or a file already in ``folder``)
+    is shown in an iframe of the window's ``size`` (width, height), ``columns`` a row, in
+    the order given; one Chromium start-up instead of one per page.
+    """
+    width, height = size
+    paths = {}
+    for name, page in pages.items():
+        if isinstance(page, str):
+            path = folder / f"{name}.html"
+            path.write_text(page)
+            page = path
+        paths[name] = page
+    tiles = {name: divmod(k, columns) for k, name in enumerate(paths)}  # (row, column)
+    frames = "".join(
+        f'<iframe src="{p.name}" style="left:{c * width}px;top:{r * height}px"></iframe>'
+        for p, (r, c) in zip(paths.values(), tiles.values())
+    )
+    grid = folder / "grid.html"
+    grid.write_text(
+        '<!DOCTYPE html><html><head><meta charset="utf-8"><style>body{margin:0;overflow:hidden}'
+        f"iframe{{position:absolute;width:{width}px;height:{height}px;border:0}}</style>"
+        f"</head><body>{frames}</body></html>"
+    )
+    rows = -(-len(paths) // columns)
+    image = screenshot(exe, grid, (columns * width, rows * height), folder / "profile")
+    assert image.shape == (rows * height, columns * width, 3)
+    return {
+        name: image[r * height : (r + 1) * height, c * width : (c + 1) * width]
+        for name, (r, c) in tiles.items()
+    }

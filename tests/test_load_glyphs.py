@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 import pytest
-from browser import chromium, screenshot
+from browser import chromium, screenshot_grid
 from test_snapshot import decode, geometry_of, objects_by_path, transforms_by_path, world_transform
 
 import prehensile as ph
@@ -143,20 +143,8 @@ def test_the_browser_shows_the_load_the_grip_and_the_torque_bar(box, tmp_path):
     )
     scene.recorder.visualizer["load"].delete()
     pages["no_load"] = scene.html()
-    for name, text in pages.items():
-        (tmp_path / f"{name}.html").write_text(text)
-    frames = "".join(
-        f'<iframe src="{name}.html" style="left:{k * WIDTH}px;top:0"></iframe>'
-        for k, name in enumerate(pages)
-    )
-    grid = tmp_path / "grid.html"
-    grid.write_text(
-        '<!DOCTYPE html><html><head><meta charset="utf-8"><style>body{margin:0;overflow:hidden}'
-        f"iframe{{position:absolute;width:{WIDTH}px;height:{HEIGHT}px;border:0}}</style>"
-        f"</head><body>{frames}</body></html>"
-    )
-    image = screenshot(exe, grid, (3 * WIDTH, HEIGHT), tmp_path / "profile")
-    full, no_torques, no_load = (image[:, k * WIDTH : (k + 1) * WIDTH] for k in range(3))
+    tiles = screenshot_grid(exe, pages, tmp_path, (WIDTH, HEIGHT), columns=3)
+    full, no_torques, no_load = tiles["full"], tiles["no_torques"], tiles["no_load"]
     # the load's glyphs: pixels in the scene (right of the legend's column), in their colours
     glyphs = np.abs(full - no_load).max(axis=2) > PIXEL_TOL
     glyphs[:, : WIDTH // 2 - 40] = False

@@ -24,7 +24,7 @@ import numpy as np
 import problems
 import pytest
 import umsgpack
-from browser import chromium, screenshot
+from browser import chromium, screenshot_grid
 
 import prehensile as ph
 from prehensile.closure.force import force_closure
@@ -430,23 +430,7 @@ def screens(tmp_path_factory: pytest.TempPathFactory) -> dict[str, np.ndarray]:
     pages["panda"] = panda.write(folder / "panda.html")
     panda.recorder.visualizer["hand"].delete()
     pages["panda_bare"] = panda.write(folder / "panda_bare.html")
-    tiles = {name: divmod(k, 2) for k, name in enumerate(pages)}  # (row, column)
-    frames = "".join(
-        f'<iframe src="{p.name}" style="left:{c * WIDTH}px;top:{r * HEIGHT}px"></iframe>'
-        for p, (r, c) in zip(pages.values(), tiles.values())
-    )
-    grid = folder / "grid.html"
-    grid.write_text(
-        '<!DOCTYPE html><html><head><meta charset="utf-8"><style>body{margin:0;overflow:hidden}'
-        f"iframe{{position:absolute;width:{WIDTH}px;height:{HEIGHT}px;border:0}}</style>"
-        f"</head><body>{frames}</body></html>"
-    )
-    image = screenshot(exe, grid, (2 * WIDTH, 2 * HEIGHT), folder / "profile")
-    assert image.shape == (2 * HEIGHT, 2 * WIDTH, 3)
-    return {
-        name: image[r * HEIGHT : (r + 1) * HEIGHT, c * WIDTH : (c + 1) * WIDTH]
-        for name, (r, c) in tiles.items()
-    }
+    return screenshot_grid(exe, pages, folder, (WIDTH, HEIGHT), columns=2)
 
 
 def _changed(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -667,22 +651,8 @@ def test_the_browser_shows_the_hand_and_the_limits_line(tmp_path: Path) -> None:
     pages["no_line"] = head + marker + "transparent;x:" + tail
     scene.recorder.visualizer.delete()
     pages["empty"] = scene.html()
-    paths = {}
-    for name, text in pages.items():
-        paths[name] = tmp_path / f"{name}.html"
-        paths[name].write_text(text)
-    frames = "".join(
-        f'<iframe src="{p.name}" style="left:{k * WIDTH}px;top:0"></iframe>'
-        for k, p in enumerate(paths.values())
-    )
-    grid = tmp_path / "grid.html"
-    grid.write_text(
-        '<!DOCTYPE html><html><head><meta charset="utf-8"><style>body{margin:0;overflow:hidden}'
-        f"iframe{{position:absolute;width:{WIDTH}px;height:{HEIGHT}px;border:0}}</style>"
-        f"</head><body>{frames}</body></html>"
-    )
-    image = screenshot(exe, grid, (3 * WIDTH, HEIGHT), tmp_path / "profile")
-    full, no_line, empty = (image[:, k * WIDTH : (k + 1) * WIDTH] for k in range(3))
+    tiles = screenshot_grid(exe, pages, tmp_path, (WIDTH, HEIGHT), columns=3)
+    full, no_line, empty = tiles["full"], tiles["no_line"], tiles["empty"]
     line = _changed(full, no_line)
     assert line.any(), "the out-of-limits line is not drawn"
     rows, cols = np.nonzero(line)
