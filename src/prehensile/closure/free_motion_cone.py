@@ -383,7 +383,9 @@ class _Frame:
 
     def rank(self, columns: NDArray[np.bool_]) -> int:
         """The rank of the constraints in ``columns`` (a mask), against :attr:`threshold`."""
-        return int(_kernel().face_rank(self.B, columns, self.threshold))
+        # one layout (a column of a mask is strided, an | of two is not): one compilation
+        mask = np.ascontiguousarray(columns)
+        return int(_kernel().face_rank(self.B, mask, self.threshold))
 
 
 def _decide(An: NDArray[np.float64], rank_rtol: float) -> _Frame:

@@ -127,7 +127,7 @@ def _matrices_family() -> None:
     for dim, n in ((3, 8), (3, 4), (2, 4)):
         r, nrm = _random_contacts(rng, n, dim)
         A = constraint_matrix(r, nrm)
-        free_motion_cone(A)
+        free_motion_cone(A).check()
         form_closure(A)
         partial_form_closure(A, np.eye(A.shape[0])[:, :1])
     for dim, models in ((3, _MODELS), (2, ("point_with_friction", "frictionless"))):
