@@ -38,6 +38,7 @@ THETA_TOL = 0.5  # degrees: the issue's ±0.5°
 SURFACE_TOL = 1e-4  # m: the issue's bound on the contacts' distance to the surface
 PENETRATION_TOL = 1e-9  # m: coal's resolution of a touching distance
 SLOPE_RTOL = 1e-3  # gradient along a direction vs central differences of re-closed grasps
+SLOPE_STEP = 3e-4  # the central differences' step along a unit direction of (q, ξ)
 POSE_RTOL = 1e-6  # the pose map's velocities vs central differences of its placements
 
 
@@ -233,6 +234,18 @@ def test_allegro_refiner_raises_the_index_with_contacts_on_the_ball(allegro_gras
     assert r.to_dict()["path"][-1]["value"] == pytest.approx(r.value)
 
 
+def check_slopes(work, state, g, A, hand, count=3):
+    """g along ``count`` random feasible unit directions = the re-closed objective's slope."""
+    rng = np.random.default_rng(7)
+    for _ in range(count):
+        d = ascent_direction(rng.normal(size=g.size), A, state.q, hand.lower, hand.upper)
+        u = d / np.linalg.norm(d)
+        t = SLOPE_STEP
+        plus, minus = work.project(state, t * u), work.project(state, -t * u)
+        slope = (plus.value - minus.value) / (2 * t)
+        assert g @ u == pytest.approx(slope, rel=SLOPE_RTOL, abs=SLOPE_RTOL * np.linalg.norm(g))
+
+
 @pytest.mark.parametrize(
     ("dofs", "model"),
     [(None, "point_with_friction"), (["x", "rz"], "point_with_friction"), (["ry"], "soft_finger")],
@@ -250,14 +263,7 @@ def test_gradient_is_the_slope_of_the_reclosed_objective(allegro_grasp, dofs, mo
     closed = hand.close(q0 - 0.01 * hand.closing_direction, ball, options=opts)
     state = work.start(np.array(closed.q))
     g, A, _ = work.gradient(state)
-    rng = np.random.default_rng(7)
-    for _ in range(3):
-        d = ascent_direction(rng.normal(size=g.size), A, state.q, hand.lower, hand.upper)
-        u = d / np.linalg.norm(d)
-        t = 3e-4
-        plus, minus = work.project(state, t * u), work.project(state, -t * u)
-        slope = (plus.value - minus.value) / (2 * t)
-        assert g @ u == pytest.approx(slope, rel=SLOPE_RTOL, abs=SLOPE_RTOL * np.linalg.norm(g))
+    check_slopes(work, state, g, A, hand)
 
 
 def test_pose_map_velocities_are_its_placements_derivatives():

@@ -30,12 +30,11 @@ import numpy as np
 import pinocchio as pin
 import pytest
 import yaml
-from test_refine import ROOT, SLOPE_RTOL, SURFACE_TOL, coal_distances
+from test_refine import ROOT, SLOPE_RTOL, SURFACE_TOL, check_slopes, coal_distances
 
 import prehensile as ph
 from prehensile.errors import InvalidInputError
 from prehensile.hands.refine import Refinement
-from prehensile.hands.refine_direction import ascent_direction
 from prehensile.hands.refine_objective import CapacityObjective
 from prehensile.hands.refine_pose import PoseMap, pose_dofs_of
 
@@ -203,14 +202,7 @@ def test_capacity_gradient_is_the_slope_of_the_reclosed_capacity(allegro_grasp, 
     state = work.start(np.array(closed.q))
     g, A, _ = work.gradient(state)
     assert g is not None, work.reason
-    rng = np.random.default_rng(7)
-    for _ in range(3):
-        d = ascent_direction(rng.normal(size=g.size), A, state.q, hand.lower, hand.upper)
-        u = d / np.linalg.norm(d)
-        t = 3e-4
-        plus, minus = work.project(state, t * u), work.project(state, -t * u)
-        slope = (plus.value - minus.value) / (2 * t)
-        assert g @ u == pytest.approx(slope, rel=SLOPE_RTOL, abs=SLOPE_RTOL * np.linalg.norm(g))
+    check_slopes(work, state, g, A, hand)
     if dofs is not None:  # the spin alone: only the weight's lever arm moves
         u = np.zeros(g.size)
         u[-1] = 1.0
