@@ -105,7 +105,12 @@ def _dtype_name(dtype: np.dtype) -> str:
     return f"{dtype} ({kinds.get(dtype.kind, 'not real numbers')})"
 
 
-def _read_csv(path: Path, names: list[str]) -> np.ndarray:
+def csv_rows(path: Path) -> list[tuple[int, list[str]]]:
+    """A configuration CSV's non-empty, non-comment rows with their line numbers.
+
+    Raises:
+        SpecError: naming the file, if it is not UTF-8, not CSV, unreadable or has no rows.
+    """
     previous = csv.field_size_limit(MAX_FIELD)
     try:
         with path.open(newline="", encoding="utf-8-sig") as f:
@@ -123,6 +128,11 @@ def _read_csv(path: Path, names: list[str]) -> np.ndarray:
         csv.field_size_limit(previous)
     if not rows:
         raise SpecError(f"{path}: no configurations")
+    return rows
+
+
+def _read_csv(path: Path, names: list[str]) -> np.ndarray:
+    rows = csv_rows(path)
     header = [h.strip() for h in rows[0][1]]
     columns = names
     order: list[int] = list(range(len(names)))

@@ -17,7 +17,6 @@ numbers, a header without the hand's joints, a width other than the hand's DoF.
 
 from __future__ import annotations
 
-import csv
 import os
 from dataclasses import dataclass
 from pathlib import Path
@@ -25,10 +24,8 @@ from pathlib import Path
 import numpy as np
 
 from ...errors import SpecError
-from ..configs import first_line, is_number, short_text
+from ..configs import csv_rows, first_line, is_number, short_text
 
-#: Widest CSV field read, in characters (a number needs far fewer).
-MAX_FIELD = 1000
 #: Array dtype kinds a configuration table may have: signed and unsigned integers, floats.
 REAL_KINDS = "iuf"
 #: The table formats, by file suffix.
@@ -128,21 +125,7 @@ def _read_parquet(path: Path, names: list[str]) -> np.ndarray:
 
 
 def _read_csv(path: Path, names: list[str]) -> ConfigTable:
-    previous = csv.field_size_limit(MAX_FIELD)
-    try:
-        with path.open(newline="", encoding="utf-8-sig") as f:
-            reader = csv.reader(f)
-            rows = [(reader.line_num, r) for r in reader if r and not r[0].startswith("#")]
-    except UnicodeDecodeError as exc:
-        raise SpecError(f"{path}: not UTF-8 text (byte {exc.start})") from None
-    except csv.Error as exc:
-        raise SpecError(f"{path}: not a CSV table ({first_line(exc)})") from None
-    except OSError as exc:
-        raise SpecError(f"{path}: cannot read ({exc.strerror or exc})") from None
-    finally:
-        csv.field_size_limit(previous)
-    if not rows:
-        raise SpecError(f"{path}: no configurations")
+    rows = csv_rows(path)
     header = [h.strip() for h in rows[0][1]]
     columns, order = names, list(range(len(names)))
     if not is_number(header[0]):
