@@ -266,22 +266,29 @@ def test_a_motion_of_the_contacts_gives_the_directional_derivative():
         assert abs(grad.parameters[0] - fd) <= FD_RTOL * scale
 
 
-def test_isotropic_stiffness_other_than_the_default():
-    """An isotropic model (C = J Jᵀ/k_q + I/k, formed by the compiled kernel) other than the
-    default, on defective grasps: the gradient against central differences, and the grasp
-    refused by name when the default model is given instead of its own."""
-    model = ph.Stiffness(normal=2.5, tangential=2.5, torsional=2.5, joint=0.4)
-    rng = np.random.default_rng(21)
+def defective_grasps(rng, model, count):
+    """``count`` defective grasps with a random J under ``model`` whose gradient exists:
+    (the contacts' grasp, the grasp, its gradient, J, positions, normals), half planar."""
     done = 0
-    while done < 10:
+    while done < count:
         g0 = random_grasp(rng, n=3, planar=bool(done % 2))
         m = g0.m
         J = rng.normal(size=(m, int(rng.integers(1, m))))
         pos, nrm = [c.position for c in g0.contacts], [c.normal for c in g0.contacts]
         g = moved(g0, pos, nrm, J=J, K=model)
         grad = ph.quality_gradient(g, stiffness=model, settings=TIGHT)
-        if not grad.differentiable or not g.is_defective:
-            continue
+        if grad.differentiable and g.is_defective:
+            done += 1
+            yield g0, g, grad, J, pos, nrm
+
+
+def test_isotropic_stiffness_other_than_the_default():
+    """An isotropic model (C = J Jᵀ/k_q + I/k) other than the
+    default, on defective grasps: the gradient against central differences, and the grasp
+    refused by name when the default model is given instead of its own."""
+    model = ph.Stiffness(normal=2.5, tangential=2.5, torsional=2.5, joint=0.4)
+    rng = np.random.default_rng(21)
+    for _, g, grad, _, _, _ in defective_grasps(rng, model, 10):
         with pytest.raises(ph.InvalidInputError, match="stiffness"):
             ph.quality_gradient(g)  # the default isotropic model is not this grasp's
 
@@ -289,7 +296,6 @@ def test_isotropic_stiffness_other_than_the_default():
             return moved(grasp, pos, nrm, J=grasp.J, K=model)
 
         assert directional_error(grad, rebuild, g, rng) <= FD_RTOL
-        done += 1
 
 
 @pytest.mark.parametrize(
@@ -305,16 +311,7 @@ def test_jacobian_gradient_matches_central_differences_of_J(model):
     """d(1/V̄)/dJ with the contacts fixed: J moves F_hc, and K = (Ks⁻¹ + J Kq⁻¹ Jᵀ)⁻¹ with
     it (not for rigid joints). The grasp rebuilt with J ± h δJ (the same model)."""
     rng = np.random.default_rng(22)
-    done = 0
-    while done < 10:
-        g0 = random_grasp(rng, n=3, planar=bool(done % 2))
-        m = g0.m
-        J = rng.normal(size=(m, int(rng.integers(1, m))))
-        pos, nrm = [c.position for c in g0.contacts], [c.normal for c in g0.contacts]
-        g = moved(g0, pos, nrm, J=J, K=model)
-        grad = ph.quality_gradient(g, stiffness=model, settings=TIGHT)
-        if not grad.differentiable or not g.is_defective:
-            continue
+    for g0, _, grad, J, pos, nrm in defective_grasps(rng, model, 10):
         dJ = rng.normal(size=J.shape)
         plus = index(moved(g0, pos, nrm, J=J + STEP * dJ, K=model))
         minus = index(moved(g0, pos, nrm, J=J - STEP * dJ, K=model))
@@ -322,4 +319,3 @@ def test_jacobian_gradient_matches_central_differences_of_J(model):
         exact = float((grad.jacobian * dJ).sum())
         size = float(np.linalg.norm(grad.jacobian) * np.linalg.norm(dJ))
         assert abs(fd - exact) <= FD_RTOL * size, (fd, exact)
-        done += 1
